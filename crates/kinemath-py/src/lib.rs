@@ -1,0 +1,148 @@
+//! `kinemath._core`: thin PyO3 bindings over the `kinemath` core.
+//!
+//! Each function converts (contiguous float64 numpy arrays in, new arrays out),
+//! validates shapes, calls one core kernel with the GIL released for large inputs,
+//! and maps the core's [`kinemath::Error`] to a Python exception in [`to_py_err`].
+//! Argument semantics (defaults, dtype promotion, scipy compatibility) live in the
+//! Python package.
+
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+mod algebra;
+mod motion;
+mod rotations;
+
+pyo3::create_exception!(_core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
+
+/// The one place where core errors become Python exceptions.
+pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
+    use kinemath::Error as E;
+    match e {
+        E::ZeroNorm { what: "quaternion", .. } => PyValueError::new_err("Found zero norm quaternions in `quat`."),
+        E::ZeroNorm { what, index } => PyValueError::new_err(format!("Found zero-norm {what} at index {index}.")),
+        E::Bvh { .. } => BvhError::new_err(e.to_string()),
+        other => PyValueError::new_err(other.to_string()),
+    }
+}
+
+/// Inputs at least this large (in elements) run with the GIL released.
+const DETACH_AT: usize = 2048;
+
+/// Runs `f` with the GIL released when the work is large enough to be worth it.
+pub(crate) fn run<T: Send, F: FnOnce() -> T + Send>(py: Python<'_>, n: usize, f: F) -> T {
+    if n >= DETACH_AT {
+        py.detach(f)
+    } else {
+        f()
+    }
+}
+
+/// The leading shape of `a` after checking that its trailing shape is `trailing`.
+pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[usize]) -> PyResult<Vec<usize>> {
+    let shape = a.shape();
+    let k = trailing.len();
+    if shape.len() < k || &shape[shape.len() - k..] != trailing {
+        let want: Vec<String> = trailing.iter().map(|d| d.to_string()).collect();
+        return Err(PyValueError::new_err(format!(
+            "Expected `{name}` to have shape (..., {}), got {:?}.",
+            want.join(", "),
+            shape
+        )));
+    }
+    Ok(shape[..shape.len() - k].to_vec())
+}
+
+/// A contiguous view of the array's data.
+pub(crate) fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("`{name}` must be C-contiguous")))
+}
+
+/// A new uninitialised float64 array of `shape` and a mutable slice of its data.
+/// Every kernel writes every element before the array is handed to Python.
+pub(crate) fn new_array<'py>(py: Python<'py>, shape: &[usize]) -> Bound<'py, PyArrayDyn<f64>> {
+    // SAFETY: the array is freshly allocated, C-contiguous, and fully written by the
+    // kernel before any Python code can observe it.
+    unsafe { PyArrayDyn::<f64>::new(py, shape, false) }
+}
+
+pub(crate) fn with_trailing(lead: &[usize], trailing: &[usize]) -> Vec<usize> {
+    let mut s = lead.to_vec();
+    s.extend_from_slice(trailing);
+    s
+}
+
+/// Applies an element-wise kernel: input `(..., *tin)` to output `(..., *tout)`.
+pub(crate) fn unary<'py, F>(
+    py: Python<'py>,
+    x: &PyReadonlyArrayDyn<'py, f64>,
+    name: &str,
+    tin: &[usize],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let lead = leading(x, name, tin)?;
+    let input = slice(x, name)?;
+    let out = new_array(py, &with_trailing(&lead, tout));
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        let n = input.len();
+        run(py, n, || kernel(input, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// Applies a broadcasting binary kernel. Each operand is `(..., *ta)` / `(..., *tb)`;
+/// one of them may hold a single element, otherwise their leading shapes must match.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn binary<'py, F>(
+    py: Python<'py>,
+    a: &PyReadonlyArrayDyn<'py, f64>,
+    b: &PyReadonlyArrayDyn<'py, f64>,
+    names: (&str, &str),
+    ta: &[usize],
+    tb: &[usize],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let la = leading(a, names.0, ta)?;
+    let lb = leading(b, names.1, tb)?;
+    let (na, nb): (usize, usize) = (la.iter().product(), lb.iter().product());
+    let lead = if la == lb || nb == 1 {
+        la
+    } else if na == 1 {
+        lb
+    } else {
+        return Err(PyValueError::new_err(format!(
+            "Cannot broadcast {la:?} elements of `{}` against {lb:?} elements of `{}`.",
+            names.0, names.1
+        )));
+    };
+    let (sa, sb) = (slice(a, names.0)?, slice(b, names.1)?);
+    let out = new_array(py, &with_trailing(&lead, tout));
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        let n = o.len();
+        run(py, n, || kernel(sa, sb, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("BvhError", m.py().get_type::<BvhError>())?;
+    m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
+    rotations::register(m)?;
+    algebra::register(m)?;
+    motion::register(m)?;
+    Ok(())
+}

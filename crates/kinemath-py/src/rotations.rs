@@ -1,0 +1,241 @@
+//! Bindings of the rotation kernels used by `kinemath.Rotation`.
+
+use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing};
+use kinemath::batch;
+use kinemath::euler::EulerSeq;
+use kinemath::{Quat, Vec3};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
+type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
+
+#[pyfunction]
+fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::quat_normalize(i, o, scalar_first))
+}
+
+#[pyfunction]
+fn quat_export<'py>(py: Python<'py>, quat: Arr<'py>, canonical: bool, scalar_first: bool) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::quat_export(i, o, canonical, scalar_first))
+}
+
+#[pyfunction]
+fn quat_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[3, 3], batch::quat_to_matrix)
+}
+
+#[pyfunction]
+fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: bool) -> Out<'py> {
+    unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| batch::matrix_to_quat(i, o, assume_valid))
+}
+
+#[pyfunction]
+fn rotvec_to_quat<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
+    unary(py, &rotvec, "rotvec", &[3], &[4], |i, o| batch::rotvec_to_quat(i, o, scale))
+}
+
+#[pyfunction]
+fn quat_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[3], |i, o| batch::quat_to_rotvec(i, o, scale))
+}
+
+#[pyfunction]
+fn mrp_to_quat<'py>(py: Python<'py>, mrp: Arr<'py>) -> Out<'py> {
+    unary(py, &mrp, "mrp", &[3], &[4], batch::mrp_to_quat)
+}
+
+#[pyfunction]
+fn quat_to_mrp<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[3], batch::quat_to_mrp)
+}
+
+fn parse_seq(seq: &str) -> PyResult<EulerSeq> {
+    EulerSeq::parse(seq).map_err(to_py_err)
+}
+
+#[pyfunction]
+fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
+    let s = parse_seq(seq)?;
+    unary(py, &angles, "angles", &[s.len], &[4], |i, o| batch::euler_to_quat(&s, i, o, scale))
+}
+
+/// Returns `(angles, number of rotations at a gimbal lock)`.
+#[pyfunction]
+fn quat_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+    let s = parse_seq(seq)?;
+    if s.len != 3 {
+        return Err(PyValueError::new_err(format!("Expected 3 axes, got {seq}.")));
+    }
+    let mut locked = 0;
+    let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
+        locked = batch::quat_to_euler(&s, i, o, scale)?;
+        Ok(())
+    })?;
+    Ok((out, locked))
+}
+
+fn axes_of(axes: &Arr<'_>) -> PyResult<Vec<Vec3>> {
+    leading(axes, "axes", &[3])?;
+    Ok(slice(axes, "axes")?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+#[pyfunction]
+fn davenport_to_quat<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, angles: Arr<'py>, scale: f64) -> Out<'py> {
+    let ax = axes_of(&axes)?;
+    let k = ax.len();
+    unary(py, &angles, "angles", &[k], &[4], |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))
+}
+
+#[pyfunction]
+fn quat_to_davenport<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, quat: Arr<'py>, scale: f64) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+    let ax = axes_of(&axes)?;
+    let mut locked = 0;
+    let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
+        locked = batch::quat_to_davenport(&ax, extrinsic, i, o, scale)?;
+        Ok(())
+    })?;
+    Ok((out, locked))
+}
+
+#[pyfunction]
+fn compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[4], batch::compose)
+}
+
+#[pyfunction]
+fn inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[4], batch::inv)
+}
+
+#[pyfunction]
+fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: bool) -> Out<'py> {
+    binary(py, &quat, &vectors, ("quat", "vectors"), &[4], &[3], &[3], |a, b, o| batch::apply(a, b, o, inverse))
+}
+
+#[pyfunction]
+fn magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[], batch::magnitude)
+}
+
+#[pyfunction]
+fn power<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
+    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::pow(i, o, n))
+}
+
+#[pyfunction]
+fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[], batch::angle_between)
+}
+
+/// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
+#[pyfunction]
+#[pyo3(signature = (quat, weights=None))]
+fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
+    let lead = leading(&quat, "quat", &[4])?;
+    if lead.len() != 2 {
+        return Err(PyValueError::new_err("mean expects quaternions of shape (G, K, 4)"));
+    }
+    let (g, k) = (lead[0], lead[1]);
+    let q = slice(&quat, "quat")?;
+    let w = match &weights {
+        Some(w) => Some(slice(w, "weights")?),
+        None => None,
+    };
+    if w.is_some_and(|w| w.len() != g * k) {
+        return Err(PyValueError::new_err("`weights` must have one value per rotation"));
+    }
+    let out = new_array(py, &[g, 4]);
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array");
+        run(py, q.len(), || batch::mean_groups(q, w, k, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+fn quats_of(a: &Arr<'_>, name: &str) -> PyResult<Vec<Quat>> {
+    leading(a, name, &[4])?;
+    Ok(slice(a, name)?.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
+}
+
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn reduce<'py>(
+    py: Python<'py>,
+    quat: Arr<'py>,
+    left: Arr<'py>,
+    right: Arr<'py>,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
+    let lead = leading(&quat, "quat", &[4])?;
+    let n: usize = lead.iter().product();
+    let (l, r) = (quats_of(&left, "left")?, quats_of(&right, "right")?);
+    let q = slice(&quat, "quat")?;
+    let out = new_array(py, &with_trailing(&lead, &[4]));
+    let li = PyArray1::<i64>::zeros(py, n, false);
+    let ri = PyArray1::<i64>::zeros(py, n, false);
+    {
+        let mut og = out.readwrite();
+        let mut lg = li.readwrite();
+        let mut rg = ri.readwrite();
+        let (o, lo, ro) = (og.as_slice_mut().unwrap(), lg.as_slice_mut().unwrap(), rg.as_slice_mut().unwrap());
+        run(py, n * l.len() * r.len(), || batch::reduce(q, &l, &r, o, lo, ro)).map_err(to_py_err)?;
+    }
+    Ok((out, li, ri))
+}
+
+/// Wahba's problem for `(N, 3)` vectors; returns `(quat, rssd, sensitivity or None)`.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn align_vectors<'py>(
+    py: Python<'py>,
+    a: Arr<'py>,
+    b: Arr<'py>,
+    weights: Arr<'py>,
+    return_sensitivity: bool,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, f64, Option<Bound<'py, PyArrayDyn<f64>>>)> {
+    let to_vecs = |x: &Arr<'py>, name: &str| -> PyResult<Vec<Vec3>> {
+        leading(x, name, &[3])?;
+        Ok(slice(x, name)?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    };
+    let (va, vb) = (to_vecs(&a, "a")?, to_vecs(&b, "b")?);
+    let w = slice(&weights, "weights")?;
+    if va.len() != vb.len() || w.len() != va.len() {
+        return Err(PyValueError::new_err("`a`, `b` and `weights` must have the same length"));
+    }
+    let res = kinemath::rotation::align_vectors(&va, &vb, w, return_sensitivity).map_err(to_py_err)?;
+    let q = new_array(py, &[4]);
+    q.readwrite().as_slice_mut().unwrap().copy_from_slice(&res.rotation);
+    let sens = res.sensitivity.map(|s| {
+        let arr = new_array(py, &[3, 3]);
+        arr.readwrite().as_slice_mut().unwrap().copy_from_slice(&s.concat());
+        arr
+    });
+    Ok((q, res.rssd, sens))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(quat_normalize, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_export, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rotvec_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_to_rotvec, m)?)?;
+    m.add_function(wrap_pyfunction!(mrp_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_to_mrp, m)?)?;
+    m.add_function(wrap_pyfunction!(euler_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_to_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(davenport_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_to_davenport, m)?)?;
+    m.add_function(wrap_pyfunction!(compose, m)?)?;
+    m.add_function(wrap_pyfunction!(inv, m)?)?;
+    m.add_function(wrap_pyfunction!(apply, m)?)?;
+    m.add_function(wrap_pyfunction!(magnitude, m)?)?;
+    m.add_function(wrap_pyfunction!(power, m)?)?;
+    m.add_function(wrap_pyfunction!(angle_between, m)?)?;
+    m.add_function(wrap_pyfunction!(mean, m)?)?;
+    m.add_function(wrap_pyfunction!(reduce, m)?)?;
+    m.add_function(wrap_pyfunction!(align_vectors, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! BVH motion files: reader and writer.

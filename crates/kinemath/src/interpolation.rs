@@ -1,0 +1,1 @@
+//! Interpolation of rotations and rigid transforms.

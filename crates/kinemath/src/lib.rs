@@ -1,0 +1,35 @@
+//! # kinemath
+//!
+//! Rotations, rigid transforms and motion for character animation, in `f64`.
+//!
+//! Conventions (see CONVENTIONS.md): quaternions are `[x, y, z, w]` (scalar last),
+//! vectors are columns, rotations are active and right-handed, matrices are
+//! row-major `[[f64; 3]; 3]`, and `p * q` (here [`quaternion::mul`]) applies `q`
+//! first. Angles are in radians.
+//!
+//! The per-element functions live in the concept modules ([`vector`], [`matrix`],
+//! [`quaternion`], [`rotvec`], [`euler`]); [`batch`] runs them over flat buffers,
+//! in parallel above [`batch::PAR_THRESHOLD`] elements.
+
+pub mod batch;
+pub mod bvh;
+pub mod eigen;
+pub mod error;
+pub mod euler;
+pub mod interpolation;
+pub mod matrix;
+pub mod quaternion;
+pub mod rigid;
+pub mod rotation;
+pub mod rotvec;
+pub mod skeleton;
+pub mod vector;
+
+pub use error::{Error, Result};
+
+/// A 3-vector.
+pub type Vec3 = [f64; 3];
+/// A quaternion `[x, y, z, w]`.
+pub type Quat = [f64; 4];
+/// A row-major 3x3 matrix.
+pub type Mat3 = [[f64; 3]; 3];

@@ -1,0 +1,169 @@
+//! 3x3 matrices as row-major `[[f64; 3]; 3]` (the layout of a C-ordered numpy
+//! `(3, 3)` array); vectors are columns, so `M v` is `mul_vec(M, v)`.
+
+use crate::eigen;
+use crate::error::{Error, Result};
+use crate::quaternion;
+use crate::{Mat3, Quat, Vec3};
+
+/// The identity matrix.
+pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// `A B`.
+#[inline]
+pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
+        }
+    }
+    c
+}
+
+/// `M v`.
+#[inline(always)]
+pub fn mul_vec(m: &Mat3, v: &Vec3) -> Vec3 {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
+}
+
+/// `M^T`.
+#[inline]
+pub fn transpose(m: &Mat3) -> Mat3 {
+    [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]]
+}
+
+/// `det M` by cofactor expansion along the first row.
+#[inline]
+pub fn determinant(m: &Mat3) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// `M^-1` by the adjugate, with `M M^-1 = I`. A singular matrix (det exactly 0)
+/// is an error; for rotations use [`transpose`], which is exact.
+pub fn inverse(m: &Mat3) -> Result<Mat3> {
+    let d = determinant(m);
+    if d == 0.0 {
+        return Err(Error::InvalidArgument("matrix is singular".into()));
+    }
+    let inv_d = 1.0 / d;
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let (i1, i2) = ((j + 1) % 3, (j + 2) % 3);
+            let (j1, j2) = ((i + 1) % 3, (i + 2) % 3);
+            r[i][j] = (m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]) * inv_d;
+        }
+    }
+    Ok(r)
+}
+
+/// True when `M^T M = I` entry-wise within `tol` and `det M > 0`: a proper rotation.
+pub fn is_rotation(m: &Mat3, tol: f64) -> bool {
+    let g = mul(&transpose(m), m);
+    for i in 0..3 {
+        for j in 0..3 {
+            let e = if i == j { 1.0 } else { 0.0 };
+            if !((g[i][j] - e).abs() <= tol) {
+                return false;
+            }
+        }
+    }
+    determinant(m) > 0.0
+}
+
+/// True when the Gram matrix `M M^T` is the identity to `|g - e| <= 1e-12 + 1e-5 |e|`
+/// entry-wise (numpy's `isclose` with `atol = 1e-12`): such a matrix is converted
+/// directly, any other one is first projected onto the nearest rotation.
+pub fn is_orthogonal(m: &Mat3) -> bool {
+    let g = mul(m, &transpose(m));
+    for i in 0..3 {
+        for j in 0..3 {
+            let e = if i == j { 1.0 } else { 0.0 };
+            if !((g[i][j] - e).abs() <= 1e-12 + 1e-5 * e) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The rotation closest to `M` in the Frobenius norm, as a unit quaternion
+/// (`argmax_R tr(R^T M)`, the orthogonal Procrustes solution `U V^T`), computed
+/// by Horn's method: the eigenvector of the largest eigenvalue of the symmetric 4x4
+/// matrix built from `M`. For `det M > 0` this equals the polar factor of `M`.
+pub fn nearest_rotation(m: &Mat3) -> Quat {
+    // Horn's K for maximizing tr(R^T M): with S = M (R acts on the right side).
+    let (sxx, sxy, sxz) = (m[0][0], m[0][1], m[0][2]);
+    let (syx, syy, syz) = (m[1][0], m[1][1], m[1][2]);
+    let (szx, szy, szz) = (m[2][0], m[2][1], m[2][2]);
+    // Components ordered (x, y, z, w).
+    let k = [
+        [sxx - syy - szz, sxy + syx, sxz + szx, szy - syz],
+        [sxy + syx, syy - sxx - szz, syz + szy, sxz - szx],
+        [sxz + szx, syz + szy, szz - sxx - syy, syx - sxy],
+        [szy - syz, sxz - szx, syx - sxy, sxx + syy + szz],
+    ];
+    let (_, v) = eigen::largest_symmetric(&k);
+    quaternion::normalize(&v).unwrap_or([f64::NAN; 4])
+}
+
+/// The elementary rotation about x by `angle` (right-handed, active).
+pub fn rot_x(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
+}
+
+/// The elementary rotation about y by `angle` (right-handed, active).
+pub fn rot_y(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+}
+
+/// The elementary rotation about z by `angle` (right-handed, active).
+pub fn rot_z(angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_times_matrix_is_identity() {
+        let m = [[2.0, 1.0, 0.5], [-1.0, 3.0, 0.2], [0.3, 0.1, 4.0]];
+        let p = mul(&m, &inverse(&m).unwrap());
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((p[i][j] - IDENTITY[i][j]).abs() < 1e-15);
+            }
+        }
+        assert!(inverse(&[[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 0.0, 1.0]]).is_err());
+    }
+
+    #[test]
+    fn nearest_rotation_of_scaled_rotation() {
+        let r = mul(&rot_z(0.7), &rot_x(-1.2));
+        let mut m = r;
+        for row in m.iter_mut() {
+            for x in row.iter_mut() {
+                *x *= 3.5;
+            }
+        }
+        let q = nearest_rotation(&m);
+        let back = quaternion::to_matrix(&q);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((back[i][j] - r[i][j]).abs() < 1e-14);
+            }
+        }
+        assert!(is_rotation(&back, 1e-12));
+        assert!(!is_rotation(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], 1e-9));
+    }
+}

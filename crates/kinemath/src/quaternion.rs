@@ -1,0 +1,282 @@
+//! Quaternions as a full algebra, stored `[x, y, z, w]` (scalar last).
+//!
+//! General (non-unit) quaternions are supported by the algebraic functions
+//! (`add`, `mul`, `exp`, `log`, `pow`, ...). Functions that interpret a quaternion as
+//! a rotation (`rotate`, `to_matrix`) assume a unit quaternion; `q` and `-q` are the
+//! same rotation (the double cover) and [`canonical`] picks one of the pair.
+
+use crate::error::{Error, Result};
+use crate::vector;
+use crate::{Mat3, Quat, Vec3};
+
+/// The identity rotation `[0, 0, 0, 1]`.
+pub const IDENTITY: Quat = [0.0, 0.0, 0.0, 1.0];
+
+#[inline(always)]
+fn vec_part(q: &Quat) -> Vec3 {
+    [q[0], q[1], q[2]]
+}
+
+/// `p + q`.
+#[inline]
+pub fn add(p: &Quat, q: &Quat) -> Quat {
+    [p[0] + q[0], p[1] + q[1], p[2] + q[2], p[3] + q[3]]
+}
+
+/// `p - q`.
+#[inline]
+pub fn sub(p: &Quat, q: &Quat) -> Quat {
+    [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3]]
+}
+
+/// `s * q`.
+#[inline]
+pub fn scale(q: &Quat, s: f64) -> Quat {
+    [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
+}
+
+/// The Hamilton product `p q`: `(pw qw - pv.qv, pw qv + qw pv + pv x qv)`.
+/// As rotations, `p q` applies `q` first, then `p`. Associative, not commutative.
+#[inline(always)]
+pub fn mul(p: &Quat, q: &Quat) -> Quat {
+    let (px, py, pz, pw) = (p[0], p[1], p[2], p[3]);
+    let (qx, qy, qz, qw) = (q[0], q[1], q[2], q[3]);
+    [
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+        pw * qw - px * qx - py * qy - pz * qz,
+    ]
+}
+
+/// The conjugate `q* = (-v, w)`; satisfies `q q* = |q|^2`.
+#[inline(always)]
+pub fn conj(q: &Quat) -> Quat {
+    [-q[0], -q[1], -q[2], q[3]]
+}
+
+/// The 4-vector dot product `p . q`; `|p . q|` is the cosine of half the angle between
+/// two unit rotations.
+#[inline(always)]
+pub fn dot(p: &Quat, q: &Quat) -> f64 {
+    p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3]
+}
+
+/// `|q|^2`.
+#[inline(always)]
+pub fn norm_squared(q: &Quat) -> f64 {
+    dot(q, q)
+}
+
+/// `|q|`, computed without overflow or underflow.
+#[inline]
+pub fn norm(q: &Quat) -> f64 {
+    q[0].hypot(q[1]).hypot(q[2].hypot(q[3]))
+}
+
+/// `q / |q|`. A zero quaternion is an error; NaN propagates.
+#[inline]
+pub fn normalize(q: &Quat) -> Result<Quat> {
+    let n = norm(q);
+    if n == 0.0 {
+        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
+    }
+    Ok(scale(q, 1.0 / n))
+}
+
+/// The multiplicative inverse `q^-1 = q* / |q|^2`, with `q q^-1 = q^-1 q = 1`.
+/// Zero has no inverse and is an error.
+pub fn reciprocal(q: &Quat) -> Result<Quat> {
+    let n2 = norm_squared(q);
+    if n2 == 0.0 {
+        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
+    }
+    Ok(scale(&conj(q), 1.0 / n2))
+}
+
+/// `sin(x) / x`, exact to rounding near 0 by its Taylor series.
+#[inline]
+pub(crate) fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        let x2 = x * x;
+        1.0 - x2 / 6.0 + x2 * x2 / 120.0
+    } else {
+        x.sin() / x
+    }
+}
+
+/// The quaternion exponential `exp(q) = e^w (cos|v|, sin|v| v/|v|)`.
+/// For a pure quaternion `(theta/2 * n, 0)` it is the rotation by `theta` about `n`.
+/// Exact near `v = 0` (series for `sin|v| / |v|`).
+pub fn exp(q: &Quat) -> Quat {
+    let v = vec_part(q);
+    let a = vector::norm(&v);
+    let ew = q[3].exp();
+    let s = ew * sinc(a);
+    [v[0] * s, v[1] * s, v[2] * s, ew * a.cos()]
+}
+
+/// The principal logarithm `log(q) = (ln|q|, atan2(|v|, w) v/|v|)`, with
+/// `exp(log(q)) == q`. For a unit quaternion, `2 log(q)` is the rotation vector of
+/// `q` (angle in `[0, 2 pi]`). For negative real `q` (`v = 0`, `w < 0`) the axis is
+/// not determined; the x axis is used, giving `(ln|q|, pi, 0, 0)`. `log(0)` is an error.
+pub fn log(q: &Quat) -> Result<Quat> {
+    let n = norm(q);
+    if n == 0.0 {
+        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
+    }
+    let v = vec_part(q);
+    let a = vector::norm(&v);
+    let angle = a.atan2(q[3]);
+    if a == 0.0 {
+        if q[3] < 0.0 {
+            return Ok([std::f64::consts::PI, 0.0, 0.0, n.ln()]);
+        }
+        return Ok([0.0, 0.0, 0.0, n.ln()]);
+    }
+    // atan2 is accurate for every (a, w), and `a` is exact, so angle / a has no
+    // cancellation even for tiny angles.
+    let s = angle / a;
+    Ok([v[0] * s, v[1] * s, v[2] * s, n.ln()])
+}
+
+/// `q^t = exp(t log q)` for real `t`; `q^0 = 1`, `q^1 = q`, `q^-1 = reciprocal(q)`.
+/// For unit `q` this is the rotation about the same axis by `t` times the angle.
+pub fn pow(q: &Quat, t: f64) -> Result<Quat> {
+    let l = log(q)?;
+    Ok(exp(&scale(&l, t)))
+}
+
+/// Rotates `v` by the unit quaternion `q`: the vector part of `q (v, 0) q*`, i.e.
+/// `R(q) v`. Uses `v + 2w (u x v) + 2 u x (u x v)`: 15 multiplies, no matrix.
+#[inline(always)]
+pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
+    let u = vec_part(q);
+    let w = q[3];
+    let t = vector::cross(&u, v);
+    let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
+    let c = vector::cross(&u, &t);
+    [v[0] + w * t[0] + c[0], v[1] + w * t[1] + c[1], v[2] + w * t[2] + c[2]]
+}
+
+/// `R(q)^T v`, the inverse rotation of `v` by unit `q`, without forming `q*`'s copy.
+#[inline(always)]
+pub fn rotate_inverse(q: &Quat, v: &Vec3) -> Vec3 {
+    rotate(&conj(q), v)
+}
+
+/// The sandwich product `q (v, 0) q*` for a general quaternion: `|q|^2 R(q/|q|) v`.
+pub fn sandwich(q: &Quat, v: &Vec3) -> Vec3 {
+    let p = mul(&mul(q, &[v[0], v[1], v[2], 0.0]), &conj(q));
+    [p[0], p[1], p[2]]
+}
+
+/// One of the pair `{q, -q}` chosen uniquely: `w > 0`, or on ties at zero the first
+/// non-zero of `x`, `y`, `z` positive (scipy's rule).
+#[inline]
+pub fn canonical(q: &Quat) -> Quat {
+    let flip = if q[3] != 0.0 {
+        q[3] < 0.0
+    } else if q[0] != 0.0 {
+        q[0] < 0.0
+    } else if q[1] != 0.0 {
+        q[1] < 0.0
+    } else {
+        q[2] < 0.0
+    };
+    if flip {
+        scale(q, -1.0)
+    } else {
+        *q
+    }
+}
+
+/// The rotation matrix of a unit quaternion; satisfies `to_matrix(q) v == rotate(q, v)`
+/// and `to_matrix(q) == to_matrix(-q)`.
+#[inline(always)]
+pub fn to_matrix(q: &Quat) -> Mat3 {
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    let (x2, y2, z2, w2) = (x * x, y * y, z * z, w * w);
+    let (xy, zw, xz, yw, yz, xw) = (x * y, z * w, x * z, y * w, y * z, x * w);
+    [
+        [x2 - y2 - z2 + w2, 2.0 * (xy - zw), 2.0 * (xz + yw)],
+        [2.0 * (xy + zw), -x2 + y2 - z2 + w2, 2.0 * (yz - xw)],
+        [2.0 * (xz - yw), 2.0 * (yz + xw), -x2 - y2 + z2 + w2],
+    ]
+}
+
+/// The unit quaternion of an orthonormal matrix with det +1 (Shepperd's method):
+/// the largest of `trace, m00, m11, m22` selects which component is computed from
+/// the diagonal, so no branch divides by a small number. Satisfies
+/// `to_matrix(from_matrix(m)) == m` to rounding for every rotation, including
+/// angle pi. A non-orthonormal input gives the quaternion of a nearby matrix; use
+/// [`crate::matrix::nearest_rotation`] first for the exact nearest rotation.
+#[inline(always)]
+pub fn from_matrix(m: &Mat3) -> Quat {
+    let tr = m[0][0] + m[1][1] + m[2][2];
+    let q = if tr >= m[0][0] && tr >= m[1][1] && tr >= m[2][2] {
+        [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1.0 + tr]
+    } else if m[0][0] >= m[1][1] && m[0][0] >= m[2][2] {
+        [1.0 - tr + 2.0 * m[0][0], m[1][0] + m[0][1], m[2][0] + m[0][2], m[2][1] - m[1][2]]
+    } else if m[1][1] >= m[2][2] {
+        [m[1][0] + m[0][1], 1.0 - tr + 2.0 * m[1][1], m[2][1] + m[1][2], m[0][2] - m[2][0]]
+    } else {
+        [m[2][0] + m[0][2], m[2][1] + m[1][2], 1.0 - tr + 2.0 * m[2][2], m[1][0] - m[0][1]]
+    };
+    let n = norm(&q);
+    scale(&q, 1.0 / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+    }
+
+    #[test]
+    fn hamilton_units() {
+        let i = [1.0, 0.0, 0.0, 0.0];
+        let j = [0.0, 1.0, 0.0, 0.0];
+        let k = [0.0, 0.0, 1.0, 0.0];
+        assert_eq!(mul(&i, &j), k);
+        assert_eq!(mul(&j, &i), scale(&k, -1.0));
+        assert_eq!(mul(&i, &i), [0.0, 0.0, 0.0, -1.0]);
+        assert_eq!(mul(&mul(&i, &j), &k), [0.0, 0.0, 0.0, -1.0]);
+    }
+
+    #[test]
+    fn exp_log_roundtrip_general() {
+        let q = [0.3, -1.1, 0.7, 2.0];
+        let r = exp(&log(&q).unwrap());
+        assert!(close(&r, &q, 1e-14));
+        let m1 = [0.0, 0.0, 0.0, -2.0];
+        assert!(close(&exp(&log(&m1).unwrap()), &m1, 1e-15));
+    }
+
+    #[test]
+    fn reciprocal_is_inverse() {
+        let q = [0.3, -1.1, 0.7, 2.0];
+        let r = mul(&q, &reciprocal(&q).unwrap());
+        assert!(close(&r, &IDENTITY, 1e-15));
+        assert!(reciprocal(&[0.0; 4]).is_err());
+    }
+
+    #[test]
+    fn matrix_roundtrip_at_pi() {
+        // rotation by pi about (1, 1, 0)/sqrt2: w = 0
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let q = [s, s, 0.0, 0.0];
+        let back = from_matrix(&to_matrix(&q));
+        let c = canonical(&back);
+        assert!(close(&c, &q, 1e-15), "{c:?}");
+    }
+
+    #[test]
+    fn pow_half_is_sqrt() {
+        let q = normalize(&[0.1, 0.2, 0.3, 0.9]).unwrap();
+        let h = pow(&q, 0.5).unwrap();
+        assert!(close(&mul(&h, &h), &q, 1e-15));
+    }
+}

@@ -1,0 +1,250 @@
+//! Operations on rotations that combine representations: checked matrix
+//! conversion, magnitude, powers, the chordal mean, Wahba's problem
+//! (`align_vectors`) and reduction by symmetry groups.
+
+use crate::eigen;
+use crate::error::{Error, Result};
+use crate::matrix;
+use crate::quaternion::{self, IDENTITY};
+use crate::rotvec;
+use crate::vector;
+use crate::{Mat3, Quat, Vec3};
+
+/// The unit quaternion of a rotation matrix. Unless `assume_valid`, a matrix with
+/// `det <= 0` is an error and a matrix that is not orthogonal (see
+/// [`matrix::is_orthogonal`]) is replaced by its nearest rotation
+/// ([`matrix::nearest_rotation`]), so any positive-determinant matrix is accepted.
+#[inline(always)]
+pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
+    if !assume_valid {
+        let det = matrix::determinant(m);
+        if det <= 0.0 {
+            return Err(Error::NotRotation { index: 0, det });
+        }
+        if !matrix::is_orthogonal(m) {
+            return Ok(matrix::nearest_rotation(m));
+        }
+    }
+    Ok(quaternion::from_matrix(m))
+}
+
+/// The rotation angle in `[0, pi]` of a unit quaternion: `2 atan2(|v|, |w|)`, accurate
+/// at 0 and at pi alike (no `acos`).
+#[inline(always)]
+pub fn magnitude(q: &Quat) -> f64 {
+    2.0 * vector::norm(&[q[0], q[1], q[2]]).atan2(q[3].abs())
+}
+
+/// The rotation `q^n`: `n` times the (shortest) rotation vector of `q`. Exactly the
+/// identity for `n = 0`, `q` for `n = 1` and its inverse for `n = -1`.
+#[inline]
+pub fn pow(q: &Quat, n: f64) -> Quat {
+    if n == 0.0 {
+        IDENTITY
+    } else if n == 1.0 {
+        *q
+    } else if n == -1.0 {
+        quaternion::conj(q)
+    } else {
+        rotvec::to_quat(&vector::scale(&rotvec::from_quat(q), n))
+    }
+}
+
+/// The weighted chordal L2 mean of unit quaternions given as a flat `[x, y, z, w]`
+/// buffer: the eigenvector of the largest eigenvalue of `sum_i w_i q_i q_i^T`
+/// (Markley et al., 2007). Invariant under `q_i -> -q_i`. Returns NaN when the
+/// input contains NaN; an empty set is an error.
+pub fn mean(quats: &[f64], weights: Option<&[f64]>) -> Result<Quat> {
+    let n = quats.len() / 4;
+    if n == 0 {
+        return Err(Error::InvalidArgument("Mean of an empty rotation set is undefined.".into()));
+    }
+    let mut k = [[0.0; 4]; 4];
+    for (i, q) in quats.chunks_exact(4).enumerate() {
+        let w = weights.map_or(1.0, |w| w[i]);
+        for r in 0..4 {
+            for c in r..4 {
+                k[r][c] += w * q[r] * q[c];
+            }
+        }
+    }
+    for r in 0..4 {
+        for c in 0..r {
+            k[r][c] = k[c][r];
+        }
+    }
+    if k.iter().flatten().any(|x| !x.is_finite()) {
+        return Ok([f64::NAN; 4]);
+    }
+    let (_, v) = eigen::largest_symmetric(&k);
+    Ok(v)
+}
+
+/// The solution of Wahba's problem: the rotation `C` minimising
+/// `sum_i w_i |a_i - C b_i|^2`, its root sum of squared distances, and, on request,
+/// the sensitivity matrix of the estimate.
+#[derive(Debug, Clone, Copy)]
+pub struct Alignment {
+    pub rotation: Quat,
+    pub rssd: f64,
+    pub sensitivity: Option<Mat3>,
+}
+
+/// Aligns the vectors `b` onto `a` (`rotate(q, b_i) ~ a_i`).
+///
+/// With all weights finite and more than one pair, this is Davenport's q-method on
+/// `B = sum w_i a_i b_i^T` (the same rotation as the SVD solution, det-corrected).
+/// With one infinite weight (or a single pair) that pair is aligned exactly (the
+/// minimal rotation, stable for antiparallel vectors) and the remaining rotation about
+/// it minimises the rest. Negative weights, more than one infinite weight, zero primary
+/// vectors, or a sensitivity request in the exact-pair case are errors.
+pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: bool) -> Result<Alignment> {
+    let n = a.len();
+    if weights.iter().any(|&w| w < 0.0) {
+        return Err(Error::InvalidArgument("`weights` may not contain negative values".into()));
+    }
+    let n_inf = if n == 1 { 1 } else { weights.iter().filter(|w| w.is_infinite()).count() };
+    if n_inf > 1 {
+        return Err(Error::InvalidArgument("Only one infinite weight is allowed".into()));
+    }
+    if n_inf == 1 {
+        if want_sensitivity {
+            return Err(Error::InvalidArgument(
+                "Cannot return sensitivity matrix with an infinite weight or one vector pair".into(),
+            ));
+        }
+        return align_with_primary(a, b, weights);
+    }
+    let mut bm = [[0.0; 3]; 3];
+    let mut sum_sq = 0.0;
+    for i in 0..n {
+        let w = weights[i];
+        for r in 0..3 {
+            for c in 0..3 {
+                bm[r][c] += w * a[i][r] * b[i][c];
+            }
+        }
+        sum_sq += w * (vector::dot(&a[i], &a[i]) + vector::dot(&b[i], &b[i]));
+    }
+    let q = matrix::nearest_rotation(&bm);
+    let c = quaternion::to_matrix(&q);
+    // tr(C^T B) = s1 + s2 + det-sign * s3, the maximum of the gain function.
+    let mut gain = 0.0;
+    for r in 0..3 {
+        for k in 0..3 {
+            gain += c[r][k] * bm[r][k];
+        }
+    }
+    let rssd = (sum_sq - 2.0 * gain).max(0.0).sqrt();
+    let sensitivity = if want_sensitivity {
+        let btb = matrix::mul(&matrix::transpose(&bm), &bm);
+        let (vals, _) = eigen::symmetric(&btb);
+        let mut s = [vals[2].max(0.0).sqrt(), vals[1].max(0.0).sqrt(), vals[0].max(0.0).sqrt()];
+        if matrix::determinant(&bm) < 0.0 {
+            s[2] = -s[2];
+        }
+        let zeta = (s[0] + s[1]) * (s[1] + s[2]) * (s[2] + s[0]);
+        let kappa = s[0] * s[1] + s[1] * s[2] + s[2] * s[0];
+        let mean_w = weights.iter().sum::<f64>() / n as f64;
+        let bbt = matrix::mul(&bm, &matrix::transpose(&bm));
+        let mut out = [[0.0; 3]; 3];
+        for r in 0..3 {
+            for k in 0..3 {
+                let e = if r == k { kappa } else { 0.0 };
+                out[r][k] = mean_w / zeta * (e + bbt[r][k]);
+            }
+        }
+        Some(out)
+    } else {
+        None
+    };
+    Ok(Alignment { rotation: q, rssd, sensitivity })
+}
+
+fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignment> {
+    let n = a.len();
+    let p = if n == 1 { 0 } else { weights.iter().position(|w| w.is_infinite()).unwrap_or(0) };
+    let (na, nb) = (vector::norm(&a[p]), vector::norm(&b[p]));
+    if na == 0.0 || nb == 0.0 {
+        return Err(Error::InvalidArgument("Cannot align zero length primary vectors".into()));
+    }
+    let a_pri = vector::scale(&a[p], 1.0 / na);
+    let q_pri = vector::rotation_between(&b[p], &a[p])?;
+    let mut q = q_pri;
+    if n > 1 {
+        let (mut s, mut c) = (0.0, 0.0);
+        for i in (0..n).filter(|&i| i != p) {
+            let ci = quaternion::rotate(&q_pri, &b[i]);
+            s += weights[i] * vector::dot(&vector::cross(&ci, &a[i]), &a_pri);
+            c += weights[i] * (vector::dot(&ci, &a[i]) - vector::dot(&ci, &a_pri) * vector::dot(&a[i], &a_pri));
+        }
+        let phi = s.atan2(c);
+        q = quaternion::mul(&rotvec::to_quat(&vector::scale(&a_pri, phi)), &q_pri);
+    }
+    let mut ssd = 0.0;
+    for i in 0..n {
+        let w = if weights[i].is_infinite() { 0.0 } else { weights[i] };
+        if w != 0.0 {
+            let d = vector::sub(&a[i], &quaternion::rotate(&q, &b[i]));
+            ssd += w * vector::dot(&d, &d);
+        }
+    }
+    Ok(Alignment { rotation: q, rssd: ssd.sqrt(), sensitivity: None })
+}
+
+/// Reduces `p` by the symmetry sets `left` and `right`: the product `l p r` of
+/// smallest rotation angle (largest `|w|`) over all `l`, `r`, with their indices.
+/// An empty set stands for the identity alone.
+#[inline]
+pub fn reduce(p: &Quat, left: &[Quat], right: &[Quat]) -> (Quat, usize, usize) {
+    let id = [IDENTITY];
+    let left = if left.is_empty() { &id[..] } else { left };
+    let right = if right.is_empty() { &id[..] } else { right };
+    let mut best = (f64::NEG_INFINITY, IDENTITY, 0, 0);
+    for (i, l) in left.iter().enumerate() {
+        let lp = quaternion::mul(l, p);
+        for (j, r) in right.iter().enumerate() {
+            let q = quaternion::mul(&lp, r);
+            if q[3].abs() > best.0 {
+                best = (q[3].abs(), q, i, j);
+            }
+        }
+    }
+    if best.0 == f64::NEG_INFINITY {
+        return ([f64::NAN; 4], 0, 0);
+    }
+    (best.1, best.2, best.3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn align_recovers_known_rotation() {
+        let q = quaternion::normalize(&[0.2, -0.4, 0.1, 0.9]).unwrap();
+        let b = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, 0.5, -2.0]];
+        let a: Vec<Vec3> = b.iter().map(|v| quaternion::rotate(&q, v)).collect();
+        let res = align_vectors(&a, &b, &[1.0, 2.0, 0.5], true).unwrap();
+        assert!(quaternion::dot(&res.rotation, &q).abs() > 1.0 - 1e-14);
+        assert!(res.rssd < 1e-7);
+        let res = align_vectors(&a, &b, &[f64::INFINITY, 1.0, 1.0], false).unwrap();
+        assert!(quaternion::dot(&res.rotation, &q).abs() > 1.0 - 1e-14);
+    }
+
+    #[test]
+    fn mean_of_double_cover_pair() {
+        let q = quaternion::normalize(&[0.2, -0.4, 0.1, 0.9]).unwrap();
+        let mut buf = q.to_vec();
+        buf.extend(quaternion::scale(&q, -1.0));
+        let m = mean(&buf, None).unwrap();
+        assert!(quaternion::dot(&m, &q).abs() > 1.0 - 1e-15);
+    }
+
+    #[test]
+    fn magnitude_at_pi_and_zero() {
+        assert_eq!(magnitude(&IDENTITY), 0.0);
+        assert!((magnitude(&[0.0, 1.0, 0.0, 0.0]) - std::f64::consts::PI).abs() < 1e-15);
+        assert!((magnitude(&[0.0, -1.0, 0.0, -1e-300]) - std::f64::consts::PI).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,147 @@
+//! 3-vectors as `[f64; 3]`: dot, cross, norm, the skew matrix and its inverse,
+//! and the minimal rotation between two directions.
+
+use crate::error::{Error, Result};
+use crate::{Mat3, Quat, Vec3};
+
+/// `a . b`.
+#[inline(always)]
+pub fn dot(a: &Vec3, b: &Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a x b`; satisfies `skew(a) * b == cross(a, b)` and `dot(a, cross(a, b)) == 0`.
+#[inline(always)]
+pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// Euclidean norm `|a|`, computed with `hypot` so it neither overflows nor underflows.
+#[inline]
+pub fn norm(a: &Vec3) -> f64 {
+    a[0].hypot(a[1]).hypot(a[2])
+}
+
+/// `s * a`.
+#[inline(always)]
+pub fn scale(a: &Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// `a + b`.
+#[inline(always)]
+pub fn add(a: &Vec3, b: &Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// `a - b`.
+#[inline(always)]
+pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a / |a|`. The zero vector has no direction and is an error; NaN propagates.
+pub fn normalize(a: &Vec3) -> Result<Vec3> {
+    let n = norm(a);
+    if n == 0.0 {
+        return Err(Error::ZeroNorm { what: "vector", index: 0 });
+    }
+    Ok(scale(a, 1.0 / n))
+}
+
+/// The skew-symmetric matrix `[a]x` with `[a]x b = a x b` and `[a]x^T = -[a]x`.
+pub fn skew(a: &Vec3) -> Mat3 {
+    [[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]
+}
+
+/// The inverse of [`skew`]: `vee(skew(a)) == a`. For a matrix that is not exactly
+/// skew-symmetric this returns the vector of its skew-symmetric part `(M - M^T) / 2`.
+pub fn vee(m: &Mat3) -> Vec3 {
+    [
+        0.5 * (m[2][1] - m[1][2]),
+        0.5 * (m[0][2] - m[2][0]),
+        0.5 * (m[1][0] - m[0][1]),
+    ]
+}
+
+/// A unit vector perpendicular to `a` (which must be non-zero): `a` crossed with the
+/// basis axis along which `a` is smallest, so the result is never ill-conditioned.
+pub fn perpendicular(a: &Vec3) -> Vec3 {
+    let (ax, ay, az) = (a[0].abs(), a[1].abs(), a[2].abs());
+    let e = if ax <= ay && ax <= az {
+        [1.0, 0.0, 0.0]
+    } else if ay <= az {
+        [0.0, 1.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let c = cross(a, &e);
+    scale(&c, 1.0 / norm(&c))
+}
+
+/// The minimal rotation (as a unit quaternion, xyzw) taking direction `a` to direction `b`:
+/// `rotate(q, a/|a|) == b/|b|` with the rotation axis along `a x b`.
+///
+/// Uses the half-way vector `h = a/|a| + b/|b|` so that `q = (a x h, a . h) / |..|` is exact
+/// for small angles. For antiparallel input (`|h|` below 1e-12 of the unit vectors) the
+/// rotation is by pi about an axis perpendicular to `a`. Zero vectors are an error.
+pub fn rotation_between(a: &Vec3, b: &Vec3) -> Result<Quat> {
+    let ua = normalize(a).map_err(|_| Error::ZeroNorm { what: "vector `a`", index: 0 })?;
+    let ub = normalize(b).map_err(|_| Error::ZeroNorm { what: "vector `b`", index: 0 })?;
+    let h = add(&ua, &ub);
+    let hn = norm(&h);
+    if !(hn > 1e-12) {
+        if hn.is_nan() {
+            return Ok([f64::NAN; 4]);
+        }
+        let p = perpendicular(&ua);
+        return Ok([p[0], p[1], p[2], 0.0]);
+    }
+    let h = scale(&h, 1.0 / hn);
+    let c = cross(&ua, &h);
+    let w = dot(&ua, &h);
+    let q = [c[0], c[1], c[2], w];
+    Ok(crate::quaternion::normalize(&q).unwrap_or(q))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn skew_matches_cross_and_vee_inverts() {
+        let a = [0.3, -1.2, 2.5];
+        let b = [-0.7, 0.4, 1.1];
+        let s = skew(&a);
+        let sb = crate::matrix::mul_vec(&s, &b);
+        let c = cross(&a, &b);
+        for i in 0..3 {
+            assert!((sb[i] - c[i]).abs() < 1e-15);
+        }
+        assert_eq!(vee(&s), a);
+    }
+
+    #[test]
+    fn normalize_zero_is_error() {
+        assert!(normalize(&[0.0, 0.0, 0.0]).is_err());
+    }
+
+    #[test]
+    fn rotation_between_antiparallel() {
+        for a in [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.3, -0.2, 0.9]] {
+            let b = scale(&a, -3.0);
+            let q = rotation_between(&a, &b).unwrap();
+            let r = crate::quaternion::rotate(&q, &normalize(&a).unwrap());
+            let ub = normalize(&b).unwrap();
+            for i in 0..3 {
+                assert!((r[i] - ub[i]).abs() < 1e-15, "{r:?} vs {ub:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_between_parallel_is_identity() {
+        let q = rotation_between(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]).unwrap();
+        assert_eq!(q, [0.0, 0.0, 0.0, 1.0]);
+    }
+}

@@ -1,0 +1,1 @@
+from kinemath._core import *
