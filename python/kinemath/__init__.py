@@ -1,1 +1,23 @@
-from kinemath._core import *
+"""kinemath: rotations, rigid transforms and motion for character animation.
+
+A Rust core with a numpy front end. :class:`Rotation` is a drop-in replacement for
+``scipy.spatial.transform.Rotation``; :mod:`kinemath.quat` is the general
+quaternion algebra and :mod:`kinemath.vec` the vector helpers. Conventions are
+stated once in CONVENTIONS.md: quaternions ``[x, y, z, w]`` (``scalar_first=True``
+for ``[w, x, y, z]``), column vectors, active right-handed rotations, uppercase
+Euler sequences intrinsic and lowercase extrinsic, ``p * q`` applies ``q`` first,
+radians unless ``degrees=True``.
+
+Examples
+--------
+>>> from kinemath import Rotation
+>>> Rotation.from_euler("xyz", [90, 0, 0], degrees=True).as_quat().round(6)
+array([0.707107, 0.      , 0.      , 0.707107])
+"""
+
+from kinemath import quat, vec
+from kinemath._core import BvhError
+from kinemath._rotation import Rotation
+
+__all__ = ["Rotation", "BvhError", "quat", "vec"]
+__version__ = "0.1.0"

@@ -97,6 +97,23 @@ where
     Ok(out)
 }
 
+/// numpy's broadcasting rule for two shapes, or None when they are incompatible.
+fn broadcast_shape(a: &[usize], b: &[usize]) -> Option<Vec<usize>> {
+    let n = a.len().max(b.len());
+    let mut out = vec![0; n];
+    for i in 0..n {
+        let da = if i + a.len() >= n { a[i + a.len() - n] } else { 1 };
+        let db = if i + b.len() >= n { b[i + b.len() - n] } else { 1 };
+        out[i] = match (da, db) {
+            (x, y) if x == y => x,
+            (1, y) => y,
+            (x, 1) => x,
+            _ => return None,
+        };
+    }
+    Some(out)
+}
+
 /// Applies a broadcasting binary kernel. Each operand is `(..., *ta)` / `(..., *tb)`;
 /// one of them may hold a single element, otherwise their leading shapes must match.
 #[allow(clippy::too_many_arguments)]
@@ -116,15 +133,14 @@ where
     let la = leading(a, names.0, ta)?;
     let lb = leading(b, names.1, tb)?;
     let (na, nb): (usize, usize) = (la.iter().product(), lb.iter().product());
-    let lead = if la == lb || nb == 1 {
-        la
-    } else if na == 1 {
-        lb
-    } else {
-        return Err(PyValueError::new_err(format!(
-            "Cannot broadcast {la:?} elements of `{}` against {lb:?} elements of `{}`.",
-            names.0, names.1
-        )));
+    let lead = match broadcast_shape(&la, &lb) {
+        Some(s) if la == lb || na == 1 || nb == 1 => s,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "Cannot broadcast {la:?} elements of `{}` against {lb:?} elements of `{}`.",
+                names.0, names.1
+            )))
+        }
     };
     let (sa, sb) = (slice(a, names.0)?, slice(b, names.1)?);
     let out = new_array(py, &with_trailing(&lead, tout));

@@ -100,7 +100,7 @@ where
 {
     let na = check_len("first operand", a.len(), A)?;
     let nb = check_len("second operand", b.len(), B)?;
-    let n = na.max(nb);
+    let n = if na == 1 { nb } else { na };
     if !(na == nb || na == 1 || nb == 1) {
         return Err(Error::InvalidArgument(format!("cannot broadcast {na} elements against {nb}")));
     }

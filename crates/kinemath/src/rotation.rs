@@ -116,7 +116,6 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
         return align_with_primary(a, b, weights);
     }
     let mut bm = [[0.0; 3]; 3];
-    let mut sum_sq = 0.0;
     for i in 0..n {
         let w = weights[i];
         for r in 0..3 {
@@ -124,18 +123,11 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
                 bm[r][c] += w * a[i][r] * b[i][c];
             }
         }
-        sum_sq += w * (vector::dot(&a[i], &a[i]) + vector::dot(&b[i], &b[i]));
     }
     let q = matrix::nearest_rotation(&bm);
-    let c = quaternion::to_matrix(&q);
-    // tr(C^T B) = s1 + s2 + det-sign * s3, the maximum of the gain function.
-    let mut gain = 0.0;
-    for r in 0..3 {
-        for k in 0..3 {
-            gain += c[r][k] * bm[r][k];
-        }
-    }
-    let rssd = (sum_sq - 2.0 * gain).max(0.0).sqrt();
+    // The residual is summed directly rather than as `sum |a|^2 + |b|^2 - 2 tr(C^T B)`,
+    // which cancels catastrophically for good fits.
+    let rssd = residual(a, b, weights, &q);
     let sensitivity = if want_sensitivity {
         let btb = matrix::mul(&matrix::transpose(&bm), &bm);
         let (vals, _) = eigen::symmetric(&btb);
@@ -181,15 +173,20 @@ fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignme
         let phi = s.atan2(c);
         q = quaternion::mul(&rotvec::to_quat(&vector::scale(&a_pri, phi)), &q_pri);
     }
+    Ok(Alignment { rotation: q, rssd: residual(a, b, weights, &q), sensitivity: None })
+}
+
+/// `sqrt(sum w_i |a_i - R b_i|^2)` over the finite weights.
+fn residual(a: &[Vec3], b: &[Vec3], weights: &[f64], q: &Quat) -> f64 {
     let mut ssd = 0.0;
-    for i in 0..n {
+    for i in 0..a.len() {
         let w = if weights[i].is_infinite() { 0.0 } else { weights[i] };
         if w != 0.0 {
-            let d = vector::sub(&a[i], &quaternion::rotate(&q, &b[i]));
+            let d = vector::sub(&a[i], &quaternion::rotate(q, &b[i]));
             ssd += w * vector::dot(&d, &d);
         }
     }
-    Ok(Alignment { rotation: q, rssd: ssd.sqrt(), sensitivity: None })
+    ssd.sqrt()
 }
 
 /// Reduces `p` by the symmetry sets `left` and `right`: the product `l p r` of

@@ -1,0 +1,61 @@
+"""Input conversion shared by every public entry point.
+
+Every array the user passes goes through :func:`as_float_array`, which returns a
+C-contiguous float64 array without ever modifying the input: a new array when a
+conversion or copy is needed, the input itself when it already fits (kernels only
+read it and always write their results into fresh arrays).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_REAL_KINDS = frozenset("fiub")
+
+
+def as_float_array(x, name: str) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array; ValueError naming ``name`` otherwise.
+
+    Integers, booleans and float32 are promoted to float64 (as scipy does). Complex
+    numbers, strings and objects that are not numbers are rejected.
+    """
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
+        return x
+    try:
+        a = np.asarray(x)
+    except (ValueError, TypeError) as e:  # ragged nested lists
+        raise ValueError(f"`{name}` must be an array of real numbers: {e}") from None
+    if a.dtype.kind not in _REAL_KINDS:
+        if a.dtype.kind == "O":
+            try:
+                a = a.astype(np.float64)
+            except (ValueError, TypeError) as e:
+                raise ValueError(f"`{name}` must be an array of real numbers: {e}") from None
+        else:
+            raise ValueError(f"`{name}` must be an array of real numbers, got dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def check_trailing(a: np.ndarray, name: str, trailing: tuple[int, ...], expected: str) -> None:
+    """Raise ValueError unless ``a.shape`` ends with ``trailing``."""
+    k = len(trailing)
+    if a.ndim < k or a.shape[a.ndim - k :] != trailing:
+        raise ValueError(f"Expected `{name}` to have shape {expected}, got {a.shape}.")
+
+
+def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, message: str):
+    """Arrays ``a``, ``b`` whose leading shapes the kernels can pair directly.
+
+    Kernels pair equal leading shapes, or one single element against many. Any other
+    numpy-compatible pair is broadcast (copied) here; incompatible shapes raise
+    ``ValueError(message)``.
+    """
+    if lead_a == lead_b or a.size <= a.shape[-1] or b.size <= b.shape[-1]:
+        return a, b
+    try:
+        shape = np.broadcast_shapes(lead_a, lead_b)
+    except ValueError:
+        raise ValueError(message) from None
+    a = np.ascontiguousarray(np.broadcast_to(a, shape + a.shape[len(lead_a) :]))
+    b = np.ascontiguousarray(np.broadcast_to(b, shape + b.shape[len(lead_b) :]))
+    return a, b

@@ -1,0 +1,675 @@
+"""``kinemath.Rotation``: a drop-in replacement for scipy's ``Rotation``.
+
+A rotation holds unit quaternions ``[x, y, z, w]`` in a C-contiguous float64 array
+``_quat`` of shape ``(4,)`` (a single rotation) or ``(*shape, 4)``. Every method is
+one call into the Rust core; this module only validates arguments and shapes.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterator
+
+import numpy as np
+
+from kinemath import _core
+from kinemath._arrays import as_float_array, broadcast_pair, check_trailing
+
+__all__ = ["Rotation"]
+
+_DEG = np.pi / 180.0
+_RAD = 180.0 / np.pi
+_GIMBAL_MESSAGE = (
+    "Gimbal lock detected. Setting third angle to zero since it is not possible "
+    "to uniquely determine all angles."
+)
+
+
+def _raw(quat: np.ndarray) -> Rotation:
+    """Wrap an owned, normalised ``(..., 4)`` quaternion array without copying."""
+    r = object.__new__(Rotation)
+    r._quat = quat
+    return r
+
+
+def _euler_angles(angles, k: int, degrees: bool, what: str) -> tuple[np.ndarray, float]:
+    a = as_float_array(angles, "angles")
+    if a.ndim == 0:
+        a = a.reshape(1)
+    if a.shape[-1] != k:
+        if what == "euler":
+            raise ValueError(
+                "Expected last dimension of `angles` to match number of sequence axes "
+                f"specified, got {a.shape[-1]}."
+            )
+        raise ValueError(f"Expected `angles` to match number of axes, got {a.shape[-1]} angles and {k} axes.")
+    return a, (_DEG if degrees else 1.0)
+
+
+def _davenport_axes(axes) -> np.ndarray:
+    ax = as_float_array(axes, "axes")
+    if ax.ndim == 0 or ax.shape[-1] != 3:
+        raise ValueError("Axes must be vectors of length 3.")
+    if ax.ndim == 1:
+        ax = ax.reshape(1, 3)
+    if ax.ndim != 2:
+        raise ValueError(f"Expected `axes` to have shape (3,) or (N, 3), got {ax.shape}.")
+    if not 1 <= ax.shape[0] <= 3:
+        raise ValueError(f"Expected up to 3 axes, got {ax.shape[0]}")
+    return ax
+
+
+def _davenport_order(order: str) -> bool:
+    if order in ("e", "extrinsic"):
+        return True
+    if order in ("i", "intrinsic"):
+        return False
+    raise ValueError(
+        "order should be 'e'/'extrinsic' for extrinsic sequences or 'i'/'intrinsic' "
+        f"for intrinsic sequences, got {order}"
+    )
+
+
+class Rotation:
+    """Rotations in 3 dimensions, compatible with ``scipy.spatial.transform.Rotation``.
+
+    Construct with the ``from_*`` class methods, convert with ``as_*``. A rotation
+    object holds one rotation or an array of rotations of any ``shape``. ``p * q``
+    applies ``q`` first, then ``p``.
+
+    Examples
+    --------
+    >>> from kinemath import Rotation
+    >>> r = Rotation.from_euler("z", 90, degrees=True)
+    >>> r.apply([1.0, 0.0, 0.0]).round(12)
+    array([0., 1., 0.])
+    """
+
+    __slots__ = ("_quat", "__weakref__")
+
+    def __init__(self, quat, normalize: bool = True, copy: bool = True, scalar_first: bool = False):
+        q = as_float_array(quat, "quat")
+        if q.ndim == 0 or q.shape[-1] != 4:
+            raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
+        if normalize:
+            q = _core.quat_normalize(q, scalar_first)
+        elif scalar_first:
+            q = np.ascontiguousarray(q[..., [1, 2, 3, 0]])
+        elif copy and q is quat:
+            q = q.copy()
+        self._quat = q
+
+    # ------------------------------------------------------------ constructors
+
+    @staticmethod
+    def from_quat(quat, *, scalar_first: bool = False) -> Rotation:
+        """Rotations from quaternions, normalised.
+
+        Parameters
+        ----------
+        quat : array_like, shape (..., 4)
+            ``[x, y, z, w]`` (or ``[w, x, y, z]`` with ``scalar_first=True``). Need
+            not be unit; zero-norm quaternions raise ValueError. NaN propagates.
+        scalar_first : bool, optional
+
+        Returns
+        -------
+        Rotation
+            Single if ``quat`` is 1-D.
+
+        Examples
+        --------
+        >>> Rotation.from_quat([0, 0, 1, 1]).as_quat().round(6)
+        array([0.      , 0.      , 0.707107, 0.707107])
+        """
+        q = as_float_array(quat, "quat")
+        if q.ndim == 0 or q.shape[-1] != 4:
+            raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
+        return _raw(_core.quat_normalize(q, scalar_first))
+
+    @staticmethod
+    def from_matrix(matrix, *, assume_valid: bool = False) -> Rotation:
+        """Rotations from rotation matrices, shape ``(..., 3, 3)``.
+
+        Unless ``assume_valid``, matrices with ``det <= 0`` raise ValueError and
+        non-orthogonal ones are replaced by the nearest rotation (Frobenius norm).
+        Exact at angle pi (Shepperd's method). NaN propagates.
+
+        Examples
+        --------
+        >>> Rotation.from_matrix([[0, -1, 0], [1, 0, 0], [0, 0, 1]]).as_rotvec().round(6)
+        array([0.      , 0.      , 1.570796])
+        """
+        m = as_float_array(matrix, "matrix")
+        if m.ndim < 2 or m.shape[-2:] != (3, 3):
+            raise ValueError(f"Expected `matrix` to have shape (3, 3) or (N, 3, 3), got {m.shape}")
+        return _raw(_core.matrix_to_quat(m, assume_valid))
+
+    @staticmethod
+    def from_rotvec(rotvec, degrees: bool = False) -> Rotation:
+        """Rotations from rotation vectors (axis times angle), shape ``(..., 3)``.
+
+        Exact for tiny angles (series expansion below 1e-3 rad).
+
+        Examples
+        --------
+        >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_quat().round(6)
+        array([0.      , 0.      , 0.707107, 0.707107])
+        """
+        r = as_float_array(rotvec, "rotvec")
+        if r.ndim == 0 or r.shape[-1] != 3:
+            raise ValueError(f"Expected `rot_vec` to have shape (3,) or (N, 3), got {r.shape}")
+        return _raw(_core.rotvec_to_quat(r, _DEG if degrees else 1.0))
+
+    @staticmethod
+    def from_mrp(mrp) -> Rotation:
+        """Rotations from modified Rodrigues parameters ``n tan(angle / 4)``, shape ``(..., 3)``.
+
+        Examples
+        --------
+        >>> Rotation.from_mrp([0, 0, 1]).magnitude().round(6)
+        np.float64(3.141593)
+        """
+        p = as_float_array(mrp, "mrp")
+        if p.ndim == 0 or p.shape[-1] != 3:
+            raise ValueError(f"Expected `mrp` to have shape (3,) or (N, 3), got {p.shape}")
+        return _raw(_core.mrp_to_quat(p))
+
+    @staticmethod
+    def from_euler(seq: str, angles, degrees: bool = False) -> Rotation:
+        """Rotations from Euler angles.
+
+        Parameters
+        ----------
+        seq : str
+            1 to 3 axes: uppercase ``"XYZ"`` intrinsic (rotating axes), lowercase
+            ``"xyz"`` extrinsic (fixed axes); consecutive axes must differ.
+        angles : float or array_like, shape (..., len(seq))
+        degrees : bool, optional
+
+        Examples
+        --------
+        >>> Rotation.from_euler("ZYX", [90, 0, 0], degrees=True).as_rotvec().round(6)
+        array([0.      , 0.      , 1.570796])
+        """
+        if not isinstance(seq, str):
+            raise ValueError(f"Expected `seq` to be a string, got {type(seq).__name__}")
+        n = len(seq)
+        if n < 1 or n > 3:
+            raise ValueError(f"Expected axis specification to be a non-empty string of up to 3 characters, got {seq}")
+        a, scale = _euler_angles(angles, n, degrees, "euler")
+        return _raw(_core.euler_to_quat(seq, a, scale))
+
+    @staticmethod
+    def from_davenport(axes, order: str, angles, degrees: bool = False) -> Rotation:
+        """Rotations from Davenport angles about 1 to 3 consecutively orthogonal axes.
+
+        Parameters
+        ----------
+        axes : array_like, shape (3,) or (k, 3)
+        order : {'e', 'extrinsic', 'i', 'intrinsic'}
+        angles : float or array_like, shape (..., k)
+        degrees : bool, optional
+
+        Examples
+        --------
+        >>> Rotation.from_davenport(np.eye(3), "e", [0, 0, 90], degrees=True).as_rotvec().round(6)
+        array([0.      , 0.      , 1.570796])
+        """
+        extrinsic = _davenport_order(order)
+        ax = _davenport_axes(axes)
+        a, scale = _euler_angles(angles, ax.shape[0], degrees, "davenport")
+        return _raw(_core.davenport_to_quat(ax, extrinsic, a, scale))
+
+    @staticmethod
+    def identity(num: int | None = None, *, shape=None) -> Rotation:
+        """The identity rotation: single, ``num`` of them, or an array of ``shape``.
+
+        Examples
+        --------
+        >>> Rotation.identity(2).as_quat()
+        array([[0., 0., 0., 1.],
+               [0., 0., 0., 1.]])
+        """
+        if num is not None and shape is not None:
+            raise ValueError("Only one of `num` or `shape` can be specified.")
+        if num is not None:
+            shape = (num,)
+        elif shape is None:
+            shape = ()
+        elif isinstance(shape, (int, np.integer)):
+            shape = (int(shape),)
+        q = np.zeros(tuple(shape) + (4,))
+        q[..., 3] = 1.0
+        return _raw(q)
+
+    @staticmethod
+    def random(num: int | None = None, rng=None, *, shape=None, random_state=None) -> Rotation:
+        """Uniformly distributed random rotations (the same as scipy's for the same seed).
+
+        Parameters
+        ----------
+        num : int, optional
+        rng : int or numpy.random.Generator, optional
+        shape : tuple of int, optional
+
+        Examples
+        --------
+        >>> Rotation.random(3, rng=0).shape
+        (3,)
+        """
+        if num is not None and shape is not None:
+            raise ValueError("Only one of `num` or `shape` can be specified.")
+        if rng is None and random_state is not None:
+            rng = random_state
+        if rng is None or isinstance(rng, (int, np.integer, np.random.SeedSequence)):
+            rng = np.random.default_rng(rng)
+        elif not isinstance(rng, (np.random.Generator, np.random.RandomState)):
+            raise ValueError(f"`rng` must be None, an int or a numpy Generator, got {type(rng).__name__}")
+        if num is not None:
+            size = (num, 4)
+        elif shape is None:
+            size = (4,)
+        else:
+            size = (tuple(shape) if not isinstance(shape, (int, np.integer)) else (int(shape),)) + (4,)
+        return _raw(_core.quat_normalize(np.ascontiguousarray(rng.normal(size=size)), False))
+
+    @staticmethod
+    def concatenate(rotations) -> Rotation:
+        """Join rotations along the first axis into one object.
+
+        Examples
+        --------
+        >>> Rotation.concatenate([Rotation.identity(), Rotation.identity(2)]).shape
+        (3,)
+        """
+        if isinstance(rotations, Rotation):
+            return _raw(rotations._quat.copy())
+        rotations = list(rotations)
+        if not all(isinstance(x, Rotation) for x in rotations):
+            raise TypeError("input must contain Rotation objects only")
+        return _raw(np.concatenate([np.atleast_2d(x._quat) for x in rotations]))
+
+    @staticmethod
+    def align_vectors(a, b, weights=None, return_sensitivity: bool = False):
+        """The rotation ``C`` that best maps vectors ``b`` onto ``a`` (Wahba's problem).
+
+        Minimises ``sum w_i |a_i - C b_i|^2``. One infinite weight (or a single
+        pair) aligns that pair exactly and uses the rest for the remaining angle.
+
+        Returns
+        -------
+        rotation : Rotation
+        rssd : float
+        sensitivity : ndarray, shape (3, 3), only with ``return_sensitivity``
+
+        Examples
+        --------
+        >>> r, rssd = Rotation.align_vectors([[0, 1, 0]], [[1, 0, 0]])
+        >>> r.apply([1, 0, 0]).round(12)
+        array([0., 1., 0.])
+        """
+        a0 = as_float_array(a, "a")
+        b0 = as_float_array(b, "b")
+        a2, b2 = np.atleast_2d(a0), np.atleast_2d(b0)
+        if a2.shape[-1] != 3:
+            raise ValueError(f"Expected input `a` to have shape (3,) or (N, 3), got {a0.shape}")
+        if b2.shape[-1] != 3:
+            raise ValueError(f"Expected input `b` to have shape (3,) or (N, 3), got {b0.shape}")
+        if a2.shape != b2.shape:
+            raise ValueError(
+                f"Expected inputs `a` and `b` to have same shapes, got {a0.shape} and {b0.shape} respectively."
+            )
+        if a2.ndim > 2:
+            raise ValueError(
+                f"Expected inputs `a` and `b` to have shape (3,) or (N, 3), got {a0.shape} and {b0.shape} respectively."
+            )
+        n = a2.shape[0]
+        if weights is None:
+            w = np.ones(n)
+        else:
+            w = as_float_array(weights, "weights")
+            if w.ndim != 1:
+                raise ValueError(f"Expected `weights` to be 1 dimensional, got shape {w.shape}.")
+            if n > 1 and w.shape[0] != n:
+                raise ValueError(
+                    "Expected `weights` to have number of values equal to number of input vectors, "
+                    f"got {w.shape[0]} values and {n} vectors."
+                )
+            if n == 1 and w.shape[0] != 1:
+                w = w[:1]
+        q, rssd, sens = _core.align_vectors(a2, b2, w, bool(return_sensitivity))
+        if return_sensitivity:
+            return _raw(q), np.float64(rssd), sens
+        return _raw(q), np.float64(rssd)
+
+    @classmethod
+    def create_group(cls, group: str, axis: str = "Z") -> Rotation:
+        """A 3D rotation group: ``'I'``, ``'O'``, ``'T'``, ``'Dn'`` or ``'Cn'``.
+
+        Examples
+        --------
+        >>> len(Rotation.create_group("O"))
+        24
+        """
+        from kinemath._groups import create_group
+
+        return create_group(group, axis)
+
+    # ------------------------------------------------------------- conversions
+
+    def as_quat(self, canonical: bool = False, *, scalar_first: bool = False) -> np.ndarray:
+        """The unit quaternions, shape ``(..., 4)``.
+
+        ``canonical=True`` picks the one of ``q, -q`` with ``w >= 0``.
+
+        Examples
+        --------
+        >>> Rotation.from_quat([0, 0, 0, -1]).as_quat(canonical=True)
+        array([-0., -0., -0.,  1.])
+        """
+        if not canonical and not scalar_first:
+            return self._quat.copy()
+        return _core.quat_export(self._quat, canonical, scalar_first)
+
+    def as_matrix(self) -> np.ndarray:
+        """The rotation matrices, shape ``(..., 3, 3)`` (act on column vectors).
+
+        Examples
+        --------
+        >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix().round(6)
+        array([[ 0., -1.,  0.],
+               [ 1.,  0.,  0.],
+               [ 0.,  0.,  1.]])
+        """
+        return _core.quat_to_matrix(self._quat)
+
+    def as_rotvec(self, degrees: bool = False) -> np.ndarray:
+        """Rotation vectors (angle in ``[0, pi]`` times unit axis), shape ``(..., 3)``.
+
+        Exact near angle 0 (series) and at angle pi (atan2, no acos).
+
+        Examples
+        --------
+        >>> Rotation.from_euler("x", 90, degrees=True).as_rotvec(degrees=True).round(6)
+        array([90.,  0.,  0.])
+        """
+        return _core.quat_to_rotvec(self._quat, _RAD if degrees else 1.0)
+
+    def as_mrp(self) -> np.ndarray:
+        """Modified Rodrigues parameters with ``|p| <= 1``, shape ``(..., 3)``.
+
+        Examples
+        --------
+        >>> Rotation.from_rotvec([np.pi, 0, 0]).as_mrp().round(6)
+        array([1., 0., 0.])
+        """
+        return _core.quat_to_mrp(self._quat)
+
+    def as_euler(self, seq: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
+        """Euler angles in a 3-axis sequence, shape ``(..., 3)``.
+
+        First and third angle in ``[-pi, pi)``, the middle in ``[-pi/2, pi/2]``
+        (Tait-Bryan) or ``[0, pi]`` (proper Euler). At a gimbal lock the third angle
+        is set to 0 and a UserWarning is issued (unless ``suppress_warnings``); the
+        angles still reproduce the rotation exactly.
+
+        Examples
+        --------
+        >>> Rotation.from_euler("XYZ", [10, 20, 30], degrees=True).as_euler("XYZ", degrees=True).round(6)
+        array([10., 20., 30.])
+        """
+        if not isinstance(seq, str) or len(seq) != 3:
+            raise ValueError(f"Expected 3 axes, got {seq}.")
+        angles, locked = _core.quat_to_euler(seq, self._quat, _RAD if degrees else 1.0)
+        if locked and not suppress_warnings:
+            warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
+        return angles
+
+    def as_davenport(self, axes, order: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
+        """Davenport angles about three consecutively orthogonal axes, shape ``(..., 3)``.
+
+        Examples
+        --------
+        >>> r = Rotation.from_euler("xyz", [0.1, 0.2, 0.3])
+        >>> r.as_davenport(np.eye(3), "e").round(6)
+        array([0.1, 0.2, 0.3])
+        """
+        extrinsic = _davenport_order(order)
+        ax = as_float_array(axes, "axes")
+        if ax.ndim < 2 or ax.shape[-2] != 3:
+            raise ValueError(f"Expected 3 axes, got {ax.shape}.")
+        if ax.shape[-1] != 3:
+            raise ValueError("Axes must be vectors of length 3.")
+        if ax.ndim != 2:
+            raise ValueError(f"Expected `axes` to have shape (3, 3), got {ax.shape}.")
+        angles, locked = _core.quat_to_davenport(ax, extrinsic, self._quat, _RAD if degrees else 1.0)
+        if locked and not suppress_warnings:
+            warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
+        return angles
+
+    # -------------------------------------------------------------- operations
+
+    def apply(self, vectors, inverse: bool = False) -> np.ndarray:
+        """Rotate vectors: ``R v`` (or ``R^T v`` with ``inverse``), shape ``(..., 3)``.
+
+        Rotations and vectors broadcast against each other.
+
+        Examples
+        --------
+        >>> Rotation.from_euler("z", 90, degrees=True).apply([[1, 0, 0], [0, 1, 0]]).round(12)
+        array([[ 0.,  1.,  0.],
+               [-1.,  0.,  0.]])
+        """
+        v = as_float_array(vectors, "vectors")
+        if v.ndim == 0 or v.shape[-1] != 3:
+            raise ValueError(f"Expected input of shape (..., 3), got {v.shape}.")
+        q = self._quat
+        q, v = broadcast_pair(
+            q, q.shape[:-1], v, v.shape[:-1],
+            f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
+        )
+        return _core.apply(q, v, bool(inverse))
+
+    def __mul__(self, other):
+        """Composition ``self * other``: apply ``other`` first, then ``self``."""
+        if not isinstance(other, Rotation):
+            return NotImplemented
+        p, q = self._quat, other._quat
+        p, q = broadcast_pair(
+            p, p.shape[:-1], q, q.shape[:-1],
+            f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",
+        )
+        return _raw(_core.compose(p, q))
+
+    def __pow__(self, n, modulus=None) -> Rotation:
+        """``n``-fold composition; fractional ``n`` interpolates along the geodesic.
+
+        Examples
+        --------
+        >>> (Rotation.from_rotvec([0, 0, 1.0]) ** 0.5).as_rotvec()
+        array([0. , 0. , 0.5])
+        """
+        if modulus is not None:
+            raise NotImplementedError("modulus not supported")
+        if isinstance(n, np.ndarray):
+            if n.shape == (1,):
+                n = n[0]
+            elif n.ndim != 0:
+                raise ValueError("Array exponent must be a scalar")
+        return _raw(_core.power(self._quat, float(n)))
+
+    def inv(self) -> Rotation:
+        """The inverse rotations: ``r * r.inv()`` is the identity.
+
+        Examples
+        --------
+        >>> (Rotation.from_rotvec([0.1, 0.2, 0.3]) * Rotation.from_rotvec([0.1, 0.2, 0.3]).inv()).magnitude()
+        np.float64(0.0)
+        """
+        return _raw(_core.inv(self._quat))
+
+    def magnitude(self):
+        """Rotation angles in ``[0, pi]`` radians; a float for a single rotation.
+
+        Examples
+        --------
+        >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
+        np.float64(3.0)
+        """
+        m = _core.magnitude(self._quat)
+        return m[()] if m.ndim == 0 else m
+
+    def approx_equal(self, other: Rotation, atol: float | None = None, degrees: bool = False) -> np.ndarray:
+        """Whether the rotations are within ``atol`` (radians, or degrees) of ``other``.
+
+        Examples
+        --------
+        >>> Rotation.identity().approx_equal(Rotation.from_rotvec([0, 0, 1e-9]))
+        array([ True])
+        """
+        if atol is None:
+            if degrees:
+                warnings.warn(
+                    "atol must be set to use the degrees flag, defaulting to 1e-8 radians.", stacklevel=2
+                )
+            atol = 1e-8
+        elif degrees:
+            atol = atol * _DEG
+        p, q = np.atleast_2d(self._quat), np.atleast_2d(other._quat)
+        p, q = broadcast_pair(
+            p, p.shape[:-1], q, q.shape[:-1],
+            "Expected broadcastable shapes in both rotations, got "
+            f"{self._quat.shape[:-1]} rotations in first and {other._quat.shape[:-1]} rotations in second object.",
+        )
+        return _core.angle_between(p, q) < atol
+
+    def mean(self, weights=None, axis=None) -> Rotation:
+        """The weighted chordal mean (Markley's quaternion average) over ``axis``.
+
+        Invariant under ``q -> -q``. Weights must be non-negative.
+
+        Examples
+        --------
+        >>> Rotation.from_euler("z", [-10, 10], degrees=True).mean().magnitude().round(12)
+        np.float64(0.0)
+        """
+        q = np.atleast_2d(self._quat)
+        if q.shape[0] == 0:
+            raise ValueError("Mean of an empty rotation set is undefined.")
+        nd = q.ndim - 1
+        all_axes = tuple(range(nd))
+        if axis is None:
+            axis = all_axes
+        elif isinstance(axis, (int, np.integer)):
+            axis = (int(axis),)
+        if not isinstance(axis, tuple):
+            raise ValueError("`axis` must be None, int, or tuple of ints.")
+        if axis != () and (min(axis) < -nd or max(axis) > nd - 1):
+            raise ValueError(f"axis {axis} is out of bounds for rotation with shape {q.shape[:-1]}.")
+        axis = tuple(sorted({x % nd for x in axis}))
+        keep = tuple(i for i in all_axes if i not in axis)
+        order = keep + axis
+        kept_shape = tuple(q.shape[i] for i in keep)
+        moved = np.ascontiguousarray(np.transpose(q, order + (nd,)))
+        k = int(np.prod([q.shape[i] for i in axis], dtype=np.int64))
+        groups = moved.reshape(-1, k, 4)
+        w = None
+        if weights is not None:
+            w = as_float_array(weights, "weights")
+            if np.any(w < 0):
+                raise ValueError("`weights` must be non-negative.")
+            try:
+                w = np.broadcast_to(w, q.shape[:-1])
+            except ValueError:
+                raise ValueError(
+                    f"Expected `weights` to be broadcastable to rotation shape, got shape {w.shape} "
+                    f"for {q.shape[:-1]} rotations."
+                ) from None
+            w = np.ascontiguousarray(np.transpose(w, order)).reshape(-1, k)
+        out = _core.mean(groups, w)
+        return _raw(out.reshape(kept_shape + (4,)))
+
+    def reduce(self, left: Rotation | None = None, right: Rotation | None = None, return_indices: bool = False):
+        """Reduce by symmetry groups: the ``l * self * r`` of smallest angle.
+
+        Examples
+        --------
+        >>> g = Rotation.create_group("O")
+        >>> Rotation.from_euler("z", 80, degrees=True).reduce(g).magnitude() < np.pi / 4
+        np.True_
+        """
+        empty = np.zeros((0, 4))
+        lq = np.ascontiguousarray(left._quat.reshape(-1, 4)) if left is not None else empty
+        rq = np.ascontiguousarray(right._quat.reshape(-1, 4)) if right is not None else empty
+        reduced, li, ri = _core.reduce(self._quat, lq, rq)
+        rot = _raw(reduced)
+        if return_indices:
+            return rot, (li if left is not None else None), (ri if right is not None else None)
+        return rot
+
+    # -------------------------------------------------------- container protocol
+
+    @property
+    def single(self) -> bool:
+        """Whether this object holds a single rotation (no leading dimensions)."""
+        return self._quat.ndim == 1
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The leading shape of the rotation array (``()`` for a single rotation)."""
+        return self._quat.shape[:-1]
+
+    def __len__(self) -> int:
+        if self._quat.ndim == 1:
+            raise TypeError("Single rotation has no len().")
+        return self._quat.shape[0]
+
+    def __bool__(self) -> bool:
+        return True
+
+    def _index(self, indexer):
+        if self._quat.ndim == 1:
+            raise TypeError("Single rotation is not subscriptable.")
+        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and self._quat.shape[0] == 0:
+            raise IndexError("cannot do a non-empty take from an empty axes.")
+        if isinstance(indexer, tuple):
+            return indexer + (slice(None),)
+        return (indexer, slice(None))
+
+    def __getitem__(self, indexer) -> Rotation:
+        q = self._quat[self._index(indexer)]
+        return _raw(np.array(q, copy=True, order="C"))
+
+    def __setitem__(self, indexer, value: Rotation) -> None:
+        idx = self._index(indexer)
+        if not isinstance(value, Rotation):
+            raise TypeError("value must be a Rotation object")
+        self._quat[idx] = value._quat
+
+    def __iter__(self) -> Iterator[Rotation]:
+        if self._quat.ndim == 1:
+            raise TypeError("Single rotation is not iterable.")
+        for i in range(self._quat.shape[0]):
+            yield _raw(self._quat[i].copy())
+
+    def __getstate__(self):
+        return (self._quat, self._quat.ndim == 1)
+
+    def __setstate__(self, state) -> None:
+        quat, single = state
+        q = np.array(quat, dtype=np.float64, copy=True, order="C")
+        if single and q.ndim == 2:
+            q = q[0]
+        self._quat = q
+
+    def __copy__(self) -> Rotation:
+        return _raw(self._quat.copy())
+
+    def __deepcopy__(self, memo) -> Rotation:
+        return _raw(self._quat.copy())
+
+    def __repr__(self) -> str:
+        m = f"{self.as_matrix()!r}".splitlines()
+        m[1:] = [" " * 21 + line for line in m[1:]]
+        return "Rotation.from_matrix(" + "\n".join(m) + ")"
