@@ -33,7 +33,7 @@ def as_float_array(x, name: str) -> np.ndarray:
                 raise ValueError(f"`{name}` must be an array of real numbers: {e}") from None
         else:
             raise ValueError(f"`{name}` must be an array of real numbers, got dtype {a.dtype}")
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return np.asarray(a, dtype=np.float64, order="C")
 
 
 def check_trailing(a: np.ndarray, name: str, trailing: tuple[int, ...], expected: str) -> None:

@@ -306,7 +306,7 @@ class Rotation:
         Examples
         --------
         >>> r, rssd = Rotation.align_vectors([[0, 1, 0]], [[1, 0, 0]])
-        >>> r.apply([1, 0, 0]).round(12)
+        >>> r.apply([1, 0, 0]).round(12) + 0.0
         array([0., 1., 0.])
         """
         a0 = as_float_array(a, "a")
@@ -504,7 +504,8 @@ class Rotation:
 
         Examples
         --------
-        >>> (Rotation.from_rotvec([0.1, 0.2, 0.3]) * Rotation.from_rotvec([0.1, 0.2, 0.3]).inv()).magnitude()
+        >>> r = Rotation.from_rotvec([0.1, 0.2, 0.3])
+        >>> (r * r.inv()).magnitude().round(12)
         np.float64(0.0)
         """
         return _raw(_core.inv(self._quat))
@@ -551,7 +552,7 @@ class Rotation:
 
         Examples
         --------
-        >>> Rotation.from_euler("z", [-10, 10], degrees=True).mean().magnitude().round(12)
+        >>> Rotation.from_euler("z", [[-10], [10]], degrees=True).mean().magnitude().round(12)
         np.float64(0.0)
         """
         q = np.atleast_2d(self._quat)

@@ -127,7 +127,7 @@ def log(q, *, scalar_first: bool = False) -> np.ndarray:
 
     Examples
     --------
-    >>> log([0, 0, 1, 0]).round(12)
+    >>> log([0, 0, 1, 0]).round(6)
     array([0.      , 0.      , 1.570796, 0.      ])
     """
     return _out(_core.qlog(_q(q, "q", scalar_first)), scalar_first)
@@ -144,7 +144,7 @@ def pow(q, t, *, scalar_first: bool = False) -> np.ndarray:
     a = _q(q, "q", scalar_first)
     tt = as_float_array(t, "t")[..., None]
     a, tt = _pair(a, tt, ("q", "t"))
-    return _out(_core.qpow(a, np.ascontiguousarray(tt[..., 0])), scalar_first)
+    return _out(_core.qpow(a, np.asarray(tt[..., 0], order="C")), scalar_first)
 
 
 def rotate(q, v, *, scalar_first: bool = False) -> np.ndarray:

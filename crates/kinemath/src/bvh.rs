@@ -1,1 +1,997 @@
-//! BVH motion files: reader and writer.
+//! BVH (Biovision Hierarchy) motion files: a reader ([`parse`], [`parse_with`]) and a
+//! writer ([`write`]).
+//!
+//! # What the reader accepts
+//!
+//! - Input is bytes. Tokens are separated by any ASCII whitespace (spaces, tabs, LF,
+//!   CRLF, CR-only line ends, blank lines, trailing spaces); `{` and `}` are tokens of
+//!   their own even without surrounding whitespace (`ROOT Hips{`, `}}`). A leading
+//!   UTF-8 byte-order mark is skipped. Nothing needs to stand on its own line:
+//!   `ROOT Hips {` or `OFFSET 0 0 0 CHANNELS 3 ...` are fine.
+//! - Keywords (`HIERARCHY`, `ROOT`, `JOINT`, `End Site`, `OFFSET`, `CHANNELS`,
+//!   `MOTION`, `Frames:`, `Frame Time:`) and channel labels are whole tokens, matched
+//!   ASCII-case-insensitively. `Frames: N` and `Frames:N`, `Frame Time: t` and
+//!   `Frame Time:t` are accepted.
+//! - A joint name is any run of non-whitespace characters other than braces
+//!   (`mixamorig:Hips`, `Bip01.L`, `3`); names that are not valid UTF-8 are decoded
+//!   lossily (invalid bytes become U+FFFD).
+//! - A joint block holds `OFFSET x y z` (required) and optionally `CHANNELS n
+//!   labels...`, in either order, then its children (`JOINT` blocks and `End Site`
+//!   blocks), then `}`. `n` is 0 to 6; the labels are `Xposition`, `Yposition`,
+//!   `Zposition`, `Xrotation`, `Yrotation`, `Zrotation`, in any order, each at most
+//!   once, exactly `n` of them. A joint without children (no `End Site`) is fine.
+//! - An `End Site { OFFSET x y z }` block becomes a [`Joint`] with no channels, named
+//!   after its parent with the suffix `_end`, flagged [`Joint::is_end_site`].
+//! - Several `ROOT` hierarchies may follow each other; each root has no parent.
+//! - Numbers are parsed by Rust's `str::parse::<f64>`: exponents (`1E-05`), a leading
+//!   `+`, `-0`, `.5` are fine. Non-finite values are rejected: the words `nan`, `inf`,
+//!   `infinity` and literals that overflow `f64` (`1e400`).
+//! - After `MOTION` come `Frames:` (a non-negative integer), `Frame Time:` (a finite,
+//!   non-negative number, kept exactly as parsed) and the frame rows. Each non-blank
+//!   line is one frame and must hold exactly one number per channel (blank lines are
+//!   skipped). Rows start right after the frame-time value. The channels of a row are
+//!   ordered by joint (file order), then by channel order within the joint.
+//! - By default the number of rows must equal the `Frames:` count; with
+//!   [`ReadOptions::accept_frame_count_mismatch`] the rows present are taken. When the
+//!   hierarchy has no channels at all, rows are empty and the frame count comes from
+//!   the header.
+//! - Channel semantics: each joint's rotation is the product of the elementary
+//!   rotations of its rotation channels in channel order, intrinsic (first channel
+//!   leftmost), angles in degrees ([`Bvh::local_pose`]); position channels (on any
+//!   joint) replace the matching components of that joint's `OFFSET` for that frame.
+//!
+//! The reader never panics and never recurses (nesting depth is limited only by
+//! memory); it does not pre-allocate from the declared frame count beyond what the
+//! input size can hold. Every error is an [`Error::Bvh`] with the 1-based line and
+//! column (in characters; a tab counts as one) of the offending token — or of the end
+//! of the input — and says what was expected and what was found.
+//!
+//! # Round trip
+//!
+//! For every `Bvh` returned by [`parse`], `parse(write(&bvh, &WriteOptions::default()))`
+//! returns a `Bvh` identical to it, floats bit for bit. More generally this holds for
+//! every `Bvh` that passes [`Bvh::validate`].
+
+use std::fmt::Write as _;
+
+use rayon::prelude::*;
+
+use crate::batch::PAR_THRESHOLD;
+use crate::error::{Error, Result};
+use crate::{quaternion, Quat, Vec3};
+
+/// One animation channel of a joint: a translation or a rotation (in degrees) about
+/// one axis of the joint's parent frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Channel {
+    /// Translation along x; replaces `offset[0]`.
+    Xposition,
+    /// Translation along y; replaces `offset[1]`.
+    Yposition,
+    /// Translation along z; replaces `offset[2]`.
+    Zposition,
+    /// Rotation about x, in degrees.
+    Xrotation,
+    /// Rotation about y, in degrees.
+    Yrotation,
+    /// Rotation about z, in degrees.
+    Zrotation,
+}
+
+impl Channel {
+    /// All six channels, positions first.
+    pub const ALL: [Channel; 6] = [
+        Channel::Xposition,
+        Channel::Yposition,
+        Channel::Zposition,
+        Channel::Xrotation,
+        Channel::Yrotation,
+        Channel::Zrotation,
+    ];
+
+    /// The label as written in BVH files, e.g. `"Zrotation"`; [`Channel::from_label`]
+    /// maps it back.
+    pub fn label(self) -> &'static str {
+        match self {
+            Channel::Xposition => "Xposition",
+            Channel::Yposition => "Yposition",
+            Channel::Zposition => "Zposition",
+            Channel::Xrotation => "Xrotation",
+            Channel::Yrotation => "Yrotation",
+            Channel::Zrotation => "Zrotation",
+        }
+    }
+
+    /// The channel of a label, ASCII-case-insensitively (`"Xrotation"`,
+    /// `"XROTATION"`); `None` for anything else.
+    pub fn from_label(label: &str) -> Option<Channel> {
+        channel_from_bytes(label.as_bytes())
+    }
+
+    /// The axis, 0 = x, 1 = y, 2 = z.
+    pub fn axis(self) -> usize {
+        match self {
+            Channel::Xposition | Channel::Xrotation => 0,
+            Channel::Yposition | Channel::Yrotation => 1,
+            Channel::Zposition | Channel::Zrotation => 2,
+        }
+    }
+
+    /// Whether this is a rotation channel.
+    pub fn is_rotation(self) -> bool {
+        matches!(self, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)
+    }
+}
+
+fn channel_from_bytes(label: &[u8]) -> Option<Channel> {
+    Channel::ALL.into_iter().find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
+}
+
+/// One joint of the hierarchy (or one `End Site`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// The name from the file; for end sites, the parent's name followed by `_end`.
+    pub name: String,
+    /// Index of the parent joint in [`Bvh::joints`], always smaller than this joint's
+    /// own index; `None` for a root.
+    pub parent: Option<usize>,
+    /// The `OFFSET`: translation from the parent joint, in the parent's frame.
+    pub offset: Vec3,
+    /// The channels in file order; this order is the column order in the motion data
+    /// and, for the rotation channels, the rotation order.
+    pub channels: Vec<Channel>,
+    /// Whether this joint came from (and is written as) an `End Site` block. An end
+    /// site has a parent, no channels and no children.
+    pub is_end_site: bool,
+}
+
+/// A BVH file: hierarchy and motion.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Bvh {
+    /// All joints, end sites included, in file order (a depth-first pre-order of the
+    /// forest, roots in file order), so every parent comes before its children.
+    pub joints: Vec<Joint>,
+    /// Seconds per frame, exactly as parsed from `Frame Time:`.
+    pub frame_time: f64,
+    /// The number of frames.
+    pub frames: usize,
+    /// `frames * num_channels()` values, row-major: one row per frame, the columns are
+    /// the channels of all joints in joint order, each joint's in channel order.
+    /// Positions in file units, angles in degrees.
+    pub motion: Vec<f64>,
+}
+
+/// Options of [`parse_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// Take the frame rows present even when their number differs from the `Frames:`
+    /// count (then [`Bvh::frames`] is the number of rows). Off by default: a mismatch
+    /// is an error.
+    pub accept_frame_count_mismatch: bool,
+}
+
+/// Options of [`write`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriteOptions {
+    /// Digits after the decimal point for offsets and motion values. `None` (the
+    /// default) writes the shortest text that parses back to the identical `f64`.
+    /// The frame time is always written exactly.
+    pub decimals: Option<usize>,
+}
+
+/// Maximum indentation depth of the writer, in tabs: deeper joints are written with
+/// this indentation, which keeps the output linear in the joint count for
+/// pathologically deep chains.
+const MAX_INDENT: usize = 64;
+
+impl Bvh {
+    /// The total number of channels (the width of a motion row).
+    pub fn num_channels(&self) -> usize {
+        self.joints.iter().map(|j| j.channels.len()).sum()
+    }
+
+    /// The column of each joint's first channel in a motion row (one entry per joint;
+    /// joints without channels get the column where their channels would start).
+    pub fn channel_offsets(&self) -> Vec<usize> {
+        let mut start = 0;
+        self.joints
+            .iter()
+            .map(|j| {
+                let s = start;
+                start += j.channels.len();
+                s
+            })
+            .collect()
+    }
+
+    /// The rotation order of a joint: the axes of its rotation channels in channel
+    /// order, e.g. `"ZXY"`; `""` when it has none.
+    ///
+    /// # Panics
+    /// If `joint >= self.joints.len()`.
+    pub fn rotation_order(&self, joint: usize) -> String {
+        self.joints[joint]
+            .channels
+            .iter()
+            .filter(|c| c.is_rotation())
+            .map(|c| ['X', 'Y', 'Z'][c.axis()])
+            .collect()
+    }
+
+    /// Decodes the motion into local joint transforms: for frame `f` and joint `j`,
+    /// entry `f * joints.len() + j` of the first vector is the local rotation
+    /// `[x, y, z, w]` and of the second the local translation.
+    ///
+    /// The rotation is `R_c1(a1) R_c2(a2) ...` over the joint's rotation channels in
+    /// channel order (intrinsic, first channel leftmost; angles in degrees), identity
+    /// without rotation channels. The translation is the joint's `offset` with the
+    /// components that have a position channel replaced by that channel's value.
+    /// Runs in parallel over frames for large inputs.
+    ///
+    /// # Panics
+    /// If `motion.len() != frames * num_channels()`, or if `frames * joints.len()`
+    /// entries cannot be allocated.
+    pub fn local_pose(&self) -> (Vec<Quat>, Vec<Vec3>) {
+        let nch = self.num_channels();
+        assert!(
+            self.frames.checked_mul(nch) == Some(self.motion.len()),
+            "Bvh::local_pose: motion has {} values, expected frames ({}) * channels ({nch})",
+            self.motion.len(),
+            self.frames
+        );
+        let nj = self.joints.len();
+        let total = self.frames.checked_mul(nj).expect("Bvh::local_pose: frames * joints overflows usize");
+        let mut rotations = vec![quaternion::IDENTITY; total];
+        let mut translations = vec![[0.0; 3]; total];
+        if total == 0 {
+            return (rotations, translations);
+        }
+
+        // Per joint: (axis, column) of each rotation channel, and the column of the
+        // position channel of each axis.
+        let mut column = 0;
+        let decoders: Vec<(Vec<(usize, usize)>, [Option<usize>; 3])> = self
+            .joints
+            .iter()
+            .map(|j| {
+                let mut rot = Vec::new();
+                let mut pos = [None; 3];
+                for c in &j.channels {
+                    if c.is_rotation() {
+                        rot.push((c.axis(), column));
+                    } else {
+                        pos[c.axis()] = Some(column);
+                    }
+                    column += 1;
+                }
+                (rot, pos)
+            })
+            .collect();
+
+        let decode = |frame: usize, rots: &mut [Quat], trans: &mut [Vec3]| {
+            let row = &self.motion[frame * nch..(frame + 1) * nch];
+            for (((joint, (rot, pos)), r), t) in self.joints.iter().zip(&decoders).zip(rots).zip(trans) {
+                let mut q = quaternion::IDENTITY;
+                for &(axis, col) in rot {
+                    let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
+                    let mut e = [0.0, 0.0, 0.0, c];
+                    e[axis] = s;
+                    q = quaternion::mul(&q, &e);
+                }
+                *r = q;
+                for axis in 0..3 {
+                    t[axis] = pos[axis].map_or(joint.offset[axis], |col| row[col]);
+                }
+            }
+        };
+        if total < PAR_THRESHOLD {
+            rotations
+                .chunks_mut(nj)
+                .zip(translations.chunks_mut(nj))
+                .enumerate()
+                .for_each(|(f, (r, t))| decode(f, r, t));
+        } else {
+            rotations
+                .par_chunks_mut(nj)
+                .zip(translations.par_chunks_mut(nj))
+                .enumerate()
+                .for_each(|(f, (r, t))| decode(f, r, t));
+        }
+        (rotations, translations)
+    }
+
+    /// Checks that `parse(write(self))` reproduces `self` exactly, i.e. that `self`
+    /// looks like something [`parse`] returns: at least one joint; names non-empty,
+    /// without whitespace or braces; each parent before its child and the joints in
+    /// depth-first pre-order; at most one of each channel per joint; every end site
+    /// has a parent, no channels, no children and is named `<parent>_end`;
+    /// `motion.len() == frames * num_channels()`; all offsets and motion values
+    /// finite; the frame time finite and non-negative. Returns
+    /// [`Error::InvalidArgument`] describing the first violation.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |msg: String| Err(Error::InvalidArgument(format!("invalid Bvh: {msg}")));
+        if self.joints.is_empty() {
+            return bad("no joints".into());
+        }
+        let mut has_child = vec![false; self.joints.len()];
+        let mut path: Vec<usize> = Vec::new();
+        for (i, j) in self.joints.iter().enumerate() {
+            if j.name.is_empty() || j.name.bytes().any(|b| is_space(b) || is_brace(b)) {
+                return bad(format!("joint {i}: name {:?} is empty or contains whitespace or braces", j.name));
+            }
+            match j.parent {
+                None => path.clear(),
+                Some(p) => {
+                    if p >= i {
+                        return bad(format!("joint {i}: parent {p} does not come before it"));
+                    }
+                    while path.last().is_some_and(|&top| top != p) {
+                        path.pop();
+                    }
+                    if path.is_empty() {
+                        return bad(format!("joint {i}: joints are not in depth-first pre-order"));
+                    }
+                    has_child[p] = true;
+                }
+            }
+            path.push(i);
+            for (k, c) in j.channels.iter().enumerate() {
+                if j.channels[..k].contains(c) {
+                    return bad(format!("joint {i}: duplicate channel {}", c.label()));
+                }
+            }
+            if !j.offset.iter().all(|v| v.is_finite()) {
+                return bad(format!("joint {i}: non-finite offset"));
+            }
+            if j.is_end_site {
+                let parent_name = j.parent.map(|p| &self.joints[p].name);
+                if !j.channels.is_empty() || parent_name.is_none_or(|n| j.name != format!("{n}_end")) {
+                    return bad(format!(
+                        "end site {i}: needs a parent, no channels and the name `<parent>_end`"
+                    ));
+                }
+            }
+        }
+        if let Some(i) = (0..self.joints.len()).find(|&i| has_child[i] && self.joints[i].is_end_site) {
+            return bad(format!("end site {i} has children"));
+        }
+        let nch = self.num_channels();
+        if self.frames.checked_mul(nch) != Some(self.motion.len()) {
+            return bad(format!(
+                "motion has {} values, expected frames ({}) * channels ({nch})",
+                self.motion.len(),
+                self.frames
+            ));
+        }
+        if let Some(k) = self.motion.iter().position(|v| !v.is_finite()) {
+            return bad(format!("non-finite motion value at index {k}"));
+        }
+        if !(self.frame_time.is_finite() && self.frame_time >= 0.0) {
+            return bad(format!("frame time {} is not finite and non-negative", self.frame_time));
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------
+// Reader
+// ---------------------------------------------------------------------------------
+
+/// Parses a BVH file with the default [`ReadOptions`] (a frame-count mismatch is an
+/// error). See the module documentation for the accepted syntax; every error is an
+/// [`Error::Bvh`] with line and column. `parse(write(&b, ..))` reproduces `b`.
+pub fn parse(text: &[u8]) -> Result<Bvh> {
+    parse_with(text, &ReadOptions::default())
+}
+
+/// Parses a BVH file with the given options; see [`parse`].
+pub fn parse_with(text: &[u8], opts: &ReadOptions) -> Result<Bvh> {
+    let mut p = Lexer::new(text);
+    let joints = p.hierarchy()?;
+    let (declared, count_at) = p.frame_count()?;
+    let frame_time = p.frame_time()?;
+    let nch = joints.iter().map(|j| j.channels.len()).sum();
+    let (frames, motion) = read_rows(text, p.pos, nch, declared, count_at, opts)?;
+    Ok(Bvh { joints, frame_time, frames, motion })
+}
+
+#[inline(always)]
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
+}
+
+#[inline(always)]
+fn is_brace(b: u8) -> bool {
+    b == b'{' || b == b'}'
+}
+
+/// A finite `f64` from a token, or `None`.
+fn parse_f64(token: &[u8]) -> Option<f64> {
+    let v: f64 = std::str::from_utf8(token).ok()?.parse().ok()?;
+    v.is_finite().then_some(v)
+}
+
+/// The 1-based line and column (in characters) of byte `pos`; `\n`, `\r\n` and a lone
+/// `\r` each end a line.
+fn locate(text: &[u8], pos: usize) -> (usize, usize) {
+    let pos = pos.min(text.len());
+    let mut line = 1;
+    let mut line_start = if text.starts_with(BOM) { BOM.len().min(pos) } else { 0 };
+    let mut i = 0;
+    while i < pos {
+        match text[i] {
+            b'\n' => {
+                line += 1;
+                line_start = i + 1;
+            }
+            b'\r' => {
+                if i + 1 < pos && text[i + 1] == b'\n' {
+                    i += 1;
+                }
+                line += 1;
+                line_start = i + 1;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    // Count characters, not bytes: skip UTF-8 continuation bytes.
+    let column = text[line_start..pos].iter().filter(|&&b| b & 0xC0 != 0x80).count() + 1;
+    (line, column)
+}
+
+fn error_at(text: &[u8], pos: usize, message: String) -> Error {
+    let (line, column) = locate(text, pos);
+    Error::Bvh { line, column, message }
+}
+
+/// A token for error messages: lossily decoded, shortened if long.
+fn show(token: &[u8]) -> String {
+    const MAX: usize = 40;
+    let s = String::from_utf8_lossy(token);
+    if s.chars().count() > MAX {
+        format!("{}...", s.chars().take(MAX).collect::<String>())
+    } else {
+        s.into_owned()
+    }
+}
+
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+#[derive(Clone, Copy)]
+struct Token<'a> {
+    text: &'a [u8],
+    start: usize,
+}
+
+impl Token<'_> {
+    fn is(&self, keyword: &str) -> bool {
+        self.text.eq_ignore_ascii_case(keyword.as_bytes())
+    }
+
+    /// The rest of the token after `prefix` (case-insensitive), if it starts with it
+    /// and has something after it.
+    fn strip_prefix(&self, prefix: &str) -> Option<Self> {
+        let n = prefix.len();
+        let head = self.text.get(..n)?;
+        (self.text.len() > n && head.eq_ignore_ascii_case(prefix.as_bytes()))
+            .then(|| Token { text: &self.text[n..], start: self.start + n })
+    }
+}
+
+/// The whitespace tokenizer and recursive-descent (with an explicit stack) parser of
+/// the hierarchy and the motion header.
+struct Lexer<'a> {
+    text: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Lexer<'a> {
+    fn new(text: &'a [u8]) -> Self {
+        let pos = if text.starts_with(BOM) { BOM.len() } else { 0 };
+        Lexer { text, pos }
+    }
+
+    fn peek(&self) -> Option<Token<'a>> {
+        let t = self.text;
+        let mut i = self.pos;
+        while i < t.len() && is_space(t[i]) {
+            i += 1;
+        }
+        if i >= t.len() {
+            return None;
+        }
+        let start = i;
+        if is_brace(t[i]) {
+            i += 1;
+        } else {
+            while i < t.len() && !is_space(t[i]) && !is_brace(t[i]) {
+                i += 1;
+            }
+        }
+        Some(Token { text: &t[start..i], start })
+    }
+
+    /// The next token, or an "unexpected end of file" error naming what was expected.
+    fn next_or(&mut self, expected: impl FnOnce() -> String) -> Result<Token<'a>> {
+        match self.peek() {
+            Some(t) => {
+                self.pos = t.start + t.text.len();
+                Ok(t)
+            }
+            None => Err(error_at(
+                self.text,
+                self.text.len(),
+                format!("unexpected end of file: expected {}", expected()),
+            )),
+        }
+    }
+
+    fn error(&self, pos: usize, message: String) -> Error {
+        error_at(self.text, pos, message)
+    }
+
+    fn unexpected(&self, t: Token, expected: &str) -> Error {
+        self.error(t.start, format!("expected {expected}, found `{}`", show(t.text)))
+    }
+
+    /// Consumes a token that must be `keyword`.
+    fn keyword(&mut self, keyword: &str, expected: impl Fn() -> String) -> Result<()> {
+        let t = self.next_or(&expected)?;
+        if t.is(keyword) {
+            Ok(())
+        } else {
+            Err(self.unexpected(t, &expected()))
+        }
+    }
+
+    fn number(&mut self, after: &str) -> Result<f64> {
+        let expected = || format!("a number after `{after}`");
+        let t = self.next_or(expected)?;
+        parse_f64(t.text).ok_or_else(|| self.unexpected(t, &expected()))
+    }
+
+    fn vec3(&mut self, after: &str) -> Result<Vec3> {
+        Ok([self.number(after)?, self.number(after)?, self.number(after)?])
+    }
+
+    /// `HIERARCHY`, the `ROOT` blocks and `MOTION`.
+    fn hierarchy(&mut self) -> Result<Vec<Joint>> {
+        self.keyword("HIERARCHY", || "`HIERARCHY`".into())?;
+        let mut joints: Vec<Joint> = Vec::new();
+        // Joints whose block is open, innermost last.
+        let mut open: Vec<usize> = Vec::new();
+        loop {
+            let expected = if joints.is_empty() { "`ROOT`" } else { "`ROOT` or `MOTION`" };
+            let t = self.next_or(|| expected.into())?;
+            if t.is("MOTION") && !joints.is_empty() {
+                return Ok(joints);
+            }
+            if !t.is("ROOT") {
+                return Err(self.unexpected(t, expected));
+            }
+            self.open_joint(&mut joints, &mut open, None)?;
+            while let Some(&top) = open.last() {
+                let expected = || format!("`}}` closing joint `{}`, or `JOINT` or `End Site`", joints[top].name);
+                let t = self.next_or(expected)?;
+                if t.is("JOINT") {
+                    self.open_joint(&mut joints, &mut open, Some(top))?;
+                } else if t.is("End") {
+                    self.end_site(&mut joints, top)?;
+                } else if t.is("}") {
+                    open.pop();
+                } else {
+                    return Err(self.unexpected(t, &expected()));
+                }
+            }
+        }
+    }
+
+    /// After `ROOT` or `JOINT`: the name, `{`, `OFFSET` and `CHANNELS`.
+    fn open_joint(&mut self, joints: &mut Vec<Joint>, open: &mut Vec<usize>, parent: Option<usize>) -> Result<()> {
+        let keyword = if parent.is_some() { "JOINT" } else { "ROOT" };
+        let expected = || format!("a joint name after `{keyword}`");
+        let t = self.next_or(expected)?;
+        if t.is("{") || t.is("}") {
+            return Err(self.unexpected(t, &expected()));
+        }
+        let name = String::from_utf8_lossy(t.text).into_owned();
+        self.keyword("{", || format!("`{{` after `{keyword} {name}`"))?;
+        let mut offset = None;
+        let mut channels = None;
+        loop {
+            match self.peek() {
+                Some(t) if t.is("OFFSET") => {
+                    if offset.is_some() {
+                        return Err(self.error(t.start, format!("duplicate `OFFSET` in joint `{name}`")));
+                    }
+                    self.pos = t.start + t.text.len();
+                    offset = Some(self.vec3("OFFSET")?);
+                }
+                Some(t) if t.is("CHANNELS") => {
+                    if channels.is_some() {
+                        return Err(self.error(t.start, format!("duplicate `CHANNELS` in joint `{name}`")));
+                    }
+                    self.pos = t.start + t.text.len();
+                    channels = Some(self.channels()?);
+                }
+                _ => break,
+            }
+        }
+        let Some(offset) = offset else {
+            let expected = format!("`OFFSET` in joint `{name}`");
+            return Err(match self.peek() {
+                Some(t) => self.unexpected(t, &expected),
+                None => self.error(self.text.len(), format!("unexpected end of file: expected {expected}")),
+            });
+        };
+        joints.push(Joint { name, parent, offset, channels: channels.unwrap_or_default(), is_end_site: false });
+        open.push(joints.len() - 1);
+        Ok(())
+    }
+
+    /// After `CHANNELS`: the count and exactly that many distinct labels.
+    fn channels(&mut self) -> Result<Vec<Channel>> {
+        let expected = "a channel count from 0 to 6 after `CHANNELS`";
+        let t = self.next_or(|| expected.into())?;
+        let n = std::str::from_utf8(t.text)
+            .ok()
+            .and_then(|s| s.parse::<usize>().ok())
+            .filter(|&n| n <= 6)
+            .ok_or_else(|| self.unexpected(t, expected))?;
+        let mut channels: Vec<Channel> = Vec::with_capacity(n);
+        for i in 1..=n {
+            let expected = || {
+                format!(
+                    "channel label {i} of {n} after `CHANNELS {n}` \
+                     (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)"
+                )
+            };
+            let t = self.next_or(expected)?;
+            let c = channel_from_bytes(t.text).ok_or_else(|| self.unexpected(t, &expected()))?;
+            if channels.contains(&c) {
+                return Err(self.error(t.start, format!("duplicate channel `{}` after `CHANNELS {n}`", c.label())));
+            }
+            channels.push(c);
+        }
+        if let Some(t) = self.peek().filter(|t| channel_from_bytes(t.text).is_some()) {
+            return Err(self.error(
+                t.start,
+                format!("`CHANNELS {n}` declares {n} channels but another channel label follows: `{}`", show(t.text)),
+            ));
+        }
+        Ok(channels)
+    }
+
+    /// After `End`: `Site { OFFSET x y z }`.
+    fn end_site(&mut self, joints: &mut Vec<Joint>, parent: usize) -> Result<()> {
+        self.keyword("Site", || "`Site` after `End`".into())?;
+        self.keyword("{", || "`{` after `End Site`".into())?;
+        self.keyword("OFFSET", || "`OFFSET` in `End Site`".into())?;
+        let offset = self.vec3("OFFSET")?;
+        self.keyword("}", || "`}` closing `End Site`".into())?;
+        let name = format!("{}_end", joints[parent].name);
+        joints.push(Joint { name, parent: Some(parent), offset, channels: Vec::new(), is_end_site: true });
+        Ok(())
+    }
+
+    /// `Frames: N` or `Frames:N`; returns N and the position of the number.
+    fn frame_count(&mut self) -> Result<(usize, usize)> {
+        let t = self.next_or(|| "`Frames:`".into())?;
+        let n = if t.is("Frames:") {
+            self.next_or(|| "a frame count after `Frames:`".into())?
+        } else {
+            t.strip_prefix("Frames:").ok_or_else(|| self.unexpected(t, "`Frames:`"))?
+        };
+        match std::str::from_utf8(n.text).ok().and_then(|s| s.parse::<usize>().ok()) {
+            Some(count) => Ok((count, n.start)),
+            None if n.text.iter().all(u8::is_ascii_digit) => {
+                Err(self.error(n.start, format!("frame count `{}` is too large", show(n.text))))
+            }
+            None => Err(self.unexpected(n, "a non-negative integer frame count after `Frames:`")),
+        }
+    }
+
+    /// `Frame Time: t` or `Frame Time:t`.
+    fn frame_time(&mut self) -> Result<f64> {
+        self.keyword("Frame", || "`Frame Time:`".into())?;
+        let t = self.next_or(|| "`Time:` after `Frame`".into())?;
+        let v = if t.is("Time:") {
+            self.next_or(|| "a number after `Frame Time:`".into())?
+        } else {
+            t.strip_prefix("Time:").ok_or_else(|| self.unexpected(t, "`Time:` after `Frame`"))?
+        };
+        parse_f64(v.text)
+            .filter(|&x| x >= 0.0)
+            .ok_or_else(|| self.unexpected(v, "a finite non-negative number after `Frame Time:`"))
+    }
+}
+
+/// Reads the frame rows from byte `start` on: each non-blank line is one row of `nch`
+/// numbers. Returns the frame count and the values.
+fn read_rows(
+    text: &[u8],
+    start: usize,
+    nch: usize,
+    declared: usize,
+    count_at: usize,
+    opts: &ReadOptions,
+) -> Result<(usize, Vec<f64>)> {
+    let n = text.len();
+    // Every value takes at least two bytes (digit and separator), except the last.
+    let capacity = declared.saturating_mul(nch).min((n - start) / 2 + 1);
+    let mut values = Vec::with_capacity(capacity);
+    let declared_line = || locate(text, count_at).0;
+    let mut rows = 0usize;
+    let mut pos = start;
+    loop {
+        // One line.
+        let mut count = 0usize;
+        let mut value_end = pos;
+        loop {
+            while pos < n && matches!(text[pos], b' ' | b'\t' | 0x0b | 0x0c) {
+                pos += 1;
+            }
+            if pos >= n || text[pos] == b'\n' || text[pos] == b'\r' {
+                break;
+            }
+            let token_start = pos;
+            while pos < n && !is_space(text[pos]) {
+                pos += 1;
+            }
+            let token = &text[token_start..pos];
+            if count == 0 {
+                if nch == 0 {
+                    return Err(error_at(
+                        text,
+                        token_start,
+                        format!(
+                            "unexpected `{}`: the hierarchy has no channels, so there are no motion values",
+                            show(token)
+                        ),
+                    ));
+                }
+                if rows == declared && !opts.accept_frame_count_mismatch {
+                    return Err(error_at(
+                        text,
+                        token_start,
+                        format!(
+                            "unexpected frame row {}: `Frames:` on line {} declares {declared} frames",
+                            rows + 1,
+                            declared_line()
+                        ),
+                    ));
+                }
+            }
+            if count == nch {
+                return Err(error_at(
+                    text,
+                    token_start,
+                    format!("frame row {} has more than {nch} values (one per channel): found `{}`", rows + 1, show(token)),
+                ));
+            }
+            let v = parse_f64(token).ok_or_else(|| {
+                error_at(
+                    text,
+                    token_start,
+                    format!("expected a number in frame row {}, found `{}`", rows + 1, show(token)),
+                )
+            })?;
+            values.push(v);
+            count += 1;
+            value_end = pos;
+        }
+        if count > 0 {
+            if count < nch {
+                return Err(error_at(
+                    text,
+                    value_end,
+                    format!("frame row {} has {count} values, expected {nch} (one per channel)", rows + 1),
+                ));
+            }
+            rows += 1;
+        }
+        if pos >= n {
+            break;
+        }
+        // Line end: `\n`, `\r\n` or `\r`.
+        if text[pos] == b'\r' && pos + 1 < n && text[pos + 1] == b'\n' {
+            pos += 1;
+        }
+        pos += 1;
+    }
+    if nch == 0 {
+        return Ok((declared, values));
+    }
+    if rows != declared && !opts.accept_frame_count_mismatch {
+        return Err(error_at(
+            text,
+            count_at,
+            format!("`Frames:` declares {declared} frames but {rows} frame rows follow"),
+        ));
+    }
+    Ok((rows, values))
+}
+
+// ---------------------------------------------------------------------------------
+// Writer
+// ---------------------------------------------------------------------------------
+
+/// Writes `bvh` as BVH text: tab indentation, `HIERARCHY`, `ROOT` / `JOINT` / `End Site`
+/// blocks with `OFFSET` and `CHANNELS` (omitted for joints without channels),
+/// `MOTION`, `Frames:`, `Frame Time:` and one line per frame, `\n` line ends.
+///
+/// With the default options `parse(write(&bvh, ..))` is identical to `bvh` (floats bit
+/// for bit) whenever [`Bvh::validate`] passes, in particular for every parse result.
+/// Otherwise the writer still does not panic: a joint is written as an `End Site`
+/// only if it is flagged as one, has a parent, no channels and no children (else as a
+/// `JOINT`, or `ROOT` without parent); a joint whose parent does not come before it
+/// is written as a root; joints are written in depth-first pre-order with the motion
+/// columns following them; rows for which `motion` lacks values are left out. Nesting
+/// deeper than 64 levels is written with 64 tabs of indentation.
+pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
+    let nj = bvh.joints.len();
+    let parent_of = |j: usize| bvh.joints[j].parent.filter(|&p| p < j);
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); nj];
+    let mut roots = Vec::new();
+    for j in 0..nj {
+        match parent_of(j) {
+            Some(p) => children[p].push(j),
+            None => roots.push(j),
+        }
+    }
+
+    let mut out = String::with_capacity(64 * nj + 8 * bvh.motion.len() + 64);
+    out.push_str("HIERARCHY\n");
+    enum Step {
+        Open(usize, usize),
+        Close(usize),
+    }
+    let mut stack: Vec<Step> = roots.iter().rev().map(|&r| Step::Open(r, 0)).collect();
+    let mut order = Vec::with_capacity(nj);
+    let indent = |out: &mut String, depth: usize| out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)));
+    while let Some(step) = stack.pop() {
+        let (j, depth) = match step {
+            Step::Open(j, depth) => (j, depth),
+            Step::Close(depth) => {
+                indent(&mut out, depth);
+                out.push_str("}\n");
+                continue;
+            }
+        };
+        let joint = &bvh.joints[j];
+        let end_site = joint.is_end_site && depth > 0 && joint.channels.is_empty() && children[j].is_empty();
+        indent(&mut out, depth);
+        if end_site {
+            out.push_str("End Site\n");
+        } else {
+            out.push_str(if depth == 0 { "ROOT " } else { "JOINT " });
+            out.push_str(&joint.name);
+            out.push('\n');
+        }
+        indent(&mut out, depth);
+        out.push_str("{\n");
+        indent(&mut out, depth + 1);
+        out.push_str("OFFSET");
+        for &v in &joint.offset {
+            out.push(' ');
+            push_number(&mut out, v, opts.decimals);
+        }
+        out.push('\n');
+        if !joint.channels.is_empty() {
+            indent(&mut out, depth + 1);
+            let _ = write!(out, "CHANNELS {}", joint.channels.len());
+            for c in &joint.channels {
+                out.push(' ');
+                out.push_str(c.label());
+            }
+            out.push('\n');
+        }
+        order.push(j);
+        stack.push(Step::Close(depth));
+        stack.extend(children[j].iter().rev().map(|&c| Step::Open(c, depth + 1)));
+    }
+
+    out.push_str("MOTION\n");
+    let _ = writeln!(out, "Frames: {}", bvh.frames);
+    out.push_str("Frame Time: ");
+    push_number(&mut out, bvh.frame_time, None);
+    out.push('\n');
+
+    let nch = bvh.num_channels();
+    if nch > 0 {
+        let offsets = bvh.channel_offsets();
+        let columns: Vec<usize> =
+            order.iter().flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len()).collect();
+        for row in bvh.motion.chunks_exact(nch).take(bvh.frames) {
+            for (k, &c) in columns.iter().enumerate() {
+                if k > 0 {
+                    out.push(' ');
+                }
+                push_number(&mut out, row[c], opts.decimals);
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Appends `v` with `decimals` digits after the point, or (for `None`) as the shortest
+/// text that parses back to the same bits, in exponent form for very large or small
+/// magnitudes so that the text stays short.
+fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
+    // Writing to a `String` cannot fail.
+    let _ = match decimals {
+        Some(d) => write!(out, "{v:.d$}"),
+        None if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) => write!(out, "{v:e}"),
+        None => write!(out, "{v}"),
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locate_counts_lines_and_characters() {
+        let t = b"ab\ncd\r\nef\rgh\xC3\xA9ij";
+        assert_eq!(locate(t, 0), (1, 1));
+        assert_eq!(locate(t, 1), (1, 2));
+        assert_eq!(locate(t, 3), (2, 1));
+        assert_eq!(locate(t, 7), (3, 1));
+        assert_eq!(locate(t, 10), (4, 1));
+        // After the two-byte `é`: column 4, not 5.
+        assert_eq!(locate(t, 14), (4, 4));
+        assert_eq!(locate(t, 100), (4, 6));
+        assert_eq!(locate(b"\xEF\xBB\xBFab", 4), (1, 2));
+        assert_eq!(locate(b"", 0), (1, 1));
+    }
+
+    #[test]
+    fn numbers_round_trip_exactly() {
+        for v in [0.0, -0.0, 1.0, -7.0, 0.1, 1.0 / 3.0, 1e-7, -2.5e-300, 5e-324, 1e16, 1.7976931348623157e308, 123456.789] {
+            let mut s = String::new();
+            push_number(&mut s, v, None);
+            let back = parse_f64(s.as_bytes()).unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{v} -> {s}");
+            assert!(s.len() < 30, "{s}");
+        }
+        let mut s = String::new();
+        push_number(&mut s, -0.0, None);
+        assert_eq!(s, "-0");
+        s.clear();
+        push_number(&mut s, 2.0, Some(3));
+        assert_eq!(s, "2.000");
+    }
+
+    #[test]
+    fn parse_f64_rejects_non_finite() {
+        for t in ["nan", "NaN", "inf", "-inf", "infinity", "1e400", "", "1..2", "0x10", "1,5"] {
+            assert_eq!(parse_f64(t.as_bytes()), None, "{t}");
+        }
+        assert_eq!(parse_f64(b"+1E-05"), Some(1e-5));
+        assert_eq!(parse_f64(b"-0").map(f64::to_bits), Some((-0.0f64).to_bits()));
+        assert_eq!(parse_f64(b".5"), Some(0.5));
+    }
+
+    #[test]
+    fn channel_labels() {
+        for c in Channel::ALL {
+            assert_eq!(Channel::from_label(c.label()), Some(c));
+            assert_eq!(Channel::from_label(&c.label().to_uppercase()), Some(c));
+        }
+        assert_eq!(Channel::from_label("Wrotation"), None);
+        assert_eq!(Channel::from_label("Xrot"), None);
+    }
+
+    #[test]
+    fn lexer_splits_braces() {
+        let mut l = Lexer::new(b"  ROOT Hips{}}\r\n x");
+        let mut toks = Vec::new();
+        while let Some(t) = l.peek() {
+            l.pos = t.start + t.text.len();
+            toks.push(String::from_utf8_lossy(t.text).into_owned());
+        }
+        assert_eq!(toks, ["ROOT", "Hips", "{", "}", "}", "x"]);
+    }
+}

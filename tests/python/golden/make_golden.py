@@ -29,7 +29,9 @@ File format: a JSON list of cases, each an object with
                 singular value, i.e. where a gimbal-lock warning is expected
 
 The generator checks itself at full precision: the matrix is orthogonal with det 1,
-and re-composing every Euler triple reproduces the quaternion (up to sign).
+and re-composing every Euler triple reproduces the quaternion (up to sign; to 1e-40,
+or to 1e-6 for sequences at or within 1e-7 rad of gimbal lock, where scipy's convention
+sets the third angle to zero).
 """
 
 from __future__ import annotations
@@ -203,7 +205,7 @@ def close_up_to_sign(p, q, tol=mp.mpf("1e-40")):
     return max(abs(a - b) for a, b in zip(p, q)) < tol or max(abs(a + b) for a, b in zip(p, q)) < tol
 
 
-def check_case(q, m, euler):
+def check_case(q, m, euler, gimbal):
     # Orthogonality and det 1 of the matrix.
     for r in range(3):
         for c in range(3):
@@ -213,7 +215,10 @@ def check_case(q, m, euler):
     assert abs(det - 1) < mp.mpf("1e-45")
     for seq, angles in euler.items():
         back = euler_quat(seq, angles)
-        assert close_up_to_sign(back, q), (seq, angles)
+        # At (near-)gimbal lock scipy's convention zeroes the third angle whenever the
+        # middle one is within 1e-7 of singular, so re-composition is only that close.
+        tol = mp.mpf("1e-6") if seq in gimbal else mp.mpf("1e-40")
+        assert close_up_to_sign(back, q, tol), (seq, angles)
         mid = angles[1]
         if seq[0].lower() == seq[2].lower():
             assert 0 <= mid <= PI
@@ -243,7 +248,7 @@ def make_case(name, spec, q):
         euler[seq] = angles
         if g:
             gimbal.append(seq)
-    check_case(q, m, euler)
+    check_case(q, m, euler, gimbal)
     rotvec = [angle * a for a in axis]
     mrp = [mp.tan(angle / 4) * a for a in axis]
     return {
@@ -260,6 +265,21 @@ def make_case(name, spec, q):
     }
 
 
+def dump(cases) -> str:
+    """JSON with one field per line and every numeric array on a single line."""
+    blocks = []
+    for case in cases:
+        fields = []
+        for key, value in case.items():
+            if key == "euler":
+                inner = ",\n".join(f"    {json.dumps(s)}: {json.dumps(v)}" for s, v in value.items())
+                fields.append(f'  "euler": {{\n{inner}\n  }}')
+            else:
+                fields.append(f"  {json.dumps(key)}: {json.dumps(value)}")
+        blocks.append(" {\n" + ",\n".join(fields) + "\n }")
+    return "[\n" + ",\n".join(blocks) + "\n]\n"
+
+
 def main(out: Path) -> None:
     cases = []
     for name, axis, angle_expr in AXIS_ANGLE_CASES:
@@ -272,7 +292,7 @@ def main(out: Path) -> None:
         q = euler_quat(seq, angles)
         spec = f"euler {seq!r} angles [{', '.join(angle_exprs)}]"
         cases.append(make_case(name, spec, q))
-    out.write_text(json.dumps(cases, indent=1) + "\n")
+    out.write_text(dump(cases))
     print(f"wrote {len(cases)} cases to {out}", file=sys.stderr)
 
 
