@@ -43,19 +43,19 @@ def check_trailing(a: np.ndarray, name: str, trailing: tuple[int, ...], expected
         raise ValueError(f"Expected `{name}` to have shape {expected}, got {a.shape}.")
 
 
-def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, message: str):
+def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, message):
     """Arrays ``a``, ``b`` whose leading shapes the kernels can pair directly.
 
     Kernels pair equal leading shapes, or one single element against many. Any other
     numpy-compatible pair is broadcast (copied) here; incompatible shapes raise
-    ``ValueError(message)``.
+    ``ValueError(message())`` (a callable, so the text is only built on failure).
     """
     if lead_a == lead_b or a.size <= a.shape[-1] or b.size <= b.shape[-1]:
         return a, b
     try:
         shape = np.broadcast_shapes(lead_a, lead_b)
     except ValueError:
-        raise ValueError(message) from None
+        raise ValueError(message()) from None
     a = np.ascontiguousarray(np.broadcast_to(a, shape + a.shape[len(lead_a) :]))
     b = np.ascontiguousarray(np.broadcast_to(b, shape + b.shape[len(lead_b) :]))
     return a, b

@@ -467,7 +467,7 @@ class Rotation:
         q = self._quat
         q, v = broadcast_pair(
             q, q.shape[:-1], v, v.shape[:-1],
-            f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
+            lambda: f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
         )
         return _core.apply(q, v, bool(inverse))
 
@@ -478,7 +478,7 @@ class Rotation:
         p, q = self._quat, other._quat
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
-            f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",
+            lambda: f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",
         )
         return _raw(_core.compose(p, q))
 
@@ -540,7 +540,7 @@ class Rotation:
         p, q = np.atleast_2d(self._quat), np.atleast_2d(other._quat)
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
-            "Expected broadcastable shapes in both rotations, got "
+            lambda: "Expected broadcastable shapes in both rotations, got "
             f"{self._quat.shape[:-1]} rotations in first and {other._quat.shape[:-1]} rotations in second object.",
         )
         return _core.angle_between(p, q) < atol

@@ -37,7 +37,7 @@ def _out(q: np.ndarray, scalar_first: bool) -> np.ndarray:
 
 
 def _pair(a, b, names):
-    return broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], f"Cannot broadcast `{names[0]}` of shape "
+    return broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: f"Cannot broadcast `{names[0]}` of shape "
                           f"{a.shape} against `{names[1]}` of shape {b.shape}.")
 
 

@@ -78,7 +78,7 @@ def rotation_between(a, b) -> Rotation:
     """
     x, y = _v(a, "a"), _v(b, "b")
     x, y = broadcast_pair(x, x.shape[:-1], y, y.shape[:-1],
-                          f"Cannot broadcast `a` of shape {x.shape} against `b` of shape {y.shape}.")
+                          lambda: f"Cannot broadcast `a` of shape {x.shape} against `b` of shape {y.shape}.")
     return _raw(_core.rotation_between(x, y))
 
 
@@ -104,5 +104,5 @@ def rodrigues(axis, angle, v) -> np.ndarray:
     kt[..., 3] = t
     w = _v(v, "v")
     kt, w = broadcast_pair(kt, kt.shape[:-1], w, w.shape[:-1],
-                           f"Cannot broadcast `axis` of shape {k.shape} against `v` of shape {w.shape}.")
+                           lambda: f"Cannot broadcast `axis` of shape {k.shape} against `v` of shape {w.shape}.")
     return _core.rodrigues(kt, w)

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 mod algebra;
 mod motion;
 mod rotations;
+mod skeleton;
 
 pyo3::create_exception!(_core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
 
@@ -160,5 +161,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rotations::register(m)?;
     algebra::register(m)?;
     motion::register(m)?;
+    skeleton::register(m)?;
     Ok(())
 }

@@ -212,33 +212,41 @@ pub fn euler_to_quat(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: f64
     }
 }
 
+/// Like [`map`] for an `f` that also flags elements; returns how many were flagged.
+pub fn map_count<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<usize>
+where
+    F: Fn(&[f64; I]) -> ([f64; O], bool) + Sync,
+{
+    let n = check_len("input", input.len(), I)?;
+    if out.len() != n * O {
+        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
+    }
+    let run = |inp: &[f64], o: &mut [f64]| -> usize {
+        let mut count = 0;
+        for (a, b) in inp.chunks_exact(I).zip(o.chunks_exact_mut(O)) {
+            let (v, flag) = f(arr::<I>(a));
+            b.copy_from_slice(&v);
+            count += flag as usize;
+        }
+        count
+    };
+    if n < PAR_THRESHOLD {
+        Ok(run(input, out))
+    } else {
+        Ok(input.par_chunks(I * CHUNK).zip(out.par_chunks_mut(O * CHUNK)).map(|(a, b)| run(a, b)).sum())
+    }
+}
+
 /// Quaternions to Euler angles of a 3-axis `seq` (times `scale`); returns how many
 /// rotations were at a gimbal lock.
 pub fn quat_to_euler(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
     if seq.len != 3 {
         return Err(Error::InvalidSequence(format!("Expected 3 axes, got {}.", seq.len)));
     }
-    // The lock flag rides along as a fourth output number and is counted afterwards,
-    // so the kernel stays a plain parallel map.
-    let n = check_len("quaternions", input.len(), 4)?;
-    let mut tmp = vec![0.0; n * 4];
-    map::<4, 4, _>(input, &mut tmp, |q| {
+    map_count::<4, 3, _>(input, out, |q| {
         let (a, locked) = euler::from_quat(seq, q);
-        [a[0] * scale, a[1] * scale, a[2] * scale, if locked { 1.0 } else { 0.0 }]
-    })?;
-    copy_angles(&tmp, out)
-}
-
-fn copy_angles(tmp: &[f64], out: &mut [f64]) -> Result<usize> {
-    if out.len() * 4 != tmp.len() * 3 {
-        return Err(Error::InvalidArgument("output length mismatch".into()));
-    }
-    let mut locked = 0;
-    for (t, o) in tmp.chunks_exact(4).zip(out.chunks_exact_mut(3)) {
-        o.copy_from_slice(&t[..3]);
-        locked += (t[3] != 0.0) as usize;
-    }
-    Ok(locked)
+        ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+    })
 }
 
 /// Davenport angles about `axes` (one set of 1 to 3 axes shared by all) to quaternions.
@@ -263,13 +271,10 @@ pub fn quat_to_davenport(axes: &[Vec3], extrinsic: bool, input: &[f64], out: &mu
         return Err(Error::InvalidArgument(format!("Expected 3 axes, got {}.", axes.len())));
     }
     let ax = [axes[0], axes[1], axes[2]];
-    let n = check_len("quaternions", input.len(), 4)?;
-    let mut tmp = vec![0.0; n * 4];
-    map::<4, 4, _>(input, &mut tmp, |q| {
+    map_count::<4, 3, _>(input, out, |q| {
         let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
-        [a[0] * scale, a[1] * scale, a[2] * scale, if locked { 1.0 } else { 0.0 }]
-    })?;
-    copy_angles(&tmp, out)
+        ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+    })
 }
 
 // ------------------------------------------------------------------ operations

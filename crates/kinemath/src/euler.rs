@@ -88,7 +88,8 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
     let half_sum = b.atan2(a);
     let half_diff = d.atan2(c);
     let mut angles = [0.0; 3];
-    angles[1] = 2.0 * c.hypot(d).atan2(a.hypot(b));
+    // a, b, c, d are bounded by 2 in magnitude, so plain square roots cannot overflow.
+    angles[1] = 2.0 * (c * c + d * d).sqrt().atan2((a * a + b * b).sqrt());
     let (first, third) = if extrinsic { (0, 2) } else { (2, 0) };
     let case1 = angles[1].abs() <= GIMBAL_EPS;
     let case2 = (angles[1] - PI).abs() <= GIMBAL_EPS;
@@ -105,8 +106,13 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
         angles[third] *= sign;
         angles[1] -= lamb;
     }
+    // Every angle is within [-5pi/2, 2pi] here, so one shift wraps it into [-pi, pi).
     for a in angles.iter_mut() {
-        *a = (*a + PI).rem_euclid(2.0 * PI) - PI;
+        if *a >= PI {
+            *a -= 2.0 * PI;
+        } else if *a < -PI {
+            *a += 2.0 * PI;
+        }
     }
     (angles, locked)
 }

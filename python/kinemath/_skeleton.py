@@ -1,0 +1,159 @@
+"""Skeletons and forward kinematics.
+
+A skeleton lists its joints in topological order: ``parents[j] < j``, ``-1`` for a
+root. Forward kinematics composes each joint's local transform onto its parent's::
+
+    G_j = G_parent * R_j        p_j = p_parent + G_parent.apply(t_j)
+
+where ``t_j`` is the joint's offset (or its per-frame translation), and a root's
+global transform is its local one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kinemath import _core
+from kinemath._arrays import as_float_array
+from kinemath._rotation import Rotation, _raw
+
+__all__ = ["Skeleton", "forward_kinematics", "local_from_global"]
+
+
+def _parents(parents, name: str = "parents") -> np.ndarray:
+    p = np.asarray(parents)
+    if p.ndim != 1 or (p.size and p.dtype.kind not in "iu"):
+        raise ValueError(f"Expected `{name}` to be a 1-D integer array, got shape {p.shape} and dtype {p.dtype}.")
+    p = np.ascontiguousarray(p, dtype=np.int64)
+    bad = (p < -1) | (p >= np.arange(p.size))
+    if np.any(bad):
+        j = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"`{name}[{j}]` = {p[j]}: parents must be -1 (root) or the index of an earlier joint."
+        )
+    return p
+
+
+def forward_kinematics(parents, offsets, local_rotations: Rotation, local_translations=None):
+    """Global joint positions and rotations of a skeleton over frames.
+
+    Parameters
+    ----------
+    parents : array_like of int, shape (J,)
+        Topological order (``parents[j] < j``), ``-1`` for roots.
+    offsets : array_like, shape (J, 3)
+        Each joint's translation from its parent (a root's: from the origin).
+    local_rotations : Rotation, shape (F, J)
+    local_translations : array_like, shape (F, J, 3), optional
+        Per-frame translations replacing ``offsets``.
+
+    Returns
+    -------
+    positions : ndarray, shape (F, J, 3)
+    rotations : Rotation, shape (F, J)
+
+    Examples
+    --------
+    >>> r = Rotation.from_euler("z", [[[90], [0]]], degrees=True)   # 1 frame, 2 joints
+    >>> pos, rot = forward_kinematics([-1, 0], [[0, 0, 0], [1, 0, 0]], r)
+    >>> pos.round(12) + 0.0
+    array([[[0., 0., 0.],
+            [0., 1., 0.]]])
+    """
+    par = _parents(parents)
+    off = as_float_array(offsets, "offsets")
+    if not isinstance(local_rotations, Rotation):
+        raise TypeError(f"`local_rotations` must be a Rotation, got {type(local_rotations).__name__}")
+    q = local_rotations._quat
+    if q.ndim != 3:
+        raise ValueError(f"Expected `local_rotations` to have shape (F, J), got {local_rotations.shape}.")
+    lt = None if local_translations is None else as_float_array(local_translations, "local_translations")
+    pos, rot = _core.forward_kinematics(par, off, q, lt)
+    return pos, _raw(rot)
+
+
+def local_from_global(parents, rotations: Rotation, positions):
+    """The inverse of :func:`forward_kinematics`: local rotations and translations.
+
+    ``R_j = G_parent^-1 G_j`` and ``t_j = G_parent^-1 (p_j - p_parent)``.
+
+    Returns
+    -------
+    local_rotations : Rotation, shape (F, J)
+    local_translations : ndarray, shape (F, J, 3)
+    """
+    par = _parents(parents)
+    if not isinstance(rotations, Rotation):
+        raise TypeError(f"`rotations` must be a Rotation, got {type(rotations).__name__}")
+    p = as_float_array(positions, "positions")
+    lr, lt = _core.local_from_global(par, rotations._quat, p)
+    return _raw(lr), lt
+
+
+@dataclass(eq=False)
+class Skeleton:
+    """A joint hierarchy: names, parents, rest offsets and BVH channel layout.
+
+    Attributes
+    ----------
+    names : list of str
+    parents : ndarray of int64, shape (J,)
+        ``-1`` for roots; topological order.
+    offsets : ndarray, shape (J, 3)
+    channels : list of tuple of str
+        Per joint, its BVH channel labels in file order (``()`` for none).
+    end_site : ndarray of bool, shape (J,)
+        True for joints that come from ``End Site`` blocks.
+    """
+
+    names: list[str]
+    parents: np.ndarray
+    offsets: np.ndarray
+    channels: list[tuple[str, ...]] = field(default_factory=list)
+    end_site: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.names = [str(n) for n in self.names]
+        self.parents = _parents(self.parents)
+        j = self.parents.size
+        self.offsets = np.array(as_float_array(self.offsets, "offsets"), copy=True)
+        if self.offsets.shape != (j, 3):
+            raise ValueError(f"Expected `offsets` to have shape ({j}, 3), got {self.offsets.shape}.")
+        if len(self.names) != j:
+            raise ValueError(f"Expected {j} joint names, got {len(self.names)}.")
+        if not self.channels:
+            self.channels = [() for _ in range(j)]
+        self.channels = [tuple(c) for c in self.channels]
+        if len(self.channels) != j:
+            raise ValueError(f"Expected channels for {j} joints, got {len(self.channels)}.")
+        self.end_site = np.zeros(j, bool) if self.end_site is None else np.asarray(self.end_site, bool).copy()
+
+    def __len__(self) -> int:
+        return self.parents.size
+
+    def index(self, name: str) -> int:
+        """The index of the joint called ``name`` (ValueError if absent)."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ValueError(f"no joint named {name!r}") from None
+
+    def rotation_order(self, joint: int) -> str:
+        """The joint's rotation channel order as an intrinsic sequence, e.g. ``"ZXY"``."""
+        return "".join(c[0] for c in self.channels[joint] if c.endswith("rotation"))
+
+    def copy(self) -> Skeleton:
+        return Skeleton(list(self.names), self.parents.copy(), self.offsets.copy(), list(self.channels),
+                        self.end_site.copy())
+
+    def __eq__(self, other) -> bool:
+        return (
+            isinstance(other, Skeleton)
+            and self.names == other.names
+            and np.array_equal(self.parents, other.parents)
+            and np.array_equal(self.offsets, other.offsets)
+            and self.channels == other.channels
+            and np.array_equal(self.end_site, other.end_site)
+        )
