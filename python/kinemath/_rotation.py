@@ -193,7 +193,7 @@ class Rotation:
         array([0.      , 0.      , 1.570796])
         """
         if not isinstance(seq, str):
-            raise ValueError(f"Expected `seq` to be a string, got {type(seq).__name__}")
+            raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
         n = len(seq)
         if n < 1 or n > 3:
             raise ValueError(f"Expected axis specification to be a non-empty string of up to 3 characters, got {seq}")
@@ -409,7 +409,7 @@ class Rotation:
     def as_euler(self, seq: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
         """Euler angles in a 3-axis sequence, shape ``(..., 3)``.
 
-        First and third angle in ``[-pi, pi)``, the middle in ``[-pi/2, pi/2]``
+        First and third angle in ``[-pi, pi]``, the middle in ``[-pi/2, pi/2]``
         (Tait-Bryan) or ``[0, pi]`` (proper Euler). At a gimbal lock the third angle
         is set to 0 and a UserWarning is issued (unless ``suppress_warnings``); the
         angles still reproduce the rotation exactly.

@@ -1,5 +1,5 @@
 //! BVH (Biovision Hierarchy) motion files: a reader ([`parse`], [`parse_with`]) and a
-//! writer ([`write`]).
+//! writer ([`write()`]).
 //!
 //! # What the reader accepts
 //!
@@ -50,7 +50,11 @@
 //!
 //! For every `Bvh` returned by [`parse`], `parse(write(&bvh, &WriteOptions::default()))`
 //! returns a `Bvh` identical to it, floats bit for bit. More generally this holds for
-//! every `Bvh` that passes [`Bvh::validate`].
+//! every `Bvh` that passes [`Bvh::validate`]. Joints flagged as end sites are written
+//! as `End Site` blocks, whose names the reader regenerates as `<parent>_end`; a joint
+//! can only be written as an `End Site` if it has a parent, no channels and no
+//! children, otherwise it is written as a `JOINT` (or `ROOT`) and reads back as an
+//! ordinary joint.
 
 use std::fmt::Write as _;
 
@@ -119,12 +123,17 @@ impl Channel {
 
     /// Whether this is a rotation channel.
     pub fn is_rotation(self) -> bool {
-        matches!(self, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)
+        matches!(
+            self,
+            Channel::Xrotation | Channel::Yrotation | Channel::Zrotation
+        )
     }
 }
 
 fn channel_from_bytes(label: &[u8]) -> Option<Channel> {
-    Channel::ALL.into_iter().find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
+    Channel::ALL
+        .into_iter()
+        .find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
 }
 
 /// One joint of the hierarchy (or one `End Site`).
@@ -145,7 +154,9 @@ pub struct Joint {
     pub is_end_site: bool,
 }
 
-/// A BVH file: hierarchy and motion.
+/// A BVH file: hierarchy and motion. [`parse`] returns values that pass
+/// [`Bvh::validate`], and for those `parse(write(&bvh, &WriteOptions::default()))`
+/// gives back an identical `Bvh`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Bvh {
     /// All joints, end sites included, in file order (a depth-first pre-order of the
@@ -170,7 +181,7 @@ pub struct ReadOptions {
     pub accept_frame_count_mismatch: bool,
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct WriteOptions {
     /// Digits after the decimal point for offsets and motion values. `None` (the
@@ -240,7 +251,10 @@ impl Bvh {
             self.frames
         );
         let nj = self.joints.len();
-        let total = self.frames.checked_mul(nj).expect("Bvh::local_pose: frames * joints overflows usize");
+        let total = self
+            .frames
+            .checked_mul(nj)
+            .expect("Bvh::local_pose: frames * joints overflows usize");
         let mut rotations = vec![quaternion::IDENTITY; total];
         let mut translations = vec![[0.0; 3]; total];
         if total == 0 {
@@ -249,39 +263,45 @@ impl Bvh {
 
         // Per joint: (axis, column) of each rotation channel, and the column of the
         // position channel of each axis.
+        struct Decoder {
+            rotations: Vec<(usize, usize)>,
+            positions: [Option<usize>; 3],
+        }
         let mut column = 0;
-        let decoders: Vec<(Vec<(usize, usize)>, [Option<usize>; 3])> = self
+        let decoders: Vec<Decoder> = self
             .joints
             .iter()
             .map(|j| {
-                let mut rot = Vec::new();
-                let mut pos = [None; 3];
+                let mut d = Decoder {
+                    rotations: Vec::new(),
+                    positions: [None; 3],
+                };
                 for c in &j.channels {
                     if c.is_rotation() {
-                        rot.push((c.axis(), column));
+                        d.rotations.push((c.axis(), column));
                     } else {
-                        pos[c.axis()] = Some(column);
+                        d.positions[c.axis()] = Some(column);
                     }
                     column += 1;
                 }
-                (rot, pos)
+                d
             })
             .collect();
 
         let decode = |frame: usize, rots: &mut [Quat], trans: &mut [Vec3]| {
             let row = &self.motion[frame * nch..(frame + 1) * nch];
-            for (((joint, (rot, pos)), r), t) in self.joints.iter().zip(&decoders).zip(rots).zip(trans) {
+            for (((joint, d), r), t) in self.joints.iter().zip(&decoders).zip(rots).zip(trans) {
                 let mut q = quaternion::IDENTITY;
-                for &(axis, col) in rot {
+                for &(axis, col) in &d.rotations {
                     let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
                     let mut e = [0.0, 0.0, 0.0, c];
                     e[axis] = s;
                     q = quaternion::mul(&q, &e);
                 }
                 *r = q;
-                for axis in 0..3 {
-                    t[axis] = pos[axis].map_or(joint.offset[axis], |col| row[col]);
-                }
+                *t = std::array::from_fn(|axis| {
+                    d.positions[axis].map_or(joint.offset[axis], |col| row[col])
+                });
             }
         };
         if total < PAR_THRESHOLD {
@@ -317,7 +337,10 @@ impl Bvh {
         let mut path: Vec<usize> = Vec::new();
         for (i, j) in self.joints.iter().enumerate() {
             if j.name.is_empty() || j.name.bytes().any(|b| is_space(b) || is_brace(b)) {
-                return bad(format!("joint {i}: name {:?} is empty or contains whitespace or braces", j.name));
+                return bad(format!(
+                    "joint {i}: name {:?} is empty or contains whitespace or braces",
+                    j.name
+                ));
             }
             match j.parent {
                 None => path.clear(),
@@ -329,7 +352,9 @@ impl Bvh {
                         path.pop();
                     }
                     if path.is_empty() {
-                        return bad(format!("joint {i}: joints are not in depth-first pre-order"));
+                        return bad(format!(
+                            "joint {i}: joints are not in depth-first pre-order"
+                        ));
                     }
                     has_child[p] = true;
                 }
@@ -345,14 +370,18 @@ impl Bvh {
             }
             if j.is_end_site {
                 let parent_name = j.parent.map(|p| &self.joints[p].name);
-                if !j.channels.is_empty() || parent_name.is_none_or(|n| j.name != format!("{n}_end")) {
+                if !j.channels.is_empty()
+                    || parent_name.is_none_or(|n| j.name != format!("{n}_end"))
+                {
                     return bad(format!(
                         "end site {i}: needs a parent, no channels and the name `<parent>_end`"
                     ));
                 }
             }
         }
-        if let Some(i) = (0..self.joints.len()).find(|&i| has_child[i] && self.joints[i].is_end_site) {
+        if let Some(i) =
+            (0..self.joints.len()).find(|&i| has_child[i] && self.joints[i].is_end_site)
+        {
             return bad(format!("end site {i} has children"));
         }
         let nch = self.num_channels();
@@ -367,7 +396,10 @@ impl Bvh {
             return bad(format!("non-finite motion value at index {k}"));
         }
         if !(self.frame_time.is_finite() && self.frame_time >= 0.0) {
-            return bad(format!("frame time {} is not finite and non-negative", self.frame_time));
+            return bad(format!(
+                "frame time {} is not finite and non-negative",
+                self.frame_time
+            ));
         }
         Ok(())
     }
@@ -392,7 +424,12 @@ pub fn parse_with(text: &[u8], opts: &ReadOptions) -> Result<Bvh> {
     let frame_time = p.frame_time()?;
     let nch = joints.iter().map(|j| j.channels.len()).sum();
     let (frames, motion) = read_rows(text, p.pos, nch, declared, count_at, opts)?;
-    Ok(Bvh { joints, frame_time, frames, motion })
+    Ok(Bvh {
+        joints,
+        frame_time,
+        frames,
+        motion,
+    })
 }
 
 #[inline(always)]
@@ -416,7 +453,11 @@ fn parse_f64(token: &[u8]) -> Option<f64> {
 fn locate(text: &[u8], pos: usize) -> (usize, usize) {
     let pos = pos.min(text.len());
     let mut line = 1;
-    let mut line_start = if text.starts_with(BOM) { BOM.len().min(pos) } else { 0 };
+    let mut line_start = if text.starts_with(BOM) {
+        BOM.len().min(pos)
+    } else {
+        0
+    };
     let mut i = 0;
     while i < pos {
         match text[i] {
@@ -436,13 +477,21 @@ fn locate(text: &[u8], pos: usize) -> (usize, usize) {
         i += 1;
     }
     // Count characters, not bytes: skip UTF-8 continuation bytes.
-    let column = text[line_start..pos].iter().filter(|&&b| b & 0xC0 != 0x80).count() + 1;
+    let column = text[line_start..pos]
+        .iter()
+        .filter(|&&b| b & 0xC0 != 0x80)
+        .count()
+        + 1;
     (line, column)
 }
 
 fn error_at(text: &[u8], pos: usize, message: String) -> Error {
     let (line, column) = locate(text, pos);
-    Error::Bvh { line, column, message }
+    Error::Bvh {
+        line,
+        column,
+        message,
+    }
 }
 
 /// A token for error messages: lossily decoded, shortened if long.
@@ -474,8 +523,10 @@ impl Token<'_> {
     fn strip_prefix(&self, prefix: &str) -> Option<Self> {
         let n = prefix.len();
         let head = self.text.get(..n)?;
-        (self.text.len() > n && head.eq_ignore_ascii_case(prefix.as_bytes()))
-            .then(|| Token { text: &self.text[n..], start: self.start + n })
+        (self.text.len() > n && head.eq_ignore_ascii_case(prefix.as_bytes())).then(|| Token {
+            text: &self.text[n..],
+            start: self.start + n,
+        })
     }
 }
 
@@ -509,7 +560,10 @@ impl<'a> Lexer<'a> {
                 i += 1;
             }
         }
-        Some(Token { text: &t[start..i], start })
+        Some(Token {
+            text: &t[start..i],
+            start,
+        })
     }
 
     /// The next token, or an "unexpected end of file" error naming what was expected.
@@ -532,7 +586,10 @@ impl<'a> Lexer<'a> {
     }
 
     fn unexpected(&self, t: Token, expected: &str) -> Error {
-        self.error(t.start, format!("expected {expected}, found `{}`", show(t.text)))
+        self.error(
+            t.start,
+            format!("expected {expected}, found `{}`", show(t.text)),
+        )
     }
 
     /// Consumes a token that must be `keyword`.
@@ -552,7 +609,11 @@ impl<'a> Lexer<'a> {
     }
 
     fn vec3(&mut self, after: &str) -> Result<Vec3> {
-        Ok([self.number(after)?, self.number(after)?, self.number(after)?])
+        Ok([
+            self.number(after)?,
+            self.number(after)?,
+            self.number(after)?,
+        ])
     }
 
     /// `HIERARCHY`, the `ROOT` blocks and `MOTION`.
@@ -562,7 +623,11 @@ impl<'a> Lexer<'a> {
         // Joints whose block is open, innermost last.
         let mut open: Vec<usize> = Vec::new();
         loop {
-            let expected = if joints.is_empty() { "`ROOT`" } else { "`ROOT` or `MOTION`" };
+            let expected = if joints.is_empty() {
+                "`ROOT`"
+            } else {
+                "`ROOT` or `MOTION`"
+            };
             let t = self.next_or(|| expected.into())?;
             if t.is("MOTION") && !joints.is_empty() {
                 return Ok(joints);
@@ -572,7 +637,12 @@ impl<'a> Lexer<'a> {
             }
             self.open_joint(&mut joints, &mut open, None)?;
             while let Some(&top) = open.last() {
-                let expected = || format!("`}}` closing joint `{}`, or `JOINT` or `End Site`", joints[top].name);
+                let expected = || {
+                    format!(
+                        "`}}` closing joint `{}`, or `JOINT` or `End Site`",
+                        joints[top].name
+                    )
+                };
                 let t = self.next_or(expected)?;
                 if t.is("JOINT") {
                     self.open_joint(&mut joints, &mut open, Some(top))?;
@@ -588,7 +658,12 @@ impl<'a> Lexer<'a> {
     }
 
     /// After `ROOT` or `JOINT`: the name, `{`, `OFFSET` and `CHANNELS`.
-    fn open_joint(&mut self, joints: &mut Vec<Joint>, open: &mut Vec<usize>, parent: Option<usize>) -> Result<()> {
+    fn open_joint(
+        &mut self,
+        joints: &mut Vec<Joint>,
+        open: &mut Vec<usize>,
+        parent: Option<usize>,
+    ) -> Result<()> {
         let keyword = if parent.is_some() { "JOINT" } else { "ROOT" };
         let expected = || format!("a joint name after `{keyword}`");
         let t = self.next_or(expected)?;
@@ -603,14 +678,18 @@ impl<'a> Lexer<'a> {
             match self.peek() {
                 Some(t) if t.is("OFFSET") => {
                     if offset.is_some() {
-                        return Err(self.error(t.start, format!("duplicate `OFFSET` in joint `{name}`")));
+                        return Err(
+                            self.error(t.start, format!("duplicate `OFFSET` in joint `{name}`"))
+                        );
                     }
                     self.pos = t.start + t.text.len();
                     offset = Some(self.vec3("OFFSET")?);
                 }
                 Some(t) if t.is("CHANNELS") => {
                     if channels.is_some() {
-                        return Err(self.error(t.start, format!("duplicate `CHANNELS` in joint `{name}`")));
+                        return Err(
+                            self.error(t.start, format!("duplicate `CHANNELS` in joint `{name}`"))
+                        );
                     }
                     self.pos = t.start + t.text.len();
                     channels = Some(self.channels()?);
@@ -622,10 +701,19 @@ impl<'a> Lexer<'a> {
             let expected = format!("`OFFSET` in joint `{name}`");
             return Err(match self.peek() {
                 Some(t) => self.unexpected(t, &expected),
-                None => self.error(self.text.len(), format!("unexpected end of file: expected {expected}")),
+                None => self.error(
+                    self.text.len(),
+                    format!("unexpected end of file: expected {expected}"),
+                ),
             });
         };
-        joints.push(Joint { name, parent, offset, channels: channels.unwrap_or_default(), is_end_site: false });
+        joints.push(Joint {
+            name,
+            parent,
+            offset,
+            channels: channels.unwrap_or_default(),
+            is_end_site: false,
+        });
         open.push(joints.len() - 1);
         Ok(())
     }
@@ -650,14 +738,20 @@ impl<'a> Lexer<'a> {
             let t = self.next_or(expected)?;
             let c = channel_from_bytes(t.text).ok_or_else(|| self.unexpected(t, &expected()))?;
             if channels.contains(&c) {
-                return Err(self.error(t.start, format!("duplicate channel `{}` after `CHANNELS {n}`", c.label())));
+                return Err(self.error(
+                    t.start,
+                    format!("duplicate channel `{}` after `CHANNELS {n}`", c.label()),
+                ));
             }
             channels.push(c);
         }
         if let Some(t) = self.peek().filter(|t| channel_from_bytes(t.text).is_some()) {
             return Err(self.error(
                 t.start,
-                format!("`CHANNELS {n}` declares {n} channels but another channel label follows: `{}`", show(t.text)),
+                format!(
+                    "`CHANNELS {n}` declares {n} channels but another channel label follows: `{}`",
+                    show(t.text)
+                ),
             ));
         }
         Ok(channels)
@@ -671,7 +765,13 @@ impl<'a> Lexer<'a> {
         let offset = self.vec3("OFFSET")?;
         self.keyword("}", || "`}` closing `End Site`".into())?;
         let name = format!("{}_end", joints[parent].name);
-        joints.push(Joint { name, parent: Some(parent), offset, channels: Vec::new(), is_end_site: true });
+        joints.push(Joint {
+            name,
+            parent: Some(parent),
+            offset,
+            channels: Vec::new(),
+            is_end_site: true,
+        });
         Ok(())
     }
 
@@ -681,13 +781,18 @@ impl<'a> Lexer<'a> {
         let n = if t.is("Frames:") {
             self.next_or(|| "a frame count after `Frames:`".into())?
         } else {
-            t.strip_prefix("Frames:").ok_or_else(|| self.unexpected(t, "`Frames:`"))?
+            t.strip_prefix("Frames:")
+                .ok_or_else(|| self.unexpected(t, "`Frames:`"))?
         };
-        match std::str::from_utf8(n.text).ok().and_then(|s| s.parse::<usize>().ok()) {
+        match std::str::from_utf8(n.text)
+            .ok()
+            .and_then(|s| s.parse::<usize>().ok())
+        {
             Some(count) => Ok((count, n.start)),
-            None if n.text.iter().all(u8::is_ascii_digit) => {
-                Err(self.error(n.start, format!("frame count `{}` is too large", show(n.text))))
-            }
+            None if n.text.iter().all(u8::is_ascii_digit) => Err(self.error(
+                n.start,
+                format!("frame count `{}` is too large", show(n.text)),
+            )),
             None => Err(self.unexpected(n, "a non-negative integer frame count after `Frames:`")),
         }
     }
@@ -699,7 +804,8 @@ impl<'a> Lexer<'a> {
         let v = if t.is("Time:") {
             self.next_or(|| "a number after `Frame Time:`".into())?
         } else {
-            t.strip_prefix("Time:").ok_or_else(|| self.unexpected(t, "`Time:` after `Frame`"))?
+            t.strip_prefix("Time:")
+                .ok_or_else(|| self.unexpected(t, "`Time:` after `Frame`"))?
         };
         parse_f64(v.text)
             .filter(|&x| x >= 0.0)
@@ -767,14 +873,22 @@ fn read_rows(
                 return Err(error_at(
                     text,
                     token_start,
-                    format!("frame row {} has more than {nch} values (one per channel): found `{}`", rows + 1, show(token)),
+                    format!(
+                        "frame row {} has more than {nch} values (one per channel): found `{}`",
+                        rows + 1,
+                        show(token)
+                    ),
                 ));
             }
             let v = parse_f64(token).ok_or_else(|| {
                 error_at(
                     text,
                     token_start,
-                    format!("expected a number in frame row {}, found `{}`", rows + 1, show(token)),
+                    format!(
+                        "expected a number in frame row {}, found `{}`",
+                        rows + 1,
+                        show(token)
+                    ),
                 )
             })?;
             values.push(v);
@@ -786,7 +900,10 @@ fn read_rows(
                 return Err(error_at(
                     text,
                     value_end,
-                    format!("frame row {} has {count} values, expected {nch} (one per channel)", rows + 1),
+                    format!(
+                        "frame row {} has {count} values, expected {nch} (one per channel)",
+                        rows + 1
+                    ),
                 ));
             }
             rows += 1;
@@ -849,7 +966,9 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     }
     let mut stack: Vec<Step> = roots.iter().rev().map(|&r| Step::Open(r, 0)).collect();
     let mut order = Vec::with_capacity(nj);
-    let indent = |out: &mut String, depth: usize| out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)));
+    let indent = |out: &mut String, depth: usize| {
+        out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)))
+    };
     while let Some(step) = stack.pop() {
         let (j, depth) = match step {
             Step::Open(j, depth) => (j, depth),
@@ -860,7 +979,8 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
             }
         };
         let joint = &bvh.joints[j];
-        let end_site = joint.is_end_site && depth > 0 && joint.channels.is_empty() && children[j].is_empty();
+        let end_site =
+            joint.is_end_site && depth > 0 && joint.channels.is_empty() && children[j].is_empty();
         indent(&mut out, depth);
         if end_site {
             out.push_str("End Site\n");
@@ -901,8 +1021,10 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let nch = bvh.num_channels();
     if nch > 0 {
         let offsets = bvh.channel_offsets();
-        let columns: Vec<usize> =
-            order.iter().flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len()).collect();
+        let columns: Vec<usize> = order
+            .iter()
+            .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
+            .collect();
         for row in bvh.motion.chunks_exact(nch).take(bvh.frames) {
             for (k, &c) in columns.iter().enumerate() {
                 if k > 0 {
@@ -949,7 +1071,20 @@ mod tests {
 
     #[test]
     fn numbers_round_trip_exactly() {
-        for v in [0.0, -0.0, 1.0, -7.0, 0.1, 1.0 / 3.0, 1e-7, -2.5e-300, 5e-324, 1e16, 1.7976931348623157e308, 123456.789] {
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            -7.0,
+            0.1,
+            1.0 / 3.0,
+            1e-7,
+            -2.5e-300,
+            5e-324,
+            1e16,
+            1.7976931348623157e308,
+            123456.789,
+        ] {
             let mut s = String::new();
             push_number(&mut s, v, None);
             let back = parse_f64(s.as_bytes()).unwrap();
@@ -966,11 +1101,16 @@ mod tests {
 
     #[test]
     fn parse_f64_rejects_non_finite() {
-        for t in ["nan", "NaN", "inf", "-inf", "infinity", "1e400", "", "1..2", "0x10", "1,5"] {
+        for t in [
+            "nan", "NaN", "inf", "-inf", "infinity", "1e400", "", "1..2", "0x10", "1,5",
+        ] {
             assert_eq!(parse_f64(t.as_bytes()), None, "{t}");
         }
         assert_eq!(parse_f64(b"+1E-05"), Some(1e-5));
-        assert_eq!(parse_f64(b"-0").map(f64::to_bits), Some((-0.0f64).to_bits()));
+        assert_eq!(
+            parse_f64(b"-0").map(f64::to_bits),
+            Some((-0.0f64).to_bits())
+        );
         assert_eq!(parse_f64(b".5"), Some(0.5));
     }
 

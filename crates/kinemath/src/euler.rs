@@ -4,7 +4,7 @@
 //! Intrinsic `"ABC"` with angles `(a, b, c)` is `R_A(a) R_B(b) R_C(c)`; extrinsic
 //! `"abc"` is `R_C(c) R_B(b) R_A(a)`; so `"XYZ"` and `"zyx"` with reversed angles are
 //! the same rotation. Angles are recovered from the quaternion directly
-//! (Bernardes & Viollet, 2022), with the first and third angle in `[-pi, pi)` and the
+//! (Bernardes & Viollet, 2022), with the first and third angle in `[-pi, pi]` and the
 //! middle one in `[-pi/2, pi/2]` (Tait-Bryan) or `[0, pi]` (proper Euler).
 
 use crate::error::{Error, Result};
@@ -106,12 +106,13 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
         angles[third] *= sign;
         angles[1] -= lamb;
     }
-    // Every angle is within [-5pi/2, 2pi] here, so one shift wraps it into [-pi, pi).
-    for a in angles.iter_mut() {
-        if *a >= PI {
-            *a -= 2.0 * PI;
-        } else if *a < -PI {
-            *a += 2.0 * PI;
+    // The middle angle is in range by construction; the outer ones lie within
+    // [-2pi, 2pi], so one shift wraps them into [-pi, pi].
+    for k in [0, 2] {
+        if angles[k] > PI {
+            angles[k] -= 2.0 * PI;
+        } else if angles[k] < -PI {
+            angles[k] += 2.0 * PI;
         }
     }
     (angles, locked)

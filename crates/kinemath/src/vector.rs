@@ -82,26 +82,35 @@ pub fn perpendicular(a: &Vec3) -> Vec3 {
 /// The minimal rotation (as a unit quaternion, xyzw) taking direction `a` to direction `b`:
 /// `rotate(q, a/|a|) == b/|b|` with the rotation axis along `a x b`.
 ///
-/// Uses the half-way vector `h = a/|a| + b/|b|` so that `q = (a x h, a . h) / |..|` is exact
-/// for small angles. For antiparallel input (`|h|` below 1e-12 of the unit vectors) the
-/// rotation is by pi about an axis perpendicular to `a`. Zero vectors are an error.
+/// Backward stable at every angle: the part of `b` perpendicular to `a`,
+/// `d = b - (a.b) a`, gives the axis `a x d/|d|` (a cross product of orthogonal
+/// vectors, so exactly perpendicular to `a` to rounding) and the angle
+/// `atan2(|d|, a.b)`. Even for nearly antiparallel input the result maps `a` onto `b`
+/// to a few ulps, although the axis itself is then ill-conditioned. Exactly
+/// antiparallel input gives a rotation by pi about an axis perpendicular to `a`;
+/// zero vectors are an error; NaN propagates.
 pub fn rotation_between(a: &Vec3, b: &Vec3) -> Result<Quat> {
     let ua = normalize(a).map_err(|_| Error::ZeroNorm { what: "vector `a`", index: 0 })?;
     let ub = normalize(b).map_err(|_| Error::ZeroNorm { what: "vector `b`", index: 0 })?;
-    let h = add(&ua, &ub);
-    let hn = norm(&h);
-    if !(hn > 1e-12) {
-        if hn.is_nan() {
-            return Ok([f64::NAN; 4]);
+    let c = dot(&ua, &ub);
+    let d = sub(&ub, &scale(&ua, c));
+    let s = norm(&d);
+    if s.is_nan() || c.is_nan() {
+        return Ok([f64::NAN; 4]);
+    }
+    // `d` of rounding size may point anywhere, so the axis is normalised explicitly.
+    let n = cross(&ua, &d);
+    let nn = norm(&n);
+    if nn == 0.0 {
+        if c > 0.0 {
+            return Ok([0.0, 0.0, 0.0, 1.0]);
         }
         let p = perpendicular(&ua);
         return Ok([p[0], p[1], p[2], 0.0]);
     }
-    let h = scale(&h, 1.0 / hn);
-    let c = cross(&ua, &h);
-    let w = dot(&ua, &h);
-    let q = [c[0], c[1], c[2], w];
-    Ok(crate::quaternion::normalize(&q).unwrap_or(q))
+    let n = scale(&n, 1.0 / nn);
+    let (sh, ch) = (0.5 * s.atan2(c)).sin_cos();
+    Ok([n[0] * sh, n[1] * sh, n[2] * sh, ch])
 }
 
 #[cfg(test)]
@@ -136,6 +145,17 @@ mod tests {
             for i in 0..3 {
                 assert!((r[i] - ub[i]).abs() < 1e-15, "{r:?} vs {ub:?}");
             }
+        }
+    }
+
+    #[test]
+    fn rotation_between_nearly_antiparallel_is_backward_stable() {
+        let a = [1.0, 1e-9, 0.0];
+        let b = [-1.0, 0.0, 0.0];
+        let q = rotation_between(&a, &b).unwrap();
+        let r = crate::quaternion::rotate(&q, &normalize(&a).unwrap());
+        for i in 0..3 {
+            assert!((r[i] - b[i]).abs() < 1e-15, "{r:?}");
         }
     }
 
