@@ -17,7 +17,13 @@ array([0.707107, 0.      , 0.      , 0.707107])
 
 from kinemath import quat, vec
 from kinemath._core import BvhError
+from kinemath._motion import Motion
 from kinemath._rotation import Rotation
+from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
+from kinemath.bvh import parse_bvh, read_bvh, sample_bvh, sample_bvh_names, write_bvh
 
-__all__ = ["Rotation", "BvhError", "quat", "vec"]
+__all__ = [
+    "Rotation", "BvhError", "quat", "vec", "Motion", "Skeleton", "forward_kinematics", "local_from_global",
+    "read_bvh", "parse_bvh", "write_bvh", "sample_bvh", "sample_bvh_names",
+]
 __version__ = "0.1.0"

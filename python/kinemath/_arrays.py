@@ -17,7 +17,7 @@ def as_float_array(x, name: str) -> np.ndarray:
     """``x`` as a C-contiguous float64 array; ValueError naming ``name`` otherwise.
 
     Integers, booleans and float32 are promoted to float64 (as scipy does). Complex
-    numbers, strings and objects that are not numbers are rejected.
+    numbers, strings and object arrays are rejected.
     """
     if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
         return x
@@ -26,13 +26,7 @@ def as_float_array(x, name: str) -> np.ndarray:
     except (ValueError, TypeError) as e:  # ragged nested lists
         raise ValueError(f"`{name}` must be an array of real numbers: {e}") from None
     if a.dtype.kind not in _REAL_KINDS:
-        if a.dtype.kind == "O":
-            try:
-                a = a.astype(np.float64)
-            except (ValueError, TypeError) as e:
-                raise ValueError(f"`{name}` must be an array of real numbers: {e}") from None
-        else:
-            raise ValueError(f"`{name}` must be an array of real numbers, got dtype {a.dtype}")
+        raise ValueError(f"`{name}` must be an array of real numbers, got dtype {a.dtype}")
     return np.asarray(a, dtype=np.float64, order="C")
 
 

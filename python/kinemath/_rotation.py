@@ -46,6 +46,17 @@ def _euler_angles(angles, k: int, degrees: bool, what: str) -> tuple[np.ndarray,
     return a, (_DEG if degrees else 1.0)
 
 
+def _legacy_random_state(seed) -> np.random.RandomState:
+    """numpy's legacy seeding: None is the global RandomState, an int seeds a new one."""
+    if seed is None:
+        return np.random.mtrand._rand
+    if isinstance(seed, np.random.RandomState):
+        return seed
+    if isinstance(seed, (int, np.integer)):
+        return np.random.RandomState(seed)
+    raise ValueError(f"{seed!r} cannot be used to seed a numpy.random.RandomState instance")
+
+
 def _davenport_axes(axes) -> np.ndarray:
     ax = as_float_array(axes, "axes")
     if ax.ndim == 0 or ax.shape[-1] != 3:
@@ -244,13 +255,15 @@ class Rotation:
         return _raw(q)
 
     @staticmethod
-    def random(num: int | None = None, rng=None, *, shape=None, random_state=None) -> Rotation:
+    def random(num: int | None = None, *legacy, rng=None, shape=None, random_state=None) -> Rotation:
         """Uniformly distributed random rotations (the same as scipy's for the same seed).
 
         Parameters
         ----------
         num : int, optional
         rng : int or numpy.random.Generator, optional
+            Passed positionally, as in scipy, a seed means a legacy
+            ``numpy.random.RandomState`` (the deprecated ``random_state``).
         shape : tuple of int, optional
 
         Examples
@@ -260,9 +273,19 @@ class Rotation:
         """
         if num is not None and shape is not None:
             raise ValueError("Only one of `num` or `shape` can be specified.")
+        if len(legacy) > 1:
+            raise TypeError(f"random() takes at most 2 positional arguments ({1 + len(legacy)} given)")
+        if legacy:
+            # scipy's transition rule: a positional seed keeps the legacy meaning of
+            # `random_state` (numpy's RandomState), only the `rng=` keyword means a Generator.
+            if rng is not None or random_state is not None:
+                raise TypeError("random() got the random generator both positionally and by keyword")
+            random_state = legacy[0]
+        if rng is not None and random_state is not None:
+            raise TypeError("Use only one of `rng` and `random_state`.")
         if rng is None and random_state is not None:
-            rng = random_state
-        if rng is None or isinstance(rng, (int, np.integer, np.random.SeedSequence)):
+            rng = random_state if isinstance(random_state, np.random.Generator) else _legacy_random_state(random_state)
+        elif rng is None or isinstance(rng, (int, np.integer, np.random.SeedSequence)):
             rng = np.random.default_rng(rng)
         elif not isinstance(rng, (np.random.Generator, np.random.RandomState)):
             raise ValueError(f"`rng` must be None, an int or a numpy Generator, got {type(rng).__name__}")

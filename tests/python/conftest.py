@@ -1,4 +1,4 @@
-"""Shared fixtures, hypothesis strategies and comparison helpers for the kinemath tests.
+"""Shared hypothesis strategies, data sets and comparison helpers for the kinemath tests.
 
 The class under test is ``kinemath.Rotation`` (imported here as ``KR``); the reference is
 scipy's ``Rotation`` (``SR``), mpmath, numpy-quaternion or hand-derived values.  To check
@@ -29,10 +29,14 @@ KR = kinemath.Rotation
 IS_SHIM = KR is SR
 kinemath_only = pytest.mark.skipif(IS_SHIM, reason="kinemath-specific behaviour (scipy differs)")
 
+# Deterministic (derandomize) and stateless (no example database on disk), so that
+# `make test` is reproducible; raise max_examples locally to search harder.
 settings.register_profile(
     "kinemath",
     deadline=None,
     max_examples=60,
+    derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 settings.load_profile("kinemath")
@@ -226,19 +230,3 @@ def no_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         yield
-
-
-# ---------------------------------------------------------------------------------------
-# Fixtures
-# ---------------------------------------------------------------------------------------
-
-
-@pytest.fixture
-def rng() -> np.random.Generator:
-    """A freshly seeded Generator (same stream in every test)."""
-    return np.random.default_rng(20240601)
-
-
-@pytest.fixture(scope="session")
-def quats_100() -> np.ndarray:
-    return random_quats(100, seed=7)

@@ -11,6 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod algebra;
+mod bvh;
 mod motion;
 mod rotations;
 mod skeleton;
@@ -23,7 +24,16 @@ pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
     match e {
         E::ZeroNorm { what: "quaternion", .. } => PyValueError::new_err("Found zero norm quaternions in `quat`."),
         E::ZeroNorm { what, index } => PyValueError::new_err(format!("Found zero-norm {what} at index {index}.")),
-        E::Bvh { .. } => BvhError::new_err(e.to_string()),
+        E::Bvh { line, column, .. } => {
+            let err = BvhError::new_err(e.to_string());
+            Python::attach(|py| {
+                let v = err.value(py);
+                // Attributes for programmatic use; setting them on a fresh exception cannot fail.
+                let _ = v.setattr("line", line);
+                let _ = v.setattr("column", column);
+            });
+            err
+        }
         other => PyValueError::new_err(other.to_string()),
     }
 }
@@ -162,5 +172,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     algebra::register(m)?;
     motion::register(m)?;
     skeleton::register(m)?;
+    bvh::register(m)?;
     Ok(())
 }

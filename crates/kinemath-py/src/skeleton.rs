@@ -1,7 +1,7 @@
 //! Bindings for forward kinematics (and, with it, the skeleton helpers).
 
 use crate::{leading, new_array, run, slice, to_py_err};
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 

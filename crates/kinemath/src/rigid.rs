@@ -1,1 +1,748 @@
-//! Rigid transforms (rotation + translation).
+//! Rigid transforms (rotation + translation) acting as `x -> R x + t` on column
+//! vectors (active, right-handed), stored as a unit quaternion and a translation.
+//!
+//! **Batch layout.** A transform is 7 numbers `[qx, qy, qz, qw, tx, ty, tz]`
+//! (quaternion scalar last, then the translation), so `n` transforms are a flat
+//! buffer of `7n` numbers (a C-ordered numpy `(..., 7)` array). Homogeneous
+//! matrices are 16 numbers, row-major `(4, 4)`; exponential coordinates are 6
+//! numbers `[rotvec, v]`; dual quaternions are 8 numbers `[real, dual]`, each part
+//! `[x, y, z, w]` (or `[w, x, y, z]` with `scalar_first`).
+//!
+//! The composition `T1 * T2` applies `T2` first: `(T1 T2) x = T1 (T2 x)`, i.e.
+//! `(q1 q2, t1 + R1 t2)`, matching 4x4 matrix products.
+//!
+//! The module also holds the SO(3) Jacobian coefficients ([`k_cos`], [`k_sin`],
+//! [`k_cot`]) shared with the rotation spline in [`crate::interpolation`].
+
+use crate::batch::{map, map2, try_map};
+use crate::error::{Error, Result};
+use crate::interpolation::{self, map3};
+use crate::quaternion::{self, IDENTITY};
+use crate::{rotation, rotvec, vector, Mat3, Quat, Vec3};
+
+/// A row-major 4x4 matrix.
+pub type Mat4 = [[f64; 4]; 4];
+
+/// A rigid transform `x -> R(rotation) x + translation`; `rotation` is a unit
+/// quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    pub rotation: Quat,
+    pub translation: Vec3,
+}
+
+impl Transform {
+    /// The identity transform.
+    pub const IDENTITY: Transform = Transform { rotation: IDENTITY, translation: [0.0; 3] };
+
+    /// From the 7-number batch layout `[qx, qy, qz, qw, tx, ty, tz]`.
+    #[inline(always)]
+    pub fn from_array(a: &[f64; 7]) -> Self {
+        Transform { rotation: [a[0], a[1], a[2], a[3]], translation: [a[4], a[5], a[6]] }
+    }
+
+    /// To the 7-number batch layout; `from_array(&t.to_array()) == t`.
+    #[inline(always)]
+    pub fn to_array(&self) -> [f64; 7] {
+        let (q, t) = (self.rotation, self.translation);
+        [q[0], q[1], q[2], q[3], t[0], t[1], t[2]]
+    }
+}
+
+// ------------------------------------------------------- SO(3) Jacobian factors
+
+/// Evaluates `sum c[k] x2^k` by Horner's rule.
+#[inline(always)]
+pub(crate) fn poly(c: &[f64], x2: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * x2 + ck)
+}
+
+/// Below this angle the Jacobian factors use their Taylor series; the series are
+/// truncated where the next term is below 1e-18 relative at this angle, and the
+/// closed forms lose at most ~60 ulp to cancellation above it.
+pub(crate) const SERIES_BELOW: f64 = 1.0;
+
+const K_SIN: [f64; 9] = [
+    1.0 / 6.0,
+    -1.0 / 120.0,
+    1.0 / 5040.0,
+    -1.0 / 362880.0,
+    1.0 / 39916800.0,
+    -1.0 / 6227020800.0,
+    1.0 / 1307674368000.0,
+    -1.0 / 355687428096000.0,
+    1.0 / 121645100408832000.0,
+];
+
+// |B_2n| / (2n)! for n = 1..12.
+const K_COT: [f64; 12] = [
+    0.08333333333333333,
+    0.001388888888888889,
+    3.306878306878307e-05,
+    8.267195767195768e-07,
+    2.08767569878681e-08,
+    5.284190138687493e-10,
+    1.3382536530684679e-11,
+    3.3896802963225827e-13,
+    8.586062056277845e-15,
+    2.174868698558062e-16,
+    5.5090028283602295e-18,
+    1.3954464685812522e-19,
+];
+
+/// `(1 - cos x) / x^2`, computed as `sinc(x/2)^2 / 2`: no cancellation at any `x`,
+/// relative error a few ulp; `k_cos(0) = 1/2`.
+#[inline(always)]
+pub fn k_cos(x: f64) -> f64 {
+    let s = quaternion::sinc(0.5 * x);
+    0.5 * s * s
+}
+
+/// `(x - sin x) / x^3`; `k_sin(0) = 1/6`. Taylor series below |x| = 1, closed form
+/// above; relative error below ~1e-14 everywhere.
+#[inline(always)]
+pub fn k_sin(x: f64) -> f64 {
+    if x.abs() < SERIES_BELOW {
+        poly(&K_SIN, x * x)
+    } else {
+        (x - x.sin()) / (x * x * x)
+    }
+}
+
+/// `(1 - (x/2) cot(x/2)) / x^2`; `k_cot(0) = 1/12`, `k_cot(pi) = 1/pi^2`, poles at
+/// `x = +-2 pi`. Bernoulli series below |x| = 1, closed form above; relative error
+/// below ~1e-14 on `(-2 pi, 2 pi)` away from the poles.
+#[inline(always)]
+pub fn k_cot(x: f64) -> f64 {
+    if x.abs() < SERIES_BELOW {
+        poly(&K_COT, x * x)
+    } else {
+        let h = 0.5 * x;
+        (1.0 - h * h.cos() / h.sin()) / (x * x)
+    }
+}
+
+/// `J_l(r) v` with the left Jacobian of SO(3), `J_l(r) = I + k_cos(|r|) [r]x +
+/// k_sin(|r|) [r]x^2` (the matrix `V` of the SE(3) exponential: a screw motion by
+/// exponential coordinates `(r, v)` translates by `J_l(r) v`). `J_l(0) = I`; exact
+/// to rounding at small `|r|`.
+#[inline(always)]
+pub fn left_jacobian_apply(r: &Vec3, v: &Vec3) -> Vec3 {
+    let a = vector::norm(r);
+    let c1 = vector::cross(r, v);
+    let c2 = vector::cross(r, &c1);
+    let (k1, k2) = (k_cos(a), k_sin(a));
+    [v[0] + k1 * c1[0] + k2 * c2[0], v[1] + k1 * c1[1] + k2 * c2[1], v[2] + k1 * c1[2] + k2 * c2[2]]
+}
+
+/// `J_l(r)^-1 v = v - [r]x v / 2 + k_cot(|r|) [r]x^2 v`, the inverse of
+/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`).
+#[inline(always)]
+pub fn left_jacobian_inv_apply(r: &Vec3, v: &Vec3) -> Vec3 {
+    let a = vector::norm(r);
+    let c1 = vector::cross(r, v);
+    let c2 = vector::cross(r, &c1);
+    let k = k_cot(a);
+    [v[0] - 0.5 * c1[0] + k * c2[0], v[1] - 0.5 * c1[1] + k * c2[1], v[2] - 0.5 * c1[2] + k * c2[2]]
+}
+
+/// The matrix `I + a [r]x + b [r]x^2` (all SO(3) Jacobians have this form).
+#[inline]
+pub fn jacobian_matrix(r: &Vec3, a: f64, b: f64) -> Mat3 {
+    let s = vector::skew(r);
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            let s2 = r[i] * r[j] - if i == j { vector::dot(r, r) } else { 0.0 };
+            m[i][j] = if i == j { 1.0 } else { 0.0 } + a * s[i][j] + b * s2;
+        }
+    }
+    m
+}
+
+// ------------------------------------------------------------- per transform
+
+/// `T1 * T2 = (normalize(q1 q2), t1 + R1 t2)`: applies `T2` first, so
+/// `apply(compose(a, b), x) == apply(a, apply(b, x))`. Associative to rounding; the
+/// product quaternion is renormalised so long chains do not drift.
+#[inline(always)]
+pub fn compose(a: &Transform, b: &Transform) -> Transform {
+    let q = quaternion::mul(&a.rotation, &b.rotation);
+    let n = quaternion::norm_squared(&q).sqrt();
+    let rt = quaternion::rotate(&a.rotation, &b.translation);
+    Transform { rotation: quaternion::scale(&q, 1.0 / n), translation: vector::add(&a.translation, &rt) }
+}
+
+/// `T^-1 = (q*, -R^T t)`; `compose(a, inverse(a))` is the identity to rounding.
+#[inline(always)]
+pub fn inverse(a: &Transform) -> Transform {
+    let t = quaternion::rotate_inverse(&a.rotation, &a.translation);
+    Transform { rotation: quaternion::conj(&a.rotation), translation: [-t[0], -t[1], -t[2]] }
+}
+
+/// `T x = R x + t`.
+#[inline(always)]
+pub fn apply(a: &Transform, x: &Vec3) -> Vec3 {
+    vector::add(&quaternion::rotate(&a.rotation, x), &a.translation)
+}
+
+/// `T^-1 x = R^T (x - t)`; `apply_inverse(a, apply(a, x)) == x` to rounding.
+#[inline(always)]
+pub fn apply_inverse(a: &Transform, x: &Vec3) -> Vec3 {
+    quaternion::rotate_inverse(&a.rotation, &vector::sub(x, &a.translation))
+}
+
+/// The homogeneous matrix `[[R, t], [0, 0, 0, 1]]`; `to_matrix(compose(a, b)) ==
+/// to_matrix(a) to_matrix(b)` to rounding.
+#[inline(always)]
+pub fn to_matrix(a: &Transform) -> Mat4 {
+    let r = quaternion::to_matrix(&a.rotation);
+    let t = a.translation;
+    [
+        [r[0][0], r[0][1], r[0][2], t[0]],
+        [r[1][0], r[1][1], r[1][2], t[1]],
+        [r[2][0], r[2][1], r[2][2], t[2]],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+}
+
+fn last_row_ok(m: &Mat4, tol: f64) -> bool {
+    // Written so that NaN fails.
+    m[3][0].abs() <= tol && m[3][1].abs() <= tol && m[3][2].abs() <= tol && (m[3][3] - 1.0).abs() <= tol
+}
+
+/// The transform of a homogeneous matrix: `from_matrix(&to_matrix(a), 0.0) == a`
+/// up to the quaternion sign. The last row must be `[0, 0, 0, 1]` within `tol`
+/// (entry-wise absolute; `tol = 0` demands it exactly, as scipy does), else an
+/// error. The rotation block goes through [`rotation::from_matrix`]: `det <= 0` is
+/// an error and a non-orthogonal block is replaced by its nearest rotation.
+#[inline]
+pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
+    if !last_row_ok(m, tol) {
+        return Err(Error::InvalidArgument(format!(
+            "Expected last row of transformation matrix to be [0, 0, 0, 1] within {tol:e}, got {:?}",
+            m[3]
+        )));
+    }
+    let r = [[m[0][0], m[0][1], m[0][2]], [m[1][0], m[1][1], m[1][2]], [m[2][0], m[2][1], m[2][2]]];
+    let q = rotation::from_matrix(&r, false)?;
+    Ok(Transform { rotation: q, translation: [m[0][3], m[1][3], m[2][3]] })
+}
+
+/// The SE(3) exponential of exponential coordinates `e = [r, v]` (scipy's
+/// `RigidTransform.from_exp_coords`): rotation `exp([r]x)` (the rotation vector
+/// `r`) and translation `J_l(r) v` ([`left_jacobian_apply`]). At `r = 0` it is the
+/// pure translation by `v`; exact to rounding for tiny `|r|` (series).
+#[inline(always)]
+pub fn from_exp_coords(e: &[f64; 6]) -> Transform {
+    let r = [e[0], e[1], e[2]];
+    Transform { rotation: rotvec::to_quat(&r), translation: left_jacobian_apply(&r, &[e[3], e[4], e[5]]) }
+}
+
+/// The SE(3) logarithm (scipy's `as_exp_coords`): `[r, J_l(r)^-1 t]` with `r` the
+/// rotation vector of angle in `[0, pi]`. Inverts [`from_exp_coords`] for angles
+/// below pi (`from_exp_coords(&to_exp_coords(a)) == a` to rounding, also at angle
+/// 0 and tiny angles). At exactly pi the sign of `r` follows
+/// [`rotvec::from_quat`]; the translation part stays finite (`k_cot(pi) = 1/pi^2`).
+#[inline(always)]
+pub fn to_exp_coords(a: &Transform) -> [f64; 6] {
+    let r = rotvec::from_quat(&a.rotation);
+    let v = left_jacobian_inv_apply(&r, &a.translation);
+    [r[0], r[1], r[2], v[0], v[1], v[2]]
+}
+
+/// The unit dual quaternion `real + eps dual` with `real = q` and
+/// `dual = (t, 0) q / 2` (scipy's `as_dual_quat`), as `[real, dual]`, each part
+/// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. The sign of
+/// the real part is the stored quaternion's (scipy derives it from the matrix).
+#[inline(always)]
+pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
+    let q = a.rotation;
+    let t = a.translation;
+    let d = quaternion::mul(&[t[0], t[1], t[2], 0.0], &q);
+    [q[0], q[1], q[2], q[3], 0.5 * d[0], 0.5 * d[1], 0.5 * d[2], 0.5 * d[3]]
+}
+
+/// Normalises a dual quaternion `[real, dual]` (scipy's
+/// `normalize_dual_quaternion`): divides both parts by `|real|` (a zero real part
+/// becomes the identity), then removes from `dual` its component along `real`, so
+/// that the result has dual norm `1 + 0 eps`. Idempotent to rounding.
+#[inline(always)]
+pub fn normalize_dual_quat(dq: &[f64; 8]) -> [f64; 8] {
+    let mut r = [dq[0], dq[1], dq[2], dq[3]];
+    let mut d = [dq[4], dq[5], dq[6], dq[7]];
+    let mut n = quaternion::norm(&r);
+    if n == 0.0 {
+        r = IDENTITY;
+        n = 1.0;
+    }
+    r = quaternion::scale(&r, 1.0 / n);
+    d = quaternion::scale(&d, 1.0 / n);
+    let k = quaternion::dot(&r, &d);
+    d = quaternion::sub(&d, &quaternion::scale(&r, k));
+    [r[0], r[1], r[2], r[3], d[0], d[1], d[2], d[3]]
+}
+
+/// The transform of a dual quaternion `[real, dual]` (scipy's `from_dual_quat`):
+/// after [`normalize_dual_quat`], rotation `real` and translation the vector part
+/// of `2 dual real*`. Any input is accepted (zero real part: identity rotation).
+#[inline(always)]
+pub fn from_dual_quat(dq: &[f64; 8]) -> Transform {
+    let n = normalize_dual_quat(dq);
+    let r = [n[0], n[1], n[2], n[3]];
+    let d = [n[4], n[5], n[6], n[7]];
+    // The real part is unit already; scipy renormalises it once more.
+    let r = quaternion::scale(&r, 1.0 / quaternion::norm_squared(&r).sqrt());
+    let t = quaternion::mul(&d, &quaternion::conj(&r));
+    Transform { rotation: r, translation: [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]] }
+}
+
+/// `T^n` as scipy's `RigidTransform.__pow__`: the identity for `n = 0`, `T` for
+/// `n = 1`, [`inverse`] for `n = -1` (all exact), otherwise
+/// `from_exp_coords(n * to_exp_coords(T))` (the screw motion scaled by `n`, taking
+/// the rotation angle in `[0, pi]`).
+#[inline]
+pub fn pow(a: &Transform, n: f64) -> Transform {
+    if n == 0.0 {
+        Transform::IDENTITY
+    } else if n == 1.0 {
+        *a
+    } else if n == -1.0 {
+        inverse(a)
+    } else {
+        let e = to_exp_coords(a);
+        from_exp_coords(&e.map(|x| x * n))
+    }
+}
+
+/// Screw linear interpolation `ScLERP(a, b, t) = a (a^-1 b)^t`, with the power
+/// taken through exponential coordinates as in [`pow`] (equivalently the dual
+/// quaternion power): constant linear and angular velocity along one screw axis,
+/// shortest rotation. `t = 0` gives `a` and `t = 1` gives `b` exactly. The rotation
+/// part equals `slerp(qa, qb, t)`.
+#[inline]
+pub fn sclerp(a: &Transform, b: &Transform, t: f64) -> Transform {
+    if t == 0.0 {
+        return *a;
+    }
+    if t == 1.0 {
+        return *b;
+    }
+    let rel = compose(&inverse(a), b);
+    let e = to_exp_coords(&rel);
+    compose(a, &from_exp_coords(&e.map(|x| x * t)))
+}
+
+/// Decoupled interpolation: translation by [`interpolation::lerp`] and rotation
+/// by shortest-path [`interpolation::slerp`], independently. Exact endpoints. The
+/// path of a point is not a screw motion (unlike [`sclerp`]) unless the rotation
+/// axis passes through the origin.
+#[inline]
+pub fn interpolate_decoupled(a: &Transform, b: &Transform, t: f64) -> Transform {
+    Transform {
+        rotation: interpolation::slerp(&a.rotation, &b.rotation, t, true),
+        translation: interpolation::lerp(&a.translation, &b.translation, t),
+    }
+}
+
+// ------------------------------------------------------------------ batch kernels
+
+#[inline(always)]
+fn tf(a: &[f64; 7]) -> Transform {
+    Transform::from_array(a)
+}
+
+#[inline(always)]
+fn swap_scalar(dq: &[f64; 8], to_first: bool) -> [f64; 8] {
+    let d = dq;
+    if to_first {
+        [d[3], d[0], d[1], d[2], d[7], d[4], d[5], d[6]]
+    } else {
+        [d[1], d[2], d[3], d[0], d[5], d[6], d[7], d[4]]
+    }
+}
+
+/// [`compose`] over `(7n, 7n)` buffers with broadcasting of a single transform.
+pub fn compose_batch(a: &[f64], b: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<7, 7, 7, _>(a, b, out, |x, y| compose(&tf(x), &tf(y)).to_array())
+}
+
+/// [`inverse`] of every transform.
+pub fn inverse_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<7, 7, _>(input, out, |x| inverse(&tf(x)).to_array())
+}
+
+/// [`apply`] (or [`apply_inverse`]) of transforms (7 each) to vectors (3 each), with
+/// broadcasting of a single transform or a single vector.
+pub fn apply_batch(a: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
+    if inverse {
+        map2::<7, 3, 3, _>(a, v, out, |x, y| apply_inverse(&tf(x), y))
+    } else {
+        map2::<7, 3, 3, _>(a, v, out, |x, y| apply(&tf(x), y))
+    }
+}
+
+/// Transforms to row-major 4x4 matrices (16 numbers each).
+pub fn to_matrix_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<7, 16, _>(input, out, |x| {
+        let m = to_matrix(&tf(x));
+        let mut o = [0.0; 16];
+        for i in 0..4 {
+            o[4 * i..4 * i + 4].copy_from_slice(&m[i]);
+        }
+        o
+    })
+}
+
+#[inline(always)]
+fn mat4(m: &[f64; 16]) -> Mat4 {
+    [[m[0], m[1], m[2], m[3]], [m[4], m[5], m[6], m[7]], [m[8], m[9], m[10], m[11]], [m[12], m[13], m[14], m[15]]]
+}
+
+/// Row-major 4x4 matrices to transforms by [`from_matrix`]; the error names the
+/// index of the first matrix with a bad last row or a non-positive determinant.
+pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()> {
+    match try_map::<16, 7, _>(input, out, |m| from_matrix(&mat4(m), tol).map(|t| t.to_array())) {
+        Err(Error::InvalidArgument(msg)) if msg.starts_with("Expected last row") => {
+            // Error path only: find the element (the lowest failing one, as try_map's).
+            let (i, m) = input
+                .chunks_exact(16)
+                .enumerate()
+                .map(|(i, c)| (i, mat4(c.try_into().expect("chunk"))))
+                .find(|(_, m)| !last_row_ok(m, tol))
+                .expect("a failing element exists");
+            Err(Error::InvalidArgument(format!(
+                "Expected last row of transformation matrix {i} to be [0, 0, 0, 1] within {tol:e}, got {:?}",
+                m[3]
+            )))
+        }
+        other => other,
+    }
+}
+
+/// Translations (3 each) and unit quaternions (4 each) to transforms, with
+/// broadcasting of a single operand. The quaternions are copied as given.
+pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<3, 4, 7, _>(translation, quat, out, |t, q| [q[0], q[1], q[2], q[3], t[0], t[1], t[2]])
+}
+
+/// [`to_exp_coords`] of every transform (6 numbers each).
+pub fn to_exp_coords_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<7, 6, _>(input, out, |x| to_exp_coords(&tf(x)))
+}
+
+/// [`from_exp_coords`] of every 6-vector.
+pub fn from_exp_coords_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<6, 7, _>(input, out, |e| from_exp_coords(e).to_array())
+}
+
+/// [`to_dual_quat`] of every transform; with `scalar_first` both parts are
+/// `[w, x, y, z]`.
+pub fn to_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
+    if scalar_first {
+        map::<7, 8, _>(input, out, |x| swap_scalar(&to_dual_quat(&tf(x)), true))
+    } else {
+        map::<7, 8, _>(input, out, |x| to_dual_quat(&tf(x)))
+    }
+}
+
+/// [`from_dual_quat`] of every dual quaternion (8 numbers, parts scalar-first with
+/// `scalar_first`).
+pub fn from_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
+    if scalar_first {
+        map::<8, 7, _>(input, out, |d| from_dual_quat(&swap_scalar(d, false)).to_array())
+    } else {
+        map::<8, 7, _>(input, out, |d| from_dual_quat(d).to_array())
+    }
+}
+
+/// [`normalize_dual_quat`] of every dual quaternion, keeping the component order.
+pub fn normalize_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
+    if scalar_first {
+        map::<8, 8, _>(input, out, |d| swap_scalar(&normalize_dual_quat(&swap_scalar(d, false)), true))
+    } else {
+        map::<8, 8, _>(input, out, normalize_dual_quat)
+    }
+}
+
+/// [`pow`] of every transform.
+pub fn pow_batch(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
+    map::<7, 7, _>(input, out, |x| pow(&tf(x), n).to_array())
+}
+
+/// [`sclerp`] with broadcasting of `a`, `b` (7 numbers each) and `t` (one number
+/// each): every operand holds one element or `n`.
+pub fn sclerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| sclerp(&tf(x), &tf(y), s[0]).to_array())
+}
+
+/// [`interpolate_decoupled`] with broadcasting as in [`sclerp_batch`].
+pub fn interpolate_decoupled_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| interpolate_decoupled(&tf(x), &tf(y), s[0]).to_array())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix;
+    use proptest::prelude::*;
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+    }
+
+    fn same_tf(a: &Transform, b: &Transform, tol: f64) -> bool {
+        quaternion::dot(&a.rotation, &b.rotation).abs() >= 1.0 - tol && close(&a.translation, &b.translation, tol)
+    }
+
+    fn mk(r: Vec3, t: Vec3) -> Transform {
+        Transform { rotation: rotvec::to_quat(&r), translation: t }
+    }
+
+    fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
+        let mut c = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                c[i][j] = (0..4).map(|k| a[i][k] * b[k][j]).sum();
+            }
+        }
+        c
+    }
+
+    fn arb_tf() -> impl Strategy<Value = Transform> {
+        (prop::array::uniform3(-3.0..3.0f64), prop::array::uniform3(-10.0..10.0f64)).prop_map(|(r, t)| mk(r, t))
+    }
+
+    #[test]
+    fn series_match_closed_forms_at_switch() {
+        for x in [0.999_999f64, 1.0, 1.000_001] {
+            let (c, s) = (x.cos(), x.sin());
+            assert!(((1.0 - c) / (x * x) - k_cos(x)).abs() < 1e-15);
+            assert!(((x - s) / (x * x * x) - k_sin(x)).abs() < 1e-15);
+            let h = 0.5 * x;
+            assert!(((1.0 - h / h.tan()) / (x * x) - k_cot(x)).abs() < 1e-15);
+        }
+        assert_eq!(k_cos(0.0), 0.5);
+        assert_eq!(k_sin(0.0), 1.0 / 6.0);
+        assert_eq!(k_cot(0.0), 1.0 / 12.0);
+        let pi = std::f64::consts::PI;
+        assert!((k_cot(pi) - 1.0 / (pi * pi)).abs() < 1e-16);
+    }
+
+    #[test]
+    fn jacobian_inverse_pair() {
+        for r in [[0.0, 0.0, 0.0], [1e-9, 2e-9, -1e-9], [0.3, -0.2, 0.5], [2.0, 1.0, -1.5]] {
+            let v = [0.7, -1.1, 2.3];
+            let back = left_jacobian_inv_apply(&r, &left_jacobian_apply(&r, &v));
+            assert!(close(&back, &v, 1e-14), "{r:?}: {back:?}");
+            let m = jacobian_matrix(&r, k_cos(vector::norm(&r)), k_sin(vector::norm(&r)));
+            assert!(close(&matrix::mul_vec(&m, &v), &left_jacobian_apply(&r, &v), 1e-14));
+        }
+    }
+
+    #[test]
+    fn hand_derived_compose_apply_inverse() {
+        // Rz(90) with t = (1, 0, 0), then x = (1, 0, 0) -> (0, 1, 0) + (1, 0, 0).
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, 0.0, 0.0] };
+        assert!(close(&apply(&a, &[1.0, 0.0, 0.0]), &[1.0, 1.0, 0.0], 1e-15));
+        // a * a: Rz(180), t = t + R t = (1, 1, 0).
+        let aa = compose(&a, &a);
+        assert!(close(&aa.rotation, &[0.0, 0.0, 1.0, 0.0], 1e-15));
+        assert!(close(&aa.translation, &[1.0, 1.0, 0.0], 1e-15));
+        // a^-1 = (Rz(-90), -R^T t) = (.., (0, 1, 0)).
+        let ai = inverse(&a);
+        assert!(close(&ai.translation, &[0.0, 1.0, 0.0], 1e-15));
+        assert!(close(&apply_inverse(&a, &[1.0, 1.0, 0.0]), &[1.0, 0.0, 0.0], 1e-15));
+    }
+
+    #[test]
+    fn matrix_roundtrip_and_last_row_check() {
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let m = to_matrix(&a);
+        assert!(same_tf(&from_matrix(&m, 0.0).unwrap(), &a, 1e-15));
+        let mut bad = m;
+        bad[3][0] = 1e-13;
+        assert!(from_matrix(&bad, 1e-12).is_ok());
+        assert!(from_matrix(&bad, 0.0).is_err());
+        bad[3][0] = 1e-9;
+        let mut buf: Vec<f64> = Vec::new();
+        for k in 0..3 {
+            let mm = if k == 2 { bad } else { m };
+            buf.extend(mm.iter().flatten());
+        }
+        let mut out = vec![0.0; 21];
+        match from_matrix_batch(&buf, &mut out, 1e-12) {
+            Err(Error::InvalidArgument(msg)) => assert!(msg.contains("matrix 2 "), "{msg}"),
+            other => panic!("{other:?}"),
+        }
+        let mut neg = m;
+        neg[2] = [-neg[2][0], -neg[2][1], -neg[2][2], neg[2][3]];
+        assert!(matches!(from_matrix(&neg, 0.0), Err(Error::NotRotation { .. })));
+    }
+
+    #[test]
+    fn exp_coords_scipy_values() {
+        // scipy: RigidTransform.from_components([1,2,3], Rotation.from_rotvec([.3,-.2,.5])).as_exp_coords()
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let e = to_exp_coords(&a);
+        let want = [0.3, -0.2, 0.5, 1.8033546372818674, 2.1127794306714534, 2.563098989899461];
+        assert!(close(&e, &want, 1e-14), "{e:?}");
+        // ... and its dual quaternion.
+        let dq = to_dual_quat(&a);
+        let want = [
+            0.14763625576652628,
+            -0.09842417051101753,
+            0.2460604262775438,
+            0.9528748528860296,
+            0.8701341084870848,
+            1.0512990233970472,
+            1.2324639383070093,
+            -0.3444845967885613,
+        ];
+        assert!(close(&dq, &want, 1e-15), "{dq:?}");
+    }
+
+    #[test]
+    fn exp_coords_pure_translation_and_tiny_angles() {
+        let t = from_exp_coords(&[0.0, 0.0, 0.0, 1.0, 2.0, 3.0]);
+        assert_eq!(t, Transform { rotation: IDENTITY, translation: [1.0, 2.0, 3.0] });
+        for a in [0.0, 1e-300, 1e-12, 1e-7, 1e-3, 0.5, 1.0, 2.0, 3.1] {
+            let e = [a * 0.6, 0.0, -a * 0.8, 1.0, -2.0, 0.5];
+            let back = to_exp_coords(&from_exp_coords(&e));
+            assert!(close(&back, &e, 2e-15 * (1.0 + a)), "{a}: {back:?}");
+        }
+    }
+
+    #[test]
+    fn exp_coords_screw_about_offset_axis() {
+        // Rotation by pi/2 about the z axis through (1, 0, 0), no pitch:
+        // x -> Rz x + (I - Rz)(1, 0, 0) = Rz x + (1, -1, 0).
+        let h = std::f64::consts::FRAC_PI_2;
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, -1.0, 0.0] };
+        // v = -w x p for a pure rotation about an axis through p: w = (0,0,h), p = (1,0,0) -> v = (0, -h, 0).
+        let e = to_exp_coords(&a);
+        assert!(close(&e, &[0.0, 0.0, h, 0.0, -h, 0.0], 1e-15), "{e:?}");
+        // Half of it: rotation by pi/4 about the same axis.
+        let half = pow(&a, 0.5);
+        let p = apply(&half, &[1.0, 0.0, 0.0]);
+        assert!(close(&p, &[1.0, 0.0, 0.0], 1e-15), "{p:?}");
+    }
+
+    #[test]
+    fn dual_quat_normalization_like_scipy() {
+        // scipy: dq = tf.as_dual_quat() * 2; dq[5] += 0.3; RigidTransform.from_dual_quat(dq).as_matrix()
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let mut dq = to_dual_quat(&a).map(|x| 2.0 * x);
+        dq[5] += 0.3;
+        let b = from_dual_quat(&dq);
+        assert!(close(&b.translation, &[0.9261818721167371, 2.2858624558658085, 3.0442908767299586], 1e-14));
+        let z = from_dual_quat(&[0.0; 8]);
+        assert_eq!(z, Transform::IDENTITY);
+    }
+
+    #[test]
+    fn pow_special_cases_and_scipy_value() {
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        assert_eq!(pow(&a, 0.0), Transform::IDENTITY);
+        assert_eq!(pow(&a, 1.0), a);
+        assert_eq!(pow(&a, -1.0), inverse(&a));
+        // scipy: (tf ** 0.5).as_matrix()[:3, 3]
+        let h = pow(&a, 0.5);
+        assert!(close(&h.translation, &[0.7015985210021274, 1.0503996302505318, 1.3992007394989363], 1e-14));
+        let hh = compose(&h, &h);
+        assert!(same_tf(&hh, &a, 1e-14));
+        let p2 = pow(&a, 2.0);
+        assert!(same_tf(&p2, &compose(&a, &a), 1e-13));
+    }
+
+    #[test]
+    fn sclerp_endpoints_midpoint_and_rotation_part() {
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let b = mk([-1.0, 0.4, 2.0], [-2.0, 0.5, 1.0]);
+        assert_eq!(sclerp(&a, &b, 0.0), a);
+        assert_eq!(sclerp(&a, &b, 1.0), b);
+        let m = sclerp(&a, &b, 0.5);
+        // The midpoint m satisfies m = a (a^-1 b)^(1/2), so (a^-1 m)^2 = a^-1 b.
+        let r = compose(&inverse(&a), &m);
+        assert!(same_tf(&compose(&r, &r), &compose(&inverse(&a), &b), 1e-13));
+        let q = interpolation::slerp(&a.rotation, &b.rotation, 0.3, true);
+        assert!(quaternion::dot(&sclerp(&a, &b, 0.3).rotation, &q).abs() > 1.0 - 1e-15);
+        let d = interpolate_decoupled(&a, &b, 0.25);
+        assert!(close(&d.translation, &[0.25, 1.625, 2.5], 1e-15));
+    }
+
+    #[test]
+    fn batch_broadcasting_and_parallel_path() {
+        let n = crate::batch::PAR_THRESHOLD + 11;
+        let tfs: Vec<f64> = (0..n).flat_map(|i| mk([0.001 * i as f64, 0.2, -0.1], [0.001 * i as f64, 1.0, 2.0]).to_array()).collect();
+        let one = mk([0.5, 0.1, 0.0], [0.0, 1.0, 0.0]).to_array();
+        let mut out = vec![0.0; 7 * n];
+        compose_batch(&one, &tfs, &mut out).unwrap();
+        let k = n - 3;
+        let want = compose(&tf(&one), &tf(tfs[7 * k..7 * k + 7].try_into().unwrap()));
+        assert!(close(&out[7 * k..7 * k + 7], &want.to_array(), 0.0));
+        let mut inv = vec![0.0; 7 * n];
+        inverse_batch(&tfs, &mut inv).unwrap();
+        let mut id = vec![0.0; 7 * n];
+        compose_batch(&tfs, &inv, &mut id).unwrap();
+        for c in id.chunks_exact(7).step_by(101) {
+            assert!(close(c, &Transform::IDENTITY.to_array(), 1e-11), "{c:?}");
+        }
+        let mut m = vec![0.0; 16 * n];
+        to_matrix_batch(&tfs, &mut m).unwrap();
+        let mut back = vec![0.0; 7 * n];
+        from_matrix_batch(&m, &mut back, 1e-12).unwrap();
+        for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)).step_by(97) {
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
+        }
+        let mut dq = vec![0.0; 8 * n];
+        to_dual_quat_batch(&tfs, &mut dq, true).unwrap();
+        from_dual_quat_batch(&dq, &mut back, true).unwrap();
+        assert!(close(&back, &tfs, 1e-12));
+        let mut e = vec![0.0; 6 * n];
+        to_exp_coords_batch(&tfs, &mut e).unwrap();
+        from_exp_coords_batch(&e, &mut back).unwrap();
+        for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-13), "{x:?} {y:?}");
+        }
+        let mut s = vec![0.0; 7 * n];
+        sclerp_batch(&tfs, &one, &[0.0], &mut s).unwrap();
+        assert_eq!(s, tfs);
+        assert!(sclerp_batch(&tfs, &tfs[..14], &[0.5], &mut s).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn prop_inverse_is_identity(a in arb_tf()) {
+            let i = compose(&a, &inverse(&a));
+            prop_assert!(same_tf(&i, &Transform::IDENTITY, 1e-13));
+            let j = compose(&inverse(&a), &a);
+            prop_assert!(same_tf(&j, &Transform::IDENTITY, 1e-13));
+        }
+
+        #[test]
+        fn prop_associative_and_nested_apply(a in arb_tf(), b in arb_tf(), c in arb_tf(),
+                                             x in prop::array::uniform3(-5.0..5.0f64)) {
+            let l = compose(&compose(&a, &b), &c);
+            let r = compose(&a, &compose(&b, &c));
+            prop_assert!(same_tf(&l, &r, 1e-12));
+            let y1 = apply(&compose(&a, &b), &x);
+            let y2 = apply(&a, &apply(&b, &x));
+            prop_assert!(close(&y1, &y2, 1e-12));
+            prop_assert!(close(&apply_inverse(&a, &apply(&a, &x)), &x, 1e-12));
+            let m = mat4_mul(&to_matrix(&a), &to_matrix(&b));
+            prop_assert!(close(m.as_flattened(), to_matrix(&compose(&a, &b)).as_flattened(), 1e-12));
+        }
+
+        #[test]
+        fn prop_exp_log_and_dual_roundtrip(a in arb_tf()) {
+            if rotation::magnitude(&a.rotation) < 3.1 {
+                let back = from_exp_coords(&to_exp_coords(&a));
+                prop_assert!(same_tf(&back, &a, 1e-12));
+            }
+            prop_assert!(same_tf(&from_dual_quat(&to_dual_quat(&a)), &a, 1e-13));
+        }
+    }
+}

@@ -18,6 +18,9 @@ use crate::{Mat3, Quat, Vec3};
 pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
     if !assume_valid {
         let det = matrix::determinant(m);
+        if det.is_nan() {
+            return Ok([f64::NAN; 4]);
+        }
         if det <= 0.0 {
             return Err(Error::NotRotation { index: 0, det });
         }

@@ -1,4 +1,4 @@
-//! Integration tests of the BVH reader and writer: the sample clips in `data/bvh/`,
+//! Integration tests of the BVH reader and writer: the sample clips in `python/kinemath/data/bvh/`,
 //! hand-made edge cases, malformed input (with the reported positions), truncation,
 //! random bytes and mutations, local-pose decoding and a round-trip property test.
 
@@ -14,7 +14,7 @@ use proptest::prelude::*;
 // ---------------------------------------------------------------------------------
 
 fn data(name: &str) -> Vec<u8> {
-    let path = format!("{}/../../data/bvh/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/../../python/kinemath/data/bvh/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 

@@ -1,0 +1,101 @@
+//! Bindings for reading and writing BVH files.
+
+use crate::{leading, new_array, slice, to_py_err};
+use kinemath::bvh::{self, Bvh, Channel, Joint, ReadOptions, WriteOptions};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// The parsed parts of a BVH file, in the order `bvh_write` takes them.
+type Parsed<'py> = (
+    Vec<String>,
+    Vec<i64>,
+    Bound<'py, PyArrayDyn<f64>>,
+    Vec<Vec<&'static str>>,
+    Vec<bool>,
+    f64,
+    Bound<'py, PyArrayDyn<f64>>,
+);
+
+/// Parses BVH text: `(names, parents, offsets (J, 3), channels, end_site, frame_time,
+/// values (F, C))`. Malformed input raises `BvhError` with `line` and `column`.
+#[pyfunction]
+#[pyo3(signature = (data, accept_frame_count_mismatch=false))]
+fn bvh_parse<'py>(py: Python<'py>, data: &[u8], accept_frame_count_mismatch: bool) -> PyResult<Parsed<'py>> {
+    let opts = ReadOptions { accept_frame_count_mismatch };
+    let b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
+    let j = b.joints.len();
+    let names = b.joints.iter().map(|jt| jt.name.clone()).collect();
+    let parents = b.joints.iter().map(|jt| jt.parent.map_or(-1, |p| p as i64)).collect();
+    let offsets = new_array(py, &[j, 3]);
+    {
+        let mut g = offsets.readwrite();
+        let o = g.as_slice_mut().expect("fresh");
+        for (k, jt) in b.joints.iter().enumerate() {
+            o[3 * k..3 * k + 3].copy_from_slice(&jt.offset);
+        }
+    }
+    let channels = b.joints.iter().map(|jt| jt.channels.iter().map(|c| c.label()).collect()).collect();
+    let end_site = b.joints.iter().map(|jt| jt.is_end_site).collect();
+    let c = b.num_channels();
+    let values = new_array(py, &[b.frames, c]);
+    values.readwrite().as_slice_mut().expect("fresh").copy_from_slice(&b.motion);
+    Ok((names, parents, offsets, channels, end_site, b.frame_time, values))
+}
+
+/// Writes BVH text; the inverse of `bvh_parse` (`decimals=None` round-trips exactly).
+#[pyfunction]
+#[pyo3(signature = (names, parents, offsets, channels, end_site, frame_time, values, decimals=None))]
+#[allow(clippy::too_many_arguments)]
+fn bvh_write(
+    py: Python<'_>,
+    names: Vec<String>,
+    parents: Vec<i64>,
+    offsets: PyReadonlyArrayDyn<'_, f64>,
+    channels: Vec<Vec<String>>,
+    end_site: Vec<bool>,
+    frame_time: f64,
+    values: PyReadonlyArrayDyn<'_, f64>,
+    decimals: Option<usize>,
+) -> PyResult<String> {
+    let j = names.len();
+    if parents.len() != j || channels.len() != j || end_site.len() != j {
+        return Err(PyValueError::new_err("names, parents, channels and end_site must have one entry per joint"));
+    }
+    if leading(&offsets, "offsets", &[3])? != [j] {
+        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
+    }
+    let off = slice(&offsets, "offsets")?;
+    let mut joints = Vec::with_capacity(j);
+    for k in 0..j {
+        let chans = channels[k]
+            .iter()
+            .map(|l| Channel::from_label(l).ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}"))))
+            .collect::<PyResult<Vec<_>>>()?;
+        let parent = match parents[k] {
+            p if p < 0 => None,
+            p => Some(p as usize),
+        };
+        joints.push(Joint {
+            name: names[k].clone(),
+            parent,
+            offset: [off[3 * k], off[3 * k + 1], off[3 * k + 2]],
+            channels: chans,
+            is_end_site: end_site[k],
+        });
+    }
+    let lead = leading(&values, "values", &[joints.iter().map(|jt| jt.channels.len()).sum()])?;
+    if lead.len() != 1 {
+        return Err(PyValueError::new_err("Expected `values` to have shape (F, C)"));
+    }
+    let b = Bvh { joints, frame_time, frames: lead[0], motion: slice(&values, "values")?.to_vec() };
+    b.validate().map_err(to_py_err)?;
+    let opts = WriteOptions { decimals };
+    Ok(py.detach(|| bvh::write(&b, &opts)))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(bvh_parse, m)?)?;
+    m.add_function(wrap_pyfunction!(bvh_write, m)?)?;
+    Ok(())
+}

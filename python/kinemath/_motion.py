@@ -1,0 +1,390 @@
+"""``Motion``: a skeleton plus per-frame channel values, as in a BVH file.
+
+The raw channel values (degrees for rotations, file units for positions) are the
+source of truth, so reading and writing a file is exact. Local rotations and
+translations are derived from them; every editing method returns a new Motion and
+never changes its input.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from kinemath._arrays import as_float_array
+from kinemath._rotation import Rotation, _raw
+from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
+
+__all__ = ["Motion"]
+
+_AXES = "XYZ"
+
+
+def _slerp_frames(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Per-element shortest-path slerp of quaternion arrays ``(..., 4)`` at ``alpha`` (...)."""
+    r0, r1 = _raw(q0), _raw(q1)
+    delta = (r0.inv() * r1).as_rotvec()
+    return (r0 * Rotation.from_rotvec(delta * alpha[..., None]))._quat
+
+
+class Motion:
+    """A motion clip: a :class:`Skeleton` and channel values for every frame.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    values : array_like, shape (F, C)
+        Channel values in skeleton order (joint by joint, each joint's channels in
+        its file order); rotations in degrees.
+    frame_time : float
+        Seconds per frame.
+
+    Examples
+    --------
+    >>> import kinemath
+    >>> m = kinemath.read_bvh(kinemath.sample_bvh("bvhio_example.bvh"))
+    >>> len(m), m.skeleton.names[0]
+    (2, 'Hips')
+    """
+
+    def __init__(self, skeleton: Skeleton, values, frame_time: float):
+        if not isinstance(skeleton, Skeleton):
+            raise TypeError(f"`skeleton` must be a Skeleton, got {type(skeleton).__name__}")
+        v = np.array(as_float_array(values, "values"), copy=True)
+        c = sum(len(ch) for ch in skeleton.channels)
+        if v.ndim != 2 or v.shape[1] != c:
+            raise ValueError(f"Expected `values` to have shape (F, {c}), got {v.shape}.")
+        frame_time = float(frame_time)
+        if not frame_time > 0:
+            raise ValueError(f"`frame_time` must be positive, got {frame_time}")
+        self.skeleton = skeleton
+        self.values = v
+        self.frame_time = frame_time
+        self._starts = np.cumsum([0] + [len(ch) for ch in skeleton.channels])
+        self._local = None
+
+    # ---------------------------------------------------------------- basics
+
+    def __len__(self) -> int:
+        return self.values.shape[0]
+
+    @property
+    def fps(self) -> float:
+        """Frames per second, ``1 / frame_time``."""
+        return 1.0 / self.frame_time
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first to the last frame."""
+        return max(len(self) - 1, 0) * self.frame_time
+
+    def __repr__(self) -> str:
+        return f"Motion({len(self.skeleton)} joints, {len(self)} frames at {self.fps:g} fps)"
+
+    def _channel_columns(self, joint: int, kind: str):
+        """``(labels, columns)`` of one joint's rotation or position channels."""
+        labels, cols = [], []
+        for k, label in enumerate(self.skeleton.channels[joint]):
+            if label.endswith(kind):
+                labels.append(label[0])
+                cols.append(self._starts[joint] + k)
+        return "".join(labels), cols
+
+    def _decode(self):
+        if self._local is None:
+            sk, f, j = self.skeleton, len(self), len(self.skeleton)
+            quat = np.zeros((f, j, 4))
+            quat[..., 3] = 1.0
+            by_order = defaultdict(list)
+            for i in range(j):
+                order, cols = self._channel_columns(i, "rotation")
+                if order:
+                    by_order[order].append((i, cols))
+            for order, items in by_order.items():
+                joints = [i for i, _ in items]
+                cols = np.array([c for _, c in items])  # (n, len(order))
+                angles = self.values[:, cols]  # (F, n, k)
+                quat[:, joints] = Rotation.from_euler(order, angles, degrees=True)._quat
+            trans = np.broadcast_to(sk.offsets, (f, j, 3)).copy()
+            for i in range(j):
+                axes, cols = self._channel_columns(i, "position")
+                for a, c in zip(axes, cols):
+                    trans[:, i, _AXES.index(a)] = self.values[:, c]
+            self._local = (quat, trans)
+        return self._local
+
+    @property
+    def local_rotations(self) -> Rotation:
+        """Each joint's rotation relative to its parent, a Rotation of shape (F, J)."""
+        return _raw(self._decode()[0].copy())
+
+    @property
+    def local_translations(self) -> np.ndarray:
+        """Each joint's translation from its parent, shape (F, J, 3): the position
+        channels where the joint has them, else its offset."""
+        return self._decode()[1].copy()
+
+    def write_bvh(self, path, *, decimals: int | None = None) -> None:
+        """Write this motion as a BVH file; read -> write -> read is exact by default."""
+        from kinemath.bvh import write_bvh
+
+        write_bvh(self, path, decimals=decimals)
+
+    def to_bvh(self, *, decimals: int | None = None) -> str:
+        """This motion as BVH text."""
+        from kinemath.bvh import format_bvh
+
+        return format_bvh(self, decimals=decimals)
+
+    def fk(self):
+        """Forward kinematics: global positions (F, J, 3) and rotations (Rotation (F, J))."""
+        q, t = self._decode()
+        return forward_kinematics(self.skeleton.parents, self.skeleton.offsets, _raw(q), t)
+
+    # ------------------------------------------------------------- encoding
+
+    @classmethod
+    def from_local(cls, skeleton: Skeleton, local_rotations: Rotation, local_translations, frame_time: float,
+                   *, default_order: str | None = None) -> Motion:
+        """A Motion whose channels encode the given local rotations and translations.
+
+        Each joint's rotation channels take the joint's Euler order (intrinsic, in
+        degrees); position channels take the translation components. A joint whose
+        channels cannot express its rotation (no rotation channels but a rotation
+        that is not the identity, or fewer than three rotation channels) gets three
+        rotation channels in ``default_order`` (the skeleton's most common order).
+        """
+        q = np.asarray(local_rotations._quat)
+        t = as_float_array(local_translations, "local_translations")
+        f, j = q.shape[0], len(skeleton)
+        if q.shape != (f, j, 4) or t.shape != (f, j, 3):
+            raise ValueError(
+                f"Expected rotations (F, {j}) and translations (F, {j}, 3), got {q.shape[:-1]} and {t.shape}."
+            )
+        sk = skeleton.copy()
+        orders = [sk.rotation_order(i) for i in range(j)]
+        if default_order is None:
+            full = [o for o in orders if len(o) == 3]
+            default_order = max(set(full), key=full.count) if full else "ZXY"
+        identity = np.all(np.abs(np.abs(q[..., 3]) - 1.0) <= 1e-15, axis=0)
+        for i in range(j):
+            if sk.end_site[i]:
+                continue
+            if (not orders[i] and not identity[i]) or 0 < len(orders[i]) < 3:
+                pos = tuple(c for c in sk.channels[i] if c.endswith("position"))
+                sk.channels[i] = pos + tuple(a + "rotation" for a in default_order)
+        starts = np.cumsum([0] + [len(ch) for ch in sk.channels])
+        values = np.zeros((f, starts[-1]))
+        by_order = defaultdict(list)
+        for i in range(j):
+            order = sk.rotation_order(i)
+            if order:
+                by_order[order].append(i)
+        for order, joints in by_order.items():
+            angles = _raw(np.ascontiguousarray(q[:, joints])).as_euler(order, degrees=True, suppress_warnings=True)
+            for n, i in enumerate(joints):
+                k = 0
+                for c, label in enumerate(sk.channels[i]):
+                    if label.endswith("rotation"):
+                        values[:, starts[i] + c] = angles[:, n, k]
+                        k += 1
+        for i in range(j):
+            for c, label in enumerate(sk.channels[i]):
+                if label.endswith("position"):
+                    values[:, starts[i] + c] = t[:, i, _AXES.index(label[0])]
+        return cls(sk, values, frame_time)
+
+    @classmethod
+    def from_global(cls, skeleton: Skeleton, rotations: Rotation, positions, frame_time: float) -> Motion:
+        """A Motion from global joint rotations (Rotation (F, J)) and positions (F, J, 3):
+        the inverse of :meth:`fk` (local parts by ``local_from_global``)."""
+        lr, lt = local_from_global(skeleton.parents, rotations, positions)
+        return cls.from_local(skeleton, lr, lt, frame_time)
+
+    def _with_local(self, q: np.ndarray, t: np.ndarray, frame_time: float | None = None,
+                    skeleton: Skeleton | None = None) -> Motion:
+        return Motion.from_local(skeleton or self.skeleton, _raw(np.ascontiguousarray(q)), t,
+                                 self.frame_time if frame_time is None else frame_time)
+
+    # -------------------------------------------------------------- editing
+
+    def __getitem__(self, frames) -> Motion:
+        """Frames by index, slice, integer array or boolean mask: a new Motion."""
+        v = self.values[frames]
+        if v.ndim == 1:
+            v = v[None]
+        return Motion(self.skeleton.copy(), v, self.frame_time)
+
+    @staticmethod
+    def concatenate(motions) -> Motion:
+        """Join motions of the same skeleton and frame time end to end."""
+        motions = list(motions)
+        if not motions or not all(isinstance(m, Motion) for m in motions):
+            raise TypeError("concatenate needs a non-empty sequence of Motion objects")
+        first = motions[0]
+        for m in motions[1:]:
+            if m.skeleton != first.skeleton:
+                raise ValueError("cannot concatenate motions of different skeletons")
+            if m.frame_time != first.frame_time:
+                raise ValueError(f"cannot concatenate frame times {first.frame_time} and {m.frame_time}")
+        return Motion(first.skeleton.copy(), np.concatenate([m.values for m in motions]), first.frame_time)
+
+    def resample(self, fps: float) -> Motion:
+        """The motion at a new frame rate: slerp for rotations, lerp for translations.
+
+        The new frames cover ``[0, duration]`` at spacing ``1 / fps``.
+        """
+        fps = float(fps)
+        if not fps > 0:
+            raise ValueError(f"`fps` must be positive, got {fps}")
+        if len(self) < 2:
+            return self[:]
+        n = int(np.floor(self.duration * fps + 1e-9)) + 1
+        times = np.arange(n) / fps / self.frame_time  # in source frames
+        i = np.minimum(np.floor(times).astype(np.int64), len(self) - 2)
+        alpha = times - i
+        q, t = self._decode()
+        a = np.broadcast_to(alpha[:, None], (n, q.shape[1]))
+        qn = _slerp_frames(q[i], q[i + 1], np.ascontiguousarray(a))
+        tn = t[i] + (t[i + 1] - t[i]) * alpha[:, None, None]
+        return self._with_local(qn, tn, frame_time=1.0 / fps)
+
+    def blend(self, other: Motion, weight) -> Motion:
+        """Per-frame blend ``(1 - w) self + w other`` (slerp / lerp), ``w`` scalar or (F,)."""
+        if not isinstance(other, Motion) or other.skeleton.names != self.skeleton.names:
+            raise ValueError("blend needs a Motion of the same skeleton")
+        if len(other) != len(self):
+            raise ValueError(f"blend needs the same number of frames, got {len(self)} and {len(other)}")
+        w = np.broadcast_to(as_float_array(weight, "weight"), (len(self),))
+        q0, t0 = self._decode()
+        q1, t1 = other._decode()
+        a = np.ascontiguousarray(np.broadcast_to(w[:, None], q0.shape[:2]))
+        return self._with_local(_slerp_frames(q0, q1, a), t0 + (t1 - t0) * w[:, None, None])
+
+    def reorder(self, order: str) -> Motion:
+        """The same motion with every joint's rotation channels in Euler ``order``
+        (e.g. ``"ZXY"``, intrinsic); position channels stay first."""
+        if not isinstance(order, str) or sorted(order) != ["X", "Y", "Z"]:
+            raise ValueError(f"`order` must be a permutation of 'XYZ', got {order!r}")
+        sk = self.skeleton.copy()
+        for i, ch in enumerate(sk.channels):
+            if any(c.endswith("rotation") for c in ch):
+                sk.channels[i] = tuple(c for c in ch if c.endswith("position")) + tuple(a + "rotation" for a in order)
+        q, t = self._decode()
+        return self._with_local(q, t, skeleton=sk)
+
+    def scale(self, factor: float) -> Motion:
+        """Lengths scaled by ``factor`` (offsets and position channels), e.g. cm to m."""
+        factor = float(factor)
+        sk = self.skeleton.copy()
+        sk.offsets = sk.offsets * factor
+        v = self.values.copy()
+        for i, ch in enumerate(sk.channels):
+            for c, label in enumerate(ch):
+                if label.endswith("position"):
+                    v[:, self._starts[i] + c] *= factor
+        return Motion(sk, v, self.frame_time)
+
+    def split_facing(self, up: str = "y", joint: int = 0):
+        """Split a joint's global rotation ``R = facing * rest`` with ``facing`` about the
+        vertical axis ``up`` (the character's heading) and ``rest`` its tilt.
+
+        Returns
+        -------
+        facing, rest : Rotation, shape (F,)
+        """
+        axis = np.zeros(3)
+        axis["xyz".index(up.lower())] = 1.0
+        _, rot = self.fk()
+        return swing_twist_facing(rot[:, joint], axis)
+
+    def mirror(self, pairs: dict[str, str], axis: str = "x") -> Motion:
+        """Mirror left and right: reflect across the plane normal to ``axis`` and swap
+        the data of each joint pair in ``pairs`` (``{"LeftArm": "RightArm", ...}``;
+        either direction is enough)."""
+        k = "xyz".index(axis.lower())
+        names = self.skeleton.names
+        swap = np.arange(len(names))
+        for a, b in pairs.items():
+            ia, ib = self.skeleton.index(a), self.skeleton.index(b)
+            swap[ia], swap[ib] = ib, ia
+        q, t = self._decode()
+        qm = q[:, swap].copy()
+        flip = [c for c in range(3) if c != k]
+        qm[..., flip] *= -1.0  # M R M for the reflection M = I - 2 e_k e_k^T
+        tm = t[:, swap].copy()
+        tm[..., k] *= -1.0
+        sk = self.skeleton.copy()
+        # mirrored translations of joints with position channels; offsets of the others
+        has_pos = np.array([any(c.endswith("position") for c in ch) for ch in sk.channels])
+        tm[:, ~has_pos] = sk.offsets[~has_pos]
+        return self._with_local(qm, tm)
+
+    def retarget(self, target: Skeleton) -> Motion:
+        """This motion on another rest pose with the same joint names (e.g. an A-pose
+        clip onto a T-pose skeleton).
+
+        Each joint's rest-pose bone direction (towards its first child) is aligned
+        from the target's to the source's, so global bone directions match the
+        source in every frame; root translations are copied.
+        """
+        src = self.skeleton
+        idx = [src.index(n) for n in target.names]
+        j = len(target)
+        if len(src) != j:
+            raise ValueError("retarget needs skeletons with the same joints")
+        src_rest = _rest_positions(src)
+        tgt_rest = _rest_positions(target)
+        corr = np.zeros((j, 4))
+        corr[:, 3] = 1.0
+        from kinemath.vec import rotation_between
+
+        for i in range(j):
+            children = np.flatnonzero(target.parents == i)
+            if children.size == 0:
+                continue
+            c = children[0]
+            dt = tgt_rest[c] - tgt_rest[i]
+            ds = src_rest[idx[c]] - src_rest[idx[i]]
+            if np.linalg.norm(dt) > 0 and np.linalg.norm(ds) > 0:
+                corr[i] = rotation_between(dt, ds)._quat
+        pos, rot = self.fk()
+        g = (rot[:, idx] * _raw(corr)[None, :])._quat  # G_t = G_s * D
+        t = np.broadcast_to(target.offsets, (len(self), j, 3)).copy()
+        roots = target.parents < 0
+        t[:, roots] = pos[:, idx][:, roots]
+        lr, _ = local_from_global(target.parents, _raw(np.ascontiguousarray(g)), np.zeros((len(self), j, 3)))
+        return Motion.from_local(target, lr, t, self.frame_time)
+
+
+def _rest_positions(sk: Skeleton) -> np.ndarray:
+    p = np.zeros((len(sk), 3))
+    for i, par in enumerate(sk.parents):
+        p[i] = sk.offsets[i] + (p[par] if par >= 0 else 0.0)
+    return p
+
+
+def swing_twist_facing(r: Rotation, axis) -> tuple[Rotation, Rotation]:
+    """Split ``r = twist * rest`` where ``twist`` is about the unit ``axis``.
+
+    ``twist`` is the normalised projection of the quaternion onto ``axis``; ``rest``
+    then has no rotation about ``axis``. At ``r`` a rotation by pi perpendicular to
+    the axis, the twist is undetermined and the identity is used.
+    """
+    q = np.atleast_2d(r._quat)
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    proj = q[..., :3] @ a
+    tw = np.zeros_like(q)
+    tw[..., :3] = proj[..., None] * a
+    tw[..., 3] = q[..., 3]
+    n = np.linalg.norm(tw, axis=-1, keepdims=True)
+    degenerate = n[..., 0] < 1e-12
+    tw[degenerate] = [0.0, 0.0, 0.0, 1.0]
+    n[degenerate] = 1.0
+    tw = tw / n
+    if r.single:
+        tw = tw[0]
+    twist = _raw(np.ascontiguousarray(tw))
+    return twist, twist.inv() * r
