@@ -11,7 +11,7 @@ Examples
 >>> import kinemath
 >>> m = kinemath.read_bvh(kinemath.sample_bvh("fairmotion_sinusoidal.bvh"))
 >>> m.skeleton.names[:2]
-['Hips', 'LeftUpLeg']
+['base', 'child1']
 """
 
 from __future__ import annotations
