@@ -435,7 +435,8 @@ class Rotation:
         First and third angle in ``[-pi, pi]``, the middle in ``[-pi/2, pi/2]``
         (Tait-Bryan) or ``[0, pi]`` (proper Euler). At a gimbal lock the third angle
         is set to 0 and a UserWarning is issued (unless ``suppress_warnings``); the
-        angles still reproduce the rotation exactly.
+        angles still reproduce the rotation (exactly at an exact lock, to 1e-7 rad
+        inside the lock tolerance).
 
         Examples
         --------

@@ -122,7 +122,8 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
 /// gimbal lock was detected (middle angle within [`GIMBAL_EPS`] of 0 or pi for proper
 /// Euler sequences, of +-pi/2 for Tait-Bryan ones). In a lock the third angle is set
 /// to zero and the first carries the whole rotation about the outer axes, so
-/// `to_quat(seq, angles)` still reproduces `q` exactly (up to sign).
+/// `to_quat(seq, angles)` reproduces `q` (up to sign) exactly at an exact lock and to
+/// within [`GIMBAL_EPS`] inside the tolerance band.
 #[inline(always)]
 pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
     debug_assert_eq!(seq.len, 3);
