@@ -30,11 +30,17 @@ def as_float_array(x, name: str) -> np.ndarray:
     return np.asarray(a, dtype=np.float64, order="C")
 
 
-def check_trailing(a: np.ndarray, name: str, trailing: tuple[int, ...], expected: str) -> None:
-    """Raise ValueError unless ``a.shape`` ends with ``trailing``."""
-    k = len(trailing)
-    if a.ndim < k or a.shape[a.ndim - k :] != trailing:
-        raise ValueError(f"Expected `{name}` to have shape {expected}, got {a.shape}.")
+def call(kernel, x, name: str, *args):
+    """``kernel(x, *args)``, converting ``x`` with :func:`as_float_array` only when needed.
+
+    The kernels take C-contiguous float64 arrays as they are and raise TypeError for
+    anything else (lists, other dtypes, strided views); only then is ``x`` converted,
+    so the common case pays no conversion cost. Shapes are validated by the kernels.
+    """
+    try:
+        return kernel(x, *args)
+    except TypeError:
+        return kernel(as_float_array(x, name), *args)
 
 
 def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, message):

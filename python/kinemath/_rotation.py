@@ -13,7 +13,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, check_trailing
+from kinemath._arrays import as_float_array, broadcast_pair, call
 
 __all__ = ["Rotation"]
 
@@ -30,20 +30,6 @@ def _raw(quat: np.ndarray) -> Rotation:
     r = object.__new__(Rotation)
     r._quat = quat
     return r
-
-
-def _euler_angles(angles, k: int, degrees: bool, what: str) -> tuple[np.ndarray, float]:
-    a = as_float_array(angles, "angles")
-    if a.ndim == 0:
-        a = a.reshape(1)
-    if a.shape[-1] != k:
-        if what == "euler":
-            raise ValueError(
-                "Expected last dimension of `angles` to match number of sequence axes "
-                f"specified, got {a.shape[-1]}."
-            )
-        raise ValueError(f"Expected `angles` to match number of axes, got {a.shape[-1]} angles and {k} axes.")
-    return a, (_DEG if degrees else 1.0)
 
 
 def _legacy_random_state(seed) -> np.random.RandomState:
@@ -133,10 +119,7 @@ class Rotation:
         >>> Rotation.from_quat([0, 0, 1, 1]).as_quat().round(6)
         array([0.      , 0.      , 0.707107, 0.707107])
         """
-        q = as_float_array(quat, "quat")
-        if q.ndim == 0 or q.shape[-1] != 4:
-            raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
-        return _raw(_core.quat_normalize(q, scalar_first))
+        return _raw(call(_core.quat_normalize, quat, "quat", scalar_first))
 
     @staticmethod
     def from_matrix(matrix, *, assume_valid: bool = False) -> Rotation:
@@ -151,10 +134,7 @@ class Rotation:
         >>> Rotation.from_matrix([[0, -1, 0], [1, 0, 0], [0, 0, 1]]).as_rotvec().round(6)
         array([0.      , 0.      , 1.570796])
         """
-        m = as_float_array(matrix, "matrix")
-        if m.ndim < 2 or m.shape[-2:] != (3, 3):
-            raise ValueError(f"Expected `matrix` to have shape (3, 3) or (N, 3, 3), got {m.shape}")
-        return _raw(_core.matrix_to_quat(m, assume_valid))
+        return _raw(call(_core.matrix_to_quat, matrix, "matrix", assume_valid))
 
     @staticmethod
     def from_rotvec(rotvec, degrees: bool = False) -> Rotation:
@@ -167,10 +147,7 @@ class Rotation:
         >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_quat().round(6)
         array([0.      , 0.      , 0.707107, 0.707107])
         """
-        r = as_float_array(rotvec, "rotvec")
-        if r.ndim == 0 or r.shape[-1] != 3:
-            raise ValueError(f"Expected `rot_vec` to have shape (3,) or (N, 3), got {r.shape}")
-        return _raw(_core.rotvec_to_quat(r, _DEG if degrees else 1.0))
+        return _raw(call(_core.rotvec_to_quat, rotvec, "rotvec", _DEG if degrees else 1.0))
 
     @staticmethod
     def from_mrp(mrp) -> Rotation:
@@ -181,10 +158,7 @@ class Rotation:
         >>> Rotation.from_mrp([0, 0, 1]).magnitude().round(6)
         np.float64(3.141593)
         """
-        p = as_float_array(mrp, "mrp")
-        if p.ndim == 0 or p.shape[-1] != 3:
-            raise ValueError(f"Expected `mrp` to have shape (3,) or (N, 3), got {p.shape}")
-        return _raw(_core.mrp_to_quat(p))
+        return _raw(call(_core.mrp_to_quat, mrp, "mrp"))
 
     @staticmethod
     def from_euler(seq: str, angles, degrees: bool = False) -> Rotation:
@@ -205,11 +179,11 @@ class Rotation:
         """
         if not isinstance(seq, str):
             raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
-        n = len(seq)
-        if n < 1 or n > 3:
-            raise ValueError(f"Expected axis specification to be a non-empty string of up to 3 characters, got {seq}")
-        a, scale = _euler_angles(angles, n, degrees, "euler")
-        return _raw(_core.euler_to_quat(seq, a, scale))
+        scale = _DEG if degrees else 1.0
+        try:
+            return _raw(_core.euler_to_quat(seq, angles, scale))
+        except TypeError:
+            return _raw(_core.euler_to_quat(seq, as_float_array(angles, "angles"), scale))
 
     @staticmethod
     def from_davenport(axes, order: str, angles, degrees: bool = False) -> Rotation:
@@ -229,8 +203,8 @@ class Rotation:
         """
         extrinsic = _davenport_order(order)
         ax = _davenport_axes(axes)
-        a, scale = _euler_angles(angles, ax.shape[0], degrees, "davenport")
-        return _raw(_core.davenport_to_quat(ax, extrinsic, a, scale))
+        a = as_float_array(angles, "angles")
+        return _raw(_core.davenport_to_quat(ax, extrinsic, a, _DEG if degrees else 1.0))
 
     @staticmethod
     def identity(num: int | None = None, *, shape=None) -> Rotation:
@@ -485,10 +459,14 @@ class Rotation:
         array([[ 0.,  1.,  0.],
                [-1.,  0.,  0.]])
         """
+        q = self._quat
+        try:
+            return _core.apply(q, vectors, inverse)
+        except (TypeError, _core.ShapeMismatch):
+            pass
         v = as_float_array(vectors, "vectors")
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected input of shape (..., 3), got {v.shape}.")
-        q = self._quat
         q, v = broadcast_pair(
             q, q.shape[:-1], v, v.shape[:-1],
             lambda: f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
@@ -500,6 +478,10 @@ class Rotation:
         if not isinstance(other, Rotation):
             return NotImplemented
         p, q = self._quat, other._quat
+        try:
+            return _raw(_core.compose(p, q))
+        except _core.ShapeMismatch:
+            pass
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
             lambda: f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",

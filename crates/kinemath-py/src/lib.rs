@@ -7,7 +7,7 @@
 //! Python package.
 
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 mod algebra;
@@ -17,6 +17,12 @@ mod rotations;
 mod skeleton;
 
 pyo3::create_exception!(_core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
+pyo3::create_exception!(
+    _core,
+    ShapeMismatch,
+    PyValueError,
+    "Leading shapes the kernels cannot pair directly (neither equal nor one a single element)."
+);
 
 /// The one place where core errors become Python exceptions.
 pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
@@ -50,6 +56,15 @@ pub(crate) fn run<T: Send, F: FnOnce() -> T + Send>(py: Python<'_>, n: usize, f:
     }
 }
 
+/// A shape as Python prints a tuple: `()`, `(4,)`, `(2, 3)`.
+pub(crate) fn py_shape(s: &[usize]) -> String {
+    match s {
+        [] => "()".into(),
+        [a] => format!("({a},)"),
+        _ => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
 /// The leading shape of `a` after checking that its trailing shape is `trailing`.
 pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[usize]) -> PyResult<Vec<usize>> {
     let shape = a.shape();
@@ -57,17 +72,18 @@ pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[u
     if shape.len() < k || &shape[shape.len() - k..] != trailing {
         let want: Vec<String> = trailing.iter().map(|d| d.to_string()).collect();
         return Err(PyValueError::new_err(format!(
-            "Expected `{name}` to have shape (..., {}), got {:?}.",
+            "Expected `{name}` to have shape (..., {}), got {}.",
             want.join(", "),
-            shape
+            py_shape(shape)
         )));
     }
     Ok(shape[..shape.len() - k].to_vec())
 }
 
-/// A contiguous view of the array's data.
+/// A contiguous view of the array's data. A non-contiguous array raises TypeError,
+/// like an array of another dtype: the Python layer converts and calls again.
 pub(crate) fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("`{name}` must be C-contiguous")))
+    a.as_slice().map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
 }
 
 /// A new uninitialised float64 array of `shape` and a mutable slice of its data.
@@ -147,9 +163,12 @@ where
     let lead = match broadcast_shape(&la, &lb) {
         Some(s) if la == lb || na == 1 || nb == 1 => s,
         _ => {
-            return Err(PyValueError::new_err(format!(
-                "Cannot broadcast {la:?} elements of `{}` against {lb:?} elements of `{}`.",
-                names.0, names.1
+            return Err(ShapeMismatch::new_err(format!(
+                "Cannot broadcast `{}` of leading shape {} against `{}` of leading shape {}.",
+                names.0,
+                py_shape(&la),
+                names.1,
+                py_shape(&lb)
             )))
         }
     };
@@ -167,6 +186,7 @@ where
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BvhError", m.py().get_type::<BvhError>())?;
+    m.add("ShapeMismatch", m.py().get_type::<ShapeMismatch>())?;
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
     rotations::register(m)?;
     algebra::register(m)?;

@@ -4,7 +4,8 @@ use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trail
 use kinemath::batch;
 use kinemath::euler::EulerSeq;
 use kinemath::{Quat, Vec3};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::ndarray::IxDyn;
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -55,10 +56,25 @@ fn parse_seq(seq: &str) -> PyResult<EulerSeq> {
     EulerSeq::parse(seq).map_err(to_py_err)
 }
 
+/// A 0-d angle array stands for one angle when the sequence has one axis.
+fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr<'py>> {
+    if k == 1 && angles.ndim() == 0 {
+        let a = angles.as_array().into_shape_with_order(IxDyn(&[1])).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        return Ok(a.to_owned().into_pyarray(py).readonly());
+    }
+    Ok(angles)
+}
+
 #[pyfunction]
 fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
     let s = parse_seq(seq)?;
-    unary(py, &angles, "angles", &[s.len], &[4], |i, o| batch::euler_to_quat(&s, i, o, scale))
+    let single = angles.ndim() == 0;
+    let angles = angles_view(py, angles, s.len)?;
+    let out = unary(py, &angles, "angles", &[s.len], &[4], |i, o| batch::euler_to_quat(&s, i, o, scale))?;
+    if single {
+        return Ok(out.reshape(vec![4])?);
+    }
+    Ok(out)
 }
 
 /// Returns `(angles, number of rotations at a gimbal lock)`.
@@ -85,7 +101,13 @@ fn axes_of(axes: &Arr<'_>) -> PyResult<Vec<Vec3>> {
 fn davenport_to_quat<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, angles: Arr<'py>, scale: f64) -> Out<'py> {
     let ax = axes_of(&axes)?;
     let k = ax.len();
-    unary(py, &angles, "angles", &[k], &[4], |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))
+    let single = angles.ndim() == 0;
+    let angles = angles_view(py, angles, k)?;
+    let out = unary(py, &angles, "angles", &[k], &[4], |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))?;
+    if single {
+        return Ok(out.reshape(vec![4])?);
+    }
+    Ok(out)
 }
 
 #[pyfunction]
