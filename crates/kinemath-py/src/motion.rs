@@ -1,7 +1,435 @@
 //! Bindings for interpolation, rigid transforms, BVH and forward kinematics.
+//!
+//! Layouts (all float64, C-contiguous, `...` any leading shape):
+//! * quaternions `(..., 4)` `[x, y, z, w]`; vectors `(..., 3)`; matrices `(..., 3, 3)`;
+//! * rigid transforms `(..., 7)` `[qx, qy, qz, qw, tx, ty, tz]` (`x -> R x + t`),
+//!   homogeneous matrices `(..., 4, 4)`, exponential coordinates `(..., 6)`
+//!   `[rotvec, v]`, dual quaternions `(..., 8)` `[real, dual]`;
+//! * interpolation parameters `t` of shape `(...)`.
+//!
+//! Operands broadcast numpy-style over a leading shape: each one either has the
+//! common leading shape or holds a single element.
 
+use crate::{binary, leading, new_array, py_shape, run, slice, to_py_err, unary, with_trailing, ShapeMismatch};
+use kinemath::interpolation as interp;
+use kinemath::rigid;
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-pub(crate) fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
+type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
+
+/// numpy's broadcast of leading shapes that are each either `common` or a single
+/// element (what the kernels can pair), or None.
+fn broadcast_leading(shapes: &[&[usize]]) -> Option<Vec<usize>> {
+    let mut common: Option<&[usize]> = None;
+    for &s in shapes {
+        if s.iter().product::<usize>() != 1 {
+            match common {
+                None => common = Some(s),
+                Some(c) if c == s => {}
+                Some(_) => return None,
+            }
+        }
+    }
+    // numpy's rule over all shapes (the single ones only contribute ones).
+    let n = shapes.iter().map(|s| s.len()).max().unwrap_or(0);
+    let mut out = vec![1; n];
+    for s in shapes {
+        for (k, &d) in s.iter().enumerate() {
+            let o = &mut out[n - s.len() + k];
+            if *o == 1 {
+                *o = d;
+            } else if d != 1 && d != *o {
+                return None;
+            }
+        }
+    }
+    Some(out)
+}
+
+/// Applies a broadcasting kernel of three operands `(..., *ta)`, `(..., *tb)`,
+/// `(..., *tc)`: every operand has the common leading shape or one element
+/// (otherwise `ShapeMismatch`, like [`crate::binary`]).
+#[allow(clippy::too_many_arguments)]
+fn ternary<'py, F>(
+    py: Python<'py>,
+    a: &Arr<'py>,
+    b: &Arr<'py>,
+    c: &Arr<'py>,
+    names: (&str, &str, &str),
+    ta: &[usize],
+    tb: &[usize],
+    tc: &[usize],
+    tout: &[usize],
+    kernel: F,
+) -> Out<'py>
+where
+    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let (la, lb, lc) = (leading(a, names.0, ta)?, leading(b, names.1, tb)?, leading(c, names.2, tc)?);
+    let lead = broadcast_leading(&[&la, &lb, &lc]).ok_or_else(|| {
+        ShapeMismatch::new_err(format!(
+            "Cannot broadcast `{}` of leading shape {}, `{}` of leading shape {} and `{}` of leading shape {} together.",
+            names.0,
+            py_shape(&la),
+            names.1,
+            py_shape(&lb),
+            names.2,
+            py_shape(&lc)
+        ))
+    })?;
+    let (sa, sb, sc) = (slice(a, names.0)?, slice(b, names.1)?, slice(c, names.2)?);
+    let out = new_array(py, &with_trailing(&lead, tout));
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        let n = o.len();
+        run(py, n, || kernel(sa, sb, sc, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// The length of a 1-D `times` array, with a clear error otherwise.
+fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
+    match times.shape() {
+        [n] => Ok(*n),
+        s => Err(PyValueError::new_err(format!("Expected `{name}` to be 1-dimensional, got shape {}.", py_shape(s)))),
+    }
+}
+
+/// Checks keyframes `times (N,)` and `quat (N, 4)`; returns N (at least 2).
+fn keyframes_len(times: &Arr<'_>, quat: &Arr<'_>) -> PyResult<usize> {
+    let n = times_len(times, "times")?;
+    let lq = leading(quat, "quat", &[4])?;
+    if lq.len() != 1 {
+        return Err(PyValueError::new_err(format!("Expected `quat` to have shape (N, 4), got {}.", py_shape(quat.shape()))));
+    }
+    if lq[0] != n {
+        return Err(PyValueError::new_err(format!(
+            "Expected number of rotations to be equal to number of timestamps given, got {} rotations and {n} timestamps.",
+            lq[0]
+        )));
+    }
+    if n < 2 {
+        return Err(PyValueError::new_err(format!("At least 2 keyframes are required, got {n}.")));
+    }
+    Ok(n)
+}
+
+/// Marks a private array read-only before handing it to Python.
+fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
+    a.getattr("flags")?.setattr("writeable", false)
+}
+
+// ------------------------------------------------------------- interpolation
+
+/// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
+#[pyfunction]
+fn lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &a, &b, &t, ("a", "b", "t"), &[3], &[3], &[], &[3], interp::lerp_batch)
+}
+
+/// Raw 4-vector lerp of quaternions `(..., 4)`.
+#[pyfunction]
+fn quat_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::quat_lerp_batch)
+}
+
+/// Normalised lerp of unit quaternions.
+#[pyfunction]
+#[pyo3(signature = (p, q, t, shortest=true))]
+fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: bool) -> Out<'py> {
+    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], |a, b, c, o| {
+        interp::nlerp_batch(a, b, c, o, shortest)
+    })
+}
+
+/// Spherical linear interpolation of unit quaternions.
+#[pyfunction]
+#[pyo3(signature = (p, q, t, shortest=true))]
+fn slerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: bool) -> Out<'py> {
+    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], |a, b, c, o| {
+        interp::slerp_batch(a, b, c, o, shortest)
+    })
+}
+
+/// Lerp of rotation vectors, mapped back to quaternions.
+#[pyfunction]
+fn rotvec_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::rotvec_lerp_batch)
+}
+
+/// `p exp(t log(p* q))` (scipy's Slerp construction).
+#[pyfunction]
+fn rotvec_offset<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::rotvec_offset_batch)
+}
+
+/// Entry-wise lerp of matrices `(..., 3, 3)`.
+#[pyfunction]
+fn matrix_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &a, &b, &t, ("a", "b", "t"), &[3, 3], &[3, 3], &[], &[3, 3], interp::matrix_lerp_batch)
+}
+
+/// Angles of `q_i* q_{i+1}` over `dt` for quaternions `(N, 4)`; returns `(N - 1,)`.
+#[pyfunction]
+fn angular_speed<'py>(py: Python<'py>, quat: Arr<'py>, dt: f64) -> Out<'py> {
+    let lead = leading(&quat, "quat", &[4])?;
+    if lead.len() != 1 {
+        return Err(PyValueError::new_err(format!("Expected `quat` to have shape (N, 4), got {}.", py_shape(quat.shape()))));
+    }
+    let q = slice(&quat, "quat")?;
+    let out = new_array(py, &[lead[0].saturating_sub(1)]);
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        run(py, q.len(), || interp::angular_speed(q, dt, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// scipy-`Slerp` evaluation without a table: keyframes `times (N,)`, `quat (N, 4)`,
+/// queries `t (...)`; returns `(..., 4)`.
+#[pyfunction]
+fn slerp_keyframes<'py>(py: Python<'py>, times: Arr<'py>, quat: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    keyframes_len(&times, &quat)?;
+    let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+    unary(py, &t, "times", &[], &[4], |i, o| interp::slerp_keyframes(ts, qs, i, o))
+}
+
+/// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
+/// query times `(...)` to give quaternions `(..., 4)`. Holds a read-only copy of
+/// `times` and the `(N - 1, 8)` segment records `[q_i, rotvec_i, dt_i]` (numpy
+/// arrays, exposed as `times` and `table`).
+#[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
+struct PySlerpTable {
+    times: Py<PyArrayDyn<f64>>,
+    table: Py<PyArrayDyn<f64>>,
+}
+
+#[pymethods]
+impl PySlerpTable {
+    #[new]
+    fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
+        let n = keyframes_len(&times, &quat)?;
+        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let tcopy = new_array(py, &[n]);
+        let table = new_array(py, &[n - 1, interp::SLERP_RECORD]);
+        {
+            let mut tg = tcopy.readwrite();
+            let mut g = table.readwrite();
+            let (tc, o) = (tg.as_slice_mut().expect("fresh"), g.as_slice_mut().expect("fresh"));
+            run(py, n, || {
+                tc.copy_from_slice(ts);
+                interp::slerp_table_build(ts, qs, o)
+            })
+            .map_err(to_py_err)?;
+        }
+        freeze(&tcopy)?;
+        freeze(&table)?;
+        Ok(PySlerpTable { times: tcopy.unbind(), table: table.unbind() })
+    }
+
+    /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
+    /// keyframe range (an error otherwise).
+    fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
+        let kt = self.times.bind(py).readonly();
+        let tb = self.table.bind(py).readonly();
+        let (ks, rs) = (slice(&kt, "times")?, slice(&tb, "table")?);
+        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(ks, rs, i, o))
+    }
+
+    /// The keyframe times `(N,)` (read-only).
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        self.times.bind(py).clone()
+    }
+
+    /// The segment records `(N - 1, 8)`: `[qx, qy, qz, qw, rx, ry, rz, dt]` (read-only).
+    #[getter]
+    fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        self.table.bind(py).clone()
+    }
+
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.times.bind(py).len()
+    }
+}
+
+/// scipy's `RotationSpline`: `RotationSplineTable(times (N,), quat (N, 4))`, called
+/// with query times `(...)` and `order` 0, 1 or 2 to give quaternions `(..., 4)`,
+/// angular rates or angular accelerations `(..., 3)`.
+#[pyclass(frozen, module = "kinemath._core", name = "RotationSplineTable")]
+struct PyRotationSplineTable {
+    inner: interp::RotationSplineTable,
+}
+
+#[pymethods]
+impl PyRotationSplineTable {
+    #[new]
+    fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
+        let n = keyframes_len(&times, &quat)?;
+        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let inner = run(py, 64 * n, || interp::RotationSplineTable::new(ts, qs)).map_err(to_py_err)?;
+        Ok(PyRotationSplineTable { inner })
+    }
+
+    #[pyo3(signature = (times, order=0))]
+    fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>, order: i64) -> Out<'py> {
+        let width = match order {
+            0 => 4,
+            1 | 2 => 3,
+            _ => return Err(PyValueError::new_err("`order` must be 0, 1 or 2.")),
+        };
+        let table = &self.inner;
+        unary(py, &times, "times", &[], &[width], |i, o| table.eval(i, order as usize, o))
+    }
+
+    /// The keyframe times `(N,)` (a copy).
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let ts = self.inner.times();
+        let a = new_array(py, &[ts.len()]);
+        a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(ts);
+        a
+    }
+
+    /// The cubic coefficients `(N - 1, 3, 3)`: per segment `[c0, c1, c2]` with the
+    /// rotation vector `((c0 s + c1) s + c2) s` at `s = t - times[i]` (a copy).
+    #[getter]
+    fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let c = self.inner.coefficients();
+        let a = new_array(py, &[c.len(), 3, 3]);
+        a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(c.as_flattened().as_flattened());
+        a
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.times().len()
+    }
+}
+
+// ------------------------------------------------------------ rigid transforms
+
+/// `a * b` for transforms `(..., 7)` (applies `b` first).
+#[pyfunction]
+fn tf_compose<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
+    binary(py, &a, &b, ("a", "b"), &[7], &[7], &[7], rigid::compose_batch)
+}
+
+/// Inverse transforms `(..., 7)`.
+#[pyfunction]
+fn tf_inv<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[7], rigid::inverse_batch)
+}
+
+/// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
+/// vectors `(..., 3)`.
+#[pyfunction]
+#[pyo3(signature = (tf, vectors, inverse=false))]
+fn tf_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: bool) -> Out<'py> {
+    binary(py, &tf, &vectors, ("tf", "vectors"), &[7], &[3], &[3], |a, b, o| rigid::apply_batch(a, b, o, inverse))
+}
+
+/// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
+#[pyfunction]
+fn tf_to_matrix<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[4, 4], rigid::to_matrix_batch)
+}
+
+/// Homogeneous matrices `(..., 4, 4)` to transforms `(..., 7)`; the last row must
+/// be `[0, 0, 0, 1]` within `tol`; the rotation block is orthogonalised if needed.
+#[pyfunction]
+#[pyo3(signature = (matrix, tol=1e-12))]
+fn tf_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, tol: f64) -> Out<'py> {
+    unary(py, &matrix, "matrix", &[4, 4], &[7], |i, o| rigid::from_matrix_batch(i, o, tol))
+}
+
+/// Translations `(..., 3)` and unit quaternions `(..., 4)` to transforms `(..., 7)`.
+#[pyfunction]
+fn tf_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py>) -> Out<'py> {
+    binary(py, &translation, &quat, ("translation", "quat"), &[3], &[4], &[7], rigid::from_components_batch)
+}
+
+/// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
+#[pyfunction]
+fn tf_to_exp_coords<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[6], rigid::to_exp_coords_batch)
+}
+
+/// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
+#[pyfunction]
+fn tf_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py> {
+    unary(py, &exp_coords, "exp_coords", &[6], &[7], rigid::from_exp_coords_batch)
+}
+
+/// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
+#[pyfunction]
+#[pyo3(signature = (tf, scalar_first=false))]
+fn tf_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: bool) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[8], |i, o| rigid::to_dual_quat_batch(i, o, scalar_first))
+}
+
+/// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
+#[pyfunction]
+#[pyo3(signature = (dual_quat, scalar_first=false))]
+fn tf_from_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
+    unary(py, &dual_quat, "dual_quat", &[8], &[7], |i, o| rigid::from_dual_quat_batch(i, o, scalar_first))
+}
+
+/// Normalised dual quaternions `(..., 8)` (scipy's `normalize_dual_quaternion`).
+#[pyfunction]
+#[pyo3(signature = (dual_quat, scalar_first=false))]
+fn tf_normalize_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
+    unary(py, &dual_quat, "dual_quat", &[8], &[8], |i, o| rigid::normalize_dual_quat_batch(i, o, scalar_first))
+}
+
+/// `T^n` for transforms `(..., 7)`.
+#[pyfunction]
+fn tf_pow<'py>(py: Python<'py>, tf: Arr<'py>, n: f64) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[7], |i, o| rigid::pow_batch(i, o, n))
+}
+
+/// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
+#[pyfunction]
+fn tf_sclerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &a, &b, &t, ("a", "b", "t"), &[7], &[7], &[], &[7], rigid::sclerp_batch)
+}
+
+/// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
+#[pyfunction]
+fn tf_interp_decoupled<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(py, &a, &b, &t, ("a", "b", "t"), &[7], &[7], &[], &[7], rigid::interpolate_decoupled_batch)
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("SLERP_RECORD", interp::SLERP_RECORD)?;
+    m.add_function(wrap_pyfunction!(lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(quat_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(nlerp, m)?)?;
+    m.add_function(wrap_pyfunction!(slerp, m)?)?;
+    m.add_function(wrap_pyfunction!(rotvec_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(rotvec_offset, m)?)?;
+    m.add_function(wrap_pyfunction!(matrix_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(angular_speed, m)?)?;
+    m.add_function(wrap_pyfunction!(slerp_keyframes, m)?)?;
+    m.add_class::<PySlerpTable>()?;
+    m.add_class::<PyRotationSplineTable>()?;
+    m.add_function(wrap_pyfunction!(tf_compose, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_inv, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_apply, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_from_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_from_components, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_to_exp_coords, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_from_exp_coords, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_to_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_from_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_normalize_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_pow, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_sclerp, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_interp_decoupled, m)?)?;
     Ok(())
 }

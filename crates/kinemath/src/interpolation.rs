@@ -332,30 +332,48 @@ fn partition_from(a: &[f64], guess: usize, pred: impl Fn(f64) -> bool) -> usize 
 
 /// Search state carried from one query to the next within a chunk of queries:
 /// the last segment and whether the queries have been ascending so far. Ascending
-/// queries gallop from the last segment (a merge, `O(1)` amortised for dense
-/// queries); the others gallop from the uniform-spacing guess (`O(1)` for evenly
-/// spaced keyframes, `O(log n)` at worst).
+/// queries start from the last segment and gallop forward (a merge: `O(1)`
+/// amortised for dense queries, `O(log gap)` for sparse ones); once a query
+/// descends, every query starts from the uniform-spacing guess instead (`O(1)` for
+/// evenly spaced keyframes, `O(log n)` at worst), which does not depend on the
+/// previous query, so the memory accesses of successive random queries overlap.
 #[derive(Clone, Copy)]
 struct Cursor {
     seg: usize,
     last: f64,
     ascending: bool,
+    t0: f64,
+    scale: f64,
+    max_seg: usize,
 }
 
 impl Cursor {
-    fn new() -> Self {
-        Cursor { seg: 0, last: f64::NEG_INFINITY, ascending: true }
+    fn new(times: &[f64]) -> Self {
+        let n = times.len();
+        Cursor {
+            seg: 0,
+            last: f64::NEG_INFINITY,
+            ascending: true,
+            t0: times[0],
+            scale: (n - 1) as f64 / (times[n - 1] - times[0]),
+            max_seg: n - 2,
+        }
+    }
+
+    /// The segment of `t` if the keyframes were evenly spaced (NaN gives 0).
+    #[inline(always)]
+    fn guess(&self, t: f64) -> usize {
+        (((t - self.t0) * self.scale) as usize).min(self.max_seg)
     }
 
     #[inline(always)]
-    fn guess(&mut self, times: &[f64], t: f64) -> usize {
+    fn start(&mut self, t: f64) -> usize {
         self.ascending &= t >= self.last;
         self.last = t;
         if self.ascending {
             self.seg
         } else {
-            let n = times.len();
-            ((t - times[0]) * ((n - 1) as f64 / (times[n - 1] - times[0]))) as usize
+            self.guess(t)
         }
     }
 
@@ -363,13 +381,12 @@ impl Cursor {
     /// (left side), with `t_0` in segment 0.
     #[inline(always)]
     fn left(&mut self, times: &[f64], t: f64) -> usize {
-        let p = self.seg;
-        let i = if times[p] < t && t <= times[p + 1] {
-            p
+        let g = self.start(t);
+        let i = if times[g] < t && t <= times[g + 1] {
+            g
         } else if t <= times[0] {
             0
         } else {
-            let g = self.guess(times, t);
             partition_from(times, g, |x| x < t) - 1
         };
         self.seg = i;
@@ -380,17 +397,15 @@ impl Cursor {
     /// to `[0, n - 2]` (the end segments extrapolate; NaN gives 0).
     #[inline(always)]
     fn right(&mut self, times: &[f64], t: f64) -> usize {
-        let n = times.len();
-        let p = self.seg;
-        let i = if times[p] <= t && t < times[p + 1] {
-            p
+        let g = self.start(t);
+        let i = if times[g] <= t && t < times[g + 1] {
+            g
         } else if !(t > times[0]) {
             0
-        } else if t >= times[n - 1] {
-            n - 2
+        } else if t >= times[self.max_seg + 1] {
+            self.max_seg
         } else {
-            let g = self.guess(times, t);
-            (partition_from(times, g, |x| x <= t) - 1).min(n - 2)
+            (partition_from(times, g, |x| x <= t) - 1).min(self.max_seg)
         };
         self.seg = i;
         i
@@ -400,7 +415,7 @@ impl Cursor {
 /// Runs `f(index, t, cursor)` for every query time, writing `O` numbers each, in
 /// parallel chunks above [`PAR_THRESHOLD`]; returns the error of the lowest failing
 /// index.
-fn for_queries<const O: usize, F>(t: &[f64], out: &mut [f64], f: F) -> Result<()>
+fn for_queries<const O: usize, F>(times: &[f64], t: &[f64], out: &mut [f64], f: F) -> Result<()>
 where
     F: Fn(usize, f64, &mut Cursor) -> Result<[f64; O]> + Sync,
 {
@@ -408,7 +423,7 @@ where
         return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", O * t.len(), out.len())));
     }
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
-        let mut cur = Cursor::new();
+        let mut cur = Cursor::new(times);
         for (k, (&x, r)) in ts.iter().zip(o.chunks_exact_mut(O)).enumerate() {
             r.copy_from_slice(&f(start + k, x, &mut cur)?);
         }
@@ -468,11 +483,6 @@ fn quat_at(quats: &[f64], i: usize) -> Quat {
     *arr::<4>(&quats[4 * i..4 * i + 4])
 }
 
-#[inline(always)]
-fn vec_at(v: &[f64], i: usize) -> Vec3 {
-    *arr::<3>(&v[3 * i..3 * i + 3])
-}
-
 /// The rotation vector (angle in `[0, pi]`) of `p* q`: `v 2 atan2(|v|, w) / |v|` on
 /// the canonical (`w >= 0`) representative of the product. The angle comes from the
 /// ratio `|v| : w` and the axis from `v / |v|`, so the result does not depend on the
@@ -512,53 +522,66 @@ fn range_error(times: &[f64], t: f64, i: usize) -> Error {
     ))
 }
 
-/// The per-segment rotation vectors of a [`SlerpTable`], over borrowed keyframes:
-/// checks the keyframes (as [`SlerpTable::new`]) and writes `rotvecs[i]` (3 numbers
-/// each, `3 (n - 1)` in all) = the rotation vector of `q_i* q_{i+1}`, in parallel.
-/// With [`slerp_eval`] this is the table without copying the keyframes.
-pub fn slerp_rotvecs(times: &[f64], quats: &[f64], rotvecs: &mut [f64]) -> Result<()> {
+/// Numbers per segment record of a slerp table: `[qx, qy, qz, qw, rx, ry, rz, dt]`,
+/// the segment's start quaternion `q_i`, the rotation vector `r_i` of `q_i* q_{i+1}`
+/// and `dt_i = times[i+1] - times[i]`. One record is one 64-byte cache line, so a
+/// random query costs about two cache misses (its keyframe time and its record).
+pub const SLERP_RECORD: usize = 8;
+
+/// Builds the segment records of a slerp table over borrowed keyframes (see
+/// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`] and writes
+/// `8 (n - 1)` numbers into `table`, in parallel. With [`slerp_table_eval`] this is
+/// [`SlerpTable`] without the owned copies.
+pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
     let n = check_keyframes(times, quats)?;
-    if rotvecs.len() != 3 * (n - 1) {
-        return Err(Error::InvalidArgument(format!("rotvecs: expected {} numbers, got {}", 3 * (n - 1), rotvecs.len())));
+    if table.len() != SLERP_RECORD * (n - 1) {
+        return Err(Error::InvalidArgument(format!(
+            "slerp table: expected {} numbers, got {}",
+            SLERP_RECORD * (n - 1),
+            table.len()
+        )));
     }
-    fill_rotvecs(quats, rotvecs);
+    fill_table(times, quats, table);
     Ok(())
 }
 
-fn fill_rotvecs(quats: &[f64], rotvecs: &mut [f64]) {
+fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
     let fill = |start: usize, r: &mut [f64]| {
-        for (k, v) in r.chunks_exact_mut(3).enumerate() {
+        for (k, rec) in r.chunks_exact_mut(SLERP_RECORD).enumerate() {
             let i = start + k;
-            v.copy_from_slice(&relative_rotvec(&quat_at(quats, i), &quat_at(quats, i + 1)));
+            let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
+            let v = relative_rotvec(&p, &q);
+            rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i + 1] - times[i]]);
         }
     };
-    if rotvecs.len() < 3 * PAR_THRESHOLD {
-        fill(0, rotvecs);
+    if table.len() < SLERP_RECORD * PAR_THRESHOLD {
+        fill(0, table);
     } else {
-        rotvecs.par_chunks_mut(3 * CHUNK).enumerate().for_each(|(c, r)| fill(c * CHUNK, r));
+        table.par_chunks_mut(SLERP_RECORD * CHUNK).enumerate().for_each(|(c, r)| fill(c * CHUNK, r));
     }
 }
 
-/// Evaluates the slerp table given by borrowed keyframes and the `rotvecs` of
-/// [`slerp_rotvecs`] (which must come from the same keyframes; only lengths are
+/// Evaluates the slerp table given by borrowed keyframe `times` and the records of
+/// [`slerp_table_build`] (which must come from the same keyframes; only lengths are
 /// checked here). See [`SlerpTable::eval`].
-pub fn slerp_eval(times: &[f64], quats: &[f64], rotvecs: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn slerp_table_eval(times: &[f64], table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     let n = times.len();
-    if n < 2 || quats.len() != 4 * n || rotvecs.len() != 3 * (n - 1) {
+    if n < 2 || table.len() != SLERP_RECORD * (n - 1) {
         return Err(Error::InvalidArgument(format!(
-            "slerp table: {n} times, {} quaternion numbers and {} rotation-vector numbers do not match",
-            quats.len(),
-            rotvecs.len()
+            "slerp table: {} numbers do not match {n} keyframe times",
+            table.len()
         )));
     }
     let (lo, hi) = (times[0], times[n - 1]);
-    for_queries::<4, _>(t, out, |k, x, cur| {
+    for_queries::<4, _>(times, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(range_error(times, x, k));
         }
         let i = cur.left(times, x);
-        let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(mul_normalized(&quat_at(quats, i), &rotvec_to_quat_fast(&vector::scale(&vec_at(rotvecs, i), alpha))))
+        let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
+        let alpha = (x - times[i]) / rec[7];
+        let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
+        Ok(mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec_to_quat_fast(&r)))
     })
 }
 
@@ -570,24 +593,26 @@ pub fn slerp_eval(times: &[f64], quats: &[f64], rotvecs: &[f64], t: &[f64], out:
 /// is normalised as scipy's); constant angular speed within each segment; continuous
 /// in rotation but not in angular velocity at keyframes.
 ///
-/// The table owns copies of the keyframes; [`slerp_rotvecs`] + [`slerp_eval`] do the
-/// same over borrowed buffers and [`slerp_keyframes`] without any table.
+/// Stored as the keyframe times and one [`SLERP_RECORD`] per segment (start
+/// quaternion, relative rotation vector, duration). [`slerp_table_build`] +
+/// [`slerp_table_eval`] do the same over borrowed buffers, and [`slerp_keyframes`]
+/// without any table.
 #[derive(Debug, Clone)]
 pub struct SlerpTable {
     times: Vec<f64>,
-    quats: Vec<Quat>,
-    rotvecs: Vec<Vec3>,
+    segments: Vec<[f64; SLERP_RECORD]>,
+    last: Quat,
 }
 
 impl SlerpTable {
     /// Builds the table from `n >= 2` strictly increasing finite `times` and `n`
-    /// unit quaternions (`4n` numbers, `[x, y, z, w]`, used as given). The relative
-    /// rotation vectors are computed in parallel for long sequences.
+    /// unit quaternions (`4n` numbers, `[x, y, z, w]`, used as given). The records
+    /// are computed in parallel for long sequences.
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
         let n = check_keyframes(times, quats)?;
-        let mut rotvecs = vec![[0.0; 3]; n - 1];
-        fill_rotvecs(quats, rotvecs.as_flattened_mut());
-        Ok(SlerpTable { times: times.to_vec(), quats: quats.chunks_exact(4).map(|c| *arr::<4>(c)).collect(), rotvecs })
+        let mut segments = vec![[0.0; SLERP_RECORD]; n - 1];
+        fill_table(times, quats, segments.as_flattened_mut());
+        Ok(SlerpTable { times: times.to_vec(), segments, last: quat_at(quats, n - 1) })
     }
 
     /// The keyframe times.
@@ -595,23 +620,33 @@ impl SlerpTable {
         &self.times
     }
 
-    /// The keyframe quaternions.
-    pub fn quats(&self) -> &[Quat] {
-        &self.quats
+    /// Keyframe quaternion `i` (as given to [`SlerpTable::new`]).
+    pub fn quat(&self, i: usize) -> Quat {
+        if i + 1 == self.times.len() {
+            self.last
+        } else {
+            *arr::<4>(&self.segments[i][..4])
+        }
     }
 
-    /// The rotation vectors of `q_i* q_{i+1}`, one per segment.
-    pub fn rotvecs(&self) -> &[Vec3] {
-        &self.rotvecs
+    /// The rotation vector of `q_i* q_{i+1}` (segment `i`).
+    pub fn rotvec(&self, i: usize) -> Vec3 {
+        *arr::<3>(&self.segments[i][4..7])
+    }
+
+    /// The segment records, [`SLERP_RECORD`] numbers each.
+    pub fn segments(&self) -> &[[f64; SLERP_RECORD]] {
+        &self.segments
     }
 
     /// Interpolated rotations at the query times `t` (4 numbers each in `out`). A
     /// query outside `[times[0], times[n-1]]` (or NaN) is an error naming the range
-    /// and the first offending index. Queries in any order: ascending runs are merged
-    /// against the keyframes, others found by a galloping search from the
-    /// uniform-spacing guess. Parallel over queries above [`PAR_THRESHOLD`].
+    /// and the first offending index. Queries in any order (see the search notes on
+    /// the cursor): ascending runs are merged against the keyframes, others found by
+    /// a galloping search from the uniform-spacing guess. Parallel over queries above
+    /// [`PAR_THRESHOLD`].
     pub fn eval(&self, t: &[f64], out: &mut [f64]) -> Result<()> {
-        slerp_eval(&self.times, self.quats.as_flattened(), self.rotvecs.as_flattened(), t, out)
+        slerp_table_eval(&self.times, self.segments.as_flattened(), t, out)
     }
 }
 
@@ -622,7 +657,7 @@ impl SlerpTable {
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    for_queries::<4, _>(t, out, |k, x, cur| {
+    for_queries::<4, _>(times, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(range_error(times, x, k));
         }
@@ -884,8 +919,9 @@ impl RotationSplineTable {
 
     /// Evaluates at the query times `t`: `order = 0` gives rotations (4 numbers per
     /// time, `normalize(q_i exp(r_i(s)))`), `1` the angular rate `J_r(r) r'` and `2`
-    /// the angular acceleration `J_r(r) r'' + (quadratic term)` (3 numbers each, in
-    /// the fixed frame, rad/s and rad/s^2). Any other order is an error. Times
+    /// the angular acceleration `J_r(r) r'' + (quadratic term)` (3 numbers each,
+    /// rad/s and rad/s^2, as scipy: body-frame, i.e. `2 vec(q* dq/dt)` for the
+    /// interpolated `q`). Any other order is an error. Times
     /// outside the keyframes extrapolate; NaN times give NaN. The segment of a time
     /// equal to an interior knot is the one starting there (`r = 0` exactly, so the
     /// spline passes through the keyframe rotations exactly, up to normalisation).
@@ -896,20 +932,20 @@ impl RotationSplineTable {
             (i, x - times[i])
         };
         match order {
-            0 => for_queries::<4, _>(t, out, |_, x, cur| {
+            0 => for_queries::<4, _>(times, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 Ok(mul_normalized(&self.quats[i], &rotvec_to_quat_fast(&r)))
             }),
-            1 => for_queries::<3, _>(t, out, |_, x, cur| {
+            1 => for_queries::<3, _>(times, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 let d: Vec3 = std::array::from_fn(|k| (3.0 * c0[k] * s + 2.0 * c1[k]) * s + c2[k]);
                 Ok(rotvec_dot_to_rate(&r, &d))
             }),
-            2 => for_queries::<3, _>(t, out, |_, x, cur| {
+            2 => for_queries::<3, _>(times, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
@@ -1121,10 +1157,12 @@ mod tests {
         // Descending queries, and the borrowed-buffer kernels.
         let rev: Vec<f64> = sorted.iter().rev().copied().collect();
         let mut c = vec![0.0; 4 * m];
-        let mut rv = vec![0.0; 3 * (n - 1)];
-        slerp_rotvecs(&times, &quats, &mut rv).unwrap();
-        assert_eq!(rv.as_slice(), table.rotvecs().as_flattened());
-        slerp_eval(&times, &quats, &rv, &rev, &mut c).unwrap();
+        let mut rec = vec![0.0; SLERP_RECORD * (n - 1)];
+        slerp_table_build(&times, &quats, &mut rec).unwrap();
+        assert_eq!(rec.as_slice(), table.segments().as_flattened());
+        assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
+        assert_eq!(table.quat(5), quat_at(&quats, 5));
+        slerp_table_eval(&times, &rec, &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }

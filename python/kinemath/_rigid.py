@@ -1,0 +1,344 @@
+"""``kinemath.RigidTransform``: a drop-in replacement for scipy's ``RigidTransform``.
+
+A transform maps ``x -> R x + t`` (column vectors, active). It is stored as seven
+numbers ``[qx, qy, qz, qw, tx, ty, tz]`` per transform in a C-contiguous array
+``_tf`` of shape ``(7,)`` (single) or ``(*shape, 7)``; ``as_matrix`` builds the 4x4
+homogeneous matrix ``[[R, t], [0, 0, 0, 1]]`` on demand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from kinemath import _core
+from kinemath._arrays import as_float_array, broadcast_pair, call
+from kinemath._rotation import Rotation, _raw
+
+__all__ = ["RigidTransform"]
+
+
+def _tf(data: np.ndarray) -> RigidTransform:
+    """Wrap an owned ``(..., 7)`` array without copying."""
+    t = object.__new__(RigidTransform)
+    t._tf = data
+    return t
+
+
+def _from_rotation(rotation: Rotation) -> np.ndarray:
+    q = rotation._quat
+    out = np.zeros(q.shape[:-1] + (7,))
+    out[..., :4] = q
+    return out
+
+
+class RigidTransform:
+    """Rigid transforms (rotation and translation), compatible with
+    ``scipy.spatial.transform.RigidTransform``.
+
+    ``T.apply(x) = R x + t``; ``T1 * T2`` applies ``T2`` first. A transform maps
+    coordinates in its object frame to the frame it is expressed in (see
+    :mod:`kinemath.frames`).
+
+    Examples
+    --------
+    >>> from kinemath import RigidTransform
+    >>> T = RigidTransform.from_components([1, 0, 0], Rotation.from_euler("z", 90, degrees=True))
+    >>> T.apply([1, 0, 0]).round(12)
+    array([1., 1., 0.])
+    """
+
+    __slots__ = ("_tf", "__weakref__")
+
+    def __init__(self, matrix, normalize: bool = True, copy: bool = True):
+        m = as_float_array(matrix, "matrix")
+        if m.ndim < 2 or m.shape[-2:] != (4, 4):
+            raise ValueError(f"Expected `matrix` to have shape (..., 4, 4), got {m.shape}.")
+        if normalize:
+            self._tf = _core.tf_from_matrix(m, 0.0)
+        else:
+            # trust the rotation block (no orthogonalisation), still check the last row
+            bad = np.any(m[..., 3, :] != [0.0, 0.0, 0.0, 1.0], axis=-1)
+            if np.any(bad):
+                raise ValueError(f"Expected last row of transformation matrix to be exactly [0, 0, 0, 1], got {m[..., 3, :][bad][0]}")
+            out = np.empty(m.shape[:-2] + (7,))
+            out[..., :4] = _core.matrix_to_quat(np.ascontiguousarray(m[..., :3, :3]), True)
+            out[..., 4:] = m[..., :3, 3]
+            self._tf = out
+
+    # ------------------------------------------------------------ constructors
+
+    @staticmethod
+    def from_matrix(matrix) -> RigidTransform:
+        """Transforms from homogeneous matrices ``(..., 4, 4)``.
+
+        The last row must be exactly ``[0, 0, 0, 1]``; the rotation block is
+        orthogonalised like :meth:`Rotation.from_matrix` (``det <= 0`` raises).
+
+        Examples
+        --------
+        >>> RigidTransform.from_matrix(np.eye(4)).translation
+        array([0., 0., 0.])
+        """
+        return RigidTransform(matrix)
+
+    @staticmethod
+    def from_rotation(rotation: Rotation) -> RigidTransform:
+        """Pure rotations as transforms (zero translation)."""
+        if not isinstance(rotation, Rotation):
+            raise TypeError(f"Expected `rotation` to be a `Rotation` instance, got {type(rotation)}.")
+        return _tf(_from_rotation(rotation))
+
+    @staticmethod
+    def from_translation(translation) -> RigidTransform:
+        """Pure translations ``(..., 3)`` as transforms."""
+        t = as_float_array(translation, "translation")
+        if t.ndim == 0 or t.shape[-1] != 3:
+            raise ValueError(f"Expected `translation` to have shape (..., 3), got {t.shape}.")
+        out = np.zeros(t.shape[:-1] + (7,))
+        out[..., 3] = 1.0
+        out[..., 4:] = t
+        return _tf(out)
+
+    @staticmethod
+    def from_components(translation, rotation: Rotation) -> RigidTransform:
+        """``x -> R x + t`` from a translation ``(..., 3)`` and a Rotation (broadcast).
+
+        Examples
+        --------
+        >>> RigidTransform.from_components([0, 0, 1], Rotation.identity()).apply([1, 2, 3])
+        array([1., 2., 4.])
+        """
+        if not isinstance(rotation, Rotation):
+            raise TypeError(f"Expected `rotation` to be a `Rotation` instance, got {type(rotation)}.")
+        q = rotation._quat
+        try:
+            return _tf(_core.tf_from_components(translation, q))
+        except (TypeError, _core.ShapeMismatch):
+            pass
+        t = as_float_array(translation, "translation")
+        if t.ndim == 0 or t.shape[-1] != 3:
+            raise ValueError(f"Expected `translation` to have shape (..., 3), got {t.shape}.")
+        t, q = broadcast_pair(t, t.shape[:-1], q, q.shape[:-1], lambda: (
+            f"Cannot broadcast translations of shape {t.shape[:-1]} against rotations of shape {q.shape[:-1]}."))
+        return _tf(_core.tf_from_components(t, q))
+
+    @staticmethod
+    def from_exp_coords(exp_coords) -> RigidTransform:
+        """Transforms from exponential coordinates ``(..., 6)`` ``[rotvec, v]`` (the
+        twist whose exponential is the transform); exact near angle 0.
+
+        Examples
+        --------
+        >>> RigidTransform.from_exp_coords([0, 0, 0, 1, 2, 3]).translation
+        array([1., 2., 3.])
+        """
+        return _tf(call(_core.tf_from_exp_coords, exp_coords, "exp_coords"))
+
+    @staticmethod
+    def from_dual_quat(dual_quat, *, scalar_first: bool = False) -> RigidTransform:
+        """Transforms from unit dual quaternions ``(..., 8)`` ``[real, dual]``, each part
+        ``[x, y, z, w]`` (``[w, x, y, z]`` with ``scalar_first``); normalised first."""
+        return _tf(call(_core.tf_from_dual_quat, dual_quat, "dual_quat", scalar_first))
+
+    @staticmethod
+    def identity(num: int | None = None, *, shape=None) -> RigidTransform:
+        """The identity transform: single, ``num`` of them, or an array of ``shape``."""
+        if num is not None and shape is not None:
+            raise ValueError("Only one of `num` and `shape` can be specified.")
+        if num is not None:
+            shape = (num,)
+        elif shape is None:
+            shape = ()
+        elif isinstance(shape, (int, np.integer)):
+            shape = (int(shape),)
+        elif not isinstance(shape, tuple):
+            raise ValueError("`shape` must be an int or a tuple of ints or None.")
+        out = np.zeros(tuple(shape) + (7,))
+        out[..., 3] = 1.0
+        return _tf(out)
+
+    @staticmethod
+    def concatenate(transforms) -> RigidTransform:
+        """Join transforms along the first axis."""
+        if isinstance(transforms, RigidTransform):
+            return _tf(transforms._tf.copy())
+        transforms = list(transforms)
+        if not all(isinstance(x, RigidTransform) for x in transforms):
+            raise TypeError("input must contain RigidTransform objects only")
+        return _tf(np.concatenate([np.atleast_2d(x._tf) for x in transforms]))
+
+    # ------------------------------------------------------------- conversions
+
+    def as_matrix(self) -> np.ndarray:
+        """Homogeneous matrices ``(..., 4, 4)``."""
+        return _core.tf_to_matrix(self._tf)
+
+    def as_components(self) -> tuple[np.ndarray, Rotation]:
+        """``(translation, rotation)``."""
+        return self.translation, self.rotation
+
+    def as_exp_coords(self) -> np.ndarray:
+        """Exponential coordinates ``(..., 6)`` ``[rotvec, v]``."""
+        return _core.tf_to_exp_coords(self._tf)
+
+    def as_dual_quat(self, *, scalar_first: bool = False) -> np.ndarray:
+        """Unit dual quaternions ``(..., 8)`` ``[real, dual]``."""
+        return _core.tf_to_dual_quat(self._tf, scalar_first)
+
+    @property
+    def rotation(self) -> Rotation:
+        """The rotation parts, a Rotation of the same shape."""
+        return _raw(np.ascontiguousarray(self._tf[..., :4]))
+
+    @property
+    def translation(self) -> np.ndarray:
+        """The translation parts ``(..., 3)``."""
+        return np.ascontiguousarray(self._tf[..., 4:])
+
+    # -------------------------------------------------------------- operations
+
+    def apply(self, vector, inverse: bool = False) -> np.ndarray:
+        """``R x + t`` (or ``R^T (x - t)`` with ``inverse``) for points ``(..., 3)``.
+
+        Examples
+        --------
+        >>> T = RigidTransform.from_translation([1, 2, 3])
+        >>> T.apply([0, 0, 0], inverse=True)
+        array([-1., -2., -3.])
+        """
+        tf = self._tf
+        try:
+            return _core.tf_apply(tf, vector, inverse)
+        except (TypeError, _core.ShapeMismatch):
+            pass
+        v = as_float_array(vector, "vector")
+        if v.ndim == 0 or v.shape[-1] != 3:
+            raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
+        tf, v = broadcast_pair(tf, tf.shape[:-1], v, v.shape[:-1], lambda: "operands could not be broadcast together")
+        return _core.tf_apply(tf, v, bool(inverse))
+
+    def __mul__(self, other):
+        """``self * other``: apply ``other`` first. ``other`` may be a Rotation."""
+        if isinstance(other, Rotation):
+            other = RigidTransform.from_rotation(other)
+        if not isinstance(other, RigidTransform):
+            return NotImplemented
+        a, b = self._tf, other._tf
+        try:
+            return _tf(_core.tf_compose(a, b))
+        except _core.ShapeMismatch:
+            pass
+        a, b = broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: (
+            f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."))
+        return _tf(_core.tf_compose(a, b))
+
+    def __rmul__(self, other):
+        """``rotation * transform`` for a Rotation on the left."""
+        if isinstance(other, Rotation):
+            return RigidTransform.from_rotation(other) * self
+        return NotImplemented
+
+    def __pow__(self, n, modulus=None) -> RigidTransform:
+        """``n``-fold composition; fractional ``n`` follows the screw motion."""
+        if modulus is not None:
+            raise NotImplementedError("modulus not supported")
+        if isinstance(n, np.ndarray):
+            if n.shape == (1,):
+                n = n[0]
+            elif n.ndim != 0:
+                raise ValueError("Array exponent must be a scalar")
+        return _tf(_core.tf_pow(self._tf, float(n)))
+
+    def inv(self) -> RigidTransform:
+        """The inverse transforms ``(R^T, -R^T t)``."""
+        return _tf(_core.tf_inv(self._tf))
+
+    def mean(self, weights=None, axis=None) -> RigidTransform:
+        """Chordal mean of the rotations and (weighted) mean of the translations."""
+        tf = np.atleast_2d(self._tf)
+        if tf.shape[0] == 0:
+            raise ValueError("Mean of an empty rotation set is undefined.")
+        rot = _raw(np.ascontiguousarray(tf[..., :4]))
+        if weights is not None:
+            w = as_float_array(weights, "weights")
+            if np.any(w < 0):
+                raise ValueError("`weights` must be non-negative.")
+            if w.shape != tf.shape[:-1]:
+                raise ValueError(
+                    f"Expected `weights` to match transform shape, got shape {w.shape} for {tf.shape[:-1]} transformations."
+                )
+        r_mean = rot.mean(weights=weights, axis=axis)
+        nd = tf.ndim - 1
+        ax = tuple(range(nd)) if axis is None else ((axis,) if isinstance(axis, (int, np.integer)) else axis)
+        t = tf[..., 4:]
+        if weights is None:
+            t_mean = np.mean(t, axis=ax)
+        else:
+            t_mean = np.sum(t * w[..., None], axis=ax) / np.sum(w[..., None], axis=ax)
+        out = np.empty(r_mean._quat.shape[:-1] + (7,))
+        out[..., :4] = r_mean._quat
+        out[..., 4:] = t_mean
+        return _tf(out)
+
+    # -------------------------------------------------------- container protocol
+
+    @property
+    def single(self) -> bool:
+        """Whether this holds a single transform."""
+        return self._tf.ndim == 1
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The leading shape (``()`` for a single transform)."""
+        return self._tf.shape[:-1]
+
+    def __len__(self) -> int:
+        if self._tf.ndim == 1:
+            raise TypeError("Single transform has no len")
+        return self._tf.shape[0]
+
+    def _index(self, indexer):
+        if self._tf.ndim == 1:
+            raise TypeError("Single transform is not subscriptable.")
+        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and self._tf.shape[0] == 0:
+            raise IndexError("cannot take from an empty array")
+        if isinstance(indexer, tuple):
+            return indexer + (slice(None),)
+        return (indexer, slice(None))
+
+    def __getitem__(self, indexer) -> RigidTransform:
+        return _tf(np.array(self._tf[self._index(indexer)], copy=True, order="C"))
+
+    def __setitem__(self, indexer, value: RigidTransform) -> None:
+        idx = self._index(indexer)
+        if not isinstance(value, RigidTransform):
+            raise TypeError("value must be a RigidTransform object")
+        self._tf[idx] = value._tf
+
+    def __iter__(self) -> Iterator[RigidTransform]:
+        if self._tf.ndim == 1:
+            raise TypeError("Single transform is not iterable.")
+        for i in range(self._tf.shape[0]):
+            yield _tf(self._tf[i].copy())
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __getstate__(self):
+        return self._tf
+
+    def __setstate__(self, state) -> None:
+        self._tf = np.array(state, dtype=np.float64, copy=True, order="C")
+
+    def __copy__(self) -> RigidTransform:
+        return _tf(self._tf.copy())
+
+    def __deepcopy__(self, memo) -> RigidTransform:
+        return _tf(self._tf.copy())
+
+    def __repr__(self) -> str:
+        m = f"{self.as_matrix()!r}".splitlines()
+        m[1:] = [" " * 27 + line for line in m[1:]]
+        return "RigidTransform.from_matrix(" + "\n".join(m) + ")"
