@@ -30,7 +30,8 @@ from kinemath import Rotation
 from kinemath.bvh import BvhError, read_bvh, sample_bvh
 from kinemath.plot import guess_units
 
-_REPRESENTATIONS = "quat (x y z w), quat:wxyz, matrix (9 numbers, row-major), rotvec, mrp, euler:SEQ (e.g. euler:XYZ, euler:zyx)"
+_REPRESENTATIONS = ("quat (x y z w), quat:wxyz, matrix (9 numbers, row-major), rotvec, mrp, "
+                    "euler:SEQ (e.g. euler:XYZ, euler:zyx)")
 _DEMO_CLIP = "GAMES-105_lab1_walk60.bvh"
 _FK_FORMATS = (".npz", ".csv")
 _DPI = 100
@@ -139,7 +140,8 @@ def _frame_list(text: str) -> list[int]:
     try:
         frames = [int(f) for f in text.split(",") if f.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated frame numbers like 0,50,100, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated frame numbers like 0,50,100, got {text!r}") from None
     if not frames:
         raise argparse.ArgumentTypeError("expected at least one frame number")
     return frames
@@ -519,6 +521,9 @@ def main(argv: list[str] | None = None) -> int:
         return e.code if isinstance(e.code, int) else 0
     try:
         return args.func(args)
+    except BrokenPipeError:  # e.g. `kinemath bvh info FILE | head`: stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as e:
         name = e.filename if e.filename is not None else ""
         _error(f"{name}: {e.strerror or e}" if name else str(e))

@@ -254,6 +254,7 @@ def _draw_poses_3d(ax, pos, frames, parents, colours, lo, hi, labels) -> None:
     for axis, s, label in zip((ax.xaxis, ax.yaxis, ax.zaxis), span / span.max(), labels):
         axis.set_major_locator(MaxNLocator(nbins=max(3, int(round(8 * s)))))
         axis.set_label_text(label)
+        axis.labelpad = 12
     ax.view_init(elev=15, azim=-60)
 
 
