@@ -183,14 +183,24 @@ class RigidTransform:
         """Exponential coordinates ``(..., 6)`` ``[rotvec, v]``."""
         return _core.tf_to_exp_coords(self._tf)
 
+    def _matrix_sign(self) -> np.ndarray:
+        """+-1 per transform: the sign that makes the stored quaternion the one scipy
+        derives from the rotation matrix (Shepperd's choice), so quaternion outputs
+        match scipy's element for element, not only up to the double cover."""
+        q = np.ascontiguousarray(self._tf[..., :4])
+        qs = _core.matrix_to_quat(_core.quat_to_matrix(q), True)
+        return np.where(np.sum(q * qs, axis=-1) < 0, -1.0, 1.0)
+
     def as_dual_quat(self, *, scalar_first: bool = False) -> np.ndarray:
-        """Unit dual quaternions ``(..., 8)`` ``[real, dual]``."""
-        return _core.tf_to_dual_quat(self._tf, scalar_first)
+        """Unit dual quaternions ``(..., 8)`` ``[real, dual]`` (of the pair ``+-(real,
+        dual)`` the one whose real part scipy would give)."""
+        return _core.tf_to_dual_quat(self._tf, scalar_first) * self._matrix_sign()[..., None]
 
     @property
     def rotation(self) -> Rotation:
-        """The rotation parts, a Rotation of the same shape."""
-        return _raw(np.ascontiguousarray(self._tf[..., :4]))
+        """The rotation parts, a Rotation of the same shape (quaternion signs as scipy's)."""
+        q = self._tf[..., :4] * self._matrix_sign()[..., None]
+        return _raw(np.ascontiguousarray(q))
 
     @property
     def translation(self) -> np.ndarray:
