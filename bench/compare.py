@@ -53,7 +53,7 @@ import platform
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -141,10 +141,10 @@ class Op:
     npq: Fn | None = None
     memory_bound: bool = False
     extra: bool = False  # not one of the target operations (npq comparison rows)
-    libs: dict = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
-        object.__setattr__(self, "libs", {"kinemath": self.kinemath, "scipy": self.scipy, "npq": self.npq})
+    @property
+    def libs(self) -> dict[str, Fn | None]:
+        return {"kinemath": self.kinemath, "scipy": self.scipy, "npq": self.npq}
 
 
 Q, M, V = 32, 72, 24  # bytes of a quaternion, a 3x3 matrix, a 3-vector / 3 angles
@@ -198,10 +198,10 @@ OPS = [
 ]
 
 
-def copy_reference(op: Op) -> Fn:
-    """The bandwidth reference of ``op`` (see ``REFERENCE``)."""
-    half = (op.in_bytes + op.out_bytes) // 2
-    return lambda d: d.copy_src(half).copy()
+def copy_reference(op: Op, d: Inputs) -> Fn:
+    """The bandwidth reference of ``op`` at ``d.n`` (see ``REFERENCE``)."""
+    src = d.copy_src((op.in_bytes + op.out_bytes) // 2)
+    return lambda _d: src.copy()
 
 
 # ----------------------------------------------------------------------- timing
@@ -224,7 +224,6 @@ def configure_malloc(mode: str) -> str:
         ok = mallopt(M_MMAP_THRESHOLD, 1 << 20)
         what = "cold (mallopt: mmap threshold 1 MiB; every large output is fresh pages, page faults included)"
     return what if ok else f"system (mallopt for {mode!r} failed)"
-
 
 
 def measure(fns: dict[str, Fn], d: Inputs, number: int, repeats: int, warmup: int = 2) -> dict[str, list[float]]:
@@ -257,7 +256,7 @@ def run(ops: list[Op], sizes: list[int], number_single: int, repeats: dict[int, 
         d = Inputs(n)
         for op in ops:
             fns = {k: f for k, f in op.libs.items() if f is not None}
-            fns["copy"] = copy_reference(op)
+            fns["copy"] = copy_reference(op, d)
             samples = measure(fns, d, number_single if n == 1 else 1, repeats[n])
             results.append({
                 "op": op.name, "n": n, "in_bytes": op.in_bytes, "out_bytes": op.out_bytes,

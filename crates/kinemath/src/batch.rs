@@ -107,12 +107,25 @@ where
     if out.len() != n * O {
         return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
     }
+    // Three loops so that each inner loop is a plain zip without index arithmetic.
     let run = |start: usize, o: &mut [f64]| {
-        for (k, r) in o.chunks_exact_mut(O).enumerate() {
-            let i = start + k;
-            let x = if na == 1 { &a[..A] } else { &a[i * A..(i + 1) * A] };
-            let y = if nb == 1 { &b[..B] } else { &b[i * B..(i + 1) * B] };
-            r.copy_from_slice(&f(arr::<A>(x), arr::<B>(y)));
+        let m = o.len() / O;
+        if na == 1 && nb != 1 {
+            let x = arr::<A>(&a[..A]);
+            for (r, y) in o.chunks_exact_mut(O).zip(b[start * B..(start + m) * B].chunks_exact(B)) {
+                r.copy_from_slice(&f(x, arr::<B>(y)));
+            }
+        } else if nb == 1 && na != 1 {
+            let y = arr::<B>(&b[..B]);
+            for (r, x) in o.chunks_exact_mut(O).zip(a[start * A..(start + m) * A].chunks_exact(A)) {
+                r.copy_from_slice(&f(arr::<A>(x), y));
+            }
+        } else {
+            let xs = a[start * A..(start + m) * A].chunks_exact(A);
+            let ys = b[start * B..(start + m) * B].chunks_exact(B);
+            for ((r, x), y) in o.chunks_exact_mut(O).zip(xs).zip(ys) {
+                r.copy_from_slice(&f(arr::<A>(x), arr::<B>(y)));
+            }
         }
     };
     if n < PAR_THRESHOLD {
@@ -136,17 +149,23 @@ where
 /// Normalises `n` quaternions (zero norm is an error at its index; NaN propagates).
 /// With `scalar_first` the input is `[w, x, y, z]` and the output `[x, y, z, w]`.
 pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
-    try_map::<4, 4, _>(input, out, |q| {
-        let q = if scalar_first { [q[1], q[2], q[3], q[0]] } else { *q };
-        let n2 = quaternion::norm_squared(&q);
-        if n2 == 0.0 {
-            return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
-        }
-        // sqrt of the sum of squares is exact enough for unit-scale data; fall back to
-        // the overflow-safe norm outside [1e-150, 1e150].
-        let n = if n2 > 1e-300 && n2 < 1e300 { n2.sqrt() } else { quaternion::norm(&q) };
-        Ok(quaternion::scale(&q, 1.0 / n))
-    })
+    // One branch-free pass that counts zero norms; only if there are any, a second
+    // scan finds the first one to report.
+    #[inline(always)]
+    fn unit(q: &Quat) -> ([f64; 4], bool) {
+        let n = quaternion::norm(q);
+        (quaternion::scale(q, 1.0 / n), n == 0.0)
+    }
+    let zeros = if scalar_first {
+        map_count::<4, 4, _>(input, out, |q| unit(&[q[1], q[2], q[3], q[0]]))?
+    } else {
+        map_count::<4, 4, _>(input, out, unit)?
+    };
+    if zeros > 0 {
+        let i = input.chunks_exact(4).position(|q| q.iter().all(|&x| x == 0.0)).unwrap_or(0);
+        return Err(Error::ZeroNorm { what: "quaternion", index: i });
+    }
+    Ok(())
 }
 
 /// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or

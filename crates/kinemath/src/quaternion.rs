@@ -68,10 +68,16 @@ pub fn norm_squared(q: &Quat) -> f64 {
     dot(q, q)
 }
 
-/// `|q|`, computed without overflow or underflow.
-#[inline]
+/// `|q|`: the square root of the sum of squares in the normal range, `hypot`
+/// outside it, so it neither overflows nor underflows.
+#[inline(always)]
 pub fn norm(q: &Quat) -> f64 {
-    q[0].hypot(q[1]).hypot(q[2].hypot(q[3]))
+    let s = norm_squared(q);
+    if s > 1e-300 && s < 1e300 {
+        s.sqrt()
+    } else {
+        q[0].hypot(q[1]).hypot(q[2].hypot(q[3]))
+    }
 }
 
 /// `q / |q|`. A zero quaternion is an error; NaN propagates.

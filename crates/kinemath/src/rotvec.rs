@@ -16,13 +16,14 @@ const SMALL_ANGLE: f64 = 1e-3;
 #[inline(always)]
 pub fn to_quat(r: &Vec3) -> Quat {
     let angle = vector::norm(r);
+    let (sh, ch) = (0.5 * angle).sin_cos();
     let s = if angle <= SMALL_ANGLE {
         let a2 = angle * angle;
         0.5 - a2 / 48.0 + a2 * a2 / 3840.0
     } else {
-        (0.5 * angle).sin() / angle
+        sh / angle
     };
-    [r[0] * s, r[1] * s, r[2] * s, (0.5 * angle).cos()]
+    [r[0] * s, r[1] * s, r[2] * s, ch]
 }
 
 /// The rotation vector of the unit quaternion `q`, with angle in `[0, pi]`:

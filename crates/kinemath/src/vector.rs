@@ -16,10 +16,17 @@ pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-/// Euclidean norm `|a|`, computed with `hypot` so it neither overflows nor underflows.
-#[inline]
+/// Euclidean norm `|a|`. The square root of the sum of squares (correctly rounded to
+/// within an ulp) whenever that sum is in the normal range; otherwise `hypot`, so the
+/// result neither overflows nor underflows for any finite input.
+#[inline(always)]
 pub fn norm(a: &Vec3) -> f64 {
-    a[0].hypot(a[1]).hypot(a[2])
+    let s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    if s > 1e-300 && s < 1e300 {
+        s.sqrt()
+    } else {
+        a[0].hypot(a[1]).hypot(a[2])
+    }
 }
 
 /// `s * a`.
