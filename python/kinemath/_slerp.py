@@ -76,7 +76,7 @@ class Slerp:
     @property
     def rotvecs(self) -> np.ndarray:
         """Per segment, the rotation vector from its start to its end keyframe."""
-        return np.ascontiguousarray(self._table.table[:, 4:7])
+        return np.ascontiguousarray(self._table.table[:-1, 4:7])
 
     def __call__(self, times) -> Rotation:
         """The interpolated rotations at ``times`` (scalar or 1-D) within the keyframe

@@ -104,7 +104,10 @@ fn keyframes_len(times: &Arr<'_>, quat: &Arr<'_>) -> PyResult<usize> {
     let n = times_len(times, "times")?;
     let lq = leading(quat, "quat", &[4])?;
     if lq.len() != 1 {
-        return Err(PyValueError::new_err(format!("Expected `quat` to have shape (N, 4), got {}.", py_shape(quat.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "Expected `quat` to have shape (N, 4), got {}.",
+            py_shape(quat.shape())
+        )));
     }
     if lq[0] != n {
         return Err(PyValueError::new_err(format!(
@@ -178,7 +181,10 @@ fn matrix_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> O
 fn angular_speed<'py>(py: Python<'py>, quat: Arr<'py>, dt: f64) -> Out<'py> {
     let lead = leading(&quat, "quat", &[4])?;
     if lead.len() != 1 {
-        return Err(PyValueError::new_err(format!("Expected `quat` to have shape (N, 4), got {}.", py_shape(quat.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "Expected `quat` to have shape (N, 4), got {}.",
+            py_shape(quat.shape())
+        )));
     }
     let q = slice(&quat, "quat")?;
     let out = new_array(py, &[lead[0].saturating_sub(1)]);
@@ -200,12 +206,12 @@ fn slerp_keyframes<'py>(py: Python<'py>, times: Arr<'py>, quat: Arr<'py>, t: Arr
 }
 
 /// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
-/// query times `(...)` to give quaternions `(..., 4)`. Holds a read-only copy of
-/// `times` and the `(N - 1, 8)` segment records `[q_i, rotvec_i, dt_i]` (numpy
-/// arrays, exposed as `times` and `table`).
+/// query times `(...)` to give quaternions `(..., 4)`. Holds one read-only numpy
+/// array `table (N, 8)` of keyframe records `[qx, qy, qz, qw, rx, ry, rz, t]`:
+/// `quat = table[:, :4]`, `rotvecs = table[:-1, 4:7]` (scipy's `Slerp.rotvecs`),
+/// `times = table[:, 7]`. The input arrays are not referenced afterwards.
 #[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
 struct PySlerpTable {
-    times: Py<PyArrayDyn<f64>>,
     table: Py<PyArrayDyn<f64>>,
 }
 
@@ -215,46 +221,32 @@ impl PySlerpTable {
     fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
         let n = keyframes_len(&times, &quat)?;
         let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
-        let tcopy = new_array(py, &[n]);
-        let table = new_array(py, &[n - 1, interp::SLERP_RECORD]);
+        let table = new_array(py, &[n, interp::SLERP_RECORD]);
         {
-            let mut tg = tcopy.readwrite();
             let mut g = table.readwrite();
-            let (tc, o) = (tg.as_slice_mut().expect("fresh"), g.as_slice_mut().expect("fresh"));
-            run(py, n, || {
-                tc.copy_from_slice(ts);
-                interp::slerp_table_build(ts, qs, o)
-            })
-            .map_err(to_py_err)?;
+            let o = g.as_slice_mut().expect("fresh array is contiguous");
+            run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?;
         }
-        freeze(&tcopy)?;
         freeze(&table)?;
-        Ok(PySlerpTable { times: tcopy.unbind(), table: table.unbind() })
+        Ok(PySlerpTable { table: table.unbind() })
     }
 
     /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
     /// keyframe range (an error otherwise).
     fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
-        let kt = self.times.bind(py).readonly();
         let tb = self.table.bind(py).readonly();
-        let (ks, rs) = (slice(&kt, "times")?, slice(&tb, "table")?);
-        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(ks, rs, i, o))
+        let rs = slice(&tb, "table")?;
+        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(rs, i, o))
     }
 
-    /// The keyframe times `(N,)` (read-only).
-    #[getter]
-    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
-        self.times.bind(py).clone()
-    }
-
-    /// The segment records `(N - 1, 8)`: `[qx, qy, qz, qw, rx, ry, rz, dt]` (read-only).
+    /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).
     #[getter]
     fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         self.table.bind(py).clone()
     }
 
     fn __len__(&self, py: Python<'_>) -> usize {
-        self.times.bind(py).len()
+        self.table.bind(py).shape()[0]
     }
 }
 

@@ -135,10 +135,10 @@ pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
 /// `p`, so it is exact to rounding as `th -> 0` (no division by `sin th`). When
 /// `q = -p` exactly (only without `shortest`) the arc is not determined; the circle
 /// `p exp(t pi i)` through `p i` is used (the x axis, as [`quaternion::log`] picks
-/// for a negative real quaternion). Near
-/// that point the direction of the arc is ill-conditioned (inherently) but the result
-/// stays a unit quaternion. Endpoints are exact: `p` at `t = 0` and (the possibly
-/// flipped) `q` at `t = 1`; `t` outside `[0, 1]` extrapolates along the circle.
+/// for a negative real quaternion). Near that point the direction of the arc is
+/// ill-conditioned (inherently) but the result stays a unit quaternion, never NaN.
+/// Endpoints are exact: `p` at `t = 0` and (the possibly flipped) `q` at `t = 1`;
+/// `t` outside `[0, 1]` extrapolates along the circle.
 #[inline]
 pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
     let q = hemisphere(p, q, shortest);
@@ -180,14 +180,15 @@ pub fn rotvec_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
 }
 
 /// `normalize(p exp(t log(p* q)))` with `log` the rotation vector (angle in
-/// `[0, pi]`) of the normalised product `p* q`: scipy's `Slerp` construction. Equals `slerp(p, q, t, true)` to
-/// rounding (same sign too, for `t` in `[0, 1]`); exact to rounding for nearly
-/// equal `p`, `q`. At a relative angle of exactly pi the axis follows
-/// [`rotvec::from_quat`].
+/// `[0, pi]`) of the normalised product `p* q`: scipy's `Slerp` construction
+/// (`p * Rotation.from_rotvec(t * (p.inv() * q).as_rotvec())`). Equals
+/// `slerp(p, q, t, true)` to rounding (same sign too, for `t` in `[0, 1]`); exact to
+/// rounding for nearly equal `p`, `q` (the angle comes from `atan2`). At a relative
+/// angle of exactly pi the axis sign follows [`quaternion::canonical`].
 #[inline(always)]
 pub fn rotvec_offset(p: &Quat, q: &Quat, t: f64) -> Quat {
     let rv = relative_rotvec(p, q);
-    mul_normalized(p, &rotvec_to_quat_fast(&vector::scale(&rv, t)))
+    mul_normalized(p, &rotvec::to_quat(&vector::scale(&rv, t)))
 }
 
 #[inline(always)]
@@ -285,49 +286,150 @@ fn mat3(m: &[f64; 9]) -> Mat3 {
 
 // ------------------------------------------------------------------ keyframes
 
-/// First index `p` in `0..=a.len()` with `!pred(a[p])`, for a predicate that holds
-/// on a prefix of `a`, by galloping from `guess` then bisecting: `O(log d)` probes
-/// for a guess `d` places off.
+/// Keyframe times as the searches see them: a plain slice, or one field of
+/// fixed-size records ([`Strided`]).
+trait Knots: Sync {
+    fn count(&self) -> usize;
+    fn at(&self, i: usize) -> f64;
+    /// Prefetches what a query in segment `i` will read (a hint only).
+    fn prefetch(&self, i: usize);
+}
+
+/// A hint to the CPU that the cache line of `x` will be read soon. No effect on
+/// results; a no-op off x86_64.
+#[inline(always)]
+fn prefetch(x: &f64) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `prefetcht0` only moves a cache line closer; it cannot fault, writes
+    // nothing and reads nothing observable. The pointer comes from a reference. SSE
+    // is part of the x86_64 baseline.
+    unsafe {
+        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>((x as *const f64).cast::<i8>())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}
+
+impl Knots for [f64] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        prefetch(&self[i]);
+    }
+}
+
+/// Field `offset` of consecutive records of `stride` numbers.
+struct Strided<'a> {
+    data: &'a [f64],
+    stride: usize,
+    offset: usize,
+}
+
+impl Knots for Strided<'_> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.data.len() / self.stride
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.data[i * self.stride + self.offset]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        // Records i and i + 1 (a record may also straddle two lines).
+        let a = i * self.stride;
+        let b = ((i + 2) * self.stride).min(self.data.len()) - 1;
+        prefetch(&self.data[a]);
+        prefetch(&self.data[(a + b) / 2]);
+        prefetch(&self.data[b]);
+    }
+}
+
+/// Plain keyframe times with per-keyframe payload arrays (`(data, width)`) that a
+/// query in segment `i` reads at `i` (and `i + 1`), for prefetching.
+struct Keyed<'a, const P: usize> {
+    times: &'a [f64],
+    payload: [(&'a [f64], usize); P],
+}
+
+impl<const P: usize> Knots for Keyed<'_, P> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.times.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.times[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        prefetch(&self.times[i]);
+        for (data, w) in self.payload {
+            let a = i * w;
+            let b = ((i + 2) * w).min(data.len()) - 1;
+            prefetch(&data[a]);
+            prefetch(&data[b]);
+        }
+    }
+}
+
+/// First index `p` in `0..=a.count()` with `!pred(a[p])`, for a predicate that
+/// holds on a prefix of `a`, by galloping from `guess` then bisecting: `O(log d)`
+/// probes for a guess `d` places off.
 #[inline]
-fn partition_from(a: &[f64], guess: usize, pred: impl Fn(f64) -> bool) -> usize {
-    let n = a.len();
+fn partition_from<K: Knots + ?Sized>(a: &K, guess: usize, pred: impl Fn(f64) -> bool) -> usize {
+    let n = a.count();
     let g = guess.min(n - 1);
-    let (lo, hi);
+    let (mut lo, mut hi);
     let mut step = 1;
-    if pred(a[g]) {
-        let mut l = g + 1;
+    if pred(a.at(g)) {
+        lo = g + 1;
         loop {
             let h = g + step;
             if h >= n {
                 hi = n;
                 break;
             }
-            if !pred(a[h]) {
+            if !pred(a.at(h)) {
                 hi = h;
                 break;
             }
-            l = h + 1;
+            lo = h + 1;
             step <<= 1;
         }
-        lo = l;
     } else {
-        let mut h = g;
+        hi = g;
         loop {
             if step > g {
                 lo = 0;
                 break;
             }
             let l = g - step;
-            if pred(a[l]) {
+            if pred(a.at(l)) {
                 lo = l + 1;
                 break;
             }
-            h = l;
+            hi = l;
             step <<= 1;
         }
-        hi = h;
     }
-    lo + a[lo..hi].partition_point(|&x| pred(x))
+    // Invariant: pred holds below lo, fails at hi (or hi == n).
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(a.at(mid)) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// Search state carried from one query to the next within a chunk of queries:
@@ -348,14 +450,14 @@ struct Cursor {
 }
 
 impl Cursor {
-    fn new(times: &[f64]) -> Self {
-        let n = times.len();
+    fn new<K: Knots + ?Sized>(times: &K) -> Self {
+        let n = times.count();
         Cursor {
             seg: 0,
             last: f64::NEG_INFINITY,
             ascending: true,
-            t0: times[0],
-            scale: (n - 1) as f64 / (times[n - 1] - times[0]),
+            t0: times.at(0),
+            scale: (n - 1) as f64 / (times.at(n - 1) - times.at(0)),
             max_seg: n - 2,
         }
     }
@@ -380,11 +482,11 @@ impl Cursor {
     /// scipy `Slerp`'s segment of `t` in `[t_0, t_last]`: `searchsorted(times, t) - 1`
     /// (left side), with `t_0` in segment 0.
     #[inline(always)]
-    fn left(&mut self, times: &[f64], t: f64) -> usize {
+    fn left<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
         let g = self.start(t);
-        let i = if times[g] < t && t <= times[g + 1] {
+        let i = if times.at(g) < t && t <= times.at(g + 1) {
             g
-        } else if t <= times[0] {
+        } else if t <= self.t0 {
             0
         } else {
             partition_from(times, g, |x| x < t) - 1
@@ -396,13 +498,13 @@ impl Cursor {
     /// scipy `PPoly`'s interval of `t`: `searchsorted(times, t, 'right') - 1` clipped
     /// to `[0, n - 2]` (the end segments extrapolate; NaN gives 0).
     #[inline(always)]
-    fn right(&mut self, times: &[f64], t: f64) -> usize {
+    fn right<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
         let g = self.start(t);
-        let i = if times[g] <= t && t < times[g + 1] {
+        let i = if times.at(g) <= t && t < times.at(g + 1) {
             g
-        } else if !(t > times[0]) {
+        } else if !(t > self.t0) {
             0
-        } else if t >= times[self.max_seg + 1] {
+        } else if t >= times.at(self.max_seg + 1) {
             self.max_seg
         } else {
             (partition_from(times, g, |x| x <= t) - 1).min(self.max_seg)
@@ -412,10 +514,16 @@ impl Cursor {
     }
 }
 
+/// Queries ahead whose data [`for_queries`] prefetches once queries stop ascending.
+const PREFETCH_AHEAD: usize = 8;
+
 /// Runs `f(index, t, cursor)` for every query time, writing `O` numbers each, in
 /// parallel chunks above [`PAR_THRESHOLD`]; returns the error of the lowest failing
-/// index.
-fn for_queries<const O: usize, F>(times: &[f64], t: &[f64], out: &mut [f64], f: F) -> Result<()>
+/// index. For non-ascending queries the keyframe data of the query
+/// [`PREFETCH_AHEAD`] places ahead (at its uniform-spacing guess) is prefetched:
+/// random queries are otherwise bound by one memory latency each, as a query's
+/// work is too long for the CPU to overlap the next one's misses by itself.
+fn for_queries<const O: usize, K: Knots + ?Sized, F>(times: &K, t: &[f64], out: &mut [f64], f: F) -> Result<()>
 where
     F: Fn(usize, f64, &mut Cursor) -> Result<[f64; O]> + Sync,
 {
@@ -425,6 +533,11 @@ where
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
         let mut cur = Cursor::new(times);
         for (k, (&x, r)) in ts.iter().zip(o.chunks_exact_mut(O)).enumerate() {
+            if !cur.ascending {
+                if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
+                    times.prefetch(cur.guess(y));
+                }
+            }
             r.copy_from_slice(&f(start + k, x, &mut cur)?);
         }
         Ok(())
@@ -458,7 +571,8 @@ fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
     if n < 2 {
         return Err(Error::InvalidArgument(format!("At least 2 keyframes are required, got {n}.")));
     }
-    let scan = |a: usize, b: usize| (a..b).find(|&i| !times[i].is_finite() || (i + 1 < n && !(times[i + 1] > times[i])));
+    let scan =
+        |a: usize, b: usize| (a..b).find(|&i| !times[i].is_finite() || (i + 1 < n && !(times[i + 1] > times[i])));
     let first_bad = if n < PAR_THRESHOLD {
         scan(0, n)
     } else {
@@ -498,46 +612,29 @@ fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
     [r[0] * s, r[1] * s, r[2] * s]
 }
 
-/// [`rotvec::to_quat`] with the angle from `sqrt` of squares instead of `hypot`
-/// (several times cheaper, and exact for `|r| < 1e150`; an underflowing angle takes
-/// the series branch, which is then exact). Same series and threshold otherwise.
-#[inline(always)]
-fn rotvec_to_quat_fast(r: &Vec3) -> Quat {
-    let angle = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let (sh, ch) = (0.5 * angle).sin_cos();
-    let s = if angle <= 1e-3 {
-        let a2 = angle * angle;
-        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    } else {
-        sh / angle
-    };
-    [r[0] * s, r[1] * s, r[2] * s, ch]
-}
-
-fn range_error(times: &[f64], t: f64, i: usize) -> Error {
+fn range_error(lo: f64, hi: f64, t: f64, i: usize) -> Error {
     Error::InvalidArgument(format!(
-        "Interpolation times must be within the range [{:?}, {:?}], both inclusive (got {t:?} at index {i}).",
-        times[0],
-        times[times.len() - 1]
+        "Interpolation times must be within the range [{lo:?}, {hi:?}], both inclusive (got {t:?} at index {i})."
     ))
 }
 
-/// Numbers per segment record of a slerp table: `[qx, qy, qz, qw, rx, ry, rz, dt]`,
-/// the segment's start quaternion `q_i`, the rotation vector `r_i` of `q_i* q_{i+1}`
-/// and `dt_i = times[i+1] - times[i]`. One record is one 64-byte cache line, so a
-/// random query costs about two cache misses (its keyframe time and its record).
+/// Numbers per keyframe record of a slerp table: `[qx, qy, qz, qw, rx, ry, rz, t]`,
+/// the keyframe quaternion `q_i`, the rotation vector `r_i` of `q_i* q_{i+1}` (zero
+/// for the last keyframe) and the keyframe time `t_i`. A record is one 64-byte
+/// cache line and holds everything a query in segment `i` reads besides `t_{i+1}`
+/// (the next record), so a random query costs about one cache miss.
 pub const SLERP_RECORD: usize = 8;
 
-/// Builds the segment records of a slerp table over borrowed keyframes (see
-/// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`] and writes
-/// `8 (n - 1)` numbers into `table`, in parallel. With [`slerp_table_eval`] this is
-/// [`SlerpTable`] without the owned copies.
+/// Builds the records of a slerp table over borrowed keyframes (see
+/// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`] and writes `8 n`
+/// numbers into `table`, in parallel. With [`slerp_table_eval`] this is
+/// [`SlerpTable`] over a caller-provided buffer (e.g. a numpy array).
 pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
     let n = check_keyframes(times, quats)?;
-    if table.len() != SLERP_RECORD * (n - 1) {
+    if table.len() != SLERP_RECORD * n {
         return Err(Error::InvalidArgument(format!(
             "slerp table: expected {} numbers, got {}",
-            SLERP_RECORD * (n - 1),
+            SLERP_RECORD * n,
             table.len()
         )));
     }
@@ -546,42 +643,42 @@ pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Res
 }
 
 fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
+    let n = times.len();
     let fill = |start: usize, r: &mut [f64]| {
         for (k, rec) in r.chunks_exact_mut(SLERP_RECORD).enumerate() {
             let i = start + k;
-            let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
-            let v = relative_rotvec(&p, &q);
-            rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i + 1] - times[i]]);
+            let p = quat_at(quats, i);
+            let v = if i + 1 < n { relative_rotvec(&p, &quat_at(quats, i + 1)) } else { [0.0; 3] };
+            rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i]]);
         }
     };
-    if table.len() < SLERP_RECORD * PAR_THRESHOLD {
+    if n < PAR_THRESHOLD {
         fill(0, table);
     } else {
         table.par_chunks_mut(SLERP_RECORD * CHUNK).enumerate().for_each(|(c, r)| fill(c * CHUNK, r));
     }
 }
 
-/// Evaluates the slerp table given by borrowed keyframe `times` and the records of
-/// [`slerp_table_build`] (which must come from the same keyframes; only lengths are
-/// checked here). See [`SlerpTable::eval`].
-pub fn slerp_table_eval(times: &[f64], table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    let n = times.len();
-    if n < 2 || table.len() != SLERP_RECORD * (n - 1) {
+/// Evaluates the slerp table of [`slerp_table_build`] (only its length is checked
+/// here). See [`SlerpTable::eval`].
+pub fn slerp_table_eval(table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+    if table.len() % SLERP_RECORD != 0 || table.len() < 2 * SLERP_RECORD {
         return Err(Error::InvalidArgument(format!(
-            "slerp table: {} numbers do not match {n} keyframe times",
+            "slerp table: {} numbers is not a table of at least 2 records of {SLERP_RECORD}",
             table.len()
         )));
     }
-    let (lo, hi) = (times[0], times[n - 1]);
-    for_queries::<4, _>(times, t, out, |k, x, cur| {
+    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
+    let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
+    for_queries::<4, _, _>(&knots, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
-            return Err(range_error(times, x, k));
+            return Err(range_error(lo, hi, x, k));
         }
-        let i = cur.left(times, x);
+        let i = cur.left(&knots, x);
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
-        let alpha = (x - times[i]) / rec[7];
+        let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
         let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
-        Ok(mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec_to_quat_fast(&r)))
+        Ok(mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec::to_quat(&r)))
     })
 }
 
@@ -593,15 +690,12 @@ pub fn slerp_table_eval(times: &[f64], table: &[f64], t: &[f64], out: &mut [f64]
 /// is normalised as scipy's); constant angular speed within each segment; continuous
 /// in rotation but not in angular velocity at keyframes.
 ///
-/// Stored as the keyframe times and one [`SLERP_RECORD`] per segment (start
-/// quaternion, relative rotation vector, duration). [`slerp_table_build`] +
-/// [`slerp_table_eval`] do the same over borrowed buffers, and [`slerp_keyframes`]
-/// without any table.
+/// Stored as one [`SLERP_RECORD`] per keyframe (quaternion, relative rotation
+/// vector, time). [`slerp_table_build`] + [`slerp_table_eval`] do the same over a
+/// caller-provided buffer, and [`slerp_keyframes`] without any table.
 #[derive(Debug, Clone)]
 pub struct SlerpTable {
-    times: Vec<f64>,
-    segments: Vec<[f64; SLERP_RECORD]>,
-    last: Quat,
+    records: Vec<[f64; SLERP_RECORD]>,
 }
 
 impl SlerpTable {
@@ -610,33 +704,39 @@ impl SlerpTable {
     /// are computed in parallel for long sequences.
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
         let n = check_keyframes(times, quats)?;
-        let mut segments = vec![[0.0; SLERP_RECORD]; n - 1];
-        fill_table(times, quats, segments.as_flattened_mut());
-        Ok(SlerpTable { times: times.to_vec(), segments, last: quat_at(quats, n - 1) })
+        let mut records = vec![[0.0; SLERP_RECORD]; n];
+        fill_table(times, quats, records.as_flattened_mut());
+        Ok(SlerpTable { records })
     }
 
-    /// The keyframe times.
-    pub fn times(&self) -> &[f64] {
-        &self.times
+    /// The number of keyframes.
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+
+    /// Always false: a table has at least 2 keyframes.
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    /// Keyframe time `i`.
+    pub fn time(&self, i: usize) -> f64 {
+        self.records[i][7]
     }
 
     /// Keyframe quaternion `i` (as given to [`SlerpTable::new`]).
     pub fn quat(&self, i: usize) -> Quat {
-        if i + 1 == self.times.len() {
-            self.last
-        } else {
-            *arr::<4>(&self.segments[i][..4])
-        }
+        *arr::<4>(&self.records[i][..4])
     }
 
-    /// The rotation vector of `q_i* q_{i+1}` (segment `i`).
+    /// The rotation vector of `q_i* q_{i+1}` (segment `i`; zero for the last keyframe).
     pub fn rotvec(&self, i: usize) -> Vec3 {
-        *arr::<3>(&self.segments[i][4..7])
+        *arr::<3>(&self.records[i][4..7])
     }
 
-    /// The segment records, [`SLERP_RECORD`] numbers each.
-    pub fn segments(&self) -> &[[f64; SLERP_RECORD]] {
-        &self.segments
+    /// The records ([`SLERP_RECORD`]).
+    pub fn records(&self) -> &[[f64; SLERP_RECORD]] {
+        &self.records
     }
 
     /// Interpolated rotations at the query times `t` (4 numbers each in `out`). A
@@ -646,7 +746,7 @@ impl SlerpTable {
     /// a galloping search from the uniform-spacing guess. Parallel over queries above
     /// [`PAR_THRESHOLD`].
     pub fn eval(&self, t: &[f64], out: &mut [f64]) -> Result<()> {
-        slerp_table_eval(&self.times, self.segments.as_flattened(), t, out)
+        slerp_table_eval(self.records.as_flattened(), t, out)
     }
 }
 
@@ -657,14 +757,15 @@ impl SlerpTable {
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    for_queries::<4, _>(times, t, out, |k, x, cur| {
+    let knots = Keyed { times, payload: [(quats, 4)] };
+    for_queries::<4, _, _>(&knots, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
-            return Err(range_error(times, x, k));
+            return Err(range_error(lo, hi, x, k));
         }
         let i = cur.left(times, x);
         let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
         let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(mul_normalized(&p, &rotvec_to_quat_fast(&vector::scale(&relative_rotvec(&p, &q), alpha))))
+        Ok(mul_normalized(&p, &rotvec::to_quat(&vector::scale(&relative_rotvec(&p, &q), alpha))))
     })
 }
 
@@ -695,8 +796,9 @@ const NL_K2: [f64; 9] = [
 ];
 
 /// `A(r) w = J_r(r)^-1 w = w + [r]x w / 2 + k_cot |r| [r]x^2 w`: angular rate `w` to
-/// rotation-vector derivative at rotation vector `r`.
-#[inline(always)]
+/// rotation-vector derivative at rotation vector `r`. (The solver uses the same map
+/// in matrix form, [`jacobian_matrix`]`(r, 1/2, k_cot)`; this form checks it.)
+#[cfg(test)]
 fn rate_to_rotvec_dot(r: &Vec3, w: &Vec3) -> Vec3 {
     let c1 = vector::cross(r, w);
     let c2 = vector::cross(r, &c1);
@@ -838,11 +940,7 @@ impl RotationSplineTable {
         let rv: Vec<Vec3> = (0..ns).map(|i| relative_rotvec(&qs[i], &qs[i + 1])).collect();
         let mut rates: Vec<Vec3> = (0..ns).map(|i| vector::scale(&rv[i], 1.0 / dt[i])).collect();
         let first = rates[0];
-        let rvdot: Vec<Vec3> = if n == 2 {
-            rates.clone()
-        } else {
-            Self::solve_rates(&dt, &rv, &mut rates, &first)?
-        };
+        let rvdot: Vec<Vec3> = if n == 2 { rates.clone() } else { Self::solve_rates(&dt, &rv, &mut rates, &first)? };
         let coeffs = (0..ns)
             .map(|i| {
                 let h = dt[i];
@@ -888,8 +986,9 @@ impl RotationSplineTable {
         b0[0] = axpy(-2.0 / dt[0], &matrix::mul_vec(&ainv[0], first), &b0[0]);
         b0[m - 1] = axpy(-2.0 / dt[ns - 1], &matrix::mul_vec(&a[ns - 1], &rates[ns - 1]), &b0[m - 1]);
         for _ in 0..SPLINE_MAX_ITER {
-            let b: Vec<Vec3> =
-                (0..m).map(|r| vector::sub(&b0[r], &accel_nonlinear(&rv[r], &matrix::mul_vec(&a[r], &rates[r])))).collect();
+            let b: Vec<Vec3> = (0..m)
+                .map(|r| vector::sub(&b0[r], &accel_nonlinear(&rv[r], &matrix::mul_vec(&a[r], &rates[r]))))
+                .collect();
             let new = system.solve(&b);
             let mut converged = true;
             for r in 0..m {
@@ -927,25 +1026,27 @@ impl RotationSplineTable {
     /// spline passes through the keyframe rotations exactly, up to normalisation).
     pub fn eval(&self, t: &[f64], order: usize, out: &mut [f64]) -> Result<()> {
         let times = &self.times[..];
+        let knots =
+            Keyed { times, payload: [(self.coeffs.as_flattened().as_flattened(), 9), (self.quats.as_flattened(), 4)] };
         let locate = |x: f64, cur: &mut Cursor| {
             let i = cur.right(times, x);
             (i, x - times[i])
         };
         match order {
-            0 => for_queries::<4, _>(times, t, out, |_, x, cur| {
+            0 => for_queries::<4, _, _>(&knots, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
-                Ok(mul_normalized(&self.quats[i], &rotvec_to_quat_fast(&r)))
+                Ok(mul_normalized(&self.quats[i], &rotvec::to_quat(&r)))
             }),
-            1 => for_queries::<3, _>(times, t, out, |_, x, cur| {
+            1 => for_queries::<3, _, _>(&knots, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 let d: Vec3 = std::array::from_fn(|k| (3.0 * c0[k] * s + 2.0 * c1[k]) * s + c2[k]);
                 Ok(rotvec_dot_to_rate(&r, &d))
             }),
-            2 => for_queries::<3, _>(times, t, out, |_, x, cur| {
+            2 => for_queries::<3, _, _>(&knots, t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
@@ -956,14 +1057,6 @@ impl RotationSplineTable {
             _ => Err(Error::InvalidArgument("`order` must be 0, 1 or 2.".into())),
         }
     }
-}
-
-#[allow(dead_code)]
-fn _assert_sync() {
-    fn is_sync<T: Sync + Send>() {}
-    is_sync::<SlerpTable>();
-    is_sync::<RotationSplineTable>();
-    let _ = rate_to_rotvec_dot;
 }
 
 #[cfg(test)]
@@ -1157,12 +1250,13 @@ mod tests {
         // Descending queries, and the borrowed-buffer kernels.
         let rev: Vec<f64> = sorted.iter().rev().copied().collect();
         let mut c = vec![0.0; 4 * m];
-        let mut rec = vec![0.0; SLERP_RECORD * (n - 1)];
+        let mut rec = vec![0.0; SLERP_RECORD * n];
         slerp_table_build(&times, &quats, &mut rec).unwrap();
-        assert_eq!(rec.as_slice(), table.segments().as_flattened());
+        assert_eq!(rec.as_slice(), table.records().as_flattened());
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
-        assert_eq!(table.quat(5), quat_at(&quats, 5));
-        slerp_table_eval(&times, &rec, &rev, &mut c).unwrap();
+        assert_eq!(table.time(n - 1), times[n - 1]);
+        assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
+        slerp_table_eval(&rec, &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
@@ -1182,9 +1276,27 @@ mod tests {
         let a: Vec<f64> = (0..50).map(|i| (i / 3) as f64).collect();
         for g in [0, 1, 7, 25, 49, 60] {
             for t in [-1.0, 0.0, 0.5, 3.0, 8.0, 16.0, 17.0] {
-                assert_eq!(partition_from(&a, g, |x| x < t), a.partition_point(|&x| x < t));
-                assert_eq!(partition_from(&a, g, |x| x <= t), a.partition_point(|&x| x <= t));
+                assert_eq!(partition_from(a.as_slice(), g, |x| x < t), a.partition_point(|&x| x < t));
+                assert_eq!(partition_from(a.as_slice(), g, |x| x <= t), a.partition_point(|&x| x <= t));
+                let rec: Vec<f64> = a.iter().flat_map(|&x| [0.0, x, 9.0]).collect();
+                let s = Strided { data: &rec, stride: 3, offset: 1 };
+                assert_eq!(partition_from(&s, g, |x| x < t), a.partition_point(|&x| x < t));
             }
+        }
+    }
+
+    #[test]
+    fn rate_maps_are_inverse_and_tables_are_sync() {
+        fn is_sync<T: Sync + Send>() {}
+        is_sync::<SlerpTable>();
+        is_sync::<RotationSplineTable>();
+        for r in [[0.0, 0.0, 0.0], [1e-7, -2e-7, 0.0], [0.3, -0.2, 0.9], [1.5, 2.0, -1.0]] {
+            let w = [0.4, -1.3, 0.8];
+            let d = rate_to_rotvec_dot(&r, &w);
+            assert!(close(&rotvec_dot_to_rate(&r, &d), &w, 1e-14));
+            let x = vector::norm(&r);
+            let a = jacobian_matrix(&r, 0.5, k_cot(x));
+            assert!(close(&matrix::mul_vec(&a, &w), &d, 1e-14));
         }
     }
 
@@ -1272,9 +1384,21 @@ mod tests {
         // evaluated at [0, 5, 10, 17.5, 33, 40, -3, 45] (the last two extrapolate).
         let times = [0.0, 10.0, 20.0, 40.0];
         let quats = [
-            -0.03813457647485015, 0.18930785741199999, 0.2392983377447303, 0.9515485246437885, 0.044642586970855824,
-            0.12265449964846552, 0.3390941135865684, 0.9316534201490776, -0.13529902503654923, 0.41893669686035134,
-            0.13529902503654923, 0.8876262680160252, 0.3799281965909152, 0.15304591873303097, 0.6903455270798546,
+            -0.03813457647485015,
+            0.18930785741199999,
+            0.2392983377447303,
+            0.9515485246437885,
+            0.044642586970855824,
+            0.12265449964846552,
+            0.3390941135865684,
+            0.9316534201490776,
+            -0.13529902503654923,
+            0.41893669686035134,
+            0.13529902503654923,
+            0.8876262680160252,
+            0.3799281965909152,
+            0.15304591873303097,
+            0.6903455270798546,
             0.5963678105290181,
         ];
         let sp = RotationSplineTable::new(&times, &quats).unwrap();
@@ -1286,29 +1410,90 @@ mod tests {
         sp.eval(&t, 1, &mut w).unwrap();
         sp.eval(&t, 2, &mut a).unwrap();
         let q_ref = [
-            -0.038134576474850156, 0.189307857412, 0.23929833774473033, 0.9515485246437886, 0.02353874151630668,
-            0.13021767867996387, 0.312084611392901, 0.9407935369350559, 0.044642586970855824, 0.12265449964846552,
-            0.3390941135865684, 0.9316534201490776, -0.103000817456147, 0.3518547248163683, 0.17520981576064593,
-            0.9137234837131437, 0.16309772476573883, 0.33163448771134213, 0.48706701392727236, 0.7913175232993677,
-            0.37992819659091526, 0.15304591873303086, 0.6903455270798546, 0.5963678105290184, -0.043995153722068615,
-            0.18479216901524795, 0.2300621921211454, 0.9544567399709768, 0.44301480432749774, 0.12151891105599782,
-            0.7391635434405851, 0.49255283315680126,
+            -0.038134576474850156,
+            0.189307857412,
+            0.23929833774473033,
+            0.9515485246437886,
+            0.02353874151630668,
+            0.13021767867996387,
+            0.312084611392901,
+            0.9407935369350559,
+            0.044642586970855824,
+            0.12265449964846552,
+            0.3390941135865684,
+            0.9316534201490776,
+            -0.103000817456147,
+            0.3518547248163683,
+            0.17520981576064593,
+            0.9137234837131437,
+            0.16309772476573883,
+            0.33163448771134213,
+            0.48706701392727236,
+            0.7913175232993677,
+            0.37992819659091526,
+            0.15304591873303086,
+            0.6903455270798546,
+            0.5963678105290184,
+            -0.043995153722068615,
+            0.18479216901524795,
+            0.2300621921211454,
+            0.9544567399709768,
+            0.44301480432749774,
+            0.12151891105599782,
+            0.7391635434405851,
+            0.49255283315680126,
         ];
         let w_ref = [
-            0.008664413165972181, -0.016714697495089994, 0.022651785067488026, 0.012168113651269859,
-            -0.028750990034320814, 0.032571093659041116, -0.00328951171061487, 0.03111287517358419,
-            -0.018048098782827655, -0.00909275975710134, 0.07660852107900896, -0.04449170861172468,
-            0.013460264752878606, -0.052034561882395705, 0.11472404886601135, 0.017071536900992515,
-            -0.029568769275805977, 0.08134316884595284, -0.0038360281632283545, 0.025187919959540273,
-            -0.011735034814069992, 0.02310984835636412, 0.008401079189573068, 0.009575290741551449,
+            0.008664413165972181,
+            -0.016714697495089994,
+            0.022651785067488026,
+            0.012168113651269859,
+            -0.028750990034320814,
+            0.032571093659041116,
+            -0.00328951171061487,
+            0.03111287517358419,
+            -0.018048098782827655,
+            -0.00909275975710134,
+            0.07660852107900896,
+            -0.04449170861172468,
+            0.013460264752878606,
+            -0.052034561882395705,
+            0.11472404886601135,
+            0.017071536900992515,
+            -0.029568769275805977,
+            0.08134316884595284,
+            -0.0038360281632283545,
+            0.025187919959540273,
+            -0.011735034814069992,
+            0.02310984835636412,
+            0.008401079189573068,
+            0.009575290741551449,
         ];
         let a_ref = [
-            0.0028029603882381436, -0.00962903403138465, 0.007935446873242474, -0.0012976289994979435,
-            0.004801254645470002, -0.004018227709836113, -0.004767955005919851, 0.019144339931757,
-            -0.01625945678293212, 0.0024784864459624634, -0.006965288822415918, 0.009434262097529322,
-            0.0002337940833889713, 4.695111982356312e-06, 0.0006235558236911409, 0.0007930003429164275,
-            0.005977023974677798, -0.010338173914736347, 0.005567939634806653, -0.01830945668521292,
-            0.014969990495459436, 0.0019727261253288247, 0.009152031480209865, -0.018284355942833463,
+            0.0028029603882381436,
+            -0.00962903403138465,
+            0.007935446873242474,
+            -0.0012976289994979435,
+            0.004801254645470002,
+            -0.004018227709836113,
+            -0.004767955005919851,
+            0.019144339931757,
+            -0.01625945678293212,
+            0.0024784864459624634,
+            -0.006965288822415918,
+            0.009434262097529322,
+            0.0002337940833889713,
+            4.695111982356312e-06,
+            0.0006235558236911409,
+            0.0007930003429164275,
+            0.005977023974677798,
+            -0.010338173914736347,
+            0.005567939634806653,
+            -0.01830945668521292,
+            0.014969990495459436,
+            0.0019727261253288247,
+            0.009152031480209865,
+            -0.018284355942833463,
         ];
         let err = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(err(&q, &q_ref) < 1e-14, "{}", err(&q, &q_ref));

@@ -676,7 +676,8 @@ mod tests {
     #[test]
     fn batch_broadcasting_and_parallel_path() {
         let n = crate::batch::PAR_THRESHOLD + 11;
-        let tfs: Vec<f64> = (0..n).flat_map(|i| mk([0.001 * i as f64, 0.2, -0.1], [0.001 * i as f64, 1.0, 2.0]).to_array()).collect();
+        let tfs: Vec<f64> =
+            (0..n).flat_map(|i| mk([0.001 * i as f64, 0.2, -0.1], [0.001 * i as f64, 1.0, 2.0]).to_array()).collect();
         let one = mk([0.5, 0.1, 0.0], [0.0, 1.0, 0.0]).to_array();
         let mut out = vec![0.0; 7 * n];
         compose_batch(&one, &tfs, &mut out).unwrap();
