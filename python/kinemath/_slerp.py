@@ -64,14 +64,13 @@ class Slerp:
     def __init__(self, times, rotations: Rotation):
         t, q = _keyframes(times, rotations, "Slerp")
         self._table = _core.SlerpTable(t, q)
-        self._quat = q
-        self.times = self._table.times
+        self.times = self._table.table[:, 7]
         self.timedelta = np.diff(self.times)
 
     @property
     def rotations(self) -> Rotation:
         """The keyframe rotations that start each segment (``N - 1``)."""
-        return _raw(np.ascontiguousarray(self._quat[:-1]))
+        return _raw(np.ascontiguousarray(self._table.table[:-1, :4]))
 
     @property
     def rotvecs(self) -> np.ndarray:
