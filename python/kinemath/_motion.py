@@ -12,6 +12,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from kinemath import _core
 from kinemath._arrays import as_float_array
 from kinemath._rotation import Rotation, _raw
 from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
@@ -56,13 +57,12 @@ class Motion:
         if v.ndim != 2 or v.shape[1] != c:
             raise ValueError(f"Expected `values` to have shape (F, {c}), got {v.shape}.")
         frame_time = float(frame_time)
-        if not frame_time > 0:
-            raise ValueError(f"`frame_time` must be positive, got {frame_time}")
+        if not frame_time >= 0 or not np.isfinite(frame_time):
+            raise ValueError(f"`frame_time` must be a finite non-negative number, got {frame_time}")
         self.skeleton = skeleton
         self.values = v
         self.frame_time = frame_time
         self._starts = np.cumsum([0] + [len(ch) for ch in skeleton.channels])
-        self._local = None
 
     # ---------------------------------------------------------------- basics
 
@@ -71,8 +71,9 @@ class Motion:
 
     @property
     def fps(self) -> float:
-        """Frames per second, ``1 / frame_time``."""
-        return 1.0 / self.frame_time
+        """Frames per second, ``1 / frame_time`` (infinite for a frame time of 0, which
+        some files use for a single pose)."""
+        return 1.0 / self.frame_time if self.frame_time > 0 else float("inf")
 
     @property
     def duration(self) -> float:
@@ -92,27 +93,10 @@ class Motion:
         return "".join(labels), cols
 
     def _decode(self):
-        if self._local is None:
-            sk, f, j = self.skeleton, len(self), len(self.skeleton)
-            quat = np.zeros((f, j, 4))
-            quat[..., 3] = 1.0
-            by_order = defaultdict(list)
-            for i in range(j):
-                order, cols = self._channel_columns(i, "rotation")
-                if order:
-                    by_order[order].append((i, cols))
-            for order, items in by_order.items():
-                joints = [i for i, _ in items]
-                cols = np.array([c for _, c in items])  # (n, len(order))
-                angles = self.values[:, cols]  # (F, n, k)
-                quat[:, joints] = Rotation.from_euler(order, angles, degrees=True)._quat
-            trans = np.broadcast_to(sk.offsets, (f, j, 3)).copy()
-            for i in range(j):
-                axes, cols = self._channel_columns(i, "position")
-                for a, c in zip(axes, cols):
-                    trans[:, i, _AXES.index(a)] = self.values[:, c]
-            self._local = (quat, trans)
-        return self._local
+        """Local rotations ``(F, J, 4)`` and translations ``(F, J, 3)`` from the channel
+        values (decoded in the core on every call, so edits of ``values`` are seen)."""
+        sk = self.skeleton
+        return _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, self.values)
 
     @property
     def local_rotations(self) -> Rotation:
@@ -196,10 +180,10 @@ class Motion:
         return cls(sk, values, frame_time)
 
     @classmethod
-    def from_global(cls, skeleton: Skeleton, rotations: Rotation, positions, frame_time: float) -> Motion:
-        """A Motion from global joint rotations (Rotation (F, J)) and positions (F, J, 3):
-        the inverse of :meth:`fk` (local parts by ``local_from_global``)."""
-        lr, lt = local_from_global(skeleton.parents, rotations, positions)
+    def from_global(cls, skeleton: Skeleton, positions, rotations: Rotation, frame_time: float) -> Motion:
+        """A Motion from global joint positions (F, J, 3) and rotations (Rotation (F, J)),
+        in the order :meth:`fk` returns them: ``Motion.from_global(sk, *m.fk(), dt)``."""
+        lr, lt = local_from_global(skeleton.parents, positions, rotations)
         return cls.from_local(skeleton, lr, lt, frame_time)
 
     def _with_local(self, q: np.ndarray, t: np.ndarray, frame_time: float | None = None,
@@ -354,7 +338,7 @@ class Motion:
         t = np.broadcast_to(target.offsets, (len(self), j, 3)).copy()
         roots = target.parents < 0
         t[:, roots] = pos[:, idx][:, roots]
-        lr, _ = local_from_global(target.parents, _raw(np.ascontiguousarray(g)), np.zeros((len(self), j, 3)))
+        lr, _ = local_from_global(target.parents, np.zeros((len(self), j, 3)), _raw(np.ascontiguousarray(g)))
         return Motion.from_local(target, lr, t, self.frame_time)
 
 

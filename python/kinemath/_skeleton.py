@@ -64,9 +64,7 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     """
     par = _parents(parents)
     off = as_float_array(offsets, "offsets")
-    if not isinstance(local_rotations, Rotation):
-        raise TypeError(f"`local_rotations` must be a Rotation, got {type(local_rotations).__name__}")
-    q = local_rotations._quat
+    q = _rotation_arg(local_rotations, "local_rotations")._quat
     if q.ndim != 3:
         raise ValueError(f"Expected `local_rotations` to have shape (F, J), got {local_rotations.shape}.")
     lt = None if local_translations is None else as_float_array(local_translations, "local_translations")
@@ -74,8 +72,20 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     return pos, _raw(rot)
 
 
-def local_from_global(parents, rotations: Rotation, positions):
-    """The inverse of :func:`forward_kinematics`: local rotations and translations.
+def _rotation_arg(r, name: str) -> Rotation:
+    if not isinstance(r, Rotation):
+        t = type(r)
+        raise TypeError(
+            f"`{name}` must be a kinemath.Rotation, got {t.__module__}.{t.__qualname__}"
+            + ("; convert with kinemath.Rotation.from_quat(r.as_quat())" if hasattr(r, "as_quat") else "")
+        )
+    return r
+
+
+def local_from_global(parents, positions, rotations: Rotation):
+    """The inverse of :func:`forward_kinematics`: local rotations and translations from
+    global positions ``(F, J, 3)`` and rotations (Rotation ``(F, J)``), taken in the
+    order ``forward_kinematics`` returns them.
 
     ``R_j = G_parent^-1 G_j`` and ``t_j = G_parent^-1 (p_j - p_parent)``.
 
@@ -85,8 +95,7 @@ def local_from_global(parents, rotations: Rotation, positions):
     local_translations : ndarray, shape (F, J, 3)
     """
     par = _parents(parents)
-    if not isinstance(rotations, Rotation):
-        raise TypeError(f"`rotations` must be a Rotation, got {type(rotations).__name__}")
+    rotations = _rotation_arg(rotations, "rotations")
     p = as_float_array(positions, "positions")
     lr, lt = _core.local_from_global(par, rotations._quat, p)
     return _raw(lr), lt

@@ -1,7 +1,7 @@
 """Reading and writing BVH motion files.
 
 The file semantics (whitespace, names, channels, position channels on any joint,
-End Sites, several roots, frame counts) are stated in CONVENTIONS.md. Parsing and
+End Sites, several roots, frame counts) are stated in CONVENTIONS.md ("BVH files"). Parsing and
 writing run in the Rust core; a malformed file raises :class:`kinemath.BvhError`
 (a ValueError) whose message and ``line`` / ``column`` attributes point at the
 offending token.
@@ -54,7 +54,17 @@ def parse_bvh(text: str | bytes, *, accept_frame_count_mismatch: bool = False, s
     source : str, optional
         Name used in error messages.
     """
-    data = text.encode() if isinstance(text, str) else bytes(text)
+    if isinstance(text, str):
+        try:
+            data = text.encode("utf-8")
+        except UnicodeEncodeError as e:  # lone surrogates: not text a file can hold
+            line = text.count("\n", 0, e.start) + 1
+            column = e.start - (text.rfind("\n", 0, e.start) + 1) + 1
+            err = BvhError(f"{source}: line {line}, column {column}: the text is not valid Unicode ({e.reason})")
+            err.line, err.column, err.source = line, column, source
+            raise err from None
+    else:
+        data = bytes(text)
     try:
         names, parents, offsets, channels, end_site, frame_time, values = _core.bvh_parse(
             data, accept_frame_count_mismatch
@@ -65,9 +75,6 @@ def parse_bvh(text: str | bytes, *, accept_frame_count_mismatch: bool = False, s
         raise err from None
     sk = Skeleton(names, np.asarray(parents, dtype=np.int64), offsets, [tuple(c) for c in channels],
                   np.asarray(end_site, dtype=bool))
-    if frame_time <= 0:
-        # A zero frame time (seen in the wild for single poses) cannot give an fps.
-        frame_time = 1.0 / 30.0 if frame_time == 0 else frame_time
     return Motion(sk, values, frame_time)
 
 

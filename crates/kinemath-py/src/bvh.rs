@@ -67,11 +67,7 @@ fn bvh_write(
     }
     let off = slice(&offsets, "offsets")?;
     let mut joints = Vec::with_capacity(j);
-    for k in 0..j {
-        let chans = channels[k]
-            .iter()
-            .map(|l| Channel::from_label(l).ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}"))))
-            .collect::<PyResult<Vec<_>>>()?;
+    for (k, chans) in parse_channels(&channels)?.into_iter().enumerate() {
         let parent = match parents[k] {
             p if p < 0 => None,
             p => Some(p as usize),
@@ -94,7 +90,61 @@ fn bvh_write(
     Ok(py.detach(|| bvh::write(&b, &opts)))
 }
 
+fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
+    channels
+        .iter()
+        .map(|labels| {
+            labels
+                .iter()
+                .map(|l| Channel::from_label(l).ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}"))))
+                .collect()
+        })
+        .collect()
+}
+
+/// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
+/// values `(F, C)` (see `kinemath::bvh::Bvh::local_pose`), in parallel over frames.
+#[pyfunction]
+fn bvh_local_pose<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: PyReadonlyArrayDyn<'py, f64>,
+    values: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    let j = channels.len();
+    if leading(&offsets, "offsets", &[3])? != [j] {
+        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
+    }
+    let chans = parse_channels(&channels)?;
+    let c: usize = chans.iter().map(|x| x.len()).sum();
+    let lead = leading(&values, "values", &[c])?;
+    if lead.len() != 1 {
+        return Err(PyValueError::new_err(format!("Expected `values` to have shape (F, {c})")));
+    }
+    let off = slice(&offsets, "offsets")?;
+    let joints = chans
+        .into_iter()
+        .enumerate()
+        .map(|(k, ch)| Joint {
+            name: String::new(),
+            parent: None,
+            offset: [off[3 * k], off[3 * k + 1], off[3 * k + 2]],
+            channels: ch,
+            is_end_site: false,
+        })
+        .collect();
+    let f = lead[0];
+    let b = Bvh { joints, frame_time: 1.0, frames: f, motion: slice(&values, "values")?.to_vec() };
+    let (q, t) = py.detach(|| b.local_pose());
+    let qa = new_array(py, &[f, j, 4]);
+    let ta = new_array(py, &[f, j, 3]);
+    qa.readwrite().as_slice_mut().expect("fresh").copy_from_slice(q.as_flattened());
+    ta.readwrite().as_slice_mut().expect("fresh").copy_from_slice(t.as_flattened());
+    Ok((qa, ta))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(bvh_local_pose, m)?)?;
     m.add_function(wrap_pyfunction!(bvh_parse, m)?)?;
     m.add_function(wrap_pyfunction!(bvh_write, m)?)?;
     Ok(())

@@ -16,9 +16,9 @@ mod motion;
 mod rotations;
 mod skeleton;
 
-pyo3::create_exception!(_core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
+pyo3::create_exception!(kinemath._core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
 pyo3::create_exception!(
-    _core,
+    kinemath._core,
     ShapeMismatch,
     PyValueError,
     "Leading shapes the kernels cannot pair directly (neither equal nor one a single element)."
@@ -83,6 +83,10 @@ pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[u
 /// A contiguous view of the array's data. A non-contiguous array raises TypeError,
 /// like an array of another dtype: the Python layer converts and calls again.
 pub(crate) fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
+    // `as_slice` also accepts Fortran order, whose memory the kernels would misread.
+    if !a.is_c_contiguous() {
+        return Err(PyTypeError::new_err(format!("`{name}` must be C-contiguous")));
+    }
     a.as_slice().map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
 }
 

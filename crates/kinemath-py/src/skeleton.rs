@@ -1,6 +1,6 @@
 //! Bindings for forward kinematics (and, with it, the skeleton helpers).
 
-use crate::{leading, new_array, run, slice, to_py_err};
+use crate::{leading, new_array, py_shape, run, slice, to_py_err};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -12,8 +12,8 @@ fn frames_joints(a: &Arr<'_>, name: &str, width: usize, joints: usize) -> PyResu
     let lead = leading(a, name, &[width])?;
     if lead.len() != 2 || lead[1] != joints {
         return Err(PyValueError::new_err(format!(
-            "Expected `{name}` to have shape (F, {joints}, {width}), got {:?}.",
-            a.shape()
+            "Expected `{name}` to have shape (F, {joints}, {width}), got {}.",
+            py_shape(a.shape())
         )));
     }
     Ok(lead[0])
@@ -34,8 +34,8 @@ fn forward_kinematics<'py>(
     let off_lead = leading(&offsets, "offsets", &[3])?;
     if off_lead != [j] {
         return Err(PyValueError::new_err(format!(
-            "Expected `offsets` to have shape ({j}, 3), got {:?}.",
-            offsets.shape()
+            "Expected `offsets` to have shape ({j}, 3), got {}.",
+            py_shape(offsets.shape())
         )));
     }
     let f = frames_joints(&local_rotations, "local_rotations", 4, j)?;
