@@ -8,12 +8,11 @@ homogeneous matrix ``[[R, t], [0, 0, 0, 1]]`` on demand.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import numpy as np
 
 from kinemath import _core
 from kinemath._arrays import as_float_array, broadcast_pair, call
+from kinemath._batch import Batched
 from kinemath._rotation import Rotation, _raw
 
 __all__ = ["RigidTransform"]
@@ -33,7 +32,7 @@ def _from_rotation(rotation: Rotation) -> np.ndarray:
     return out
 
 
-class RigidTransform:
+class RigidTransform(Batched):
     """Rigid transforms (rotation and translation), compatible with
     ``scipy.spatial.transform.RigidTransform``.
 
@@ -50,6 +49,9 @@ class RigidTransform:
     """
 
     __slots__ = ("_tf", "__weakref__")
+    _field = "_tf"
+    _noun = "transform"
+    _empty_take = "cannot take from an empty array"
 
     def __init__(self, matrix, normalize: bool = True, copy: bool = True):
         m = as_float_array(matrix, "matrix")
@@ -279,9 +281,10 @@ class RigidTransform:
                 raise ValueError(
                     f"Expected `weights` to match transform shape, got shape {w.shape} for {tf.shape[:-1]} transformations."
                 )
-        r_mean = rot.mean(weights=weights, axis=axis)
+        r_mean = rot.mean(weights=weights, axis=axis)  # also validates `axis`
         nd = tf.ndim - 1
-        ax = tuple(range(nd)) if axis is None else ((axis,) if isinstance(axis, (int, np.integer)) else axis)
+        ax = tuple(range(nd)) if axis is None else ((int(axis),) if isinstance(axis, (int, np.integer)) else axis)
+        ax = tuple(sorted({a % nd for a in ax}))
         t = tf[..., 4:]
         if weights is None:
             t_mean = np.mean(t, axis=ax)
@@ -294,59 +297,11 @@ class RigidTransform:
 
     # -------------------------------------------------------- container protocol
 
-    @property
-    def single(self) -> bool:
-        """Whether this holds a single transform."""
-        return self._tf.ndim == 1
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        """The leading shape (``()`` for a single transform)."""
-        return self._tf.shape[:-1]
-
-    def __len__(self) -> int:
-        if self._tf.ndim == 1:
-            raise TypeError("Single transform has no len")
-        return self._tf.shape[0]
-
-    def _index(self, indexer):
-        if self._tf.ndim == 1:
-            raise TypeError("Single transform is not subscriptable.")
-        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and self._tf.shape[0] == 0:
-            raise IndexError("cannot take from an empty array")
-        if isinstance(indexer, tuple):
-            return indexer + (slice(None),)
-        return (indexer, slice(None))
-
-    def __getitem__(self, indexer) -> RigidTransform:
-        return _tf(np.array(self._tf[self._index(indexer)], copy=True, order="C"))
-
-    def __setitem__(self, indexer, value: RigidTransform) -> None:
-        idx = self._index(indexer)
-        if not isinstance(value, RigidTransform):
-            raise TypeError("value must be a RigidTransform object")
-        self._tf[idx] = value._tf
-
-    def __iter__(self) -> Iterator[RigidTransform]:
-        if self._tf.ndim == 1:
-            raise TypeError("Single transform is not iterable.")
-        for i in range(self._tf.shape[0]):
-            yield _tf(self._tf[i].copy())
-
-    def __bool__(self) -> bool:
-        return True
-
     def __getstate__(self):
         return self._tf
 
     def __setstate__(self, state) -> None:
         self._tf = np.array(state, dtype=np.float64, copy=True, order="C")
-
-    def __copy__(self) -> RigidTransform:
-        return _tf(self._tf.copy())
-
-    def __deepcopy__(self, memo) -> RigidTransform:
-        return _tf(self._tf.copy())
 
     def __repr__(self) -> str:
         m = f"{self.as_matrix()!r}".splitlines()

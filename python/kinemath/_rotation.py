@@ -8,12 +8,11 @@ one call into the Rust core; this module only validates arguments and shapes.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Iterator
-
 import numpy as np
 
 from kinemath import _core
 from kinemath._arrays import as_float_array, broadcast_pair, call
+from kinemath._batch import Batched
 
 __all__ = ["Rotation"]
 
@@ -67,7 +66,7 @@ def _davenport_order(order: str) -> bool:
     )
 
 
-class Rotation:
+class Rotation(Batched):
     """Rotations in 3 dimensions, compatible with ``scipy.spatial.transform.Rotation``.
 
     Construct with the ``from_*`` class methods, convert with ``as_*``. A rotation
@@ -83,6 +82,9 @@ class Rotation:
     """
 
     __slots__ = ("_quat", "__weakref__")
+    _field = "_quat"
+    _noun = "rotation"
+    _empty_take = "cannot do a non-empty take from an empty axes."
 
     def __init__(self, quat, normalize: bool = True, copy: bool = True, scalar_first: bool = False):
         q = as_float_array(quat, "quat")
@@ -617,49 +619,6 @@ class Rotation:
 
     # -------------------------------------------------------- container protocol
 
-    @property
-    def single(self) -> bool:
-        """Whether this object holds a single rotation (no leading dimensions)."""
-        return self._quat.ndim == 1
-
-    @property
-    def shape(self) -> tuple[int, ...]:
-        """The leading shape of the rotation array (``()`` for a single rotation)."""
-        return self._quat.shape[:-1]
-
-    def __len__(self) -> int:
-        if self._quat.ndim == 1:
-            raise TypeError("Single rotation has no len().")
-        return self._quat.shape[0]
-
-    def __bool__(self) -> bool:
-        return True
-
-    def _index(self, indexer):
-        if self._quat.ndim == 1:
-            raise TypeError("Single rotation is not subscriptable.")
-        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and self._quat.shape[0] == 0:
-            raise IndexError("cannot do a non-empty take from an empty axes.")
-        if isinstance(indexer, tuple):
-            return indexer + (slice(None),)
-        return (indexer, slice(None))
-
-    def __getitem__(self, indexer) -> Rotation:
-        q = self._quat[self._index(indexer)]
-        return _raw(np.array(q, copy=True, order="C"))
-
-    def __setitem__(self, indexer, value: Rotation) -> None:
-        idx = self._index(indexer)
-        if not isinstance(value, Rotation):
-            raise TypeError("value must be a Rotation object")
-        self._quat[idx] = value._quat
-
-    def __iter__(self) -> Iterator[Rotation]:
-        if self._quat.ndim == 1:
-            raise TypeError("Single rotation is not iterable.")
-        for i in range(self._quat.shape[0]):
-            yield _raw(self._quat[i].copy())
-
     def __getstate__(self):
         return (self._quat, self._quat.ndim == 1)
 
@@ -669,12 +628,6 @@ class Rotation:
         if single and q.ndim == 2:
             q = q[0]
         self._quat = q
-
-    def __copy__(self) -> Rotation:
-        return _raw(self._quat.copy())
-
-    def __deepcopy__(self, memo) -> Rotation:
-        return _raw(self._quat.copy())
 
     def __repr__(self) -> str:
         m = f"{self.as_matrix()!r}".splitlines()

@@ -250,26 +250,24 @@ def _bvh_fk(args) -> int:
     return 0
 
 
-def _bvh_resample(args) -> int:
+def _bvh_edit(args, stage: str, edit) -> int:
+    """Read, edit (``edit(motion) -> Motion``), write: the shape of every BVH-to-BVH command."""
     with _Stages(args, 3) as step:
         step("read")
         motion = _read(args)
-        step("resample")
-        out = motion.resample(args.fps)
+        step(stage)
+        out = edit(motion)
         step("write")
         _write_bvh(out, args)
     return 0
+
+
+def _bvh_resample(args) -> int:
+    return _bvh_edit(args, "resample", lambda m: m.resample(args.fps))
 
 
 def _bvh_reorder(args) -> int:
-    with _Stages(args, 3) as step:
-        step("read")
-        motion = _read(args)
-        step("reorder")
-        out = motion.reorder(args.order)
-        step("write")
-        _write_bvh(out, args)
-    return 0
+    return _bvh_edit(args, "reorder", lambda m: m.reorder(args.order))
 
 
 # ------------------------------------------------------------------ bvh plot

@@ -65,16 +65,25 @@ fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr
     Ok(angles)
 }
 
-#[pyfunction]
-fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
-    let s = parse_seq(seq)?;
+/// Runs an angles-to-quaternion kernel over `(..., k)` angles; a 0-d array counts as
+/// one angle when `k == 1` and gives a single quaternion `(4,)`.
+fn angles_to_quat<'py, F>(py: Python<'py>, angles: Arr<'py>, k: usize, kernel: F) -> Out<'py>
+where
+    F: FnOnce(&[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
     let single = angles.ndim() == 0;
-    let angles = angles_view(py, angles, s.len)?;
-    let out = unary(py, &angles, "angles", &[s.len], &[4], |i, o| batch::euler_to_quat(&s, i, o, scale))?;
+    let angles = angles_view(py, angles, k)?;
+    let out = unary(py, &angles, "angles", &[k], &[4], kernel)?;
     if single {
         return Ok(out.reshape(vec![4])?);
     }
     Ok(out)
+}
+
+#[pyfunction]
+fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
+    let s = parse_seq(seq)?;
+    angles_to_quat(py, angles, s.len, |i, o| batch::euler_to_quat(&s, i, o, scale))
 }
 
 /// Returns `(angles, number of rotations at a gimbal lock)`.
@@ -92,27 +101,23 @@ fn quat_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) ->
     Ok((out, locked))
 }
 
-fn axes_of(axes: &Arr<'_>) -> PyResult<Vec<Vec3>> {
-    leading(axes, "axes", &[3])?;
-    Ok(slice(axes, "axes")?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+/// The rows of an `(..., N)` array as fixed-size arrays (for small inputs such as
+/// axes, symmetry groups and vector sets).
+fn rows<const N: usize>(a: &Arr<'_>, name: &str) -> PyResult<Vec<[f64; N]>> {
+    leading(a, name, &[N])?;
+    Ok(slice(a, name)?.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
 #[pyfunction]
 fn davenport_to_quat<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, angles: Arr<'py>, scale: f64) -> Out<'py> {
-    let ax = axes_of(&axes)?;
+    let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let k = ax.len();
-    let single = angles.ndim() == 0;
-    let angles = angles_view(py, angles, k)?;
-    let out = unary(py, &angles, "angles", &[k], &[4], |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))?;
-    if single {
-        return Ok(out.reshape(vec![4])?);
-    }
-    Ok(out)
+    angles_to_quat(py, angles, k, |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))
 }
 
 #[pyfunction]
 fn quat_to_davenport<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, quat: Arr<'py>, scale: f64) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
-    let ax = axes_of(&axes)?;
+    let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
         locked = batch::quat_to_davenport(&ax, extrinsic, i, o, scale)?;
@@ -177,11 +182,6 @@ fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<
     Ok(out)
 }
 
-fn quats_of(a: &Arr<'_>, name: &str) -> PyResult<Vec<Quat>> {
-    leading(a, name, &[4])?;
-    Ok(slice(a, name)?.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
-}
-
 #[pyfunction]
 #[allow(clippy::type_complexity)]
 fn reduce<'py>(
@@ -192,7 +192,7 @@ fn reduce<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
     let lead = leading(&quat, "quat", &[4])?;
     let n: usize = lead.iter().product();
-    let (l, r) = (quats_of(&left, "left")?, quats_of(&right, "right")?);
+    let (l, r): (Vec<Quat>, Vec<Quat>) = (rows(&left, "left")?, rows(&right, "right")?);
     let q = slice(&quat, "quat")?;
     let out = new_array(py, &with_trailing(&lead, &[4]));
     let li = PyArray1::<i64>::zeros(py, n, false);
@@ -217,11 +217,7 @@ fn align_vectors<'py>(
     weights: Arr<'py>,
     return_sensitivity: bool,
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, f64, Option<Bound<'py, PyArrayDyn<f64>>>)> {
-    let to_vecs = |x: &Arr<'py>, name: &str| -> PyResult<Vec<Vec3>> {
-        leading(x, name, &[3])?;
-        Ok(slice(x, name)?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
-    };
-    let (va, vb) = (to_vecs(&a, "a")?, to_vecs(&b, "b")?);
+    let (va, vb): (Vec<Vec3>, Vec<Vec3>) = (rows(&a, "a")?, rows(&b, "b")?);
     let w = slice(&weights, "weights")?;
     if va.len() != vb.len() || w.len() != va.len() {
         return Err(PyValueError::new_err("`a`, `b` and `weights` must have the same length"));

@@ -1,0 +1,82 @@
+"""The container protocol shared by ``Rotation`` and ``RigidTransform``.
+
+Both hold one C-contiguous float64 array whose last axis is one element (4 numbers
+for a rotation, 7 for a transform) and whose leading axes are the batch ``shape``; a
+1-D array is a single element. Indexing copies, so no two objects share memory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+
+class Batched:
+    """Mixin: ``_field`` names the storage attribute, ``_noun`` the element in messages."""
+
+    __slots__ = ()
+    _field: str
+    _noun: str
+    _empty_take: str
+
+    @classmethod
+    def _wrap(cls, data: np.ndarray):
+        obj = object.__new__(cls)
+        setattr(obj, cls._field, data)
+        return obj
+
+    @property
+    def _data(self) -> np.ndarray:
+        return getattr(self, self._field)
+
+    @property
+    def single(self) -> bool:
+        """Whether this object holds a single element (no leading dimensions)."""
+        return self._data.ndim == 1
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The leading shape of the batch (``()`` for a single element)."""
+        return self._data.shape[:-1]
+
+    def __len__(self) -> int:
+        if self._data.ndim == 1:
+            raise TypeError(f"Single {self._noun} has no len().")
+        return self._data.shape[0]
+
+    def __bool__(self) -> bool:
+        return True
+
+    def _index(self, indexer):
+        data = self._data
+        if data.ndim == 1:
+            raise TypeError(f"Single {self._noun} is not subscriptable.")
+        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and data.shape[0] == 0:
+            raise IndexError(self._empty_take)
+        # the trailing slice keeps the element axis out of reach of the indexer
+        if isinstance(indexer, tuple):
+            return indexer + (slice(None),)
+        return (indexer, slice(None))
+
+    def __getitem__(self, indexer):
+        return self._wrap(np.array(self._data[self._index(indexer)], copy=True, order="C"))
+
+    def __setitem__(self, indexer, value) -> None:
+        idx = self._index(indexer)
+        if not isinstance(value, type(self)):
+            raise TypeError(f"value must be a {type(self).__name__} object")
+        self._data[idx] = value._data
+
+    def __iter__(self) -> Iterator:
+        data = self._data
+        if data.ndim == 1:
+            raise TypeError(f"Single {self._noun} is not iterable.")
+        for i in range(data.shape[0]):
+            yield self._wrap(data[i].copy())
+
+    def __copy__(self):
+        return self._wrap(self._data.copy())
+
+    def __deepcopy__(self, memo):
+        return self._wrap(self._data.copy())
