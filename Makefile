@@ -1,6 +1,7 @@
 # make demo  - build everything needed and run the demo on the bundled sample data
 # make test  - all Rust and Python tests
-# make bench - benchmarks against scipy and numpy-quaternion (not part of test)
+# make bench - benchmarks against scipy, numpy-quaternion and BVH readers (not part of test)
+# make fuzz  - mutation fuzzing of the BVH reader (FUZZ_SECONDS, default 300; not part of test)
 # Every target installs what it needs into .venv by itself and is idempotent.
 
 PYTHON ?= python3
@@ -8,7 +9,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 DEPS   := $(VENV)/.deps-installed
 
-.PHONY: all build demo test test-rust test-python bench clean
+FUZZ_SECONDS ?= 300
+
+.PHONY: all build demo test test-rust test-python bench fuzz clean
 
 all: test
 
@@ -35,6 +38,11 @@ test: test-rust test-python
 
 bench: build
 	$(PY) bench/compare.py
+	$(PY) bench/interp_rigid.py
+	$(PY) bench/fk_bvh.py
+
+fuzz:
+	cargo run -q --release -p kinemath --example fuzz_bvh -- $(FUZZ_SECONDS)
 
 clean:
 	rm -rf $(VENV) target python/kinemath/_core*.so
