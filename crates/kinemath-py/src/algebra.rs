@@ -13,32 +13,44 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
 #[pyfunction]
 fn qmul<'py>(py: Python<'py>, p: Arr<'py>, r: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[4], |a, b, o| map2::<4, 4, 4, _>(a, b, o, |x, y| q::mul(x, y)))
+    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[4], |a, b, o| {
+        map2::<4, 4, 4, _>(a, b, o, |x, y| q::mul(x, y))
+    })
 }
 
 #[pyfunction]
 fn qdot<'py>(py: Python<'py>, p: Arr<'py>, r: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[], |a, b, o| map2::<4, 4, 1, _>(a, b, o, |x, y| [q::dot(x, y)]))
+    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[], |a, b, o| {
+        map2::<4, 4, 1, _>(a, b, o, |x, y| [q::dot(x, y)])
+    })
 }
 
 #[pyfunction]
 fn qconj<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], |i, o| map::<4, 4, _>(i, o, q::conj))
+    unary(py, &x, "q", &[4], &[4], |i, o| {
+        map::<4, 4, _>(i, o, q::conj)
+    })
 }
 
 #[pyfunction]
 fn qinv<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], |i, o| try_map::<4, 4, _>(i, o, q::reciprocal))
+    unary(py, &x, "q", &[4], &[4], |i, o| {
+        try_map::<4, 4, _>(i, o, q::reciprocal)
+    })
 }
 
 #[pyfunction]
 fn qnorm<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[], |i, o| map_scalar::<4, _>(i, o, q::norm))
+    unary(py, &x, "q", &[4], &[], |i, o| {
+        map_scalar::<4, _>(i, o, q::norm)
+    })
 }
 
 #[pyfunction]
 fn qnormalize<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], |i, o| try_map::<4, 4, _>(i, o, q::normalize))
+    unary(py, &x, "q", &[4], &[4], |i, o| {
+        try_map::<4, 4, _>(i, o, q::normalize)
+    })
 }
 
 #[pyfunction]
@@ -48,7 +60,9 @@ fn qexp<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
 
 #[pyfunction]
 fn qlog<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], |i, o| try_map::<4, 4, _>(i, o, q::log))
+    unary(py, &x, "q", &[4], &[4], |i, o| {
+        try_map::<4, 4, _>(i, o, q::log)
+    })
 }
 
 #[pyfunction]
@@ -56,7 +70,10 @@ fn qpow<'py>(py: Python<'py>, x: Arr<'py>, t: Arr<'py>) -> Out<'py> {
     binary(py, &x, &t, ("q", "t"), &[4], &[], &[4], |a, b, o| {
         // try_map2 is not needed elsewhere: check for zeros first, then map.
         if let Some(i) = a.chunks_exact(4).position(|c| c.iter().all(|&v| v == 0.0)) {
-            return Err(Error::ZeroNorm { what: "quaternion", index: i });
+            return Err(Error::ZeroNorm {
+                what: "quaternion",
+                index: i,
+            });
         }
         map2::<4, 1, 4, _>(a, b, o, |x, t| q::pow(x, t[0]).unwrap_or([f64::NAN; 4]))
     })
@@ -67,7 +84,10 @@ fn qpow<'py>(py: Python<'py>, x: Arr<'py>, t: Arr<'py>) -> Out<'py> {
 fn qrotate<'py>(py: Python<'py>, x: Arr<'py>, v: Arr<'py>) -> Out<'py> {
     binary(py, &x, &v, ("q", "v"), &[4], &[3], &[3], |a, b, o| {
         if let Some(i) = a.chunks_exact(4).position(|c| c.iter().all(|&v| v == 0.0)) {
-            return Err(Error::ZeroNorm { what: "quaternion", index: i });
+            return Err(Error::ZeroNorm {
+                what: "quaternion",
+                index: i,
+            });
         }
         map2::<4, 3, 3, _>(a, b, o, |x, v| {
             let n2 = q::norm_squared(x);
@@ -101,12 +121,29 @@ fn rotation_between<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> 
 /// leading shape, passed as `(..., 1)`).
 #[pyfunction]
 fn rodrigues<'py>(py: Python<'py>, axis_angle: Arr<'py>, v: Arr<'py>) -> Out<'py> {
-    binary(py, &axis_angle, &v, ("axis", "v"), &[4], &[3], &[3], |a, b, o| {
-        if let Some(i) = a.chunks_exact(4).position(|c| c[..3].iter().all(|&v| v == 0.0)) {
-            return Err(Error::ZeroNorm { what: "axis", index: i });
-        }
-        map2::<4, 3, 3, _>(a, b, o, |aa, v| rotvec::rodrigues(&[aa[0], aa[1], aa[2]], aa[3], v).unwrap_or([f64::NAN; 3]))
-    })
+    binary(
+        py,
+        &axis_angle,
+        &v,
+        ("axis", "v"),
+        &[4],
+        &[3],
+        &[3],
+        |a, b, o| {
+            if let Some(i) = a
+                .chunks_exact(4)
+                .position(|c| c[..3].iter().all(|&v| v == 0.0))
+            {
+                return Err(Error::ZeroNorm {
+                    what: "axis",
+                    index: i,
+                });
+            }
+            map2::<4, 3, 3, _>(a, b, o, |aa, v| {
+                rotvec::rodrigues(&[aa[0], aa[1], aa[2]], aa[3], v).unwrap_or([f64::NAN; 3])
+            })
+        },
+    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

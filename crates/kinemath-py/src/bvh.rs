@@ -1,6 +1,6 @@
 //! Bindings for reading and writing BVH files.
 
-use crate::{leading, new_array, slice, to_py_err};
+use crate::{leading, new_array, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
@@ -20,13 +20,26 @@ type Parsed<'py> = (
 /// Parses BVH text: `(names, parents, offsets (J, 3), channels, end_site, frame_time,
 /// values (F, C))`. Malformed input raises `BvhError` with `line` and `column`.
 #[pyfunction]
-#[pyo3(signature = (data, accept_frame_count_mismatch=false))]
-fn bvh_parse<'py>(py: Python<'py>, data: &[u8], accept_frame_count_mismatch: bool) -> PyResult<Parsed<'py>> {
-    let opts = ReadOptions { accept_frame_count_mismatch };
-    let b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
+#[pyo3(signature = (data, accept_frame_count_mismatch=Flag(false)))]
+fn bvh_parse<'py>(
+    py: Python<'py>,
+    data: &[u8],
+    accept_frame_count_mismatch: Flag,
+) -> PyResult<Parsed<'py>> {
+    let accept_frame_count_mismatch = accept_frame_count_mismatch.0;
+    let opts = ReadOptions {
+        accept_frame_count_mismatch,
+    };
+    let b = py
+        .detach(|| bvh::parse_with(data, &opts))
+        .map_err(to_py_err)?;
     let j = b.joints.len();
     let names = b.joints.iter().map(|jt| jt.name.clone()).collect();
-    let parents = b.joints.iter().map(|jt| jt.parent.map_or(-1, |p| p as i64)).collect();
+    let parents = b
+        .joints
+        .iter()
+        .map(|jt| jt.parent.map_or(-1, |p| p as i64))
+        .collect();
     let offsets = new_array(py, &[j, 3]);
     {
         let mut g = offsets.readwrite();
@@ -35,12 +48,28 @@ fn bvh_parse<'py>(py: Python<'py>, data: &[u8], accept_frame_count_mismatch: boo
             o[3 * k..3 * k + 3].copy_from_slice(&jt.offset);
         }
     }
-    let channels = b.joints.iter().map(|jt| jt.channels.iter().map(|c| c.label()).collect()).collect();
+    let channels = b
+        .joints
+        .iter()
+        .map(|jt| jt.channels.iter().map(|c| c.label()).collect())
+        .collect();
     let end_site = b.joints.iter().map(|jt| jt.is_end_site).collect();
     let c = b.num_channels();
     let values = new_array(py, &[b.frames, c]);
-    values.readwrite().as_slice_mut().expect("fresh").copy_from_slice(&b.motion);
-    Ok((names, parents, offsets, channels, end_site, b.frame_time, values))
+    values
+        .readwrite()
+        .as_slice_mut()
+        .expect("fresh")
+        .copy_from_slice(&b.motion);
+    Ok((
+        names,
+        parents,
+        offsets,
+        channels,
+        end_site,
+        b.frame_time,
+        values,
+    ))
 }
 
 /// Writes BVH text; the inverse of `bvh_parse` (`decimals=None` round-trips exactly).
@@ -60,10 +89,14 @@ fn bvh_write(
 ) -> PyResult<String> {
     let j = names.len();
     if parents.len() != j || channels.len() != j || end_site.len() != j {
-        return Err(PyValueError::new_err("names, parents, channels and end_site must have one entry per joint"));
+        return Err(PyValueError::new_err(
+            "names, parents, channels and end_site must have one entry per joint",
+        ));
     }
     if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
+        return Err(PyValueError::new_err(format!(
+            "Expected `offsets` to have shape ({j}, 3)"
+        )));
     }
     let off = slice(&offsets, "offsets")?;
     let mut joints = Vec::with_capacity(j);
@@ -80,11 +113,22 @@ fn bvh_write(
             is_end_site: end_site[k],
         });
     }
-    let lead = leading(&values, "values", &[joints.iter().map(|jt| jt.channels.len()).sum()])?;
+    let lead = leading(
+        &values,
+        "values",
+        &[joints.iter().map(|jt| jt.channels.len()).sum()],
+    )?;
     if lead.len() != 1 {
-        return Err(PyValueError::new_err("Expected `values` to have shape (F, C)"));
+        return Err(PyValueError::new_err(
+            "Expected `values` to have shape (F, C)",
+        ));
     }
-    let b = Bvh { joints, frame_time, frames: lead[0], motion: slice(&values, "values")?.to_vec() };
+    let b = Bvh {
+        joints,
+        frame_time,
+        frames: lead[0],
+        motion: slice(&values, "values")?.to_vec(),
+    };
     b.validate().map_err(to_py_err)?;
     let opts = WriteOptions { decimals };
     Ok(py.detach(|| bvh::write(&b, &opts)))
@@ -96,7 +140,10 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
         .map(|labels| {
             labels
                 .iter()
-                .map(|l| Channel::from_label(l).ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}"))))
+                .map(|l| {
+                    Channel::from_label(l)
+                        .ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}")))
+                })
                 .collect()
         })
         .collect()
@@ -113,13 +160,17 @@ fn bvh_local_pose<'py>(
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
     let j = channels.len();
     if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
+        return Err(PyValueError::new_err(format!(
+            "Expected `offsets` to have shape ({j}, 3)"
+        )));
     }
     let chans = parse_channels(&channels)?;
     let c: usize = chans.iter().map(|x| x.len()).sum();
     let lead = leading(&values, "values", &[c])?;
     if lead.len() != 1 {
-        return Err(PyValueError::new_err(format!("Expected `values` to have shape (F, {c})")));
+        return Err(PyValueError::new_err(format!(
+            "Expected `values` to have shape (F, {c})"
+        )));
     }
     let off = slice(&offsets, "offsets")?;
     let joints = chans
@@ -134,12 +185,23 @@ fn bvh_local_pose<'py>(
         })
         .collect();
     let f = lead[0];
-    let b = Bvh { joints, frame_time: 1.0, frames: f, motion: slice(&values, "values")?.to_vec() };
+    let b = Bvh {
+        joints,
+        frame_time: 1.0,
+        frames: f,
+        motion: slice(&values, "values")?.to_vec(),
+    };
     let (q, t) = py.detach(|| b.local_pose());
     let qa = new_array(py, &[f, j, 4]);
     let ta = new_array(py, &[f, j, 3]);
-    qa.readwrite().as_slice_mut().expect("fresh").copy_from_slice(q.as_flattened());
-    ta.readwrite().as_slice_mut().expect("fresh").copy_from_slice(t.as_flattened());
+    qa.readwrite()
+        .as_slice_mut()
+        .expect("fresh")
+        .copy_from_slice(q.as_flattened());
+    ta.readwrite()
+        .as_slice_mut()
+        .expect("fresh")
+        .copy_from_slice(t.as_flattened());
     Ok((qa, ta))
 }
 

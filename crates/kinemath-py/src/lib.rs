@@ -16,7 +16,12 @@ mod motion;
 mod rotations;
 mod skeleton;
 
-pyo3::create_exception!(kinemath._core, BvhError, PyValueError, "A malformed BVH file (carries line and column).");
+pyo3::create_exception!(
+    kinemath._core,
+    BvhError,
+    PyValueError,
+    "A malformed BVH file (carries line and column)."
+);
 pyo3::create_exception!(
     kinemath._core,
     ShapeMismatch,
@@ -28,8 +33,12 @@ pyo3::create_exception!(
 pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
     use kinemath::Error as E;
     match e {
-        E::ZeroNorm { what: "quaternion", .. } => PyValueError::new_err("Found zero norm quaternions in `quat`."),
-        E::ZeroNorm { what, index } => PyValueError::new_err(format!("Found zero-norm {what} at index {index}.")),
+        E::ZeroNorm {
+            what: "quaternion", ..
+        } => PyValueError::new_err("Found zero norm quaternions in `quat`."),
+        E::ZeroNorm { what, index } => {
+            PyValueError::new_err(format!("Found zero-norm {what} at index {index}."))
+        }
         E::Bvh { line, column, .. } => {
             let err = BvhError::new_err(e.to_string());
             Python::attach(|py| {
@@ -41,6 +50,19 @@ pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
             err
         }
         other => PyValueError::new_err(other.to_string()),
+    }
+}
+
+/// A flag argument: any Python object, taken by its truth value as Python's `if`
+/// would (so `1`, `numpy.True_` and `True` all work, as they do in scipy).
+#[derive(Clone, Copy)]
+pub(crate) struct Flag(pub bool);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Flag {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        Ok(Flag(obj.is_truthy()?))
     }
 }
 
@@ -61,12 +83,22 @@ pub(crate) fn py_shape(s: &[usize]) -> String {
     match s {
         [] => "()".into(),
         [a] => format!("({a},)"),
-        _ => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
 /// The leading shape of `a` after checking that its trailing shape is `trailing`.
-pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[usize]) -> PyResult<Vec<usize>> {
+pub(crate) fn leading(
+    a: &PyReadonlyArrayDyn<'_, f64>,
+    name: &str,
+    trailing: &[usize],
+) -> PyResult<Vec<usize>> {
     let shape = a.shape();
     let k = trailing.len();
     if shape.len() < k || &shape[shape.len() - k..] != trailing {
@@ -85,9 +117,12 @@ pub(crate) fn leading(a: &PyReadonlyArrayDyn<'_, f64>, name: &str, trailing: &[u
 pub(crate) fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
     // `as_slice` also accepts Fortran order, whose memory the kernels would misread.
     if !a.is_c_contiguous() {
-        return Err(PyTypeError::new_err(format!("`{name}` must be C-contiguous")));
+        return Err(PyTypeError::new_err(format!(
+            "`{name}` must be C-contiguous"
+        )));
     }
-    a.as_slice().map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
+    a.as_slice()
+        .map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
 }
 
 /// A new uninitialised float64 array of `shape` and a mutable slice of its data.
@@ -133,8 +168,16 @@ fn broadcast_shape(a: &[usize], b: &[usize]) -> Option<Vec<usize>> {
     let n = a.len().max(b.len());
     let mut out = vec![0; n];
     for i in 0..n {
-        let da = if i + a.len() >= n { a[i + a.len() - n] } else { 1 };
-        let db = if i + b.len() >= n { b[i + b.len() - n] } else { 1 };
+        let da = if i + a.len() >= n {
+            a[i + a.len() - n]
+        } else {
+            1
+        };
+        let db = if i + b.len() >= n {
+            b[i + b.len() - n]
+        } else {
+            1
+        };
         out[i] = match (da, db) {
             (x, y) if x == y => x,
             (1, y) => y,

@@ -10,7 +10,10 @@
 //! Operands broadcast numpy-style over a leading shape: each one either has the
 //! common leading shape or holds a single element.
 
-use crate::{binary, leading, new_array, py_shape, run, slice, to_py_err, unary, with_trailing, ShapeMismatch};
+use crate::{
+    binary, leading, new_array, py_shape, run, slice, to_py_err, unary, with_trailing, Flag,
+    ShapeMismatch,
+};
 use kinemath::interpolation as interp;
 use kinemath::rigid;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
@@ -68,7 +71,11 @@ fn ternary<'py, F>(
 where
     F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    let (la, lb, lc) = (leading(a, names.0, ta)?, leading(b, names.1, tb)?, leading(c, names.2, tc)?);
+    let (la, lb, lc) = (
+        leading(a, names.0, ta)?,
+        leading(b, names.1, tb)?,
+        leading(c, names.2, tc)?,
+    );
     let lead = broadcast_leading(&[&la, &lb, &lc]).ok_or_else(|| {
         ShapeMismatch::new_err(format!(
             "Cannot broadcast `{}` of leading shape {}, `{}` of leading shape {} and `{}` of leading shape {} together.",
@@ -95,7 +102,10 @@ where
 fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
     match times.shape() {
         [n] => Ok(*n),
-        s => Err(PyValueError::new_err(format!("Expected `{name}` to be 1-dimensional, got shape {}.", py_shape(s)))),
+        s => Err(PyValueError::new_err(format!(
+            "Expected `{name}` to be 1-dimensional, got shape {}.",
+            py_shape(s)
+        ))),
     }
 }
 
@@ -116,7 +126,9 @@ fn keyframes_len(times: &Arr<'_>, quat: &Arr<'_>) -> PyResult<usize> {
         )));
     }
     if n < 2 {
-        return Err(PyValueError::new_err(format!("At least 2 keyframes are required, got {n}.")));
+        return Err(PyValueError::new_err(format!(
+            "At least 2 keyframes are required, got {n}."
+        )));
     }
     Ok(n)
 }
@@ -131,49 +143,124 @@ fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
 /// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
 #[pyfunction]
 fn lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &a, &b, &t, ("a", "b", "t"), &[3], &[3], &[], &[3], interp::lerp_batch)
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[3],
+        &[3],
+        &[],
+        &[3],
+        interp::lerp_batch,
+    )
 }
 
 /// Raw 4-vector lerp of quaternions `(..., 4)`.
 #[pyfunction]
 fn quat_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::quat_lerp_batch)
+    ternary(
+        py,
+        &p,
+        &q,
+        &t,
+        ("p", "q", "t"),
+        &[4],
+        &[4],
+        &[],
+        &[4],
+        interp::quat_lerp_batch,
+    )
 }
 
 /// Normalised lerp of unit quaternions.
 #[pyfunction]
-#[pyo3(signature = (p, q, t, shortest=true))]
-fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: bool) -> Out<'py> {
-    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], |a, b, c, o| {
-        interp::nlerp_batch(a, b, c, o, shortest)
-    })
+#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
+    let shortest = shortest.0;
+    ternary(
+        py,
+        &p,
+        &q,
+        &t,
+        ("p", "q", "t"),
+        &[4],
+        &[4],
+        &[],
+        &[4],
+        |a, b, c, o| interp::nlerp_batch(a, b, c, o, shortest),
+    )
 }
 
 /// Spherical linear interpolation of unit quaternions.
 #[pyfunction]
-#[pyo3(signature = (p, q, t, shortest=true))]
-fn slerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: bool) -> Out<'py> {
-    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], |a, b, c, o| {
-        interp::slerp_batch(a, b, c, o, shortest)
-    })
+#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+fn slerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
+    let shortest = shortest.0;
+    ternary(
+        py,
+        &p,
+        &q,
+        &t,
+        ("p", "q", "t"),
+        &[4],
+        &[4],
+        &[],
+        &[4],
+        |a, b, c, o| interp::slerp_batch(a, b, c, o, shortest),
+    )
 }
 
 /// Lerp of rotation vectors, mapped back to quaternions.
 #[pyfunction]
 fn rotvec_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::rotvec_lerp_batch)
+    ternary(
+        py,
+        &p,
+        &q,
+        &t,
+        ("p", "q", "t"),
+        &[4],
+        &[4],
+        &[],
+        &[4],
+        interp::rotvec_lerp_batch,
+    )
 }
 
 /// `p exp(t log(p* q))` (scipy's Slerp construction).
 #[pyfunction]
 fn rotvec_offset<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &p, &q, &t, ("p", "q", "t"), &[4], &[4], &[], &[4], interp::rotvec_offset_batch)
+    ternary(
+        py,
+        &p,
+        &q,
+        &t,
+        ("p", "q", "t"),
+        &[4],
+        &[4],
+        &[],
+        &[4],
+        interp::rotvec_offset_batch,
+    )
 }
 
 /// Entry-wise lerp of matrices `(..., 3, 3)`.
 #[pyfunction]
 fn matrix_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &a, &b, &t, ("a", "b", "t"), &[3, 3], &[3, 3], &[], &[3, 3], interp::matrix_lerp_batch)
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[3, 3],
+        &[3, 3],
+        &[],
+        &[3, 3],
+        interp::matrix_lerp_batch,
+    )
 }
 
 /// Angles of `q_i* q_{i+1}` over `dt` for quaternions `(N, 4)`; returns `(N - 1,)`.
@@ -202,7 +289,9 @@ fn angular_speed<'py>(py: Python<'py>, quat: Arr<'py>, dt: f64) -> Out<'py> {
 fn slerp_keyframes<'py>(py: Python<'py>, times: Arr<'py>, quat: Arr<'py>, t: Arr<'py>) -> Out<'py> {
     keyframes_len(&times, &quat)?;
     let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
-    unary(py, &t, "times", &[], &[4], |i, o| interp::slerp_keyframes(ts, qs, i, o))
+    unary(py, &t, "times", &[], &[4], |i, o| {
+        interp::slerp_keyframes(ts, qs, i, o)
+    })
 }
 
 /// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
@@ -228,7 +317,9 @@ impl PySlerpTable {
             run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?;
         }
         freeze(&table)?;
-        Ok(PySlerpTable { table: table.unbind() })
+        Ok(PySlerpTable {
+            table: table.unbind(),
+        })
     }
 
     /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
@@ -236,7 +327,9 @@ impl PySlerpTable {
     fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
         let tb = self.table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
-        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(rs, i, o))
+        unary(py, &times, "times", &[], &[4], |i, o| {
+            interp::slerp_table_eval(rs, i, o)
+        })
     }
 
     /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).
@@ -264,7 +357,8 @@ impl PyRotationSplineTable {
     fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
         let n = keyframes_len(&times, &quat)?;
         let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
-        let inner = run(py, 64 * n, || interp::RotationSplineTable::new(ts, qs)).map_err(to_py_err)?;
+        let inner =
+            run(py, 64 * n, || interp::RotationSplineTable::new(ts, qs)).map_err(to_py_err)?;
         Ok(PyRotationSplineTable { inner })
     }
 
@@ -276,7 +370,9 @@ impl PyRotationSplineTable {
             _ => return Err(PyValueError::new_err("`order` must be 0, 1 or 2.")),
         };
         let table = &self.inner;
-        unary(py, &times, "times", &[], &[width], |i, o| table.eval(i, order as usize, o))
+        unary(py, &times, "times", &[], &[width], |i, o| {
+            table.eval(i, order as usize, o)
+        })
     }
 
     /// The keyframe times `(N,)` (a copy).
@@ -284,7 +380,10 @@ impl PyRotationSplineTable {
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let ts = self.inner.times();
         let a = new_array(py, &[ts.len()]);
-        a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(ts);
+        a.readwrite()
+            .as_slice_mut()
+            .expect("fresh")
+            .copy_from_slice(ts);
         a
     }
 
@@ -294,7 +393,10 @@ impl PyRotationSplineTable {
     fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let c = self.inner.coefficients();
         let a = new_array(py, &[c.len(), 3, 3]);
-        a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(c.as_flattened().as_flattened());
+        a.readwrite()
+            .as_slice_mut()
+            .expect("fresh")
+            .copy_from_slice(c.as_flattened().as_flattened());
         a
     }
 
@@ -308,7 +410,16 @@ impl PyRotationSplineTable {
 /// `a * b` for transforms `(..., 7)` (applies `b` first).
 #[pyfunction]
 fn tf_compose<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
-    binary(py, &a, &b, ("a", "b"), &[7], &[7], &[7], rigid::compose_batch)
+    binary(
+        py,
+        &a,
+        &b,
+        ("a", "b"),
+        &[7],
+        &[7],
+        &[7],
+        rigid::compose_batch,
+    )
 }
 
 /// Inverse transforms `(..., 7)`.
@@ -320,9 +431,19 @@ fn tf_inv<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
 /// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
 /// vectors `(..., 3)`.
 #[pyfunction]
-#[pyo3(signature = (tf, vectors, inverse=false))]
-fn tf_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: bool) -> Out<'py> {
-    binary(py, &tf, &vectors, ("tf", "vectors"), &[7], &[3], &[3], |a, b, o| rigid::apply_batch(a, b, o, inverse))
+#[pyo3(signature = (tf, vectors, inverse=Flag(false)))]
+fn tf_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
+    let inverse = inverse.0;
+    binary(
+        py,
+        &tf,
+        &vectors,
+        ("tf", "vectors"),
+        &[7],
+        &[3],
+        &[3],
+        |a, b, o| rigid::apply_batch(a, b, o, inverse),
+    )
 }
 
 /// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
@@ -336,13 +457,24 @@ fn tf_to_matrix<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
 #[pyfunction]
 #[pyo3(signature = (matrix, tol=1e-12))]
 fn tf_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, tol: f64) -> Out<'py> {
-    unary(py, &matrix, "matrix", &[4, 4], &[7], |i, o| rigid::from_matrix_batch(i, o, tol))
+    unary(py, &matrix, "matrix", &[4, 4], &[7], |i, o| {
+        rigid::from_matrix_batch(i, o, tol)
+    })
 }
 
 /// Translations `(..., 3)` and unit quaternions `(..., 4)` to transforms `(..., 7)`.
 #[pyfunction]
 fn tf_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py>) -> Out<'py> {
-    binary(py, &translation, &quat, ("translation", "quat"), &[3], &[4], &[7], rigid::from_components_batch)
+    binary(
+        py,
+        &translation,
+        &quat,
+        ("translation", "quat"),
+        &[3],
+        &[4],
+        &[7],
+        rigid::from_components_batch,
+    )
 }
 
 /// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
@@ -354,28 +486,48 @@ fn tf_to_exp_coords<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
 /// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
 #[pyfunction]
 fn tf_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py> {
-    unary(py, &exp_coords, "exp_coords", &[6], &[7], rigid::from_exp_coords_batch)
+    unary(
+        py,
+        &exp_coords,
+        "exp_coords",
+        &[6],
+        &[7],
+        rigid::from_exp_coords_batch,
+    )
 }
 
 /// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
 #[pyfunction]
-#[pyo3(signature = (tf, scalar_first=false))]
-fn tf_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: bool) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[8], |i, o| rigid::to_dual_quat_batch(i, o, scalar_first))
+#[pyo3(signature = (tf, scalar_first=Flag(false)))]
+fn tf_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &tf, "tf", &[7], &[8], |i, o| {
+        rigid::to_dual_quat_batch(i, o, scalar_first)
+    })
 }
 
 /// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
 #[pyfunction]
-#[pyo3(signature = (dual_quat, scalar_first=false))]
-fn tf_from_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
-    unary(py, &dual_quat, "dual_quat", &[8], &[7], |i, o| rigid::from_dual_quat_batch(i, o, scalar_first))
+#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+fn tf_from_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &dual_quat, "dual_quat", &[8], &[7], |i, o| {
+        rigid::from_dual_quat_batch(i, o, scalar_first)
+    })
 }
 
 /// Normalised dual quaternions `(..., 8)` (scipy's `normalize_dual_quaternion`).
 #[pyfunction]
-#[pyo3(signature = (dual_quat, scalar_first=false))]
-fn tf_normalize_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
-    unary(py, &dual_quat, "dual_quat", &[8], &[8], |i, o| rigid::normalize_dual_quat_batch(i, o, scalar_first))
+#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+fn tf_normalize_dual_quat<'py>(
+    py: Python<'py>,
+    dual_quat: Arr<'py>,
+    scalar_first: Flag,
+) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &dual_quat, "dual_quat", &[8], &[8], |i, o| {
+        rigid::normalize_dual_quat_batch(i, o, scalar_first)
+    })
 }
 
 /// `T^n` for transforms `(..., 7)`.
@@ -387,13 +539,35 @@ fn tf_pow<'py>(py: Python<'py>, tf: Arr<'py>, n: f64) -> Out<'py> {
 /// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
 #[pyfunction]
 fn tf_sclerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &a, &b, &t, ("a", "b", "t"), &[7], &[7], &[], &[7], rigid::sclerp_batch)
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[7],
+        &[7],
+        &[],
+        &[7],
+        rigid::sclerp_batch,
+    )
 }
 
 /// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
 #[pyfunction]
 fn tf_interp_decoupled<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, &a, &b, &t, ("a", "b", "t"), &[7], &[7], &[], &[7], rigid::interpolate_decoupled_batch)
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[7],
+        &[7],
+        &[],
+        &[7],
+        rigid::interpolate_decoupled_batch,
+    )
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

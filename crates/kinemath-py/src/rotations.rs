@@ -1,11 +1,13 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`.
 
-use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing};
+use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
 use kinemath::batch;
 use kinemath::euler::EulerSeq;
 use kinemath::{Quat, Vec3};
 use numpy::ndarray::IxDyn;
-use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -13,13 +15,25 @@ type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
 #[pyfunction]
-fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: bool) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::quat_normalize(i, o, scalar_first))
+fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &quat, "quat", &[4], &[4], |i, o| {
+        batch::quat_normalize(i, o, scalar_first)
+    })
 }
 
 #[pyfunction]
-fn quat_export<'py>(py: Python<'py>, quat: Arr<'py>, canonical: bool, scalar_first: bool) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::quat_export(i, o, canonical, scalar_first))
+fn quat_export<'py>(
+    py: Python<'py>,
+    quat: Arr<'py>,
+    canonical: Flag,
+    scalar_first: Flag,
+) -> Out<'py> {
+    let canonical = canonical.0;
+    let scalar_first = scalar_first.0;
+    unary(py, &quat, "quat", &[4], &[4], |i, o| {
+        batch::quat_export(i, o, canonical, scalar_first)
+    })
 }
 
 #[pyfunction]
@@ -28,18 +42,25 @@ fn quat_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
 }
 
 #[pyfunction]
-fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: bool) -> Out<'py> {
-    unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| batch::matrix_to_quat(i, o, assume_valid))
+fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
+    let assume_valid = assume_valid.0;
+    unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| {
+        batch::matrix_to_quat(i, o, assume_valid)
+    })
 }
 
 #[pyfunction]
 fn rotvec_to_quat<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &rotvec, "rotvec", &[3], &[4], |i, o| batch::rotvec_to_quat(i, o, scale))
+    unary(py, &rotvec, "rotvec", &[3], &[4], |i, o| {
+        batch::rotvec_to_quat(i, o, scale)
+    })
 }
 
 #[pyfunction]
 fn quat_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3], |i, o| batch::quat_to_rotvec(i, o, scale))
+    unary(py, &quat, "quat", &[4], &[3], |i, o| {
+        batch::quat_to_rotvec(i, o, scale)
+    })
 }
 
 #[pyfunction]
@@ -59,7 +80,10 @@ fn parse_seq(seq: &str) -> PyResult<EulerSeq> {
 /// A 0-d angle array stands for one angle when the sequence has one axis.
 fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr<'py>> {
     if k == 1 && angles.ndim() == 0 {
-        let a = angles.as_array().into_shape_with_order(IxDyn(&[1])).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let a = angles
+            .as_array()
+            .into_shape_with_order(IxDyn(&[1]))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         return Ok(a.to_owned().into_pyarray(py).readonly());
     }
     Ok(angles)
@@ -83,15 +107,24 @@ where
 #[pyfunction]
 fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
     let s = parse_seq(seq)?;
-    angles_to_quat(py, angles, s.len, |i, o| batch::euler_to_quat(&s, i, o, scale))
+    angles_to_quat(py, angles, s.len, |i, o| {
+        batch::euler_to_quat(&s, i, o, scale)
+    })
 }
 
 /// Returns `(angles, number of rotations at a gimbal lock)`.
 #[pyfunction]
-fn quat_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+fn quat_to_euler<'py>(
+    py: Python<'py>,
+    seq: &str,
+    quat: Arr<'py>,
+    scale: f64,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
     let s = parse_seq(seq)?;
     if s.len != 3 {
-        return Err(PyValueError::new_err(format!("Expected 3 axes, got {seq}.")));
+        return Err(PyValueError::new_err(format!(
+            "Expected 3 axes, got {seq}."
+        )));
     }
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
@@ -105,18 +138,37 @@ fn quat_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) ->
 /// axes, symmetry groups and vector sets).
 fn rows<const N: usize>(a: &Arr<'_>, name: &str) -> PyResult<Vec<[f64; N]>> {
     leading(a, name, &[N])?;
-    Ok(slice(a, name)?.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
+    Ok(slice(a, name)?
+        .chunks_exact(N)
+        .map(|c| std::array::from_fn(|i| c[i]))
+        .collect())
 }
 
 #[pyfunction]
-fn davenport_to_quat<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, angles: Arr<'py>, scale: f64) -> Out<'py> {
+fn davenport_to_quat<'py>(
+    py: Python<'py>,
+    axes: Arr<'py>,
+    extrinsic: Flag,
+    angles: Arr<'py>,
+    scale: f64,
+) -> Out<'py> {
+    let extrinsic = extrinsic.0;
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let k = ax.len();
-    angles_to_quat(py, angles, k, |i, o| batch::davenport_to_quat(&ax, extrinsic, i, o, scale))
+    angles_to_quat(py, angles, k, |i, o| {
+        batch::davenport_to_quat(&ax, extrinsic, i, o, scale)
+    })
 }
 
 #[pyfunction]
-fn quat_to_davenport<'py>(py: Python<'py>, axes: Arr<'py>, extrinsic: bool, quat: Arr<'py>, scale: f64) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+fn quat_to_davenport<'py>(
+    py: Python<'py>,
+    axes: Arr<'py>,
+    extrinsic: Flag,
+    quat: Arr<'py>,
+    scale: f64,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
+    let extrinsic = extrinsic.0;
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
@@ -137,8 +189,18 @@ fn inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
 }
 
 #[pyfunction]
-fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: bool) -> Out<'py> {
-    binary(py, &quat, &vectors, ("quat", "vectors"), &[4], &[3], &[3], |a, b, o| batch::apply(a, b, o, inverse))
+fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
+    let inverse = inverse.0;
+    binary(
+        py,
+        &quat,
+        &vectors,
+        ("quat", "vectors"),
+        &[4],
+        &[3],
+        &[3],
+        |a, b, o| batch::apply(a, b, o, inverse),
+    )
 }
 
 #[pyfunction]
@@ -153,7 +215,16 @@ fn power<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
 
 #[pyfunction]
 fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[], batch::angle_between)
+    binary(
+        py,
+        &p,
+        &q,
+        ("p", "q"),
+        &[4],
+        &[4],
+        &[],
+        batch::angle_between,
+    )
 }
 
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
@@ -162,7 +233,9 @@ fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
 fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
     let lead = leading(&quat, "quat", &[4])?;
     if lead.len() != 2 {
-        return Err(PyValueError::new_err("mean expects quaternions of shape (G, K, 4)"));
+        return Err(PyValueError::new_err(
+            "mean expects quaternions of shape (G, K, 4)",
+        ));
     }
     let (g, k) = (lead[0], lead[1]);
     let q = slice(&quat, "quat")?;
@@ -171,7 +244,9 @@ fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<
         None => None,
     };
     if w.is_some_and(|w| w.len() != g * k) {
-        return Err(PyValueError::new_err("`weights` must have one value per rotation"));
+        return Err(PyValueError::new_err(
+            "`weights` must have one value per rotation",
+        ));
     }
     let out = new_array(py, &[g, 4]);
     {
@@ -189,7 +264,11 @@ fn reduce<'py>(
     quat: Arr<'py>,
     left: Arr<'py>,
     right: Arr<'py>,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
+) -> PyResult<(
+    Bound<'py, PyArrayDyn<f64>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+)> {
     let lead = leading(&quat, "quat", &[4])?;
     let n: usize = lead.iter().product();
     let (l, r): (Vec<Quat>, Vec<Quat>) = (rows(&left, "left")?, rows(&right, "right")?);
@@ -201,8 +280,15 @@ fn reduce<'py>(
         let mut og = out.readwrite();
         let mut lg = li.readwrite();
         let mut rg = ri.readwrite();
-        let (o, lo, ro) = (og.as_slice_mut().unwrap(), lg.as_slice_mut().unwrap(), rg.as_slice_mut().unwrap());
-        run(py, n * l.len() * r.len(), || batch::reduce(q, &l, &r, o, lo, ro)).map_err(to_py_err)?;
+        let (o, lo, ro) = (
+            og.as_slice_mut().unwrap(),
+            lg.as_slice_mut().unwrap(),
+            rg.as_slice_mut().unwrap(),
+        );
+        run(py, n * l.len() * r.len(), || {
+            batch::reduce(q, &l, &r, o, lo, ro)
+        })
+        .map_err(to_py_err)?;
     }
     Ok((out, li, ri))
 }
@@ -215,19 +301,33 @@ fn align_vectors<'py>(
     a: Arr<'py>,
     b: Arr<'py>,
     weights: Arr<'py>,
-    return_sensitivity: bool,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, f64, Option<Bound<'py, PyArrayDyn<f64>>>)> {
+    return_sensitivity: Flag,
+) -> PyResult<(
+    Bound<'py, PyArrayDyn<f64>>,
+    f64,
+    Option<Bound<'py, PyArrayDyn<f64>>>,
+)> {
+    let return_sensitivity = return_sensitivity.0;
     let (va, vb): (Vec<Vec3>, Vec<Vec3>) = (rows(&a, "a")?, rows(&b, "b")?);
     let w = slice(&weights, "weights")?;
     if va.len() != vb.len() || w.len() != va.len() {
-        return Err(PyValueError::new_err("`a`, `b` and `weights` must have the same length"));
+        return Err(PyValueError::new_err(
+            "`a`, `b` and `weights` must have the same length",
+        ));
     }
-    let res = kinemath::rotation::align_vectors(&va, &vb, w, return_sensitivity).map_err(to_py_err)?;
+    let res =
+        kinemath::rotation::align_vectors(&va, &vb, w, return_sensitivity).map_err(to_py_err)?;
     let q = new_array(py, &[4]);
-    q.readwrite().as_slice_mut().unwrap().copy_from_slice(&res.rotation);
+    q.readwrite()
+        .as_slice_mut()
+        .unwrap()
+        .copy_from_slice(&res.rotation);
     let sens = res.sensitivity.map(|s| {
         let arr = new_array(py, &[3, 3]);
-        arr.readwrite().as_slice_mut().unwrap().copy_from_slice(&s.concat());
+        arr.readwrite()
+            .as_slice_mut()
+            .unwrap()
+            .copy_from_slice(&s.concat());
         arr
     });
     Ok((q, res.rssd, sens))

@@ -1,7 +1,9 @@
 //! Bindings for forward kinematics (and, with it, the skeleton helpers).
 
 use crate::{leading, new_array, py_shape, run, slice, to_py_err};
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
@@ -29,7 +31,9 @@ fn forward_kinematics<'py>(
     local_rotations: Arr<'py>,
     local_translations: Option<Arr<'py>>,
 ) -> PyResult<Pair<'py>> {
-    let par = parents.as_slice().map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
+    let par = parents
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
     let j = par.len();
     let off_lead = leading(&offsets, "offsets", &[3])?;
     if off_lead != [j] {
@@ -41,10 +45,15 @@ fn forward_kinematics<'py>(
     let f = frames_joints(&local_rotations, "local_rotations", 4, j)?;
     if let Some(t) = &local_translations {
         if frames_joints(t, "local_translations", 3, j)? != f {
-            return Err(PyValueError::new_err("`local_translations` must have as many frames as `local_rotations`"));
+            return Err(PyValueError::new_err(
+                "`local_translations` must have as many frames as `local_rotations`",
+            ));
         }
     }
-    let (off, lr) = (slice(&offsets, "offsets")?, slice(&local_rotations, "local_rotations")?);
+    let (off, lr) = (
+        slice(&offsets, "offsets")?,
+        slice(&local_rotations, "local_rotations")?,
+    );
     let lt = match &local_translations {
         Some(t) => Some(slice(t, "local_translations")?),
         None => None,
@@ -54,8 +63,14 @@ fn forward_kinematics<'py>(
     {
         let mut pg = pos.readwrite();
         let mut rg = rot.readwrite();
-        let (p, r) = (pg.as_slice_mut().expect("fresh"), rg.as_slice_mut().expect("fresh"));
-        run(py, f * j, || kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)).map_err(to_py_err)?;
+        let (p, r) = (
+            pg.as_slice_mut().expect("fresh"),
+            rg.as_slice_mut().expect("fresh"),
+        );
+        run(py, f * j, || {
+            kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
+        })
+        .map_err(to_py_err)?;
     }
     Ok((pos, rot))
 }
@@ -68,20 +83,33 @@ fn local_from_global<'py>(
     rotations: Arr<'py>,
     positions: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
-    let par = parents.as_slice().map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
+    let par = parents
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
     let j = par.len();
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     if frames_joints(&positions, "positions", 3, j)? != f {
-        return Err(PyValueError::new_err("`positions` must have as many frames as `rotations`"));
+        return Err(PyValueError::new_err(
+            "`positions` must have as many frames as `rotations`",
+        ));
     }
-    let (gr, gp) = (slice(&rotations, "rotations")?, slice(&positions, "positions")?);
+    let (gr, gp) = (
+        slice(&rotations, "rotations")?,
+        slice(&positions, "positions")?,
+    );
     let lr = new_array(py, &[f, j, 4]);
     let lt = new_array(py, &[f, j, 3]);
     {
         let mut rg = lr.readwrite();
         let mut tg = lt.readwrite();
-        let (r, t) = (rg.as_slice_mut().expect("fresh"), tg.as_slice_mut().expect("fresh"));
-        run(py, f * j, || kinemath::skeleton::inverse_kinematics_local(par, gr, gp, r, t)).map_err(to_py_err)?;
+        let (r, t) = (
+            rg.as_slice_mut().expect("fresh"),
+            tg.as_slice_mut().expect("fresh"),
+        );
+        run(py, f * j, || {
+            kinemath::skeleton::inverse_kinematics_local(par, gr, gp, r, t)
+        })
+        .map_err(to_py_err)?;
     }
     Ok((lr, lt))
 }
