@@ -31,9 +31,7 @@ def _keyframes(times, rotations, what: str):
             "Expected number of rotations to be equal to number of timestamps given, "
             f"got {q.shape[0]} rotations and {t.shape[0]} timestamps."
         )
-    if not np.all(np.diff(t) > 0):
-        raise ValueError("Times must be in strictly increasing order.")
-    return t, q
+    return t, q  # the core checks that the times are finite and strictly increasing
 
 
 def _query(times, what: str) -> tuple[np.ndarray, bool]:
@@ -64,8 +62,16 @@ class Slerp:
     def __init__(self, times, rotations: Rotation):
         t, q = _keyframes(times, rotations, "Slerp")
         self._table = _core.SlerpTable(t, q)
-        self.times = self._table.table[:, 7]
-        self.timedelta = np.diff(self.times)
+
+    @property
+    def times(self) -> np.ndarray:
+        """The keyframe times ``(N,)`` (read-only)."""
+        return self._table.table[:, 7]
+
+    @property
+    def timedelta(self) -> np.ndarray:
+        """The segment durations ``(N - 1,)``."""
+        return np.diff(self.times)
 
     @property
     def rotations(self) -> Rotation:

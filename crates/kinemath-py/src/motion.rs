@@ -302,6 +302,7 @@ fn slerp_keyframes<'py>(py: Python<'py>, times: Arr<'py>, quat: Arr<'py>, t: Arr
 #[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
 struct PySlerpTable {
     table: Py<PyArrayDyn<f64>>,
+    bins: Vec<u32>,
 }
 
 #[pymethods]
@@ -311,14 +312,19 @@ impl PySlerpTable {
         let n = keyframes_len(&times, &quat)?;
         let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
         let table = new_array(py, &[n, interp::SLERP_RECORD]);
-        {
+        let bins = {
             let mut g = table.readwrite();
             let o = g.as_slice_mut().expect("fresh array is contiguous");
-            run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?;
-        }
+            run(py, n, || {
+                interp::slerp_table_build(ts, qs, o)?;
+                Ok(interp::slerp_table_index(o))
+            })
+            .map_err(to_py_err)?
+        };
         freeze(&table)?;
         Ok(PySlerpTable {
             table: table.unbind(),
+            bins,
         })
     }
 
@@ -328,7 +334,7 @@ impl PySlerpTable {
         let tb = self.table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
         unary(py, &times, "times", &[], &[4], |i, o| {
-            interp::slerp_table_eval(rs, i, o)
+            interp::slerp_table_eval(rs, &self.bins, i, o)
         })
     }
 

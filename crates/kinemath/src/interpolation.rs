@@ -298,13 +298,13 @@ trait Knots: Sync {
 /// A hint to the CPU that the cache line of `x` will be read soon. No effect on
 /// results; a no-op off x86_64.
 #[inline(always)]
-fn prefetch(x: &f64) {
+fn prefetch<T>(x: &T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: `prefetcht0` only moves a cache line closer; it cannot fault, writes
     // nothing and reads nothing observable. The pointer comes from a reference. SSE
     // is part of the x86_64 baseline.
     unsafe {
-        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>((x as *const f64).cast::<i8>())
+        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>((x as *const T).cast::<i8>())
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
@@ -440,32 +440,55 @@ fn partition_from<K: Knots + ?Sized>(a: &K, guess: usize, pred: impl Fn(f64) -> 
 /// evenly spaced keyframes, `O(log n)` at worst), which does not depend on the
 /// previous query, so the memory accesses of successive random queries overlap.
 #[derive(Clone, Copy)]
-struct Cursor {
+struct Cursor<'a> {
     seg: usize,
     last: f64,
     ascending: bool,
     t0: f64,
     scale: f64,
     max_seg: usize,
+    bins: &'a [u32],
+    bin_scale: f64,
 }
 
-impl Cursor {
-    fn new<K: Knots + ?Sized>(times: &K) -> Self {
+impl<'a> Cursor<'a> {
+    /// A cursor over `times`; `bins` is a [`segment_index`] of them, or empty to
+    /// guess from uniform spacing.
+    fn new<K: Knots + ?Sized>(times: &K, bins: &'a [u32]) -> Self {
         let n = times.count();
+        let span = times.at(n - 1) - times.at(0);
         Cursor {
             seg: 0,
             last: f64::NEG_INFINITY,
             ascending: true,
             t0: times.at(0),
-            scale: (n - 1) as f64 / (times.at(n - 1) - times.at(0)),
+            scale: (n - 1) as f64 / span,
             max_seg: n - 2,
+            bins,
+            bin_scale: bins.len() as f64 / span,
         }
     }
 
-    /// The segment of `t` if the keyframes were evenly spaced (NaN gives 0).
+    /// Prefetches the bucket of `t` (a hint only; nothing without an index).
+    #[inline(always)]
+    fn prefetch_bucket(&self, t: f64) {
+        if !self.bins.is_empty() {
+            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
+            prefetch(&self.bins[b]);
+        }
+    }
+
+    /// The start segment for `t`: from the bucket index when there is one (at most
+    /// a step or two from the answer whatever the spacing), else the segment `t`
+    /// would be in if the keyframes were evenly spaced. NaN gives 0.
     #[inline(always)]
     fn guess(&self, t: f64) -> usize {
-        (((t - self.t0) * self.scale) as usize).min(self.max_seg)
+        if self.bins.is_empty() {
+            (((t - self.t0) * self.scale) as usize).min(self.max_seg)
+        } else {
+            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
+            self.bins[b] as usize
+        }
     }
 
     #[inline(always)]
@@ -523,7 +546,13 @@ const PREFETCH_AHEAD: usize = 8;
 /// [`PREFETCH_AHEAD`] places ahead (at its uniform-spacing guess) is prefetched:
 /// random queries are otherwise bound by one memory latency each, as a query's
 /// work is too long for the CPU to overlap the next one's misses by itself.
-fn for_queries<const O: usize, K: Knots + ?Sized, F>(times: &K, t: &[f64], out: &mut [f64], f: F) -> Result<()>
+fn for_queries<const O: usize, K: Knots + ?Sized, F>(
+    times: &K,
+    bins: &[u32],
+    t: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
 where
     F: Fn(usize, f64, &mut Cursor) -> Result<[f64; O]> + Sync,
 {
@@ -531,9 +560,14 @@ where
         return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", O * t.len(), out.len())));
     }
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
-        let mut cur = Cursor::new(times);
+        let mut cur = Cursor::new(times, bins);
         for (k, (&x, r)) in ts.iter().zip(o.chunks_exact_mut(O)).enumerate() {
             if !cur.ascending {
+                // two stages: the bucket of a query far ahead, then (its bucket now
+                // cached) the keyframe data of a nearer one
+                if let Some(&y) = ts.get(k + 2 * PREFETCH_AHEAD) {
+                    cur.prefetch_bucket(y);
+                }
                 if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
                     times.prefetch(cur.guess(y));
                 }
@@ -659,9 +693,47 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
     }
 }
 
+/// A bucket index over the keyframe times of a slerp table (one bucket per
+/// keyframe): bucket `b` holds the segment that contains `t_0 + b (t_last - t_0) /
+/// n`, so [`slerp_table_eval`] finds any query's segment within a step or two of its
+/// bucket, for random queries and unevenly spaced keyframes alike. Empty (meaning:
+/// guess from uniform spacing) for tables of more than `u32::MAX` keyframes.
+pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
+    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
+    segment_index(&knots)
+}
+
+fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
+    let n = times.count();
+    if n < 2 || n > u32::MAX as usize {
+        return Vec::new();
+    }
+    let (t0, span) = (times.at(0), times.at(n - 1) - times.at(0));
+    let edge = |b: usize| t0 + span * (b as f64 / n as f64);
+    // Each chunk of buckets finds its first segment by bisection, then merges.
+    let fill = |first: usize, out: &mut [u32]| {
+        let mut seg = (partition_from(times, 0, |x| x <= edge(first)).max(1) - 1).min(n - 2);
+        for (k, o) in out.iter_mut().enumerate() {
+            let e = edge(first + k);
+            while seg < n - 2 && times.at(seg + 1) <= e {
+                seg += 1;
+            }
+            *o = seg as u32;
+        }
+    };
+    let mut bins = vec![0u32; n];
+    if n < PAR_THRESHOLD {
+        fill(0, &mut bins);
+    } else {
+        bins.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| fill(c * CHUNK, o));
+    }
+    bins
+}
+
 /// Evaluates the slerp table of [`slerp_table_build`] (only its length is checked
-/// here). See [`SlerpTable::eval`].
-pub fn slerp_table_eval(table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+/// here), with the bucket index of [`slerp_table_index`] (or an empty one). See
+/// [`SlerpTable::eval`].
+pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64]) -> Result<()> {
     if table.len() % SLERP_RECORD != 0 || table.len() < 2 * SLERP_RECORD {
         return Err(Error::InvalidArgument(format!(
             "slerp table: {} numbers is not a table of at least 2 records of {SLERP_RECORD}",
@@ -670,7 +742,7 @@ pub fn slerp_table_eval(table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()>
     }
     let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
     let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
-    for_queries::<4, _, _>(&knots, t, out, |k, x, cur| {
+    for_queries::<4, _, _>(&knots, bins, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(range_error(lo, hi, x, k));
         }
@@ -696,6 +768,7 @@ pub fn slerp_table_eval(table: &[f64], t: &[f64], out: &mut [f64]) -> Result<()>
 #[derive(Debug, Clone)]
 pub struct SlerpTable {
     records: Vec<[f64; SLERP_RECORD]>,
+    bins: Vec<u32>,
 }
 
 impl SlerpTable {
@@ -706,7 +779,8 @@ impl SlerpTable {
         let n = check_keyframes(times, quats)?;
         let mut records = vec![[0.0; SLERP_RECORD]; n];
         fill_table(times, quats, records.as_flattened_mut());
-        Ok(SlerpTable { records })
+        let bins = slerp_table_index(records.as_flattened());
+        Ok(SlerpTable { records, bins })
     }
 
     /// The number of keyframes.
@@ -743,10 +817,10 @@ impl SlerpTable {
     /// query outside `[times[0], times[n-1]]` (or NaN) is an error naming the range
     /// and the first offending index. Queries in any order (see the search notes on
     /// the cursor): ascending runs are merged against the keyframes, others found by
-    /// a galloping search from the uniform-spacing guess. Parallel over queries above
+    /// a galloping search from their bucket in the segment index. Parallel over queries above
     /// [`PAR_THRESHOLD`].
     pub fn eval(&self, t: &[f64], out: &mut [f64]) -> Result<()> {
-        slerp_table_eval(self.records.as_flattened(), t, out)
+        slerp_table_eval(self.records.as_flattened(), &self.bins, t, out)
     }
 }
 
@@ -758,7 +832,7 @@ pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64])
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let knots = Keyed { times, payload: [(quats, 4)] };
-    for_queries::<4, _, _>(&knots, t, out, |k, x, cur| {
+    for_queries::<4, _, _>(&knots, &[], t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(range_error(lo, hi, x, k));
         }
@@ -1033,20 +1107,20 @@ impl RotationSplineTable {
             (i, x - times[i])
         };
         match order {
-            0 => for_queries::<4, _, _>(&knots, t, out, |_, x, cur| {
+            0 => for_queries::<4, _, _>(&knots, &[], t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 Ok(mul_normalized(&self.quats[i], &rotvec::to_quat(&r)))
             }),
-            1 => for_queries::<3, _, _>(&knots, t, out, |_, x, cur| {
+            1 => for_queries::<3, _, _>(&knots, &[], t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 let d: Vec3 = std::array::from_fn(|k| (3.0 * c0[k] * s + 2.0 * c1[k]) * s + c2[k]);
                 Ok(rotvec_dot_to_rate(&r, &d))
             }),
-            2 => for_queries::<3, _, _>(&knots, t, out, |_, x, cur| {
+            2 => for_queries::<3, _, _>(&knots, &[], t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
@@ -1256,7 +1330,11 @@ mod tests {
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
         assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
-        slerp_table_eval(&rec, &rev, &mut c).unwrap();
+        slerp_table_eval(&rec, &[], &rev, &mut c).unwrap();
+        for k in (0..m).step_by(97) {
+            assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
+        }
+        slerp_table_eval(&rec, &slerp_table_index(&rec), &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
