@@ -424,6 +424,11 @@ def _demo_motion(out_dir: str) -> None:
             png = os.path.join(out_dir, name)
             _figure(m, name[:-4]).savefig(png, dpi=_DPI)
             written.append(png)
+        from kinemath.plot import plot_interpolation_comparison
+
+        png = os.path.join(out_dir, "interpolation_methods.png")
+        plot_interpolation_comparison().savefig(png, dpi=_DPI)
+        written.append(png)
     except ImportError as e:
         print(f"  (no pictures: {e})")
     print(f"Wrote into {out_dir}:")

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_skeleton", "plot_motion", "view_axes", "default_frames", "guess_units"]
+__all__ = ["plot_skeleton", "plot_motion", "plot_interpolation_comparison", "view_axes", "default_frames", "guess_units"]
 
 _AXIS_NAMES = "xyz"
 _VIEWS = ("side", "front", "top")
@@ -278,3 +278,65 @@ def _draw_top_view(ax, pos, frames, parents, pose_colours, times, norm, colours,
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.grid(True, linewidth=0.5, alpha=0.5)
+
+
+def plot_interpolation_comparison(a=None, b=None, *, samples: int = 201, fig=None):
+    """The lecture's interpolation methods side by side, from rotation ``a`` to ``b``.
+
+    Left: the angular speed of each method over ``t`` in ``[0, 1]`` (measured with
+    :func:`kinemath.interp.angular_speed`): slerp and the offset method are flat at
+    the angle between ``a`` and ``b``; nlerp and Euler-angle lerp vary; rotation-vector
+    lerp takes a longer, non-geodesic path. Right: ``det`` of the entry-wise matrix
+    lerp, which leaves the rotations (``det = 1``).
+
+    Parameters
+    ----------
+    a, b : Rotation, optional
+        Defaults: 150 deg about x and 150 deg about (-0.6, 0.8, 0), a pair where every
+        difference is visible.
+    samples : int, optional
+    fig : matplotlib Figure, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    _matplotlib()
+    from matplotlib.figure import Figure
+
+    from kinemath import Rotation, interp
+
+    if a is None:
+        a = Rotation.from_rotvec(np.radians(150) * np.array([1.0, 0.0, 0.0]))
+    if b is None:
+        b = Rotation.from_rotvec(np.radians(150) * np.array([-0.6, 0.8, 0.0]))
+    t = np.linspace(0.0, 1.0, samples)
+    dt = t[1] - t[0]
+    ea, eb = a.as_euler("XYZ"), b.as_euler("XYZ")
+    methods = {
+        "slerp": interp.slerp(a, b, t),
+        "rotvec offset  a·exp(t log(a⁻¹b))": interp.rotvec_offset(a, b, t),
+        "nlerp": interp.nlerp(a, b, t),
+        "rotation-vector lerp": interp.rotvec_lerp(a, b, t),
+        "Euler XYZ lerp": Rotation.from_euler("XYZ", (1 - t)[:, None] * ea + t[:, None] * eb),
+    }
+    fig = fig or Figure(figsize=(11, 4.2), layout="constrained")
+    ax_speed, ax_det = fig.subplots(1, 2, width_ratios=[1.6, 1])
+    mid = 0.5 * (t[1:] + t[:-1])
+    styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1))]
+    for (label, rot), style in zip(methods.items(), styles):
+        ax_speed.plot(mid, np.degrees(interp.angular_speed(rot, dt)), linestyle=style, lw=2, label=label)
+    ax_speed.set_xlabel("t")
+    ax_speed.set_ylabel("angular speed (deg per unit t)")
+    ax_speed.set_title("speed along the interpolation")
+    ax_speed.legend(loc="best", fontsize=8)
+    ax_speed.grid(alpha=0.3)
+    m = interp.matrix_lerp(a, b, t)
+    ax_det.plot(t, np.linalg.det(m), lw=2, color="crimson", label="matrix lerp")
+    ax_det.axhline(1.0, color="grey", lw=1, ls="--", label="rotations (det = 1)")
+    ax_det.set_xlabel("t")
+    ax_det.set_ylabel("det")
+    ax_det.set_title("entry-wise matrix lerp leaves SO(3)")
+    ax_det.legend(loc="best", fontsize=8)
+    ax_det.grid(alpha=0.3)
+    return fig

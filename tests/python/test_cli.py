@@ -503,7 +503,7 @@ def test_demo(capsys, monkeypatch, tmp_path):
     assert "Resampled to 30 fps: 91 frames" in out
     written = sorted((tmp_path / "out" / "demo").iterdir())
     assert [p.name for p in written] == ["GAMES-105_lab1_walk60.png", "GAMES-105_lab1_walk60_30fps.bvh",
-                                         "GAMES-105_lab1_walk60_30fps.png"]
+                                         "GAMES-105_lab1_walk60_30fps.png", "interpolation_methods.png"]
     for p in written:
         assert str(Path("out") / "demo" / p.name) in out
         if p.suffix == ".png":
@@ -517,4 +517,4 @@ def test_demo_out_option(capsys, tmp_path):
     out_dir = tmp_path / "a" / "b"
     code, out, _ = run(capsys, "demo", "--out", out_dir)
     assert code == 0
-    assert len(list(out_dir.iterdir())) == 3 and str(out_dir) in out
+    assert len(list(out_dir.iterdir())) == 4 and str(out_dir) in out

@@ -152,3 +152,28 @@ def test_missing_matplotlib_message(monkeypatch):
         plot.plot_motion(WALK)
     with pytest.raises(ImportError, match="matplotlib"):
         plot.plot_skeleton(None, np.zeros((1, 3)), [-1])
+
+
+def test_interpolation_comparison_shows_the_lecture_facts(tmp_path):
+    """Slerp's speed line is flat, nlerp's is not, and the matrix lerp's det dips
+    below 1 (values from the plotted data, checked by hand-derived properties)."""
+    from kinemath.plot import plot_interpolation_comparison
+
+    fig = plot_interpolation_comparison(samples=101)
+    speed, det = fig.axes[0], fig.axes[1]
+    lines = {ln.get_label(): ln.get_ydata() for ln in speed.get_lines()}
+    slerp, nlerp = lines["slerp"], lines["nlerp"]
+    assert np.ptp(slerp) < 1e-9 * slerp.mean()
+    assert np.ptp(nlerp) > 0.1 * nlerp.mean()
+    # slerp's speed is the angle between the endpoints: 150 deg about x vs 150 deg
+    # about (-0.6, 0.8, 0) differ by the angle of their relative rotation
+    from scipy.spatial.transform import Rotation as S
+
+    rel = S.from_rotvec(np.radians(150) * np.array([1.0, 0, 0])).inv() * S.from_rotvec(
+        np.radians(150) * np.array([-0.6, 0.8, 0]))
+    np.testing.assert_allclose(slerp, np.degrees(rel.magnitude()), rtol=1e-9)
+    d = det.get_lines()[0].get_ydata()
+    assert d.min() < 0.5 and abs(d[0] - 1) < 1e-12 and abs(d[-1] - 1) < 1e-12
+    out = tmp_path / "interp.png"
+    fig.savefig(out)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
