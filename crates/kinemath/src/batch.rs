@@ -1,13 +1,22 @@
 //! Batch kernels over flat, contiguous `f64` buffers (`n` quaternions are `4n`
 //! numbers, `n` matrices `9n`, ...). No allocation per element; above
-//! [`PAR_THRESHOLD`] elements the work is split over rayon's thread pool in chunks
-//! of [`CHUNK`] elements. Binary kernels broadcast an operand of one element
-//! against `n`. Every kernel reports the index of the first failing element.
+//! [`PAR_THRESHOLD`] elements the work is split in chunks of [`CHUNK`] elements over
+//! the calling thread and rayon's thread pool. Binary kernels broadcast an operand of
+//! one element against `n`. Every kernel reports the index of the first failing
+//! element.
+//!
+//! The generic maps compile their inner loops for the widest instruction set the CPU
+//! has (AVX-512 or AVX2 on x86-64, chosen at run time: [`simd_level`]), and the
+//! element functions are branch-free ([`crate::fastmath`] instead of libm's `atan2`
+//! and `sin_cos`), so the loops vectorize. Results are bit-identical on every path.
 
 use crate::error::{Error, Result};
 use crate::euler::{self, EulerSeq};
+use crate::fastmath::{Fast, Full};
 use crate::{quaternion, rotation, rotvec, Mat3, Quat, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Mutex;
 
 /// Element count from which kernels run in parallel. Measured with
 /// `bench/threshold.py`: below a few thousand elements the cost of waking the
@@ -22,6 +31,19 @@ fn arr<const N: usize>(s: &[f64]) -> &[f64; N] {
     s.try_into().expect("chunk length")
 }
 
+/// `s` as `N`-number elements (callers have checked that `N` divides the length).
+/// Loops over these, unlike over `chunks_exact`, have a trip count and strides that
+/// the vectorizer understands.
+#[inline(always)]
+fn elems<const N: usize>(s: &[f64]) -> &[[f64; N]] {
+    s.as_chunks::<N>().0
+}
+
+#[inline(always)]
+fn elems_mut<const N: usize>(s: &mut [f64]) -> &mut [[f64; N]] {
+    s.as_chunks_mut::<N>().0
+}
+
 fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
     if len % width != 0 {
         return Err(Error::InvalidArgument(format!("{what}: length {len} is not a multiple of {width}")));
@@ -29,26 +51,206 @@ fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
     Ok(len / width)
 }
 
-/// `out[i] = f(input[i])` for every element.
-pub fn map<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<()>
-where
-    F: Fn(&[f64; I]) -> [f64; O] + Sync,
-{
+// ------------------------------------------------------ instruction-set dispatch
+
+/// The instruction sets the loops of the maps are compiled for (see [`simd`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Simd {
+    /// The baseline target (SSE2 on x86-64).
+    Baseline = 1,
+    /// AVX2 and FMA.
+    Avx2 = 2,
+    /// AVX-512 F, DQ and VL.
+    Avx512 = 3,
+}
+
+static SIMD: AtomicU8 = AtomicU8::new(0);
+
+/// The instruction sets the batch kernels use: the widest the CPU supports, capped
+/// by the environment variable `KINEMATH_SIMD` (`baseline`, `avx2` or `avx512`;
+/// for comparisons). Detected on first use, then cached.
+pub fn simd_level() -> Simd {
+    match SIMD.load(Ordering::Relaxed) {
+        1 => Simd::Baseline,
+        2 => Simd::Avx2,
+        3 => Simd::Avx512,
+        _ => {
+            let level = detect_simd().min(match std::env::var("KINEMATH_SIMD").as_deref() {
+                Ok("baseline") => Simd::Baseline,
+                Ok("avx2") => Simd::Avx2,
+                _ => Simd::Avx512,
+            });
+            SIMD.store(level as u8, Ordering::Relaxed);
+            level
+        }
+    }
+}
+
+fn detect_simd() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx512f") && has!("avx512dq") && has!("avx512vl") && has!("avx2") && has!("fma") {
+            return Simd::Avx512;
+        }
+        if has!("avx2") && has!("fma") {
+            return Simd::Avx2;
+        }
+    }
+    Simd::Baseline
+}
+
+/// Runs `f` compiled for the instruction sets of [`simd_level`], but at most `MAX`:
+/// AVX-512 (F, DQ, VL), AVX2 and FMA, or the baseline target. Pass an
+/// `#[inline(always)]` closure: its body, with everything it inlines, is then
+/// compiled into each wrapper, so the loops in it vectorize eight, four or two lanes
+/// wide from one source. All give the same bits: no fused multiply-add is ever formed
+/// (Rust does not contract `a * b + c`) and vectorizing does not reorder
+/// floating-point operations.
+///
+/// The maps use AVX-512 only for the compute-bound kernels ([`map_checked`],
+/// [`quat_to_euler`]): for the memory-bound ones it gains little, and for some shapes
+/// (9 outputs, permuted copies) the compiler turns the 8-lane loops into slow
+/// scatters and gathers (as_matrix took twice as long).
+#[inline(always)]
+fn simd<const MAX: u8, R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // `MAX` is a constant, so a wrapper above it is not even compiled.
+        let level = simd_level() as u8;
+        if MAX >= Simd::Avx512 as u8 && level >= Simd::Avx512 as u8 {
+            // SAFETY: simd_level() only reports instruction sets the CPU supports.
+            return unsafe { with_avx512(f) };
+        }
+        if MAX >= Simd::Avx2 as u8 && level >= Simd::Avx2 as u8 {
+            // SAFETY: as above.
+            return unsafe { with_avx2_fma(f) };
+        }
+    }
+    f()
+}
+
+/// The `MAX` of [`simd`] for the memory-bound loops.
+const UP_TO_AVX2: u8 = Simd::Avx2 as u8;
+/// The `MAX` of [`simd`] for the compute-bound loops.
+const UP_TO_AVX512: u8 = Simd::Avx512 as u8;
+
+/// `f()` compiled with AVX2 and FMA enabled. Safety: the CPU must support both.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn with_avx2_fma<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// `f()` compiled with AVX-512 F, DQ and VL (and AVX2, FMA) enabled. Safety: the CPU
+/// must support them.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn with_avx512<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// Splits `n` elements of `I` input and `O` output numbers over the thread pool
+/// (serially below [`PAR_THRESHOLD`]) and sums what `run` returns for the pieces.
+fn split<const I: usize, const O: usize>(
+    input: &[f64],
+    out: &mut [f64],
+    run: impl Fn(&[f64], &mut [f64]) -> usize + Sync,
+) -> Result<usize> {
     let n = check_len("input", input.len(), I)?;
     if out.len() != n * O {
         return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
     }
-    let run = |inp: &[f64], o: &mut [f64]| {
-        for (a, b) in inp.chunks_exact(I).zip(o.chunks_exact_mut(O)) {
-            b.copy_from_slice(&f(arr::<I>(a)));
-        }
-    };
     if n < PAR_THRESHOLD {
-        run(input, out);
-    } else {
-        input.par_chunks(I * CHUNK).zip(out.par_chunks_mut(O * CHUNK)).for_each(|(a, b)| run(a, b));
+        return Ok(run(input, out));
     }
-    Ok(())
+    let pieces = input.chunks(I * CHUNK).zip(out.chunks_mut(O * CHUNK));
+    Ok(in_parallel(pieces, |(a, b)| run(a, b)).into_iter().sum())
+}
+
+/// `run` on every item of `pieces`, in parallel; the results in item order. The
+/// calling thread takes items too, alongside the pool's threads: a rayon parallel
+/// iterator would park it (it is usually not a pool thread) and leave its CPU idle,
+/// while the scheduler may have woken the pool's threads on one CPU together (seen
+/// after a few milliseconds of single-threaded work: the kernels then ran at the speed
+/// of one core).
+fn in_parallel<P: Send, R: Send>(pieces: impl Iterator<Item = P> + Send, run: impl Fn(P) -> R + Sync) -> Vec<R> {
+    let pieces = Mutex::new(pieces.enumerate());
+    let results = Mutex::new(Vec::new());
+    let work = || {
+        let mut mine = Vec::new();
+        loop {
+            let next = pieces.lock().unwrap_or_else(|e| e.into_inner()).next();
+            match next {
+                Some((i, p)) => mine.push((i, run(p))),
+                None => break,
+            }
+        }
+        results.lock().unwrap_or_else(|e| e.into_inner()).append(&mut mine);
+    };
+    rayon::in_place_scope(|s| {
+        for _ in 1..rayon::current_num_threads() {
+            s.spawn(|_| work());
+        }
+        work();
+    });
+    let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    results.sort_unstable_by_key(|&(i, _)| i);
+    results.into_iter().map(|(_, r)| r).collect()
+}
+
+/// `out[i] = f(input[i])` for every element.
+///
+/// For the loop to vectorize, `f` should be a branch-free `#[inline(always)]`
+/// closure that captures values only (`move`): a load through a captured reference
+/// might alias `out` as far as the compiler knows, which stops vectorization. The same
+/// holds for the other maps.
+pub fn map<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<()>
+where
+    F: Fn(&[f64; I]) -> [f64; O] + Sync,
+{
+    map_count::<I, O, _>(input, out, #[inline(always)] move |x| (f(x), false)).map(|_| ())
+}
+
+#[inline(always)]
+fn has_nan<const N: usize>(v: &[f64; N]) -> bool {
+    v.iter().fold(false, |acc, x| acc | x.is_nan())
+}
+
+/// Like [`map`] for an element function with a branch-free `fast` form that is exact
+/// except on rare inputs, where it returns NaN (the [`crate::fastmath::Fast`]
+/// flavour, e.g. beyond [`crate::fastmath::SIN_COS_MAX`]): the elements with NaN in
+/// their output are recomputed with `exact` (the [`crate::fastmath::Full`] flavour),
+/// which must give the same result as `fast` wherever that one has no NaN. (A NaN
+/// input is recomputed too, to the same NaN.) Meant for compute-bound element
+/// functions: the loop is compiled up to AVX-512 (see [`simd`]).
+pub fn map_checked<const I: usize, const O: usize, F, G>(input: &[f64], out: &mut [f64], fast: F, exact: G) -> Result<()>
+where
+    F: Fn(&[f64; I]) -> [f64; O] + Sync,
+    G: Fn(&[f64; I]) -> [f64; O] + Sync,
+{
+    split::<I, O>(input, out, |inp, o| {
+        let bad = simd::<UP_TO_AVX512, _>(
+            #[inline(always)]
+            || {
+                let mut bad = 0;
+                for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
+                    *b = fast(a);
+                    bad += has_nan(b) as usize;
+                }
+                bad
+            },
+        );
+        if bad > 0 {
+            for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
+                if has_nan(b) {
+                    *b = exact(a);
+                }
+            }
+        }
+        0
+    })
+    .map(|_| ())
 }
 
 /// Like [`map`] for a fallible `f`; returns the error of the lowest failing index.
@@ -61,27 +263,24 @@ where
         return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
     }
     let run = |base: usize, inp: &[f64], o: &mut [f64]| -> Result<()> {
-        for (k, (a, b)) in inp.chunks_exact(I).zip(o.chunks_exact_mut(O)).enumerate() {
-            match f(arr::<I>(a)) {
-                Ok(v) => b.copy_from_slice(&v),
-                Err(e) => return Err(with_index(e, base + k)),
-            }
-        }
-        Ok(())
+        simd::<UP_TO_AVX2, _>(
+            #[inline(always)]
+            || {
+                for (k, (a, b)) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)).enumerate() {
+                    match f(a) {
+                        Ok(v) => *b = v,
+                        Err(e) => return Err(with_index(e, base + k)),
+                    }
+                }
+                Ok(())
+            },
+        )
     };
     if n < PAR_THRESHOLD {
         run(0, input, out)
     } else {
-        let errs: Vec<Error> = input
-            .par_chunks(I * CHUNK)
-            .zip(out.par_chunks_mut(O * CHUNK))
-            .enumerate()
-            .filter_map(|(c, (a, b))| run(c * CHUNK, a, b).err())
-            .collect();
-        match errs.into_iter().next() {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+        let pieces = input.chunks(I * CHUNK).zip(out.chunks_mut(O * CHUNK)).enumerate();
+        in_parallel(pieces, |(c, (a, b))| run(c * CHUNK, a, b)).into_iter().collect()
     }
 }
 
@@ -110,28 +309,34 @@ where
     // Three loops so that each inner loop is a plain zip without index arithmetic.
     let run = |start: usize, o: &mut [f64]| {
         let m = o.len() / O;
-        if na == 1 && nb != 1 {
-            let x = arr::<A>(&a[..A]);
-            for (r, y) in o.chunks_exact_mut(O).zip(b[start * B..(start + m) * B].chunks_exact(B)) {
-                r.copy_from_slice(&f(x, arr::<B>(y)));
-            }
-        } else if nb == 1 && na != 1 {
-            let y = arr::<B>(&b[..B]);
-            for (r, x) in o.chunks_exact_mut(O).zip(a[start * A..(start + m) * A].chunks_exact(A)) {
-                r.copy_from_slice(&f(arr::<A>(x), y));
-            }
-        } else {
-            let xs = a[start * A..(start + m) * A].chunks_exact(A);
-            let ys = b[start * B..(start + m) * B].chunks_exact(B);
-            for ((r, x), y) in o.chunks_exact_mut(O).zip(xs).zip(ys) {
-                r.copy_from_slice(&f(arr::<A>(x), arr::<B>(y)));
-            }
-        }
+        simd::<UP_TO_AVX2, _>(
+            #[inline(always)]
+            || {
+                let o = elems_mut::<O>(o);
+                if na == 1 && nb != 1 {
+                    let x = arr::<A>(&a[..A]);
+                    for (r, y) in o.iter_mut().zip(elems::<B>(&b[start * B..(start + m) * B])) {
+                        *r = f(x, y);
+                    }
+                } else if nb == 1 && na != 1 {
+                    let y = arr::<B>(&b[..B]);
+                    for (r, x) in o.iter_mut().zip(elems::<A>(&a[start * A..(start + m) * A])) {
+                        *r = f(x, y);
+                    }
+                } else {
+                    let xs = elems::<A>(&a[start * A..(start + m) * A]);
+                    let ys = elems::<B>(&b[start * B..(start + m) * B]);
+                    for ((r, x), y) in o.iter_mut().zip(xs).zip(ys) {
+                        *r = f(x, y);
+                    }
+                }
+            },
+        )
     };
     if n < PAR_THRESHOLD {
         run(0, out);
     } else {
-        out.par_chunks_mut(O * CHUNK).enumerate().for_each(|(c, o)| run(c * CHUNK, o));
+        in_parallel(out.chunks_mut(O * CHUNK).enumerate(), |(c, o)| run(c * CHUNK, o));
     }
     Ok(())
 }
@@ -141,7 +346,7 @@ pub fn map_scalar<const I: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Re
 where
     F: Fn(&[f64; I]) -> f64 + Sync,
 {
-    map::<I, 1, _>(input, out, |x| [f(x)])
+    map::<I, 1, _>(input, out, #[inline(always)] move |x| [f(x)])
 }
 
 // ---------------------------------------------------------------- conversions
@@ -157,7 +362,7 @@ pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Res
         (quaternion::scale(q, 1.0 / n), n == 0.0)
     }
     let zeros = if scalar_first {
-        map_count::<4, 4, _>(input, out, |q| unit(&[q[1], q[2], q[3], q[0]]))?
+        map_count::<4, 4, _>(input, out, #[inline(always)] |q| unit(&[q[1], q[2], q[3], q[0]]))?
     } else {
         map_count::<4, 4, _>(input, out, unit)?
     };
@@ -171,7 +376,7 @@ pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Res
 /// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or
 /// reordered to `[w, x, y, z]`.
 pub fn quat_export(input: &[f64], out: &mut [f64], canonical: bool, scalar_first: bool) -> Result<()> {
-    map::<4, 4, _>(input, out, |q| {
+    map::<4, 4, _>(input, out, #[inline(always)] move |q| {
         let q = if canonical { quaternion::canonical(q) } else { *q };
         if scalar_first {
             [q[3], q[0], q[1], q[2]]
@@ -183,7 +388,7 @@ pub fn quat_export(input: &[f64], out: &mut [f64], canonical: bool, scalar_first
 
 /// Quaternions to row-major rotation matrices (9 numbers each).
 pub fn quat_to_matrix(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 9, _>(input, out, |q| {
+    map::<4, 9, _>(input, out, #[inline(always)] |q| {
         let m = quaternion::to_matrix(q);
         [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
     })
@@ -196,20 +401,29 @@ fn mat3(m: &[f64; 9]) -> Mat3 {
 
 /// Rotation matrices to unit quaternions; see [`rotation::from_matrix`].
 pub fn matrix_to_quat(input: &[f64], out: &mut [f64], assume_valid: bool) -> Result<()> {
-    try_map::<9, 4, _>(input, out, |m| rotation::from_matrix(&mat3(m), assume_valid))
+    try_map::<9, 4, _>(input, out, #[inline(always)] move |m| rotation::from_matrix(&mat3(m), assume_valid))
 }
 
 /// Rotation vectors (times `scale`, e.g. degrees to radians) to quaternions.
 pub fn rotvec_to_quat(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    map::<3, 4, _>(input, out, |r| rotvec::to_quat(&[r[0] * scale, r[1] * scale, r[2] * scale]))
+    map_checked::<3, 4, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |r| rotvec::to_quat_in::<Fast>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
+        move |r| rotvec::to_quat_in::<Full>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
+    )
 }
 
 /// Quaternions to rotation vectors, multiplied by `scale`.
 pub fn quat_to_rotvec(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    map::<4, 3, _>(input, out, |q| {
-        let r = rotvec::from_quat(q);
-        [r[0] * scale, r[1] * scale, r[2] * scale]
-    })
+    map_checked::<4, 3, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| rotvec::from_quat_in::<Fast>(q).map(|x| x * scale),
+        move |q| rotvec::from_quat_in::<Full>(q).map(|x| x * scale),
+    )
 }
 
 /// Modified Rodrigues parameters to quaternions.
@@ -224,10 +438,27 @@ pub fn quat_to_mrp(input: &[f64], out: &mut [f64]) -> Result<()> {
 
 /// Euler angles (`seq.len` per rotation, times `scale`) to quaternions.
 pub fn euler_to_quat(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    match seq.len {
-        1 => map::<1, 4, _>(angles, out, |a| euler::to_quat(seq, &[a[0] * scale])),
-        2 => map::<2, 4, _>(angles, out, |a| euler::to_quat(seq, &[a[0] * scale, a[1] * scale])),
-        _ => map::<3, 4, _>(angles, out, |a| euler::to_quat(seq, &[a[0] * scale, a[1] * scale, a[2] * scale])),
+    // One loop per length and kind, so that both are constants inside it. The
+    // closures capture by value: a load through a captured reference could alias
+    // the output, and keeps the loop from vectorizing.
+    let axes = seq.axes;
+    macro_rules! run {
+        ($n:literal, $intrinsic:literal) => {
+            map_checked::<$n, 4, _, _>(
+                angles,
+                out,
+                #[inline(always)]
+                move |a| euler::to_quat_in::<Fast, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
+                move |a| euler::to_quat_in::<Full, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
+            )
+        };
+    }
+    match (seq.len, seq.intrinsic) {
+        (1, _) => run!(1, true),
+        (2, true) => run!(2, true),
+        (2, false) => run!(2, false),
+        (_, true) => run!(3, true),
+        (_, false) => run!(3, false),
     }
 }
 
@@ -236,24 +467,28 @@ pub fn map_count<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f6
 where
     F: Fn(&[f64; I]) -> ([f64; O], bool) + Sync,
 {
-    let n = check_len("input", input.len(), I)?;
-    if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
-    }
-    let run = |inp: &[f64], o: &mut [f64]| -> usize {
-        let mut count = 0;
-        for (a, b) in inp.chunks_exact(I).zip(o.chunks_exact_mut(O)) {
-            let (v, flag) = f(arr::<I>(a));
-            b.copy_from_slice(&v);
-            count += flag as usize;
-        }
-        count
-    };
-    if n < PAR_THRESHOLD {
-        Ok(run(input, out))
-    } else {
-        Ok(input.par_chunks(I * CHUNK).zip(out.par_chunks_mut(O * CHUNK)).map(|(a, b)| run(a, b)).sum())
-    }
+    map_count_up_to::<UP_TO_AVX2, I, O, F>(input, out, f)
+}
+
+/// [`map_count`] with its loop compiled for at most `MAX` (see [`simd`]).
+fn map_count_up_to<const MAX: u8, const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<usize>
+where
+    F: Fn(&[f64; I]) -> ([f64; O], bool) + Sync,
+{
+    split::<I, O>(input, out, |inp, o| {
+        simd::<MAX, _>(
+            #[inline(always)]
+            || {
+                let mut count = 0;
+                for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
+                    let (v, flag) = f(a);
+                    *b = v;
+                    count += flag as usize;
+                }
+                count
+            },
+        )
+    })
 }
 
 /// Quaternions to Euler angles of a 3-axis `seq` (times `scale`); returns how many
@@ -262,10 +497,31 @@ pub fn quat_to_euler(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64)
     if seq.len != 3 {
         return Err(Error::InvalidSequence(format!("Expected 3 axes, got {}.", seq.len)));
     }
-    map_count::<4, 3, _>(input, out, |q| {
-        let (a, locked) = euler::from_quat(seq, q);
-        ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
-    })
+    let m = euler::QuatToEuler::new(seq);
+    // One loop per axis permutation, so that the components are picked with constant
+    // indices (a variable index would be a gather); captures by value (see
+    // `euler_to_quat`).
+    macro_rules! run {
+        ($i:literal, $j:literal, $k:literal) => {
+            map_count_up_to::<UP_TO_AVX512, 4, 3, _>(
+                input,
+                out,
+                #[inline(always)]
+                move |q| {
+                    let (a, locked) = m.angles(q[3], q[$i], q[$j], q[$k]);
+                    ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+                },
+            )
+        };
+    }
+    match (m.i, m.j, m.k) {
+        (0, 1, _) => run!(0, 1, 2),
+        (0, 2, _) => run!(0, 2, 1),
+        (1, 0, _) => run!(1, 0, 2),
+        (1, 2, _) => run!(1, 2, 0),
+        (2, 0, _) => run!(2, 0, 1),
+        _ => run!(2, 1, 0),
+    }
 }
 
 /// Davenport angles about `axes` (one set of 1 to 3 axes shared by all) to quaternions.
@@ -290,7 +546,7 @@ pub fn quat_to_davenport(axes: &[Vec3], extrinsic: bool, input: &[f64], out: &mu
         return Err(Error::InvalidArgument(format!("Expected 3 axes, got {}.", axes.len())));
     }
     let ax = [axes[0], axes[1], axes[2]];
-    map_count::<4, 3, _>(input, out, |q| {
+    map_count::<4, 3, _>(input, out, #[inline(always)] move |q| {
         let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
         ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
     })
@@ -300,7 +556,7 @@ pub fn quat_to_davenport(axes: &[Vec3], extrinsic: bool, input: &[f64], out: &mu
 
 /// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
 pub fn compose(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 4, _>(p, q, out, |a, b| {
+    map2::<4, 4, 4, _>(p, q, out, #[inline(always)] |a, b| {
         let r = quaternion::mul(a, b);
         let n = quaternion::norm_squared(&r).sqrt();
         quaternion::scale(&r, 1.0 / n)
@@ -323,17 +579,23 @@ pub fn apply(q: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()>
 
 /// Rotation angles in `[0, pi]`.
 pub fn magnitude(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map_scalar::<4, _>(input, out, rotation::magnitude)
+    map_checked::<4, 1, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| [rotation::magnitude_in::<Fast>(q)],
+        |q| [rotation::magnitude_in::<Full>(q)],
+    )
 }
 
 /// `q^n` for every quaternion.
 pub fn pow(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
-    map::<4, 4, _>(input, out, |q| rotation::pow(q, n))
+    map::<4, 4, _>(input, out, #[inline(always)] move |q| rotation::pow(q, n))
 }
 
 /// The angle of `q_i^-1 p_i` (the geodesic distance), with broadcasting.
 pub fn angle_between(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 1, _>(p, q, out, |a, b| [rotation::magnitude(&quaternion::mul(b, &quaternion::conj(a)))])
+    map2::<4, 4, 1, _>(p, q, out, #[inline(always)] |a, b| [rotation::magnitude(&quaternion::mul(b, &quaternion::conj(a)))])
 }
 
 /// Means over `groups` consecutive runs of `k` quaternions each (`weights` has one
@@ -410,5 +672,106 @@ mod tests {
     fn broadcasting_mismatch_is_error() {
         let mut out = vec![0.0; 8];
         assert!(compose(&[0.0; 8], &[0.0; 12], &mut out).is_err());
+    }
+
+    /// Inputs with the special values the kernels must handle alike on every path.
+    fn inputs(n: usize, width: usize, scale: f64) -> Vec<f64> {
+        let mut x: u64 = 0x243f6a8885a308d3;
+        let mut v: Vec<f64> = (0..n * width)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                ((x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * scale
+            })
+            .collect();
+        let specials = [0.0, -0.0, f64::NAN, 1e-300, -1e-170, 1e5, -3e4, f64::INFINITY, 1.0, -1.0];
+        for (i, &sv) in specials.iter().enumerate() {
+            for k in 0..width {
+                v[(37 * i + 5) * width + k] = if k == 0 { sv } else { 0.0 };
+                v[(37 * i + 11) * width + k] = sv;
+            }
+        }
+        v
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    }
+
+    /// Every instruction-set path gives the same bits, including the fallback of
+    /// `map_checked` (huge angles, NaN) and the remainder loops (odd lengths).
+    #[test]
+    fn simd_levels_agree_bitwise() {
+        let n = 4_093;
+        let q = inputs(n, 4, 1.0);
+        let r = inputs(n, 3, 4.0);
+        let seqs = ["XYZ", "zyx", "ZYZ", "xyx", "YXZ", "xzy", "zxz", "Y", "xy", "ZX"];
+        let run = || {
+            let mut res: Vec<Vec<f64>> = Vec::new();
+            let mut out = vec![0.0; 4 * n];
+            magnitude(&q, &mut out[..n]).unwrap();
+            res.push(out[..n].to_vec());
+            quat_to_rotvec(&q, &mut out[..3 * n], 1.0).unwrap();
+            res.push(out[..3 * n].to_vec());
+            rotvec_to_quat(&r, &mut out, 1.0).unwrap();
+            res.push(out.clone());
+            for s in seqs {
+                let seq = EulerSeq::parse(s).unwrap();
+                if seq.len == 3 {
+                    let locked = quat_to_euler(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
+                    res.push(out[..3 * n].to_vec());
+                    res.push(vec![locked as f64]);
+                }
+                euler_to_quat(&seq, &inputs(n, seq.len, 4.0), &mut out, 2.0).unwrap();
+                res.push(out.clone());
+            }
+            res
+        };
+        let best = detect_simd();
+        let mut results = Vec::new();
+        for level in [Simd::Baseline, Simd::Avx2, Simd::Avx512].into_iter().filter(|&l| l <= best) {
+            SIMD.store(level as u8, Ordering::Relaxed);
+            results.push((level, run()));
+        }
+        SIMD.store(0, Ordering::Relaxed);
+        let (_, base) = &results[0];
+        for (level, res) in &results[1..] {
+            for (k, (a, b)) in base.iter().zip(res).enumerate() {
+                assert!(same_bits(a, b), "{level:?} differs from the baseline in result {k}");
+            }
+        }
+    }
+
+    /// The vectorized kernels give exactly the per-element functions' results.
+    #[test]
+    fn kernels_match_element_functions() {
+        let n = PAR_THRESHOLD + 1_001;
+        let q = inputs(n, 4, 1.0);
+        let r = inputs(n, 3, 30.0);
+        let mut out = vec![0.0; 4 * n];
+        rotvec_to_quat(&r, &mut out, 0.5).unwrap();
+        for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {
+            assert!(same_bits(b, &rotvec::to_quat(&[a[0] * 0.5, a[1] * 0.5, a[2] * 0.5])), "rotvec {i}: {a:?}");
+        }
+        magnitude(&q, &mut out[..n]).unwrap();
+        for (i, a) in q.chunks_exact(4).enumerate() {
+            assert!(same_bits(&out[i..i + 1], &[rotation::magnitude(arr::<4>(a))]), "magnitude {i}");
+        }
+        quat_to_rotvec(&q, &mut out[..3 * n], 1.0).unwrap();
+        for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
+            assert!(same_bits(b, &rotvec::from_quat(arr::<4>(a))), "rotvec {i}");
+        }
+        for s in ["XYZ", "zxz", "yxz", "YZY"] {
+            let seq = EulerSeq::parse(s).unwrap();
+            quat_to_euler(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
+            for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
+                assert!(same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0), "{s} {i}");
+            }
+            euler_to_quat(&seq, &r, &mut out, 1.0).unwrap();
+            for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {
+                assert!(same_bits(b, &euler::to_quat(&seq, a)), "{s} {i}: {a:?}");
+            }
+        }
     }
 }

@@ -8,6 +8,7 @@
 //! middle one in `[-pi/2, pi/2]` (Tait-Bryan) or `[0, pi]` (proper Euler).
 
 use crate::error::{Error, Result};
+use crate::fastmath::{self, select, Flavour, Full};
 use crate::quaternion;
 use crate::rotvec;
 use crate::vector;
@@ -62,60 +63,108 @@ impl EulerSeq {
 }
 
 #[inline(always)]
-fn elementary(axis: usize, angle: f64) -> Quat {
-    let (s, c) = (0.5 * angle).sin_cos();
-    let mut q = [0.0, 0.0, 0.0, c];
-    q[axis] = s;
-    q
+fn elementary<F: Flavour>(axis: usize, angle: f64) -> Quat {
+    let (s, c) = F::sin_cos(0.5 * angle);
+    [select(axis == 0, s, 0.0), select(axis == 1, s, 0.0), select(axis == 2, s, 0.0), c]
 }
 
-/// The unit quaternion of Euler angles `angles[..seq.len]` in sequence `seq`.
+/// The unit quaternion of Euler angles `angles[..seq.len]` in sequence `seq`. The
+/// half-angle sines and cosines are [`fastmath::sin_cos`]'s (libm's for angles
+/// beyond `2 SIN_COS_MAX`, 16384 radians).
 #[inline(always)]
 pub fn to_quat(seq: &EulerSeq, angles: &[f64]) -> Quat {
-    let mut q = elementary(seq.axes[0], angles[0]);
-    for i in 1..seq.len {
-        let e = elementary(seq.axes[i], angles[i]);
-        q = if seq.intrinsic { quaternion::mul(&q, &e) } else { quaternion::mul(&e, &q) };
+    let (axes, intrinsic) = (&seq.axes, seq.intrinsic);
+    match seq.len {
+        1 => to_quat_in::<Full, 1>(axes, intrinsic, &[angles[0]]),
+        2 => to_quat_in::<Full, 2>(axes, intrinsic, &[angles[0], angles[1]]),
+        _ => to_quat_in::<Full, 3>(axes, intrinsic, &[angles[0], angles[1], angles[2]]),
+    }
+}
+
+/// [`to_quat`] for the `N` axes `axes[..N]` in either [`Flavour`]: the batch kernel
+/// runs [`fastmath::Fast`] (fully branch-free) and redoes its NaN results with
+/// [`Full`] (which is [`to_quat`]).
+#[inline(always)]
+pub fn to_quat_in<F: Flavour, const N: usize>(axes: &[usize; 3], intrinsic: bool, angles: &[f64; N]) -> Quat {
+    let mut q = elementary::<F>(axes[0], angles[0]);
+    for i in 1..N {
+        let e = elementary::<F>(axes[i], angles[i]);
+        q = if intrinsic { quaternion::mul(&q, &e) } else { quaternion::mul(&e, &q) };
     }
     q
 }
 
 /// Shared final step of the quaternion-to-angles method: from the four numbers
 /// `a, b, c, d` of the (possibly transformed) quaternion, the three angles and whether
-/// the middle angle is at a gimbal lock (then the third angle is zero).
+/// the middle angle is at a gimbal lock (then the third angle is zero). Branch-free.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f64, b: f64, c: f64, d: f64) -> ([f64; 3], bool) {
-    let half_sum = b.atan2(a);
-    let half_diff = d.atan2(c);
-    let mut angles = [0.0; 3];
+    let half_sum = fastmath::atan2(b, a);
+    let half_diff = fastmath::atan2(d, c);
     // a, b, c, d are bounded by 2 in magnitude, so plain square roots cannot overflow.
-    angles[1] = 2.0 * (c * c + d * d).sqrt().atan2((a * a + b * b).sqrt());
-    let (first, third) = if extrinsic { (0, 2) } else { (2, 0) };
-    let case1 = angles[1].abs() <= GIMBAL_EPS;
-    let case2 = (angles[1] - PI).abs() <= GIMBAL_EPS;
-    let locked = case1 || case2;
-    if locked {
-        // All of the rotation about the (coincident) outer axes goes into the first angle.
-        angles[0] = if case1 { 2.0 * half_sum } else { 2.0 * half_diff * if extrinsic { -1.0 } else { 1.0 } };
-        angles[2] = 0.0;
-    } else {
-        angles[first] = half_sum - half_diff;
-        angles[third] = half_sum + half_diff;
-    }
-    if !symmetric {
-        angles[third] *= sign;
-        angles[1] -= lamb;
-    }
+    let mid = 2.0 * fastmath::atan2((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
+    let case1 = mid.abs() <= GIMBAL_EPS;
+    let case2 = (mid - PI).abs() <= GIMBAL_EPS;
+    let locked = case1 | case2;
+    // In a lock all of the rotation about the (coincident) outer axes goes into the
+    // first angle (index 0) and the third is zero; else the first angle of the
+    // sequence is half_sum - half_diff and the third half_sum + half_diff.
+    let lock0 = select(case1, 2.0 * half_sum, 2.0 * half_diff * select(extrinsic, -1.0, 1.0));
+    let (diff, sum) = (half_sum - half_diff, half_sum + half_diff);
+    let angles0 = select(locked, lock0, select(extrinsic, diff, sum));
+    let angles2 = select(locked, 0.0, select(extrinsic, sum, diff));
+    // Unless symmetric: the third angle of the sequence (index 2 if extrinsic, else 0)
+    // times sign, and the middle one shifted by lambda. (Factors of 1 and a shift by 0
+    // otherwise, which change nothing: selects rather than branches.)
+    let angles0 = angles0 * select(!symmetric & !extrinsic, sign, 1.0);
+    let angles2 = angles2 * select(!symmetric & extrinsic, sign, 1.0);
+    let mid = mid - select(symmetric, 0.0, lamb);
     // The middle angle is in range by construction; the outer ones lie within
     // [-2pi, 2pi], so one shift wraps them into [-pi, pi].
-    for k in [0, 2] {
-        if angles[k] > PI {
-            angles[k] -= 2.0 * PI;
-        } else if angles[k] < -PI {
-            angles[k] += 2.0 * PI;
+    let wrap = |x: f64| select(x > PI, x - 2.0 * PI, select(x < -PI, x + 2.0 * PI, x));
+    ([wrap(angles0), mid, wrap(angles2)], locked)
+}
+
+/// The per-sequence constants of [`from_quat`]: the permutation `(i, j, k)` of the
+/// axes whose quaternion components enter the method, its sign, and the kind of
+/// sequence. [`crate::batch`] picks `q[i], q[j], q[k]` with constant indices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuatToEuler {
+    pub i: usize,
+    pub j: usize,
+    pub k: usize,
+    sign: f64,
+    symmetric: bool,
+    extrinsic: bool,
+}
+
+impl QuatToEuler {
+    /// The constants of the 3-axis sequence `seq`.
+    pub fn new(seq: &EulerSeq) -> QuatToEuler {
+        debug_assert_eq!(seq.len, 3);
+        let extrinsic = !seq.intrinsic;
+        let (mut i, j, mut k) = (seq.axes[0], seq.axes[1], seq.axes[2]);
+        if !extrinsic {
+            std::mem::swap(&mut i, &mut k);
         }
+        let symmetric = i == k;
+        if symmetric {
+            k = 3 - i - j;
+        }
+        let sign = ((i as i64 - j as i64) * (j as i64 - k as i64) * (k as i64 - i as i64) / 2) as f64;
+        QuatToEuler { i, j, k, sign, symmetric, extrinsic }
     }
-    (angles, locked)
+
+    /// [`from_quat`] from the components `w = q[3]`, `qi = q[i]`, `qj = q[j]`, `qk = q[k]`.
+    #[inline(always)]
+    pub fn angles(&self, w: f64, qi: f64, qj: f64, qk: f64) -> ([f64; 3], bool) {
+        let (sign, sym) = (self.sign, self.symmetric);
+        let qks = qk * sign;
+        let (a, b) = (select(sym, w, w - qj), select(sym, qi, qi + qks));
+        let (c, d) = (select(sym, qj, qj + w), select(sym, qks, qks - qi));
+        angles_from_abcd(self.extrinsic, sym, sign, PI / 2.0, a, b, c, d)
+    }
 }
 
 /// Euler angles of the unit quaternion `q` in the 3-axis sequence `seq`, and whether a
@@ -126,23 +175,8 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
 /// within [`GIMBAL_EPS`] inside the tolerance band.
 #[inline(always)]
 pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
-    debug_assert_eq!(seq.len, 3);
-    let extrinsic = !seq.intrinsic;
-    let (mut i, j, mut k) = (seq.axes[0], seq.axes[1], seq.axes[2]);
-    if !extrinsic {
-        std::mem::swap(&mut i, &mut k);
-    }
-    let symmetric = i == k;
-    if symmetric {
-        k = 3 - i - j;
-    }
-    let sign = ((i as i64 - j as i64) * (j as i64 - k as i64) * (k as i64 - i as i64) / 2) as f64;
-    let (a, b, c, d) = if symmetric {
-        (q[3], q[i], q[j], q[k] * sign)
-    } else {
-        (q[3] - q[j], q[i] + q[k] * sign, q[j] + q[3], q[k] * sign - q[i])
-    };
-    angles_from_abcd(extrinsic, symmetric, sign, PI / 2.0, a, b, c, d)
+    let m = QuatToEuler::new(seq);
+    m.angles(q[3], q[m.i], q[m.j], q[m.k])
 }
 
 /// Checks Davenport axes: unit length after normalising (zero is an error) and

@@ -16,6 +16,7 @@ pub mod bvh;
 pub mod eigen;
 pub mod error;
 pub mod euler;
+pub mod fastmath;
 pub mod interpolation;
 pub mod matrix;
 pub mod quaternion;

@@ -178,23 +178,15 @@ pub fn sandwich(q: &Quat, v: &Vec3) -> Vec3 {
 }
 
 /// One of the pair `{q, -q}` chosen uniquely: `w > 0`, or on ties at zero the first
-/// non-zero of `x`, `y`, `z` positive (scipy's rule).
-#[inline]
+/// non-zero of `x`, `y`, `z` positive (scipy's rule). Branch-free (vectorizes).
+#[inline(always)]
 pub fn canonical(q: &Quat) -> Quat {
-    let flip = if q[3] != 0.0 {
-        q[3] < 0.0
-    } else if q[0] != 0.0 {
-        q[0] < 0.0
-    } else if q[1] != 0.0 {
-        q[1] < 0.0
-    } else {
-        q[2] < 0.0
-    };
-    if flip {
-        scale(q, -1.0)
-    } else {
-        *q
-    }
+    // `a < 0 | (a == 0 & rest)` is "if a != 0 { a < 0 } else { rest }", NaN included.
+    let z = q[2] < 0.0;
+    let y = (q[1] < 0.0) | ((q[1] == 0.0) & z);
+    let x = (q[0] < 0.0) | ((q[0] == 0.0) & y);
+    let flip = (q[3] < 0.0) | ((q[3] == 0.0) & x);
+    scale(q, if flip { -1.0 } else { 1.0 })
 }
 
 /// The rotation matrix of a unit quaternion; satisfies `to_matrix(q) v == rotate(q, v)`

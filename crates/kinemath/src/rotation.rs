@@ -4,6 +4,7 @@
 
 use crate::eigen;
 use crate::error::{Error, Result};
+use crate::fastmath::{self, Flavour, Full};
 use crate::matrix;
 use crate::quaternion::{self, IDENTITY};
 use crate::rotvec;
@@ -32,10 +33,17 @@ pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
 }
 
 /// The rotation angle in `[0, pi]` of a unit quaternion: `2 atan2(|v|, |w|)`, accurate
-/// at 0 and at pi alike (no `acos`).
+/// at 0 and at pi alike (no `acos`). Branch-free ([`fastmath`]).
 #[inline(always)]
 pub fn magnitude(q: &Quat) -> f64 {
-    2.0 * vector::norm(&[q[0], q[1], q[2]]).atan2(q[3].abs())
+    magnitude_in::<Full>(q)
+}
+
+/// [`magnitude`] in either [`Flavour`] (the batch kernel runs [`fastmath::Fast`] and
+/// redoes its NaN results with [`Full`]).
+#[inline(always)]
+pub fn magnitude_in<F: Flavour>(q: &Quat) -> f64 {
+    2.0 * fastmath::atan2(F::norm3(&[q[0], q[1], q[2]]), q[3].abs())
 }
 
 /// The rotation `q^n`: `n` times the (shortest) rotation vector of `q`. Exactly the

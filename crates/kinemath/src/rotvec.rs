@@ -2,6 +2,7 @@
 //! parameters, and Rodrigues' rotation formula.
 
 use crate::error::{Error, Result};
+use crate::fastmath::{self, Flavour, Full};
 use crate::quaternion;
 use crate::vector;
 use crate::{Quat, Vec3};
@@ -12,35 +13,50 @@ const SMALL_ANGLE: f64 = 1e-3;
 /// The unit quaternion of the rotation vector `r` (axis `r/|r|`, angle `|r|`):
 /// `(sin(|r|/2) r/|r|, cos(|r|/2))`. For `|r| <= 1e-3` the factor `sin(|r|/2)/|r|` is
 /// its Taylor series `1/2 - |r|^2/48 + |r|^4/3840`, exact to rounding; angles above
-/// pi wrap naturally (the quaternion then has `w < 0`).
+/// pi wrap naturally (the quaternion then has `w < 0`). The half-angle sine and
+/// cosine are [`fastmath::sin_cos`]'s (libm's for angles beyond `2 SIN_COS_MAX`,
+/// 16384 radians).
 #[inline(always)]
 pub fn to_quat(r: &Vec3) -> Quat {
-    let angle = vector::norm(r);
-    let (sh, ch) = (0.5 * angle).sin_cos();
-    let s = if angle <= SMALL_ANGLE {
-        let a2 = angle * angle;
-        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    } else {
-        sh / angle
-    };
+    to_quat_in::<Full>(r)
+}
+
+/// [`to_quat`] in either [`Flavour`]: the batch kernel runs [`fastmath::Fast`] (fully
+/// branch-free) and redoes its NaN results with [`Full`] (which is [`to_quat`]).
+#[inline(always)]
+pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
+    let angle = F::norm3(r);
+    let (sh, ch) = F::sin_cos(0.5 * angle);
+    let a2 = angle * angle;
+    let series = 0.5 - a2 * (1.0 / 48.0) + a2 * a2 * (1.0 / 3840.0);
+    let s = if angle <= SMALL_ANGLE { series } else { sh / angle };
     [r[0] * s, r[1] * s, r[2] * s, ch]
 }
 
 /// The rotation vector of the unit quaternion `q`, with angle in `[0, pi]`:
 /// `to_quat(from_quat(q)) == canonical(q)`. The angle is `2 atan2(|v|, |w|)`, which
 /// is accurate everywhere, including angle 0 (series for `angle / sin(angle/2)`) and
-/// angle pi (where `w = 0` and the axis is the unit vector part).
+/// angle pi (where `w = 0` and the axis is the unit vector part). The factor
+/// `angle / sin(angle/2)` is computed as `angle sqrt(1 + (w/|v|)^2)` (the same
+/// number: `sin(atan2(|v|, w)) = |v| / |q|`, for any `|q|`), so no sine is needed.
+/// Branch-free.
 #[inline(always)]
 pub fn from_quat(q: &Quat) -> Vec3 {
+    from_quat_in::<Full>(q)
+}
+
+/// [`from_quat`] in either [`Flavour`] (the batch kernel runs [`fastmath::Fast`] and
+/// redoes its NaN results with [`Full`]).
+#[inline(always)]
+pub fn from_quat_in<F: Flavour>(q: &Quat) -> Vec3 {
     let q = quaternion::canonical(q);
-    let vn = vector::norm(&[q[0], q[1], q[2]]);
-    let angle = 2.0 * vn.atan2(q[3]);
-    let s = if angle <= SMALL_ANGLE {
-        let a2 = angle * angle;
-        2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
-    } else {
-        angle / (0.5 * angle).sin()
-    };
+    let vn = F::norm3(&[q[0], q[1], q[2]]);
+    let angle = 2.0 * fastmath::atan2(vn, q[3]);
+    let a2 = angle * angle;
+    let series = 2.0 + a2 * (1.0 / 12.0) + a2 * a2 * (7.0 / 2880.0);
+    let t = q[3] / vn;
+    let ratio = angle * (1.0 + t * t).sqrt();
+    let s = if angle <= SMALL_ANGLE { series } else { ratio };
     [q[0] * s, q[1] * s, q[2] * s]
 }
 
