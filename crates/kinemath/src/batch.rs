@@ -27,7 +27,7 @@ pub const CHUNK: usize = 4_096;
 
 #[inline(always)]
 fn arr<const N: usize>(s: &[f64]) -> &[f64; N] {
-    // Callers pass `chunks_exact(N)` pieces, so this never fails.
+    // Callers pass slices of exactly N numbers, so this never fails.
     s.try_into().expect("chunk length")
 }
 

@@ -40,7 +40,6 @@ function) and compares each value with the correctly rounded result from mpmath 
 from __future__ import annotations
 
 import os
-import struct
 import subprocess
 import sys
 from pathlib import Path
