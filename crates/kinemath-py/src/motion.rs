@@ -98,6 +98,14 @@ where
     Ok(out)
 }
 
+/// [`ternary`] for the quaternion interpolations: `p, q (..., 4)`, `t (...)`, out `(..., 4)`.
+fn quat_pair<'py, F>(py: Python<'py>, p: &Arr<'py>, q: &Arr<'py>, t: &Arr<'py>, kernel: F) -> Out<'py>
+where
+    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    ternary(py, p, q, t, ("p", "q", "t"), &[4], &[4], &[], &[4], kernel)
+}
+
 /// The length of a 1-D `times` array, with a clear error otherwise.
 fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
     match times.shape() {
@@ -160,18 +168,7 @@ fn lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py>
 /// Raw 4-vector lerp of quaternions `(..., 4)`.
 #[pyfunction]
 fn quat_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &p,
-        &q,
-        &t,
-        ("p", "q", "t"),
-        &[4],
-        &[4],
-        &[],
-        &[4],
-        interp::quat_lerp_batch,
-    )
+    quat_pair(py, &p, &q, &t, interp::quat_lerp_batch)
 }
 
 /// Normalised lerp of unit quaternions.
@@ -179,18 +176,7 @@ fn quat_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out
 #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
 fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
     let shortest = shortest.0;
-    ternary(
-        py,
-        &p,
-        &q,
-        &t,
-        ("p", "q", "t"),
-        &[4],
-        &[4],
-        &[],
-        &[4],
-        |a, b, c, o| interp::nlerp_batch(a, b, c, o, shortest),
-    )
+    quat_pair(py, &p, &q, &t, |a, b, c, o| interp::nlerp_batch(a, b, c, o, shortest))
 }
 
 /// Spherical linear interpolation of unit quaternions.
@@ -198,52 +184,19 @@ fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: 
 #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
 fn slerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
     let shortest = shortest.0;
-    ternary(
-        py,
-        &p,
-        &q,
-        &t,
-        ("p", "q", "t"),
-        &[4],
-        &[4],
-        &[],
-        &[4],
-        |a, b, c, o| interp::slerp_batch(a, b, c, o, shortest),
-    )
+    quat_pair(py, &p, &q, &t, |a, b, c, o| interp::slerp_batch(a, b, c, o, shortest))
 }
 
 /// Lerp of rotation vectors, mapped back to quaternions.
 #[pyfunction]
 fn rotvec_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &p,
-        &q,
-        &t,
-        ("p", "q", "t"),
-        &[4],
-        &[4],
-        &[],
-        &[4],
-        interp::rotvec_lerp_batch,
-    )
+    quat_pair(py, &p, &q, &t, interp::rotvec_lerp_batch)
 }
 
 /// `p exp(t log(p* q))` (scipy's Slerp construction).
 #[pyfunction]
 fn rotvec_offset<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &p,
-        &q,
-        &t,
-        ("p", "q", "t"),
-        &[4],
-        &[4],
-        &[],
-        &[4],
-        interp::rotvec_offset_batch,
-    )
+    quat_pair(py, &p, &q, &t, interp::rotvec_offset_batch)
 }
 
 /// Entry-wise lerp of matrices `(..., 3, 3)`.
