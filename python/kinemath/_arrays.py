@@ -59,3 +59,16 @@ def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, m
     a = np.ascontiguousarray(np.broadcast_to(a, shape + a.shape[len(lead_a) :]))
     b = np.ascontiguousarray(np.broadcast_to(b, shape + b.shape[len(lead_b) :]))
     return a, b
+
+
+def exponent(n, modulus=None) -> float:
+    """The exponent of ``**`` as a float: a scalar or a one-element array (scipy's
+    rule); ``modulus`` is not supported."""
+    if modulus is not None:
+        raise NotImplementedError("modulus not supported")
+    if isinstance(n, np.ndarray):
+        if n.shape == (1,):
+            n = n[0]
+        elif n.ndim != 0:
+            raise ValueError("Array exponent must be a scalar")
+    return float(n)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, call
+from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
 from kinemath._batch import Batched
 from kinemath._rotation import Rotation, _raw
 
@@ -254,14 +254,7 @@ class RigidTransform(Batched):
 
     def __pow__(self, n, modulus=None) -> RigidTransform:
         """``n``-fold composition; fractional ``n`` follows the screw motion."""
-        if modulus is not None:
-            raise NotImplementedError("modulus not supported")
-        if isinstance(n, np.ndarray):
-            if n.shape == (1,):
-                n = n[0]
-            elif n.ndim != 0:
-                raise ValueError("Array exponent must be a scalar")
-        return _tf(_core.tf_pow(self._tf, float(n)))
+        return _tf(_core.tf_pow(self._tf, exponent(n, modulus)))
 
     def inv(self) -> RigidTransform:
         """The inverse transforms ``(R^T, -R^T t)``."""

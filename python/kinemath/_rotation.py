@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, call
+from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
 from kinemath._batch import Batched
 
 __all__ = ["Rotation"]
@@ -498,14 +498,7 @@ class Rotation(Batched):
         >>> (Rotation.from_rotvec([0, 0, 1.0]) ** 0.5).as_rotvec()
         array([0. , 0. , 0.5])
         """
-        if modulus is not None:
-            raise NotImplementedError("modulus not supported")
-        if isinstance(n, np.ndarray):
-            if n.shape == (1,):
-                n = n[0]
-            elif n.ndim != 0:
-                raise ValueError("Array exponent must be a scalar")
-        return _raw(_core.power(self._quat, float(n)))
+        return _raw(_core.power(self._quat, exponent(n, modulus)))
 
     def inv(self) -> Rotation:
         """The inverse rotations: ``r * r.inv()`` is the identity.
