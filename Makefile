@@ -1,6 +1,7 @@
 # make demo  - build everything needed and run the demo on the bundled sample data
 # make test  - all Rust and Python tests
 # make bench - benchmarks against scipy, numpy-quaternion and BVH readers (not part of test)
+# make accuracy - errors of kinemath and scipy against mpmath, writes docs/accuracy.md (not part of test)
 # make fuzz  - mutation fuzzing of the BVH reader (FUZZ_SECONDS, default 300; not part of test)
 # Every target installs what it needs into .venv by itself and is idempotent.
 
@@ -11,7 +12,7 @@ DEPS   := $(VENV)/.deps-installed
 
 FUZZ_SECONDS ?= 300
 
-.PHONY: all build demo test test-rust test-python bench fuzz clean
+.PHONY: all build demo test test-rust test-python bench accuracy fuzz clean
 
 all: test
 
@@ -40,6 +41,9 @@ bench: build
 	$(PY) bench/compare.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
+
+accuracy: build
+	$(PY) bench/accuracy.py
 
 fuzz:
 	cargo run -q --release -p kinemath --example fuzz_bvh -- $(FUZZ_SECONDS)
