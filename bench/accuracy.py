@@ -706,6 +706,13 @@ def lock_cond(offset_of):
     return cond
 
 
+def angle_cond(s, ref):
+    """An input angle known to a relative ulp is a rotation known to ``ulp |angle|``."""
+    return max(1.0, float(np.max(np.abs(s["ang"]))))
+
+
+ANGLE_NOTE = "condition max(1, max |angle|): the angles are known to a relative ulp"
+
 LOCK_NOTE = ("inside the 1e-7 gimbal-lock band the third angle is 0 by convention (CONVENTIONS.md); "
              "error up to 2x the middle angle's offset is expected")
 
@@ -715,7 +722,8 @@ for seq in SEQS:
         inputs="angles in [-2 pi, 2 pi]; half with the middle angle at / within 1e-9..1e-6 of lock",
         metric="angle", n=150, make=euler_from_set(seq), ref=lambda s, seq=seq: euler_quat(seq, mv(s["ang"])),
         km=lambda a, seq=seq: KR.from_euler(seq, a["ang"]).as_quat(),
-        sp=lambda a, seq=seq: SR.from_euler(seq, a["ang"]).as_quat(), err=err_quat)
+        sp=lambda a, seq=seq: SR.from_euler(seq, a["ang"]).as_quat(), err=err_quat, cond=angle_cond,
+        cond_note=ANGLE_NOTE)
     row(key=f"as_euler/{seq}", section="Euler angles", op=f"as_euler('{seq}')",
         inputs="random rotations; angles vs reference", metric="abs rad", n=150, make=euler_random_quats,
         ref=euler_ref_angles(seq), km=lambda a, seq=seq: KR.from_quat(a["q"]).as_euler(seq),
@@ -753,6 +761,15 @@ def dav_axes_mp():
     return [mv(e) for e in DAV_AXES]
 
 
+def dav_lock_offset(q, extrinsic: bool):
+    """Distance of the middle angle from lock, exactly: ``e1 . R e3 = e1 . R_e2(b) e3``
+    (intrinsic; ``e3 . R e1`` extrinsic) is +-1 at lock, both vectors being _|_ e2."""
+    e1, _, e3 = (unit(e) for e in dav_axes_mp())
+    first, last = (e3, e1) if extrinsic else (e1, e3)
+    r = rotate(q, last)
+    return mp.atan2(norm(cross(first, r)), abs(dot(first, r)))
+
+
 def dav_lock_angle():
     """Middle angle at which R_e2(b) e3 = e1 (then e1 and the rotated e3 coincide)."""
     e1, e2, e3 = DAV_AXES
@@ -767,7 +784,8 @@ for ext in (False, True):
         make=lambda rng, n: {"ang": rng.uniform(-2 * np.pi, 2 * np.pi, (n, 3))},
         ref=lambda s, ext=ext: davenport_quat(dav_axes_mp(), ext, mv(s["ang"])),
         km=lambda a, order=order: KR.from_davenport(DAV_AXES, order, a["ang"]).as_quat(),
-        sp=lambda a, order=order: SR.from_davenport(DAV_AXES, order, a["ang"]).as_quat(), err=err_quat)
+        sp=lambda a, order=order: SR.from_davenport(DAV_AXES, order, a["ang"]).as_quat(), err=err_quat,
+        cond=angle_cond, cond_note=ANGLE_NOTE)
 
     def _dav_err(out, ref, ext=ext):
         return q_dist(ref, davenport_quat(dav_axes_mp(), ext, mv(out)))
@@ -786,14 +804,14 @@ for ext in (False, True):
         ang[:, 1] = base + d
         ax = dav_axes_mp()
         q = np.array([[float(x) for x in davenport_quat(ax, ext, mv(a))] for a in ang])
-        return {"q": q, "d": np.abs(d)}
+        return {"q": q}
 
     row(key=f"as_davenport_lock/{oname}", section="Davenport angles", op=f"as_davenport('{order}')",
         inputs="middle angle at / within 1e-9..1e-6 of lock; rotation reproduced", metric="angle", n=300,
         make=_dav_lock, ref=lambda s: mv(s["q"]),
         km=lambda a, order=order: KR.from_quat(a["q"]).as_davenport(DAV_AXES, order, suppress_warnings=True),
         sp=lambda a, order=order: SR.from_quat(a["q"]).as_davenport(DAV_AXES, order, suppress_warnings=True),
-        err=_dav_err, cond=lock_cond(lambda s: s["d"] + 1e-16), cond_note=LOCK_NOTE)
+        err=_dav_err, cond=lock_cond(lambda s, ext=ext: dav_lock_offset(mv(s["q"]), ext)), cond_note=LOCK_NOTE)
 
 # --- interpolation -----------------------------------------------------------------------
 
@@ -1479,11 +1497,14 @@ unique, e.g. a rotation vector at angle pi, the nearest valid value). `rel`: vec
 the relative translation error; `abs+rel` for exponential coordinates (rotation vector in rad,
 translation part relative).
 
-**Columns.** max and RMS over the finite results; *bad* = results with a NaN or infinity,
-or an exception (`exc`). *kinemath ulps* = the largest kinemath error in ulp
-(1 ulp = 2^-52 = 2.2e-16, rad at angle scale), divided by the sample's condition number where
-the row names one in its note (ill-conditioned inputs: near gimbal lock, nearly antiparallel
-vectors, large powers). *Verdict*: `<= scipy` when kinemath's max is not larger than scipy's
+**Columns.** *max cond*: the largest condition number among the row's samples, where the row
+has one (its note says which; 1 = well conditioned): how much an error of one ulp in the inputs
+or in one rounding can grow, e.g. `1/cos(theta/2)` for nearly antiparallel vectors, `max(1, |angle|)`
+for angles known to a relative ulp; inside the gimbal-lock band it is the error that the
+convention itself allows, in ulp. max and RMS over the finite results; *bad* = results with a
+NaN or infinity, or an exception (`exc`). *kinemath ulps* = the largest over the samples of
+kinemath's error in ulp (1 ulp = 2^-52 = 2.2e-16, rad at angle scale) divided by the sample's
+condition number. *Verdict*: `<= scipy` when kinemath's max is not larger than scipy's
 and it has no more bad outcomes; `ulp-level` when kinemath has no bad outcome and its
 *ulps* is at most {few}. A note explains every row that is `> scipy` or `NOT ulp-level`.
 

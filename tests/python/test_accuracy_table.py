@@ -21,7 +21,7 @@ TABLE = ROOT / "docs" / "accuracy.md"
 #: Rows recomputed here: a defect row, a gimbal-lock row, an ill-conditioned row,
 #: a near-pi row and a rigid-transform row (a few seconds together).
 SUBSET = [
-    "from_matrix/scale_1e+300",
+    "from_quat/scale_1e-310",
     "as_rotvec/near_pi",
     "as_euler_lock/ZXY",
     "rotation_between/near_antiparallel",
