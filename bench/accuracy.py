@@ -496,9 +496,7 @@ def rigid_sp(tf):
 # --- quaternions -------------------------------------------------------------------------
 
 for name, (gen, desc) in QSETS.items():
-    if name == "small":
-        continue
-    row(key=f"from_quat/{name}", section="Quaternions", op="from_quat", inputs=desc + " (not renormalised)",
+    row(key=f"from_quat/{name}", section="Quaternions", op="from_quat", inputs=desc + ", scaled by U(0.5, 2)",
         metric="angle", n=400, make=lambda rng, n, g=gen: {"q": g(rng, n) * rng.uniform(0.5, 2, (n, 1))},
         ref=lambda s: mv(s["q"]), km=lambda a: KR.from_quat(a["q"]).as_quat(),
         sp=lambda a: SR.from_quat(a["q"]).as_quat(), err=err_quat)
@@ -987,7 +985,7 @@ def wahba_set(kind, k=6):
     def make(rng, n):
         q = rand_quat(rng, n)
         b = rand_unit(rng, n * k).reshape(n, k, 3) * rng.uniform(0.5, 2, (n, k, 1))
-        a = np.array([SR_free_rotate(qi, bi) for qi, bi in zip(q, b)])
+        a = np.array([rotate_rounded(qi, bi) for qi, bi in zip(q, b)])
         if kind != "exact":
             a = a + 1e-2 * rng.normal(size=a.shape)
         if kind == "scale_1e+300":
@@ -998,7 +996,7 @@ def wahba_set(kind, k=6):
     return make
 
 
-def SR_free_rotate(q, vs):
+def rotate_rounded(q, vs):
     """Rotate float vectors by a float quaternion (mpmath, rounded)."""
     qm = mv(q)
     return [[float(x) for x in rotate(qm, mv(v))] for v in vs]
@@ -1334,7 +1332,7 @@ class LibResult:
     bad: int
     exc: int
     max_ulps: float  # max of err / (ULP * cond)
-    worst: int  # index of the sample with the largest err / cond
+    worst: int  # index of the sample with the largest err / cond, else of the first bad one
 
 
 @dataclass
@@ -1376,22 +1374,22 @@ def finite(out) -> bool:
     return bool(np.all(np.isfinite(out)))
 
 
-def summarize(row, outs, refs, samples, conds) -> LibResult:
+def summarize(row, outs, refs, conds) -> LibResult:
     errs, ulps, idx = [], [], []
     bad = exc = 0
-    for i, (o, r, s) in enumerate(zip(outs, refs, samples)):
-        if o is None:
-            exc += 1
-            continue
-        if not finite(o):
-            bad += 1
+    first_bad = -1
+    for i, (o, r) in enumerate(zip(outs, refs)):
+        if o is None or not finite(o):
+            first_bad = i if first_bad < 0 else first_bad
+            exc += o is None
+            bad += o is not None
             continue
         e = float(row.err(o, r))
         errs.append(e)
         ulps.append(e / (ULP * conds[i]))
         idx.append(i)
     if not errs:
-        return LibResult(math.nan, math.nan, bad, exc, math.nan, -1)
+        return LibResult(math.nan, math.nan, bad, exc, math.nan, first_bad)
     e = np.array(errs)
     k = int(np.argmax(ulps))
     return LibResult(float(e.max()), float(np.sqrt(np.mean(e**2))), bad, exc, float(ulps[k]), idx[k])
@@ -1400,7 +1398,10 @@ def summarize(row, outs, refs, samples, conds) -> LibResult:
 def _fmt_sample(s: dict) -> str:
     parts = []
     for k, v in s.items():
-        parts.append(f"{k}={np.array2string(np.asarray(v), precision=17, separator=', ', max_line_width=10**6)}")
+        v = np.asarray(v)
+        shape = f" (shape {v.shape}, row-major)" if v.ndim > 1 else ""
+        text = np.array2string(v.ravel() if v.ndim > 1 else v, precision=17, separator=", ", max_line_width=10**6)
+        parts.append(f"{k}={text}{shape}")
     return "; ".join(parts)
 
 
@@ -1413,8 +1414,8 @@ def evaluate(row: Row) -> RowResult:
     conds = [row.cond(s, r) if row.cond else 1.0 for s, r in zip(samples, refs)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        km = summarize(row, run_lib(row.km, arrays, n), refs, samples, conds)
-        sp = summarize(row, run_lib(row.sp, arrays, n), refs, samples, conds)
+        km = summarize(row, run_lib(row.km, arrays, n), refs, conds)
+        sp = summarize(row, run_lib(row.sp, arrays, n), refs, conds)
     worst = ""
     if km.worst >= 0:
         worst = _fmt_sample(samples[km.worst])
@@ -1472,8 +1473,9 @@ def table_line(res: RowResult) -> str:
     r = res.row
     not_worse, ulp_level = verdict(res)
     v = f"{'<= scipy' if not_worse else '> scipy'}, {'ulp-level' if ulp_level else 'NOT ulp-level'}"
-    cells = [f"`{r.key}`", r.op, r.inputs, str(r.n), r.metric, fmt(res.max_cond) if r.cond else "1", fmt(res.km.max), fmt(res.km.rms), fmt(res.sp.max),
-             fmt(res.sp.rms), fmt_bad(res.km), fmt_bad(res.sp), fmt(res.km.max_ulps), v, note(res)]
+    cells = [f"`{r.key}`", r.op, r.inputs, str(r.n), r.metric, fmt(res.max_cond) if r.cond else "1",
+             fmt(res.km.max), fmt(res.km.rms), fmt(res.sp.max), fmt(res.sp.rms), fmt_bad(res.km), fmt_bad(res.sp),
+             fmt(res.km.max_ulps), v, note(res)]
     return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
 
@@ -1526,8 +1528,8 @@ def render(results: list[RowResult]) -> str:
     flagged = [r for r in results if not all(verdict(r))]
     if flagged:
         out += ["", "## Worst inputs of the flagged rows", "",
-                "The kinemath sample with the largest error (divided by its condition number) of every row "
-                "that is `> scipy` or `NOT ulp-level`:", ""]
+                "For every row that is `> scipy` or `NOT ulp-level`: the kinemath sample with the largest "
+                "error divided by its condition number (or, when no result is finite, the first bad one).", ""]
         for r in flagged:
             out.append(f"- `{r.row.key}` ({fmt(r.km.max)}): `{r.describe_worst}`")
     return "\n".join(out) + "\n"

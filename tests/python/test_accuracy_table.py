@@ -14,6 +14,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import kinemath_only
+
+pytestmark = kinemath_only  # the table is of kinemath itself
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = ROOT / "docs" / "accuracy.md"
@@ -30,6 +33,7 @@ SUBSET = [
 ]
 ERROR_COLUMNS = ["kinemath max", "kinemath RMS", "scipy max", "scipy RMS"]
 COUNT_COLUMNS = ["kinemath bad", "scipy bad"]
+ULP = 2.0**-52
 
 
 def _load_accuracy():
@@ -40,7 +44,9 @@ def _load_accuracy():
     return module
 
 
-acc = _load_accuracy()
+@pytest.fixture(scope="module")
+def acc():
+    return _load_accuracy()
 
 
 def _value(cell: str) -> float:
@@ -52,7 +58,7 @@ def errors_match(stored: str, fresh: str) -> bool:
     a, b = _value(stored), _value(fresh)
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
-    return abs(a - b) <= 4 * acc.ULP or (b / 2 <= a <= 2 * b)
+    return abs(a - b) <= 4 * ULP or (b / 2 <= a <= 2 * b)
 
 
 def mismatches(stored: dict, fresh: dict) -> list[str]:
@@ -73,13 +79,13 @@ def mismatches(stored: dict, fresh: dict) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def stored():
+def stored(acc):
     assert TABLE.exists(), "docs/accuracy.md is missing: run `make accuracy`"
     return acc.parse_table(TABLE.read_text())
 
 
 @pytest.fixture(scope="module")
-def fresh():
+def fresh(acc):
     results = acc.compute(SUBSET)
     return acc.parse_table(acc.render(results))
 
@@ -90,7 +96,7 @@ def test_recomputed_rows_match_the_table(stored, fresh):
     assert not bad, "docs/accuracy.md is stale (run `make accuracy`):\n" + "\n".join(bad)
 
 
-def test_table_has_every_row_of_the_script(stored):
+def test_table_has_every_row_of_the_script(acc, stored):
     assert sorted(stored) == sorted(r.key for r in acc.ROWS)
 
 
