@@ -1445,6 +1445,8 @@ def note(res: RowResult) -> str:
             parts.append(f"kinemath {km.max / sp.max:.3g}x scipy's max")
     if not ulp_level and not (km.bad + km.exc) and not math.isnan(km.max_ulps):
         parts.append(f"defect: {km.max_ulps:.3g} ulp{' / cond' if res.row.cond else ''}")
+    if math.isnan(sp.max) and not math.isnan(km.max):
+        parts.append("scipy: no finite result")
     if res.row.cond and (not ulp_level or km.max > FEW_ULP * ULP):
         parts.append(res.row.cond_note)
     return "; ".join(parts)
