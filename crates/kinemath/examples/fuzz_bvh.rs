@@ -2,7 +2,8 @@
 //!
 //! Starting from the sample clips, it applies random byte edits, token splices and
 //! truncations, and checks for every input that the reader returns (never panics or
-//! hangs) and that whatever parses also survives write -> parse unchanged. Runs until
+//! hangs) and that whatever parses also survives write -> parse unchanged (names and
+//! their encoding included). Runs until
 //! the time budget is spent; exits non-zero on the first failure, printing the input.
 
 use kinemath::bvh::{self, WriteOptions};
@@ -25,9 +26,36 @@ impl XorShift {
 }
 
 const TOKENS: &[&[u8]] = &[
-    b"{", b"}", b" ", b"\n", b"\r", b"\t", b"ROOT", b"JOINT", b"End Site", b"OFFSET", b"CHANNELS", b"MOTION",
-    b"Frames:", b"Frame Time:", b"Xrotation", b"Yposition", b"-0", b"1e308", b"1E-05", b"nan", b"6", b"0", b"7",
-    b"\xff", b"mixamorig:Hips",
+    b"{",
+    b"}",
+    b" ",
+    b"\n",
+    b"\r",
+    b"\t",
+    b"ROOT",
+    b"JOINT",
+    b"End Site",
+    b"OFFSET",
+    b"CHANNELS",
+    b"MOTION",
+    b"Frames:",
+    b"Frame Time:",
+    b"Xrotation",
+    b"Yposition",
+    b"-0",
+    b"1e308",
+    b"1E-05",
+    b"nan",
+    b"6",
+    b"0",
+    b"7",
+    b"\xff",
+    b"\xe9",
+    b"\xc3\xa9",
+    b"mixamorig:Hips",
+    b"Bip01 L Thigh",
+    b"Head_end",
+    b"_end_2",
 ];
 
 fn mutate(rng: &mut XorShift, seed: &[u8]) -> Vec<u8> {
@@ -60,8 +88,14 @@ fn mutate(rng: &mut XorShift, seed: &[u8]) -> Vec<u8> {
 }
 
 fn main() {
-    let seconds: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(60);
-    let dir = format!("{}/../../python/kinemath/data/bvh", env!("CARGO_MANIFEST_DIR"));
+    let seconds: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    let dir = format!(
+        "{}/../../python/kinemath/data/bvh",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let mut seeds = Vec::new();
     for entry in std::fs::read_dir(&dir).expect("sample directory") {
         let path = entry.expect("entry").path();
@@ -80,8 +114,13 @@ fn main() {
             let input = mutate(&mut rng, &seeds[seed]);
             let result = std::panic::catch_unwind(|| {
                 if let Ok(b) = bvh::parse(&input) {
-                    let again = bvh::parse(bvh::write(&b, &WriteOptions::default()).as_bytes());
-                    assert!(again.as_ref().is_ok_and(|a| a.joints.len() == b.joints.len() && a.motion == b.motion));
+                    let again = bvh::parse(&bvh::write_bytes(&b, &WriteOptions::default()));
+                    assert!(again.as_ref().is_ok_and(|a| a.joints == b.joints
+                        && a.name_encoding == b.name_encoding
+                        && a.motion
+                            .iter()
+                            .zip(&b.motion)
+                            .all(|(x, y)| x.to_bits() == y.to_bits())));
                     true
                 } else {
                     false
@@ -90,12 +129,18 @@ fn main() {
             match result {
                 Ok(ok) => parsed += ok as u64,
                 Err(_) => {
-                    eprintln!("failure on input ({} bytes):\n{}", input.len(), String::from_utf8_lossy(&input));
+                    eprintln!(
+                        "failure on input ({} bytes):\n{}",
+                        input.len(),
+                        String::from_utf8_lossy(&input)
+                    );
                     std::process::exit(1);
                 }
             }
             runs += 1;
         }
     }
-    println!("fuzz_bvh: {runs} inputs in {seconds} s, {parsed} parsed and round-tripped, no failure");
+    println!(
+        "fuzz_bvh: {runs} inputs in {seconds} s, {parsed} parsed and round-tripped, no failure"
+    );
 }

@@ -12,16 +12,28 @@
 //!   `MOTION`, `Frames:`, `Frame Time:`) and channel labels are whole tokens, matched
 //!   ASCII-case-insensitively. `Frames: N` and `Frames:N`, `Frame Time: t` and
 //!   `Frame Time:t` are accepted.
-//! - A joint name is any run of non-whitespace characters other than braces
-//!   (`mixamorig:Hips`, `Bip01.L`, `3`); names that are not valid UTF-8 are decoded
-//!   lossily (invalid bytes become U+FFFD).
+//! - A joint name starts at the first non-blank character after `ROOT` or `JOINT`
+//!   (normally on the same line) and runs to the end of that line or to the first
+//!   brace, whichever comes first, without the surrounding ASCII whitespace: names may
+//!   contain spaces (3ds Max Biped's `Bip01 L Thigh`), `ROOT Hips {` on one line names
+//!   `Hips`, and names never contain braces or line breaks.
+//! - Names are bytes in the file. When every name is valid UTF-8 they are decoded as
+//!   UTF-8 ([`NameEncoding::Utf8`]); otherwise all names of the file are decoded as
+//!   Latin-1 (ISO 8859-1, one byte per character, [`NameEncoding::Latin1`]), which is
+//!   lossless, and [`write_bytes`] encodes them back byte for byte.
 //! - A joint block holds `OFFSET x y z` (required) and optionally `CHANNELS n
 //!   labels...`, in either order, then its children (`JOINT` blocks and `End Site`
 //!   blocks), then `}`. `n` is 0 to 6; the labels are `Xposition`, `Yposition`,
 //!   `Zposition`, `Xrotation`, `Yrotation`, `Zrotation`, in any order, each at most
 //!   once, exactly `n` of them. A joint without children (no `End Site`) is fine.
-//! - An `End Site { OFFSET x y z }` block becomes a [`Joint`] with no channels, named
-//!   after its parent with the suffix `_end`, flagged [`Joint::is_end_site`].
+//! - An `End Site { OFFSET x y z }` block becomes a [`Joint`] with no channels, flagged
+//!   [`Joint::is_end_site`]. `End Site <name>` (the rest of the line after `Site`, up
+//!   to a brace, trimmed) keeps that name. A plain `End Site` is named after its
+//!   parent, `<parent>_end`; when that name is already taken by a joint or another
+//!   end site of the file (wherever in the file), the first free of `<parent>_end_2`,
+//!   `<parent>_end_3`, ... (plain end sites are named in file order, after all
+//!   `ROOT` / `JOINT` and named `End Site` names are known). Generated names are
+//!   therefore unique; names from the file may repeat and are kept as they are.
 //! - Several `ROOT` hierarchies may follow each other; each root has no parent.
 //! - Numbers are parsed by Rust's `str::parse::<f64>`: exponents (`1E-05`), a leading
 //!   `+`, `-0`, `.5` are fine. Non-finite values are rejected: the words `nan`, `inf`,
@@ -48,14 +60,18 @@
 //!
 //! # Round trip
 //!
-//! For every `Bvh` returned by [`parse`], `parse(write(&bvh, &WriteOptions::default()))`
-//! returns a `Bvh` identical to it, floats bit for bit. More generally this holds for
-//! every `Bvh` that passes [`Bvh::validate`]. Joints flagged as end sites are written
-//! as `End Site` blocks, whose names the reader regenerates as `<parent>_end`; a joint
-//! can only be written as an `End Site` if it has a parent, no channels and no
-//! children, otherwise it is written as a `JOINT` (or `ROOT`) and reads back as an
-//! ordinary joint.
+//! For every `Bvh` returned by [`parse`], `parse(write_bytes(&bvh, &WriteOptions::default()))`
+//! returns a `Bvh` identical to it, floats bit for bit, names and
+//! [`Bvh::name_encoding`] included. More generally this holds for every `Bvh` that
+//! passes [`Bvh::validate`]. ([`write()`] returns the same file as text; for UTF-8
+//! names its bytes are those of [`write_bytes`].) Joints flagged as end sites are
+//! written as `End Site` blocks: a plain `End Site` when the reader regenerates the
+//! name (so a file with plain `End Site`s reads and writes back unchanged), otherwise
+//! `End Site <name>`. A joint can only be written as an `End Site` if it has a
+//! parent, no channels and no children, otherwise it is written as a `JOINT` (or
+//! `ROOT`) and reads back as an ordinary joint.
 
+use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
 use rayon::prelude::*;
@@ -139,7 +155,8 @@ fn channel_from_bytes(label: &[u8]) -> Option<Channel> {
 /// One joint of the hierarchy (or one `End Site`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
-    /// The name from the file; for end sites, the parent's name followed by `_end`.
+    /// The name from the file; for a plain `End Site`, the generated
+    /// `<parent>_end` (or `<parent>_end_2`, ...; see the module documentation).
     pub name: String,
     /// Index of the parent joint in [`Bvh::joints`], always smaller than this joint's
     /// own index; `None` for a root.
@@ -170,6 +187,20 @@ pub struct Bvh {
     /// the channels of all joints in joint order, each joint's in channel order.
     /// Positions in file units, angles in degrees.
     pub motion: Vec<f64>,
+    /// How the names are stored in the file: UTF-8, or Latin-1 when the file's names
+    /// are not valid UTF-8. [`write_bytes`] encodes the names this way.
+    pub name_encoding: NameEncoding,
+}
+
+/// The byte encoding of the joint names in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum NameEncoding {
+    /// UTF-8 (ASCII included): the reader's choice when every name is valid UTF-8.
+    #[default]
+    Utf8,
+    /// Latin-1 (ISO 8859-1): byte `b` is the character `U+00b`. The reader's choice when
+    /// some name is not valid UTF-8; decoding and encoding are exact inverses.
+    Latin1,
 }
 
 /// Options of [`parse_with`].
@@ -320,14 +351,16 @@ impl Bvh {
         (rotations, translations)
     }
 
-    /// Checks that `parse(write(self))` reproduces `self` exactly, i.e. that `self`
-    /// looks like something [`parse`] returns: at least one joint; names non-empty,
-    /// without whitespace or braces; each parent before its child and the joints in
-    /// depth-first pre-order; at most one of each channel per joint; every end site
-    /// has a parent, no channels, no children and is named `<parent>_end`;
+    /// Checks that `parse(write_bytes(self))` reproduces `self` exactly, i.e. that
+    /// `self` looks like something [`parse`] returns: at least one joint; names
+    /// non-empty, without line breaks or braces and without leading or trailing
+    /// whitespace (inner spaces are fine; names may repeat); each parent before its
+    /// child and the joints in depth-first pre-order; at most one of each channel per
+    /// joint; every end site has a parent, no channels and no children;
     /// `motion.len() == frames * num_channels()`; all offsets and motion values
-    /// finite; the frame time finite and non-negative. Returns
-    /// [`Error::InvalidArgument`] describing the first violation.
+    /// finite; the frame time finite and non-negative; and [`NameEncoding::Latin1`]
+    /// only where the reader would detect it (see [`Bvh::written_name_encoding`]).
+    /// Returns [`Error::InvalidArgument`] describing the first violation.
     pub fn validate(&self) -> Result<()> {
         let bad = |msg: String| Err(Error::InvalidArgument(format!("invalid Bvh: {msg}")));
         if self.joints.is_empty() {
@@ -336,9 +369,10 @@ impl Bvh {
         let mut has_child = vec![false; self.joints.len()];
         let mut path: Vec<usize> = Vec::new();
         for (i, j) in self.joints.iter().enumerate() {
-            if j.name.is_empty() || j.name.bytes().any(|b| is_space(b) || is_brace(b)) {
+            if !is_writable_name(&j.name) {
                 return bad(format!(
-                    "joint {i}: name {:?} is empty or contains whitespace or braces",
+                    "joint {i}: name {:?} is empty, has leading or trailing whitespace, \
+                     or contains a line break or a brace",
                     j.name
                 ));
             }
@@ -368,15 +402,8 @@ impl Bvh {
             if !j.offset.iter().all(|v| v.is_finite()) {
                 return bad(format!("joint {i}: non-finite offset"));
             }
-            if j.is_end_site {
-                let parent_name = j.parent.map(|p| &self.joints[p].name);
-                if !j.channels.is_empty()
-                    || parent_name.is_none_or(|n| j.name != format!("{n}_end"))
-                {
-                    return bad(format!(
-                        "end site {i}: needs a parent, no channels and the name `<parent>_end`"
-                    ));
-                }
+            if j.is_end_site && (j.parent.is_none() || !j.channels.is_empty()) {
+                return bad(format!("end site {i}: needs a parent and no channels"));
             }
         }
         if let Some(i) =
@@ -401,8 +428,40 @@ impl Bvh {
                 self.frame_time
             ));
         }
+        if self.name_encoding != self.written_name_encoding() {
+            return bad(
+                "name_encoding is Latin1, but some name has a character above U+00FF or \
+                 the Latin-1 bytes of all names are valid UTF-8 (which reads back as UTF-8)"
+                    .into(),
+            );
+        }
         Ok(())
     }
+
+    /// The encoding [`write_bytes`] uses for the names: [`Bvh::name_encoding`] when it
+    /// is [`NameEncoding::Latin1`], every name character is at most U+00FF and the
+    /// Latin-1 bytes of some name are not valid UTF-8 (so that the reader detects
+    /// Latin-1 again); [`NameEncoding::Utf8`] otherwise, which keeps every name
+    /// intact too.
+    pub fn written_name_encoding(&self) -> NameEncoding {
+        let latin1_readable = || {
+            let names = || self.joints.iter().map(|j| j.name.as_str());
+            names().all(|n| n.chars().all(|c| u32::from(c) <= 0xFF))
+                && names().any(|n| std::str::from_utf8(&latin1_bytes(n)).is_err())
+        };
+        match self.name_encoding {
+            NameEncoding::Latin1 if latin1_readable() => NameEncoding::Latin1,
+            _ => NameEncoding::Utf8,
+        }
+    }
+}
+
+/// The Latin-1 bytes of `s`; characters above U+00FF (which Latin-1 cannot hold)
+/// become `?`.
+fn latin1_bytes(s: &str) -> Vec<u8> {
+    s.chars()
+        .map(|c| u8::try_from(u32::from(c)).unwrap_or(b'?'))
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------
@@ -419,16 +478,18 @@ pub fn parse(text: &[u8]) -> Result<Bvh> {
 /// Parses a BVH file with the given options; see [`parse`].
 pub fn parse_with(text: &[u8], opts: &ReadOptions) -> Result<Bvh> {
     let mut p = Lexer::new(text);
-    let joints = p.hierarchy()?;
+    let raw = p.hierarchy()?;
     let (declared, count_at) = p.frame_count()?;
     let frame_time = p.frame_time()?;
-    let nch = joints.iter().map(|j| j.channels.len()).sum();
+    let nch = raw.iter().map(|j| j.channels.len()).sum();
     let (frames, motion) = read_rows(text, p.pos, nch, declared, count_at, opts)?;
+    let (joints, name_encoding) = decode_names(raw);
     Ok(Bvh {
         joints,
         frame_time,
         frames,
         motion,
+        name_encoding,
     })
 }
 
@@ -440,6 +501,173 @@ fn is_space(b: u8) -> bool {
 #[inline(always)]
 fn is_brace(b: u8) -> bool {
     b == b'{' || b == b'}'
+}
+
+#[inline(always)]
+fn is_line_end(b: u8) -> bool {
+    b == b'\n' || b == b'\r'
+}
+
+/// Whether the reader reads `name` back unchanged after `ROOT`, `JOINT` or
+/// `End Site`: non-empty, no leading or trailing whitespace, no line break, no brace.
+fn is_writable_name(name: &str) -> bool {
+    let b = name.as_bytes();
+    match (b.first(), b.last()) {
+        (Some(&first), Some(&last)) => {
+            !is_space(first) && !is_space(last) && !b.iter().any(|&c| is_line_end(c) || is_brace(c))
+        }
+        _ => false,
+    }
+}
+
+// ---------------------------------------------------------------------------------
+// Names
+// ---------------------------------------------------------------------------------
+
+/// A joint as read, before its name is decoded: `name` is the bytes from the file,
+/// `None` for a plain `End Site`.
+struct RawJoint<'a> {
+    name: Option<&'a [u8]>,
+    parent: Option<usize>,
+    offset: Vec3,
+    channels: Vec<Channel>,
+    is_end_site: bool,
+}
+
+/// The joints with decoded names, and the encoding: UTF-8 when every name from the
+/// file is valid UTF-8, else Latin-1 for all of them. Plain end sites are then named
+/// by [`EndSiteNamer`] in file order.
+fn decode_names(raw: Vec<RawJoint>) -> (Vec<Joint>, NameEncoding) {
+    let utf8 = raw
+        .iter()
+        .filter_map(|j| j.name)
+        .all(|n| std::str::from_utf8(n).is_ok());
+    let encoding = if utf8 {
+        NameEncoding::Utf8
+    } else {
+        NameEncoding::Latin1
+    };
+    let decode = |n: &[u8]| match encoding {
+        NameEncoding::Utf8 => String::from_utf8_lossy(n).into_owned(),
+        NameEncoding::Latin1 => n.iter().map(|&b| char::from(b)).collect(),
+    };
+    let mut joints: Vec<Joint> = raw
+        .iter()
+        .map(|j| Joint {
+            name: j.name.map(decode).unwrap_or_default(),
+            parent: j.parent,
+            offset: j.offset,
+            channels: j.channels.clone(),
+            is_end_site: j.is_end_site,
+        })
+        .collect();
+    let plain: Vec<usize> = (0..raw.len()).filter(|&i| raw[i].name.is_none()).collect();
+    if !plain.is_empty() {
+        let mut namer = EndSiteNamer::new(
+            raw.iter()
+                .zip(&joints)
+                .filter(|(r, _)| r.name.is_some())
+                .map(|(_, j)| j.name.as_str()),
+        );
+        for i in plain {
+            // A plain end site always has a parent (it is read inside a joint block).
+            let parent = joints[i].parent.map_or("", |p| joints[p].name.as_str());
+            joints[i].name = namer.name(parent);
+        }
+    }
+    (joints, encoding)
+}
+
+/// Names plain `End Site`s: `<parent>_end`, or, when that name is taken, the first
+/// free of `<parent>_end_2`, `<parent>_end_3`, ... Taken are the names given at
+/// construction (those of the file's `ROOT`, `JOINT` and named `End Site`s) and the
+/// names handed out before. The reader and the writer (which must know which names
+/// the reader regenerates) share it. Amortised O(1) per name: the next suffix of each
+/// base is remembered, and taken names only accumulate.
+struct EndSiteNamer {
+    taken: HashSet<String>,
+    next_suffix: HashMap<String, usize>,
+}
+
+impl EndSiteNamer {
+    fn new<'n>(taken: impl Iterator<Item = &'n str>) -> Self {
+        EndSiteNamer {
+            taken: taken.map(str::to_owned).collect(),
+            next_suffix: HashMap::new(),
+        }
+    }
+
+    fn name(&mut self, parent: &str) -> String {
+        let base = format!("{parent}_end");
+        if self.taken.insert(base.clone()) {
+            return base;
+        }
+        let k = self.next_suffix.entry(base).or_insert(2);
+        loop {
+            let candidate = format!("{parent}_end_{k}");
+            *k += 1;
+            if self.taken.insert(candidate.clone()) {
+                return candidate;
+            }
+        }
+    }
+}
+
+/// Whether `name` has the form of a generated end-site name under `parent`:
+/// `<parent>_end` or `<parent>_end_<k>` with `k >= 2` written without leading zeros.
+fn looks_generated(name: &str, parent: &str) -> bool {
+    let Some(rest) = name
+        .strip_prefix(parent)
+        .and_then(|r| r.strip_prefix("_end"))
+    else {
+        return false;
+    };
+    if rest.is_empty() {
+        return true;
+    }
+    rest.strip_prefix('_').is_some_and(|k| {
+        !k.starts_with('0')
+            && k.bytes().all(|b| b.is_ascii_digit())
+            && k.parse::<u64>().is_ok_and(|k| k >= 2)
+    })
+}
+
+/// Which joints the writer writes as a plain `End Site`, given the joints it writes as
+/// end sites (`as_end_site`) and the order in which it writes all joints: those whose
+/// name the reader regenerates from that file. Starts from the end sites whose name
+/// looks generated, simulates the reader (taken: all other names written) and drops
+/// the mismatches until none is left; should that take more than a few rounds
+/// (contrived duplicate names), every end site is written with its name, which is
+/// always read back exactly.
+fn plain_end_sites(bvh: &Bvh, order: &[usize], as_end_site: &[bool]) -> Vec<bool> {
+    const ROUNDS: usize = 8;
+    let joints = &bvh.joints;
+    let parent_name = |j: usize| joints[j].parent.map_or("", |p| joints[p].name.as_str());
+    let mut plain: Vec<bool> = (0..joints.len())
+        .map(|j| as_end_site[j] && looks_generated(&joints[j].name, parent_name(j)))
+        .collect();
+    for _ in 0..ROUNDS {
+        if !plain.iter().any(|&p| p) {
+            return plain;
+        }
+        let mut namer = EndSiteNamer::new(
+            order
+                .iter()
+                .filter(|&&j| !plain[j])
+                .map(|&j| joints[j].name.as_str()),
+        );
+        let mut mismatch = false;
+        for &j in order {
+            if plain[j] && namer.name(parent_name(j)) != joints[j].name {
+                plain[j] = false;
+                mismatch = true;
+            }
+        }
+        if !mismatch {
+            return plain;
+        }
+    }
+    vec![false; joints.len()]
 }
 
 /// A finite `f64` from a token, or `None`.
@@ -566,6 +794,33 @@ impl<'a> Lexer<'a> {
         })
     }
 
+    /// A name: from the next non-blank character (on a later line too when
+    /// `any_line`, else only on the current line) to the end of its line or the first
+    /// brace, without trailing whitespace; `None` (nothing consumed) when that is
+    /// empty.
+    fn name(&mut self, any_line: bool) -> Option<Token<'a>> {
+        let t = self.text;
+        let mut i = self.pos;
+        while i < t.len() && is_space(t[i]) && (any_line || !is_line_end(t[i])) {
+            i += 1;
+        }
+        let start = i;
+        while i < t.len() && !is_line_end(t[i]) && !is_brace(t[i]) {
+            i += 1;
+        }
+        let mut end = i;
+        while end > start && is_space(t[end - 1]) {
+            end -= 1;
+        }
+        (end > start).then(|| {
+            self.pos = end;
+            Token {
+                text: &t[start..end],
+                start,
+            }
+        })
+    }
+
     /// The next token, or an "unexpected end of file" error naming what was expected.
     fn next_or(&mut self, expected: impl FnOnce() -> String) -> Result<Token<'a>> {
         match self.peek() {
@@ -617,9 +872,9 @@ impl<'a> Lexer<'a> {
     }
 
     /// `HIERARCHY`, the `ROOT` blocks and `MOTION`.
-    fn hierarchy(&mut self) -> Result<Vec<Joint>> {
+    fn hierarchy(&mut self) -> Result<Vec<RawJoint<'a>>> {
         self.keyword("HIERARCHY", || "`HIERARCHY`".into())?;
-        let mut joints: Vec<Joint> = Vec::new();
+        let mut joints: Vec<RawJoint<'a>> = Vec::new();
         // Joints whose block is open, innermost last.
         let mut open: Vec<usize> = Vec::new();
         loop {
@@ -640,7 +895,7 @@ impl<'a> Lexer<'a> {
                 let expected = || {
                     format!(
                         "`}}` closing joint `{}`, or `JOINT` or `End Site`",
-                        joints[top].name
+                        show(joints[top].name.unwrap_or_default())
                     )
                 };
                 let t = self.next_or(expected)?;
@@ -660,17 +915,18 @@ impl<'a> Lexer<'a> {
     /// After `ROOT` or `JOINT`: the name, `{`, `OFFSET` and `CHANNELS`.
     fn open_joint(
         &mut self,
-        joints: &mut Vec<Joint>,
+        joints: &mut Vec<RawJoint<'a>>,
         open: &mut Vec<usize>,
         parent: Option<usize>,
     ) -> Result<()> {
         let keyword = if parent.is_some() { "JOINT" } else { "ROOT" };
-        let expected = || format!("a joint name after `{keyword}`");
-        let t = self.next_or(expected)?;
-        if t.is("{") || t.is("}") {
+        let Some(name_token) = self.name(true) else {
+            // Only a brace or the end of the input follows.
+            let expected = || format!("a joint name after `{keyword}`");
+            let t = self.next_or(expected)?;
             return Err(self.unexpected(t, &expected()));
-        }
-        let name = String::from_utf8_lossy(t.text).into_owned();
+        };
+        let name = show(name_token.text);
         self.keyword("{", || format!("`{{` after `{keyword} {name}`"))?;
         let mut offset = None;
         let mut channels = None;
@@ -707,8 +963,8 @@ impl<'a> Lexer<'a> {
                 ),
             });
         };
-        joints.push(Joint {
-            name,
+        joints.push(RawJoint {
+            name: Some(name_token.text),
             parent,
             offset,
             channels: channels.unwrap_or_default(),
@@ -757,15 +1013,15 @@ impl<'a> Lexer<'a> {
         Ok(channels)
     }
 
-    /// After `End`: `Site { OFFSET x y z }`.
-    fn end_site(&mut self, joints: &mut Vec<Joint>, parent: usize) -> Result<()> {
+    /// After `End`: `Site`, an optional name on the same line, `{ OFFSET x y z }`.
+    fn end_site(&mut self, joints: &mut Vec<RawJoint<'a>>, parent: usize) -> Result<()> {
         self.keyword("Site", || "`Site` after `End`".into())?;
+        let name = self.name(false).map(|t| t.text);
         self.keyword("{", || "`{` after `End Site`".into())?;
         self.keyword("OFFSET", || "`OFFSET` in `End Site`".into())?;
         let offset = self.vec3("OFFSET")?;
         self.keyword("}", || "`}` closing `End Site`".into())?;
-        let name = format!("{}_end", joints[parent].name);
-        joints.push(Joint {
+        joints.push(RawJoint {
             name,
             parent: Some(parent),
             offset,
@@ -936,10 +1192,13 @@ fn read_rows(
 
 /// Writes `bvh` as BVH text: tab indentation, `HIERARCHY`, `ROOT` / `JOINT` / `End Site`
 /// blocks with `OFFSET` and `CHANNELS` (omitted for joints without channels),
-/// `MOTION`, `Frames:`, `Frame Time:` and one line per frame, `\n` line ends.
+/// `MOTION`, `Frames:`, `Frame Time:` and one line per frame, `\n` line ends. An end
+/// site is written as a plain `End Site` when the reader regenerates its name, else
+/// as `End Site <name>`. The names are characters here; [`write_bytes`] gives the
+/// file's bytes in the [`Bvh::name_encoding`].
 ///
-/// With the default options `parse(write(&bvh, ..))` is identical to `bvh` (floats bit
-/// for bit) whenever [`Bvh::validate`] passes, in particular for every parse result.
+/// With the default options `parse(write(&bvh, ..).as_bytes())` is identical to `bvh`
+/// (floats bit for bit) whenever [`Bvh::validate`] passes and the names are UTF-8.
 /// Otherwise the writer still does not panic: a joint is written as an `End Site`
 /// only if it is flagged as one, has a parent, no channels and no children (else as a
 /// `JOINT`, or `ROOT` without parent); a joint whose parent does not come before it
@@ -957,33 +1216,49 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
             None => roots.push(j),
         }
     }
+    // The written order (depth-first pre-order) with each joint's depth.
+    let mut order: Vec<(usize, usize)> = Vec::with_capacity(nj);
+    let mut pending: Vec<(usize, usize)> = roots.iter().rev().map(|&r| (r, 0)).collect();
+    while let Some((j, depth)) = pending.pop() {
+        order.push((j, depth));
+        pending.extend(children[j].iter().rev().map(|&c| (c, depth + 1)));
+    }
+    let as_end_site: Vec<bool> = (0..nj)
+        .map(|j| {
+            let joint = &bvh.joints[j];
+            joint.is_end_site
+                && parent_of(j).is_some()
+                && joint.channels.is_empty()
+                && children[j].is_empty()
+        })
+        .collect();
+    let written: Vec<usize> = order.iter().map(|&(j, _)| j).collect();
+    let plain = plain_end_sites(bvh, &written, &as_end_site);
 
     let mut out = String::with_capacity(64 * nj + 8 * bvh.motion.len() + 64);
     out.push_str("HIERARCHY\n");
-    enum Step {
-        Open(usize, usize),
-        Close(usize),
-    }
-    let mut stack: Vec<Step> = roots.iter().rev().map(|&r| Step::Open(r, 0)).collect();
-    let mut order = Vec::with_capacity(nj);
     let indent = |out: &mut String, depth: usize| {
         out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)))
     };
-    while let Some(step) = stack.pop() {
-        let (j, depth) = match step {
-            Step::Open(j, depth) => (j, depth),
-            Step::Close(depth) => {
-                indent(&mut out, depth);
-                out.push_str("}\n");
-                continue;
-            }
-        };
+    // Depths of the blocks still open, innermost last.
+    let mut open: Vec<usize> = Vec::new();
+    let close_to = |out: &mut String, open: &mut Vec<usize>, depth: usize| {
+        while open.last().is_some_and(|&d| d >= depth) {
+            let d = open.pop().unwrap_or_default();
+            indent(out, d);
+            out.push_str("}\n");
+        }
+    };
+    for &(j, depth) in &order {
+        close_to(&mut out, &mut open, depth);
         let joint = &bvh.joints[j];
-        let end_site =
-            joint.is_end_site && depth > 0 && joint.channels.is_empty() && children[j].is_empty();
         indent(&mut out, depth);
-        if end_site {
+        if plain[j] {
             out.push_str("End Site\n");
+        } else if as_end_site[j] {
+            out.push_str("End Site ");
+            out.push_str(&joint.name);
+            out.push('\n');
         } else {
             out.push_str(if depth == 0 { "ROOT " } else { "JOINT " });
             out.push_str(&joint.name);
@@ -1007,10 +1282,9 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
             }
             out.push('\n');
         }
-        order.push(j);
-        stack.push(Step::Close(depth));
-        stack.extend(children[j].iter().rev().map(|&c| Step::Open(c, depth + 1)));
+        open.push(depth);
     }
+    close_to(&mut out, &mut open, 0);
 
     out.push_str("MOTION\n");
     let _ = writeln!(out, "Frames: {}", bvh.frames);
@@ -1021,7 +1295,7 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let nch = bvh.num_channels();
     if nch > 0 {
         let offsets = bvh.channel_offsets();
-        let columns: Vec<usize> = order
+        let columns: Vec<usize> = written
             .iter()
             .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
             .collect();
@@ -1036,6 +1310,18 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
         }
     }
     out
+}
+
+/// The file [`write()`] describes, as bytes: the names encoded in
+/// [`Bvh::written_name_encoding`] (UTF-8, or Latin-1 byte for byte), everything else
+/// is ASCII. `parse(&write_bytes(&bvh, &WriteOptions::default()))` is identical to
+/// `bvh`, names and [`Bvh::name_encoding`] included, whenever [`Bvh::validate`] passes.
+pub fn write_bytes(bvh: &Bvh, opts: &WriteOptions) -> Vec<u8> {
+    let text = write(bvh, opts);
+    match bvh.written_name_encoding() {
+        NameEncoding::Latin1 if !text.is_ascii() => latin1_bytes(&text),
+        _ => text.into_bytes(),
+    }
 }
 
 /// Appends `v` with `decimals` digits after the point, or (for `None`) as the shortest

@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use kinemath::bvh::{self, Bvh, Channel, Joint, ReadOptions, WriteOptions};
+use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use kinemath::euler::{self, EulerSeq};
 use kinemath::Error;
 use proptest::prelude::*;
@@ -14,7 +14,10 @@ use proptest::prelude::*;
 // ---------------------------------------------------------------------------------
 
 fn data(name: &str) -> Vec<u8> {
-    let path = format!("{}/../../python/kinemath/data/bvh/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../python/kinemath/data/bvh/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
@@ -32,6 +35,7 @@ fn assert_identical(a: &Bvh, b: &Bvh) {
         assert_eq!(x.channels, y.channels, "joint {i} channels");
         assert_eq!(x.is_end_site, y.is_end_site, "joint {i} end site");
     }
+    assert_eq!(a.name_encoding, b.name_encoding, "name encoding");
     assert_eq!(a.frame_time.to_bits(), b.frame_time.to_bits(), "frame time");
     assert_eq!(a.frames, b.frames, "frames");
     assert_eq!(a.motion.len(), b.motion.len(), "motion length");
@@ -41,8 +45,9 @@ fn assert_identical(a: &Bvh, b: &Bvh) {
 }
 
 fn round_trip(b: &Bvh) -> Bvh {
-    let text = bvh::write(b, &WriteOptions::default());
-    bvh::parse(text.as_bytes()).unwrap_or_else(|e| panic!("re-parse failed: {e}\n{text}"))
+    let bytes = bvh::write_bytes(b, &WriteOptions::default());
+    bvh::parse(&bytes)
+        .unwrap_or_else(|e| panic!("re-parse failed: {e}\n{}", String::from_utf8_lossy(&bytes)))
 }
 
 fn ok(text: &str) -> Bvh {
@@ -138,7 +143,7 @@ struct Clip {
     last: f64,
 }
 
-const CLIPS: [Clip; 5] = [
+const CLIPS: [Clip; 7] = [
     Clip {
         file: "GAMES-105_lab1_walk60.bvh",
         joints: 25,
@@ -199,6 +204,30 @@ const CLIPS: [Clip; 5] = [
         first: [-3.0, 6.0, 5.0],
         last: 0.0,
     },
+    Clip {
+        file: "pybvh_humanik_test3.bvh",
+        joints: 73,
+        end_sites: 13,
+        frames: 100,
+        frame_time: 0.008333,
+        channels: 183,
+        root: "Hips",
+        root_order: "XYZ",
+        first: [1.4015, 0.2202, 34.6818],
+        last: -0.0,
+    },
+    Clip {
+        file: "bvh_anim_parser_sword_attack.bvh",
+        joints: 36,
+        end_sites: 7,
+        frames: 598,
+        frame_time: 0.00833333,
+        channels: 90,
+        root: "Hips",
+        root_order: "ZXY",
+        first: [0.0, 83.5315, 0.0],
+        last: -1.24824e-06,
+    },
 ];
 
 #[test]
@@ -220,7 +249,9 @@ fn sample_clips_parse_with_header_values() {
         assert_eq!(b.joints[0].parent, None, "{}", c.file);
         assert_eq!(b.rotation_order(0), c.root_order, "{}", c.file);
         assert_eq!(&b.motion[..3], &c.first, "{}", c.file);
-        assert_eq!(*b.motion.last().unwrap(), c.last, "{}", c.file);
+        let last = *b.motion.last().unwrap();
+        assert_eq!(last.to_bits(), c.last.to_bits(), "{}", c.file);
+        assert_eq!(b.name_encoding, NameEncoding::Utf8, "{}", c.file);
         for (i, j) in b.joints.iter().enumerate().skip(1) {
             assert!(j.parent.unwrap() < i, "{}: joint {i}", c.file);
             if j.is_end_site {
@@ -280,7 +311,19 @@ fn sample_clips_round_trip_bit_exact() {
         assert_identical(&b, &back);
         // Writing is deterministic and idempotent.
         assert_eq!(text, bvh::write(&back, &WriteOptions::default()));
+        // The name lines are written back unchanged (only indentation differs).
+        let source = String::from_utf8(data(c.file)).unwrap();
+        assert_eq!(name_lines(&text), name_lines(&source), "{}", c.file);
+        assert_eq!(name_lines(&text).len(), c.joints, "{}", c.file);
     }
+}
+
+/// The `ROOT`, `JOINT` and `End Site` lines of a file, without surrounding blanks.
+fn name_lines(text: &str) -> Vec<&str> {
+    text.lines()
+        .map(|l| l.trim_matches([' ', '\t']))
+        .filter(|l| l.starts_with("ROOT") || l.starts_with("JOINT") || l.starts_with("End"))
+        .collect()
 }
 
 #[test]
@@ -828,20 +871,436 @@ fn invalid_utf8() {
     let at = SMALL.find("4.5").unwrap();
     text[at] = 0xFF;
     assert_eq!(err_bytes(&text, &ReadOptions::default()).0, 20);
-    // Names are decoded lossily.
-    let mut latin1 = SMALL.replace("Chest", "Ch\u{e9}st").into_bytes();
-    let pos = latin1.windows(2).position(|w| w == [0xC3, 0xA9]).unwrap();
-    latin1.splice(pos..pos + 2, [0xE9]);
-    let b = bvh::parse(&latin1).unwrap();
-    assert_eq!(b.joints[1].name, "Ch\u{FFFD}st");
-    assert_eq!(b.joints[2].name, "Ch\u{FFFD}st_end");
-    check_consistent(&b);
+    // Invalid UTF-8 in a keyword or a number is an error at that token.
+    let mut text = SMALL.as_bytes().to_vec();
+    let at = SMALL.find("OFFSET 0 5.21").unwrap();
+    text[at + 1] = 0xC3;
+    let (line, column, message) = err_bytes(&text, &ReadOptions::default());
+    assert_eq!((line, column), (8, 5), "{message}");
     // Columns count characters.
     let text = SMALL
         .replace("Chest\n  {", "Ch\u{e9}st {")
         .replace("5.21", "?");
     let (line, column, _) = err(&text);
     assert_eq!((line, column), (7, 14));
+}
+
+// ---------------------------------------------------------------------------------
+// Names
+// ---------------------------------------------------------------------------------
+
+fn names(b: &Bvh) -> Vec<&str> {
+    b.joints.iter().map(|j| j.name.as_str()).collect()
+}
+
+/// A 3ds Max Biped-style hierarchy: names with spaces, a name with a tab and
+/// trailing blanks, braces on the name lines, a named and a plain `End Site`.
+const BIPED: &str = "HIERARCHY
+ROOT Bip01
+{
+\tOFFSET 0 0 0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+\tJOINT Bip01 Pelvis
+\t{
+\t\tOFFSET 0 0 0
+\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\tJOINT Bip01 L Thigh {
+\t\t\tOFFSET 1 -2 0
+\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\t\tEnd Site Bip01 L Toe0Nub
+\t\t\t{
+\t\t\t\tOFFSET 0 -1 0
+\t\t\t}
+\t\t}
+\t\tJOINT  Bip01\tR  Thigh \t
+\t\t{
+\t\t\tOFFSET -1 -2 0
+\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\t\tEnd Site
+\t\t\t{
+\t\t\t\tOFFSET 0 -1 0
+\t\t\t}
+\t\t}
+\t}
+}
+MOTION
+Frames: 1
+Frame Time: 0.033333
+1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
+";
+
+#[test]
+fn names_run_to_the_end_of_the_line() {
+    let b = ok(BIPED);
+    assert_eq!(
+        names(&b),
+        [
+            "Bip01",
+            "Bip01 Pelvis",
+            "Bip01 L Thigh",
+            "Bip01 L Toe0Nub",
+            "Bip01\tR  Thigh",
+            "Bip01\tR  Thigh_end",
+        ]
+    );
+    assert_eq!(
+        b.joints.iter().map(|j| j.parent).collect::<Vec<_>>(),
+        [None, Some(0), Some(1), Some(2), Some(1), Some(4)]
+    );
+    assert_eq!(
+        b.joints.iter().map(|j| j.is_end_site).collect::<Vec<_>>(),
+        [false, false, false, true, false, true]
+    );
+    assert_eq!(b.joints[2].offset, [1.0, -2.0, 0.0]);
+    assert_eq!(b.num_channels(), 15);
+    check_consistent(&b);
+    // The same file with CRLF and CR-only line ends, and with a trailing `{` or `}`
+    // on the name lines.
+    for variant in [
+        BIPED.replace('\n', "\r\n"),
+        BIPED.replace('\n', "\r"),
+        BIPED.replace("Pelvis\n\t{", "Pelvis{"),
+        BIPED.replace("Toe0Nub\n\t\t\t{", "Toe0Nub \t{"),
+    ] {
+        assert_identical(&b, &ok(&variant));
+    }
+    // Written back: the same name lines (the writer normalises indentation only).
+    let text = bvh::write(&b, &WriteOptions::default());
+    let lines = name_lines(&text);
+    assert_eq!(
+        lines,
+        [
+            "ROOT Bip01",
+            "JOINT Bip01 Pelvis",
+            "JOINT Bip01 L Thigh",
+            "End Site Bip01 L Toe0Nub",
+            "JOINT Bip01\tR  Thigh",
+            "End Site",
+        ]
+    );
+}
+
+#[test]
+fn one_line_hierarchies_keep_their_tokens() {
+    // The name ends at the first brace; whatever follows on the line is read as before.
+    let b = ok(
+        "HIERARCHY\nROOT a b { OFFSET 0 0 0 CHANNELS 1 Xrotation JOINT c d{OFFSET 1 0 0} \
+                End Site e f { OFFSET 0 1 0 } End Site { OFFSET 0 0 1 } }\n\
+                MOTION Frames: 1 Frame Time: 1\n5\n",
+    );
+    assert_eq!(names(&b), ["a b", "c d", "e f", "a b_end"]);
+    assert_eq!(
+        b.joints.iter().map(|j| j.parent).collect::<Vec<_>>(),
+        [None, Some(0), Some(0), Some(0)]
+    );
+    check_consistent(&b);
+    // A name may stand on the line after `ROOT` / `JOINT` (it did before); an
+    // `End Site` name must be on the `Site` line.
+    let b = ok(
+        "HIERARCHY\nROOT\n  Hips\n{\nOFFSET 0 0 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n\
+                MOTION\nFrames: 0\nFrame Time: 1\n",
+    );
+    assert_eq!(names(&b), ["Hips", "Hips_end"]);
+    assert_err(
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nEnd Site\nTip\n{",
+        6,
+        1,
+        "expected `{` after `End Site`, found `Tip`",
+    );
+    assert_err(
+        "HIERARCHY\nROOT \t \n",
+        3,
+        1,
+        "unexpected end of file: expected a joint name after `ROOT`",
+    );
+    assert_err(
+        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nJOINT }",
+        5,
+        7,
+        "expected a joint name after `JOINT`, found `}`",
+    );
+    assert_err(
+        "HIERARCHY\nROOT Hips } {",
+        2,
+        11,
+        "expected `{` after `ROOT Hips`, found `}`",
+    );
+}
+
+#[test]
+fn generated_end_site_names_are_unique() {
+    // `Head_end` is a real joint (after the end sites in the file) and the end site
+    // under `Neck` is named `Head_end_2`: the plain end sites under `Head` get `_3`
+    // and `_4`.
+    let text = "HIERARCHY
+ROOT Head
+{
+\tOFFSET 0 0 0
+\tCHANNELS 1 Xrotation
+\tEnd Site
+\t{
+\t\tOFFSET 0 1 0
+\t}
+\tJOINT Neck
+\t{
+\t\tOFFSET 0 2 0
+\t\tEnd Site Head_end_2
+\t\t{
+\t\t\tOFFSET 0 3 0
+\t\t}
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 4 0
+\t\t}
+\t}
+\tEnd Site
+\t{
+\t\tOFFSET 0 5 0
+\t}
+\tJOINT Head_end
+\t{
+\t\tOFFSET 0 6 0
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 7 0
+\t\t}
+\t}
+}
+MOTION
+Frames: 1
+Frame Time: 0.5
+7
+";
+    let b = ok(text);
+    assert_eq!(
+        names(&b),
+        [
+            "Head",
+            "Head_end_3",
+            "Neck",
+            "Head_end_2",
+            "Neck_end",
+            "Head_end_4",
+            "Head_end",
+            "Head_end_end"
+        ]
+    );
+    assert_eq!(
+        b.joints.iter().map(|j| j.is_end_site).collect::<Vec<_>>(),
+        [false, true, false, true, true, true, false, true]
+    );
+    check_consistent(&b);
+    // Written back byte for byte: the generated names as plain `End Site`s.
+    assert_eq!(bvh::write(&b, &WriteOptions::default()), text);
+    assert_eq!(
+        bvh::write_bytes(&b, &WriteOptions::default()),
+        text.as_bytes()
+    );
+}
+
+#[test]
+fn duplicate_names_are_kept() {
+    let text = "HIERARCHY
+ROOT Hips
+{
+\tOFFSET 0 0 0
+\tJOINT Leg
+\t{
+\t\tOFFSET 1 0 0
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 -1 0
+\t\t}
+\t}
+\tJOINT Leg
+\t{
+\t\tOFFSET -1 0 0
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 -1 0
+\t\t}
+\t}
+\tEnd Site Leg
+\t{
+\t\tOFFSET 0 1 0
+\t}
+}
+MOTION
+Frames: 0
+Frame Time: 1
+";
+    let b = ok(text);
+    assert_eq!(
+        names(&b),
+        ["Hips", "Leg", "Leg_end", "Leg", "Leg_end_2", "Leg"]
+    );
+    check_consistent(&b);
+    assert_eq!(bvh::write(&b, &WriteOptions::default()), text);
+}
+
+#[test]
+fn end_site_names_that_look_generated() {
+    // `End Site Head_end` under `Head` is the name a plain `End Site` gets: it reads
+    // the same and is written as a plain `End Site`.
+    let named = SMALL.replace("    End Site\n", "    End Site Chest_end\n");
+    let b = ok(&named);
+    assert_identical(&b, &ok(SMALL));
+    assert_eq!(
+        bvh::write(&b, &WriteOptions::default()),
+        bvh::write(&ok(SMALL), &WriteOptions::default())
+    );
+    // Hand-built end sites whose names the reader would not regenerate are written
+    // with their names, duplicates included; everything reads back identically.
+    let offsets = [0.0; 3];
+    let end = |name: &str, parent| Joint {
+        name: name.into(),
+        parent: Some(parent),
+        offset: offsets,
+        channels: Vec::new(),
+        is_end_site: true,
+    };
+    let cases: [&[&str]; 5] = [
+        &["a_end_2"],
+        &["a_end", "a_end"],
+        &["a_end_3", "a_end_2", "a_end"],
+        &["a_end_02", "a_end_1", "a_end_x"],
+        &["b", "a_end", "a_end_2", "b_end"],
+    ];
+    for ends in cases {
+        let mut joints = vec![Joint {
+            name: "a".into(),
+            parent: None,
+            offset: offsets,
+            channels: vec![Channel::Yrotation],
+            is_end_site: false,
+        }];
+        joints.extend(ends.iter().map(|n| end(n, 0)));
+        let b = Bvh {
+            joints,
+            frame_time: 1.0,
+            frames: 1,
+            motion: vec![3.0],
+            name_encoding: NameEncoding::Utf8,
+        };
+        b.validate().unwrap();
+        assert_identical(&b, &round_trip(&b));
+        let text = bvh::write(&b, &WriteOptions::default());
+        // Each end site is written plain exactly when the reader regenerates its name.
+        let plain = text.matches("End Site\n").count();
+        let expected = match ends {
+            // The second `a_end` can only be named; then so must the first be.
+            ["a_end", "a_end"] => 0,
+            // `a_end_2` is what the reader gives the second when the others are named.
+            ["a_end_3", "a_end_2", "a_end"] => 1,
+            ["b", "a_end", "a_end_2", "b_end"] => 2,
+            _ => 0,
+        };
+        assert_eq!(plain, expected, "{ends:?}\n{text}");
+    }
+}
+
+/// The Latin-1 bytes of `s` (all characters at most U+00FF).
+fn latin1(s: &str) -> Vec<u8> {
+    s.chars().map(|c| u8::try_from(c).unwrap()).collect()
+}
+
+/// `SMALL` with the joint name `Chest` replaced by `name`, as bytes.
+fn small_named(name: &[u8]) -> Vec<u8> {
+    let (head, tail) = SMALL.split_once("Chest").unwrap();
+    [head.as_bytes(), name, tail.as_bytes()].concat()
+}
+
+#[test]
+fn latin1_names_are_read_and_written_byte_for_byte() {
+    // `\xE9` alone is not UTF-8: the file's names are Latin-1 (`é` is U+00E9).
+    let input = small_named(b"Ch\xE9st Caf\xE9 \xA0\x85");
+    let b = bvh::parse(&input).unwrap();
+    assert_eq!(b.name_encoding, NameEncoding::Latin1);
+    assert_eq!(b.joints[1].name, "Ch\u{e9}st Caf\u{e9} \u{a0}\u{85}");
+    assert_eq!(b.joints[2].name, "Ch\u{e9}st Caf\u{e9} \u{a0}\u{85}_end");
+    check_consistent(&b);
+    let out = bvh::write_bytes(&b, &WriteOptions::default());
+    let name_line = |t: &[u8]| -> Vec<u8> {
+        let at = t.windows(6).position(|w| w == b"JOINT ").unwrap();
+        let end = at + t[at..].iter().position(|&c| c == b'\n').unwrap();
+        t[at..end].to_vec()
+    };
+    assert_eq!(name_line(&out), b"JOINT Ch\xE9st Caf\xE9 \xA0\x85");
+    assert_eq!(name_line(&out), name_line(&input));
+    // The text form holds the characters.
+    assert!(bvh::write(&b, &WriteOptions::default()).contains("JOINT Ch\u{e9}st Caf\u{e9}"));
+
+    // One invalid name makes all names Latin-1, valid UTF-8 ones too: UTF-8 `é`
+    // (C3 A9) reads as `Ã©` and is written back as the same two bytes.
+    let mixed: String = small_named(b"\xFF\xFEx")
+        .into_iter()
+        .map(char::from)
+        .collect();
+    let mixed = latin1(&mixed.replacen("Hips", "H\u{c3}\u{a9}", 1));
+    let b = bvh::parse(&mixed).unwrap();
+    assert_eq!(b.name_encoding, NameEncoding::Latin1);
+    assert_eq!(
+        names(&b),
+        ["H\u{c3}\u{a9}", "\u{ff}\u{fe}x", "\u{ff}\u{fe}x_end"]
+    );
+    check_consistent(&b);
+    let out = bvh::write_bytes(&b, &WriteOptions::default());
+    assert!(out.windows(8).any(|w| w == b"ROOT H\xC3\xA9"));
+    assert!(out.windows(9).any(|w| w == b"JOINT \xFF\xFEx"));
+
+    // Valid UTF-8 names stay UTF-8.
+    let b = bvh::parse(&small_named("Brust \u{65e5}\u{672c}".as_bytes())).unwrap();
+    assert_eq!(b.name_encoding, NameEncoding::Utf8);
+    assert_eq!(b.joints[1].name, "Brust \u{65e5}\u{672c}");
+    check_consistent(&b);
+
+    // Other Latin-1 bytes and overlong / surrogate UTF-8 forms are Latin-1 too.
+    for raw in [
+        &b"\xC3"[..],
+        b"\xED\xA0\x80x",
+        b"\xF8\x88\x80\x80\x80",
+        b"\x80",
+    ] {
+        let input = small_named(raw);
+        let b = bvh::parse(&input).unwrap();
+        assert_eq!(b.name_encoding, NameEncoding::Latin1);
+        let expected: String = raw.iter().map(|&c| char::from(c)).collect();
+        assert_eq!(b.joints[1].name, expected);
+        check_consistent(&b);
+        let out = bvh::write_bytes(&b, &WriteOptions::default());
+        assert_eq!(name_line(&out), name_line(&input));
+    }
+}
+
+#[test]
+fn latin1_encoding_is_only_kept_where_the_reader_detects_it() {
+    let mut b = bvh::parse(&small_named(b"Ch\xE9st")).unwrap();
+    assert_eq!(b.written_name_encoding(), NameEncoding::Latin1);
+    // Renamed to ASCII, or to `Ã©` (whose Latin-1 bytes are UTF-8 `é`), or with a
+    // character Latin-1 lacks: written as UTF-8, names intact, and `validate` says
+    // the Latin-1 flag would not survive.
+    for name in ["Chest", "Ch\u{c3}\u{a9}st", "Ch\u{e9}st \u{65e5}"] {
+        b.joints[1].name = name.into();
+        b.joints[2].name = format!("{name}_end");
+        assert_eq!(b.written_name_encoding(), NameEncoding::Utf8, "{name}");
+        assert!(b.validate().is_err());
+        let back = bvh::parse(&bvh::write_bytes(&b, &WriteOptions::default())).unwrap();
+        assert_eq!(back.name_encoding, NameEncoding::Utf8);
+        assert_eq!(names(&back), names(&b));
+    }
+}
+
+#[test]
+fn bom_is_skipped() {
+    let with_bom = [b"\xEF\xBB\xBF".as_slice(), SMALL.as_bytes()].concat();
+    let b = bvh::parse(&with_bom).unwrap();
+    assert_identical(&b, &ok(SMALL));
+    assert_eq!(b.joints[0].name, "Hips");
+    // Not written back.
+    assert!(bvh::write(&b, &WriteOptions::default()).starts_with("HIERARCHY\n"));
+    // Only a leading BOM: elsewhere U+FEFF is part of a name.
+    let b = ok(&SMALL.replace("Chest", "\u{feff}Chest"));
+    assert_eq!(b.joints[1].name, "\u{feff}Chest");
 }
 
 #[test]
@@ -1131,6 +1590,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
         frame_time: 1.0 / 120.0,
         frames: 3,
         motion: (0..18).map(|k| values[k % values.len()]).collect(),
+        name_encoding: NameEncoding::Utf8,
     };
     b.validate().unwrap();
     let text = bvh::write(&b, &WriteOptions::default());
@@ -1152,6 +1612,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
         frame_time: 0.5,
         frames: 1,
         motion: vec![1.0, 2.0, 3.0, 4.0],
+        name_encoding: NameEncoding::Utf8,
     };
     assert!(b.validate().is_err());
     let back = round_trip(&b);
@@ -1174,6 +1635,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
         frame_time: 0.5,
         frames: 1,
         motion: vec![9.0],
+        name_encoding: NameEncoding::Utf8,
     };
     assert!(b.validate().is_err());
     let back = round_trip(&b);
@@ -1187,6 +1649,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
         frame_time: 0.5,
         frames: 3,
         motion: vec![1.0],
+        name_encoding: NameEncoding::Utf8,
     };
     assert!(b.validate().is_err());
     let text = bvh::write(&b, &WriteOptions::default());
@@ -1204,14 +1667,17 @@ fn writer_handles_extreme_values_and_odd_structures() {
 fn validate_reports_violations() {
     let good = ok(SMALL);
     good.validate().unwrap();
-    let cases: [fn(&mut Bvh); 14] = [
+    let cases: [fn(&mut Bvh); 18] = [
         |b| b.joints.clear(),
-        |b| b.joints[1].name = "a b".into(),
+        |b| b.joints[1].name = " a".into(),
+        |b| b.joints[1].name = "a\t".into(),
+        |b| b.joints[1].name = "a\nb".into(),
+        |b| b.joints[1].name = "a\rb".into(),
         |b| b.joints[1].name = String::new(),
         |b| b.joints[1].name = "x{".into(),
+        |b| b.joints[2].name = "}".into(),
         |b| b.joints[1].parent = Some(1),
         |b| b.joints[1].channels.push(Channel::Zrotation),
-        |b| b.joints[2].name = "tip".into(),
         |b| b.joints[2].channels.push(Channel::Zrotation),
         |b| b.joints[1].is_end_site = true,
         |b| b.joints[0].offset[1] = f64::NAN,
@@ -1219,6 +1685,7 @@ fn validate_reports_violations() {
         |b| b.motion[3] = f64::INFINITY,
         |b| b.frame_time = -1.0,
         |b| b.frames = usize::MAX,
+        |b| b.name_encoding = NameEncoding::Latin1,
     ];
     for (i, f) in cases.iter().enumerate() {
         let mut b = good.clone();
@@ -1227,6 +1694,18 @@ fn validate_reports_violations() {
             matches!(b.validate(), Err(Error::InvalidArgument(_))),
             "case {i}"
         );
+    }
+    // Fine: inner spaces and tabs, duplicates, any end-site name.
+    let fine: [fn(&mut Bvh); 3] = [
+        |b| b.joints[1].name = "Bip01 L\tThigh".into(),
+        |b| b.joints[1].name = "Hips".into(),
+        |b| b.joints[2].name = "Chest Nub".into(),
+    ];
+    for f in fine {
+        let mut b = good.clone();
+        f(&mut b);
+        b.validate().unwrap();
+        assert_identical(&b, &round_trip(&b));
     }
 }
 
@@ -1241,27 +1720,31 @@ fn finite() -> impl Strategy<Value = f64> {
     ]
 }
 
-/// Parent choice, name, channels, end-site flag, offset.
-type JointSpec = (u8, String, Vec<Channel>, bool, [f64; 3]);
+/// Parent choice, name, end-site name choice, channels, end-site flag, offset.
+type JointSpec = (u8, String, u8, Vec<Channel>, bool, [f64; 3]);
 
 prop_compose! {
     fn joint_spec()(
         parent_choice in any::<u8>(),
-        name in "[A-Za-z0-9:._|-]{1,10}",
+        // Inner spaces and tabs, `é` and `ÿ` (Latin-1 or UTF-8), name-like words.
+        name in "[A-Za-z0-9:._|\u{e9}\u{ff}-]([A-Za-z0-9:._| \t\u{e9}-]{0,8}[A-Za-z0-9:._|\u{e9}-])?",
+        end_name in any::<u8>(),
         channels in prop::sample::subsequence(Channel::ALL.to_vec(), 0..=6).prop_shuffle(),
         end_site in prop::bool::weighted(0.3),
         offset in [finite(), finite(), finite()],
     ) -> JointSpec {
-        (parent_choice, name, channels, end_site, offset)
+        (parent_choice, name, end_name, channels, end_site, offset)
     }
 }
 
 /// Joints in depth-first pre-order: each new joint hangs under the previous joint or
-/// one of its ancestors, or starts a new root.
+/// one of its ancestors, or starts a new root. End sites are named like a plain
+/// `End Site` (`<parent>_end`, possibly a duplicate), like a later one
+/// (`<parent>_end_2`), or freely (possibly the name of another joint).
 fn build_joints(specs: Vec<JointSpec>) -> Vec<Joint> {
     let mut joints: Vec<Joint> = Vec::new();
     let mut path: Vec<usize> = Vec::new();
-    for (i, (choice, name, channels, end_site, offset)) in specs.into_iter().enumerate() {
+    for (i, (choice, name, end_name, channels, end_site, offset)) in specs.into_iter().enumerate() {
         let k = choice as usize % (path.len() + 1);
         let parent = if k == 0 || i == 0 {
             path.clear();
@@ -1272,7 +1755,15 @@ fn build_joints(specs: Vec<JointSpec>) -> Vec<Joint> {
         };
         let is_end_site = end_site && parent.is_some();
         let (name, channels) = match parent {
-            Some(p) if is_end_site => (format!("{}_end", joints[p].name), Vec::new()),
+            Some(p) if is_end_site => {
+                let name = match end_name % 4 {
+                    0 | 1 => format!("{}_end", joints[p].name),
+                    2 => format!("{}_end_2", joints[p].name),
+                    _ if end_name % 8 == 3 => joints[end_name as usize % joints.len()].name.clone(),
+                    _ => name,
+                };
+                (name, Vec::new())
+            }
             _ => (name, channels),
         };
         joints.push(Joint {
@@ -1294,15 +1785,24 @@ fn arb_bvh() -> impl Strategy<Value = Bvh> {
         prop::collection::vec(joint_spec(), 1..12),
         0usize..5,
         finite().prop_map(f64::abs),
+        any::<bool>(),
     )
-        .prop_flat_map(|(specs, frames, frame_time)| {
+        .prop_flat_map(|(specs, frames, frame_time, latin1)| {
             let joints = build_joints(specs);
             let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
-            prop::collection::vec(finite(), frames * nch).prop_map(move |motion| Bvh {
-                joints: joints.clone(),
-                frame_time,
-                frames,
-                motion,
+            prop::collection::vec(finite(), frames * nch).prop_map(move |motion| {
+                let mut b = Bvh {
+                    joints: joints.clone(),
+                    frame_time,
+                    frames,
+                    motion,
+                    name_encoding: NameEncoding::Latin1,
+                };
+                // Latin-1 where the names allow it (an `é` or `ÿ` somewhere).
+                if !latin1 || b.written_name_encoding() != NameEncoding::Latin1 {
+                    b.name_encoding = NameEncoding::Utf8;
+                }
+                b
             })
         })
 }
@@ -1313,13 +1813,19 @@ proptest! {
     #[test]
     fn write_then_parse_is_identity(b in arb_bvh()) {
         prop_assert!(b.validate().is_ok(), "{:?}", b.validate());
-        let text = bvh::write(&b, &WriteOptions::default());
-        let back = bvh::parse(text.as_bytes());
-        prop_assert!(back.is_ok(), "{:?}\n{}", back, text);
-        assert_identical(&b, &back.unwrap());
+        let bytes = bvh::write_bytes(&b, &WriteOptions::default());
+        let back = bvh::parse(&bytes);
+        prop_assert!(back.is_ok(), "{:?}\n{}", back, String::from_utf8_lossy(&bytes));
+        let back = back.unwrap();
+        assert_identical(&b, &back);
+        // Writing the result again gives the same bytes.
+        prop_assert_eq!(&bvh::write_bytes(&back, &WriteOptions::default()), &bytes);
+        // The text form has the same names (as UTF-8).
+        let text = bvh::parse(bvh::write(&b, &WriteOptions::default()).as_bytes()).unwrap();
+        prop_assert!(text.joints.iter().zip(&b.joints).all(|(x, y)| x.name == y.name));
 
-        let text = bvh::write(&b, &WriteOptions { decimals: Some(4) });
-        let back = bvh::parse(text.as_bytes()).unwrap();
+        let bytes = bvh::write_bytes(&b, &WriteOptions { decimals: Some(4) });
+        let back = bvh::parse(&bytes).unwrap();
         prop_assert_eq!(back.joints.len(), b.joints.len());
         for (x, y) in b.motion.iter().zip(&back.motion) {
             prop_assert!((x - y).abs() <= 0.5e-4 + x.abs() * 1e-15, "{} vs {}", x, y);
@@ -1328,9 +1834,13 @@ proptest! {
 
     #[test]
     fn written_text_survives_line_end_changes(b in arb_bvh()) {
-        let text = bvh::write(&b, &WriteOptions::default());
-        for eol in ["\r\n", "\r", " \t\n\n"] {
-            let back = bvh::parse(text.replace('\n', eol).as_bytes()).unwrap();
+        let bytes = bvh::write_bytes(&b, &WriteOptions::default());
+        for eol in [&b"\r\n"[..], b"\r", b" \t\n\n"] {
+            let changed: Vec<u8> = bytes
+                .iter()
+                .flat_map(|&c| if c == b'\n' { eol.to_vec() } else { vec![c] })
+                .collect();
+            let back = bvh::parse(&changed).unwrap();
             assert_identical(&b, &back);
         }
     }
