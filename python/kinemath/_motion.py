@@ -311,10 +311,14 @@ class Motion:
 
         Each joint's rest-pose bone direction (towards its first child) is aligned
         from the target's to the source's, so global bone directions match the
-        source in every frame; root translations are copied.
+        source in every frame; root translations are copied. Joints are matched by
+        name, one to one: a name that either skeleton lacks or repeats raises
+        ValueError (see ``Skeleton.index``).
         """
         src = self.skeleton
         idx = [src.index(n) for n in target.names]
+        for n in target.names:
+            target.index(n)  # raises for a name the target repeats
         j = len(target)
         if len(src) != j:
             raise ValueError("retarget needs skeletons with the same joints")

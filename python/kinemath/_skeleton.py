@@ -101,6 +101,9 @@ def local_from_global(parents, positions, rotations: Rotation):
     return _raw(lr), lt
 
 
+_NAME_ENCODINGS = ("utf-8", "latin-1")
+
+
 @dataclass(eq=False)
 class Skeleton:
     """A joint hierarchy: names, parents, rest offsets and BVH channel layout.
@@ -108,6 +111,7 @@ class Skeleton:
     Attributes
     ----------
     names : list of str
+        Joint names; they may repeat (look such a joint up by index).
     parents : ndarray of int64, shape (J,)
         ``-1`` for roots; topological order.
     offsets : ndarray, shape (J, 3)
@@ -115,6 +119,19 @@ class Skeleton:
         Per joint, its BVH channel labels in file order (``()`` for none).
     end_site : ndarray of bool, shape (J,)
         True for joints that come from ``End Site`` blocks.
+    name_encoding : {"utf-8", "latin-1"}
+        How the names are stored in a BVH file: ``"latin-1"`` for files whose names
+        are not valid UTF-8 (see CONVENTIONS.md, "BVH files"). Not part of equality.
+
+    Examples
+    --------
+    >>> sk = Skeleton(["Hips", "Leg", "Leg"], [-1, 0, 0], [[0, 0, 0], [1, 0, 0], [-1, 0, 0]])
+    >>> sk.index("Hips")
+    0
+    >>> sk.index("Leg")
+    Traceback (most recent call last):
+    ...
+    ValueError: joint name 'Leg' is ambiguous: joints 1 and 2 are named so; use an index
     """
 
     names: list[str]
@@ -122,6 +139,7 @@ class Skeleton:
     offsets: np.ndarray
     channels: list[tuple[str, ...]] = field(default_factory=list)
     end_site: np.ndarray | None = None
+    name_encoding: str = "utf-8"
 
     def __post_init__(self):
         self.names = [str(n) for n in self.names]
@@ -138,16 +156,24 @@ class Skeleton:
         if len(self.channels) != j:
             raise ValueError(f"Expected channels for {j} joints, got {len(self.channels)}.")
         self.end_site = np.zeros(j, bool) if self.end_site is None else np.asarray(self.end_site, bool).copy()
+        if self.name_encoding not in _NAME_ENCODINGS:
+            raise ValueError(f"`name_encoding` must be 'utf-8' or 'latin-1', got {self.name_encoding!r}.")
 
     def __len__(self) -> int:
         return self.parents.size
 
     def index(self, name: str) -> int:
-        """The index of the joint called ``name`` (ValueError if absent)."""
-        try:
-            return self.names.index(name)
-        except ValueError:
-            raise ValueError(f"no joint named {name!r}") from None
+        """The index of the joint called ``name``.
+
+        Raises ValueError if no joint or several joints have that name (the message
+        lists their indices)."""
+        hits = [i for i, n in enumerate(self.names) if n == name]
+        if not hits:
+            raise ValueError(f"no joint named {name!r}")
+        if len(hits) > 1:
+            listed = ", ".join(map(str, hits[:-1])) + f" and {hits[-1]}"
+            raise ValueError(f"joint name {name!r} is ambiguous: joints {listed} are named so; use an index")
+        return hits[0]
 
     def rotation_order(self, joint: int) -> str:
         """The joint's rotation channel order as an intrinsic sequence, e.g. ``"ZXY"``."""
@@ -155,7 +181,7 @@ class Skeleton:
 
     def copy(self) -> Skeleton:
         return Skeleton(list(self.names), self.parents.copy(), self.offsets.copy(), list(self.channels),
-                        self.end_site.copy())
+                        self.end_site.copy(), self.name_encoding)
 
     def __eq__(self, other) -> bool:
         return (

@@ -7,11 +7,15 @@ the PyPI readers ``bvh`` (0.3) and ``bvhio`` (1.5.4).
 
 BVH semantics under test (crates/kinemath/src/bvh.rs module doc): whitespace-separated
 tokens (spaces, tabs, CRLF, CR, blank lines, trailing spaces; braces are tokens even
-without spaces); joint names are any non-whitespace run; ``CHANNELS n`` with n in 0..6,
+without spaces; a leading BOM is skipped); joint names run to the end of their line or
+the first brace (inner spaces kept), ``End Site <name>`` keeps its name, names that are
+not UTF-8 are Latin-1 and written back byte for byte, duplicate names are kept (an
+ambiguous ``Skeleton.index`` is a ValueError); ``CHANNELS n`` with n in 0..6,
 labels in any order, exactly n of them; each joint its own rotation order; the local
 rotation is the intrinsic product of the channel rotations in channel order (degrees);
 position channels on any joint replace that joint's OFFSET components; End Site ->
-channel-less joint ``<parent>_end`` flagged in ``end_site``; several ROOTs; ``Frames: N``
+channel-less joint ``<parent>_end`` (``_2``, ... when taken) flagged in ``end_site``;
+several ROOTs; ``Frames: N``
 and ``Frames:N``; exact ``Frame Time:``; one frame per non-blank line; a frame count that
 disagrees with the rows is an error unless ``accept_frame_count_mismatch=True``; every
 error is a ``BvhError`` (ValueError) with ``line`` / ``column``.
@@ -59,6 +63,14 @@ SAMPLE_FACTS = {
     "fairmotion_sinusoidal.bvh": dict(
         joints=4, end_sites=0, frames=120, frame_time=0.016666666666666666, channels=6 + 3 * 3, root="base",
         last_joint="child3", first=[-3.0, 6.0, 5.0], last=[0.0, 0.0],
+    ),
+    "pybvh_humanik_test3.bvh": dict(
+        joints=60, end_sites=13, frames=100, frame_time=0.008333, channels=6 + 59 * 3, root="Hips",
+        last_joint="LeftForeFoot_end", first=[1.4015, 0.2202, 34.6818], last=[0.0, -0.0],
+    ),
+    "bvh_anim_parser_sword_attack.bvh": dict(
+        joints=29, end_sites=7, frames=598, frame_time=0.00833333, channels=6 + 28 * 3, root="Hips",
+        last_joint="LeftToeBase_end", first=[0.0, 83.5315, 0.0], last=[-5.04062e-07, -1.24824e-06],
     ),
 }
 
@@ -121,6 +133,11 @@ def test_sample_matches_grep_counts(sample):
     assert sum(chans) == m.values.shape[1]
 
 
+def name_lines(text: str) -> list[str]:
+    """The ROOT / JOINT / End Site lines of a BVH text, without surrounding blanks."""
+    return [ln.strip(" \t") for ln in text.splitlines() if re.match(r"\s*(ROOT|JOINT|End)\b", ln)]
+
+
 def test_sample_round_trip_exact(sample, tmp_path):
     name, path, m = sample
     out = tmp_path / name
@@ -128,6 +145,10 @@ def test_sample_round_trip_exact(sample, tmp_path):
     m2 = kinemath.read_bvh(out)
     assert_identical(m, m2)
     assert_identical(m, kinemath.parse_bvh(m.to_bvh()))
+    # the writer normalises the layout (tabs, numbers), not the name lines
+    lines = name_lines(out.read_text())
+    assert lines == name_lines(read_text(path))
+    assert len(lines) == len(m.skeleton)
     # the writer is deterministic and idempotent
     assert out.read_text() == m.to_bvh() == m2.to_bvh()
 
@@ -325,7 +346,8 @@ def test_keywords_are_whole_tokens(bad):
 @pytest.mark.parametrize(
     "name",
     ["mixamorig:Hips", "Bip01.L", "3", "Bip01_L_Thigh.001", "joint-1", "a/b\\c", "ünïcödé", "日本", "End", "Site",
-     "OFFSET", "MOTION", "JOINT", "(x)", "#1", "a;b", "1.5e3"],
+     "OFFSET", "MOTION", "JOINT", "(x)", "#1", "a;b", "1.5e3", "Bip01 L Thigh", "a\tb", "two  spaces", "End Site",
+     "OFFSET 0 0 0", "x Frames: 3", "Caf\u00e9 \u00a0 x"],
 )
 def test_joint_names(name):
     text = BASE.replace("JOINT Chest", f"JOINT {name}").replace("ROOT Hips", f"ROOT {name}x")
@@ -835,17 +857,14 @@ def test_invalid_utf8():
     # in a keyword: an error at that token
     _raises_at(BASE.encode().replace(b"MOTION", b"MOTI\xffN"), line=21, column=1)
     _raises_at(BASE.encode().replace(b"CHANNELS 3 Z", b"CHANNELS 3 \xfe"), line=9, column=16)
-    # in a name: documented as decoded lossily (U+FFFD); an error would also be acceptable
-    for raw in (b"Ch\xffest", b"\xc3", b"\xed\xa0\x80x", b"\xf8\x88\x80\x80\x80"):
+    # in a name: the file's names are Latin-1, one character per byte
+    for raw in (b"Ch\xffest", b"\xc3", b"\xed\xa0\x80x", b"\xf8\x88\x80\x80\x80", b"\x80\x9f"):
         data = BASE.encode().replace(b"JOINT Chest", b"JOINT " + raw)
-        try:
-            m = kinemath.parse_bvh(data)
-        except BvhError as e:
-            assert e.line == 6
-        else:
-            assert "\ufffd" in m.skeleton.names[1]
-            assert m.skeleton.names[2] == m.skeleton.names[1] + "_end"
-            np.testing.assert_array_equal(m.values, BASE_VALUES)
+        m = kinemath.parse_bvh(data)
+        assert m.skeleton.name_encoding == "latin-1"
+        assert m.skeleton.names[1] == "".join(chr(b) for b in raw)
+        assert m.skeleton.names[2] == m.skeleton.names[1] + "_end"
+        np.testing.assert_array_equal(m.values, BASE_VALUES)
 
 
 def test_str_with_lone_surrogate_gives_bvherror():
@@ -881,6 +900,19 @@ def test_bom_line_numbers():
     assert err
 
 
+def test_bom_is_skipped_and_not_written(tmp_path):
+    p = tmp_path / "bom.bvh"
+    p.write_bytes(b"\xef\xbb\xbf" + BASE.encode())
+    m = kinemath.read_bvh(p)
+    assert_is_base(m)
+    assert m.skeleton.name_encoding == "utf-8"
+    m.write_bvh(tmp_path / "out.bvh")
+    assert (tmp_path / "out.bvh").read_bytes().startswith(b"HIERARCHY\n")
+    # not at the start: U+FEFF is an ordinary name character
+    m = kinemath.parse_bvh(BASE.replace("JOINT Chest", "JOINT \ufeffChest"))
+    assert m.skeleton.names[1] == "\ufeffChest"
+
+
 # ---------------------------------------------------------------------------------------
 # Round trips of hand-built motions
 # ---------------------------------------------------------------------------------------
@@ -905,6 +937,260 @@ def test_round_trip_awkward_floats():
     m = kinemath.parse_bvh(BASE)
     m2 = kinemath.Motion(m.skeleton, vals, 1 / 120)
     assert_identical(kinemath.parse_bvh(m2.to_bvh()), m2)
+
+
+# ---------------------------------------------------------------------------------------
+# Names: to the end of the line, End Site names, Latin-1, duplicates
+# ---------------------------------------------------------------------------------------
+
+# A 3ds Max Biped-style file in the writer's own layout (so that it round-trips byte for
+# byte): names with spaces, a named and a plain End Site.
+BIPED = """HIERARCHY
+ROOT Bip01
+{
+\tOFFSET 0 0 0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+\tJOINT Bip01 Pelvis
+\t{
+\t\tOFFSET 0 1 0
+\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\tJOINT Bip01 L Thigh
+\t\t{
+\t\t\tOFFSET 1 -2 0
+\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\t\tEnd Site Bip01 L Toe0Nub
+\t\t\t{
+\t\t\t\tOFFSET 0 -1 0
+\t\t\t}
+\t\t}
+\t\tJOINT Bip01 R Thigh
+\t\t{
+\t\t\tOFFSET -1 -2 0
+\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
+\t\t\tEnd Site
+\t\t\t{
+\t\t\t\tOFFSET 0 -1 0
+\t\t\t}
+\t\t}
+\t}
+}
+MOTION
+Frames: 2
+Frame Time: 0.033333
+1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
+-1 -2 -3 -4 -5 -6 -7 -8 -9 -10 -11 -12 -13 -14 -15
+"""
+BIPED_NAMES = ["Bip01", "Bip01 Pelvis", "Bip01 L Thigh", "Bip01 L Toe0Nub", "Bip01 R Thigh", "Bip01 R Thigh_end"]
+
+
+def test_names_with_spaces(tmp_path):
+    m = kinemath.parse_bvh(BIPED)
+    sk = m.skeleton
+    assert sk.names == BIPED_NAMES
+    np.testing.assert_array_equal(sk.parents, [-1, 0, 1, 2, 1, 4])
+    np.testing.assert_array_equal(sk.end_site, [False, False, False, True, False, True])
+    np.testing.assert_array_equal(sk.offsets[2], [1, -2, 0])
+    assert m.values.shape == (2, 15) and m.values[1, -1] == -15
+    assert sk.index("Bip01 L Thigh") == 2
+    # written back byte for byte (file and text)
+    p = tmp_path / "biped.bvh"
+    p.write_bytes(BIPED.encode())
+    out = tmp_path / "out.bvh"
+    kinemath.read_bvh(p).write_bvh(out)
+    assert out.read_bytes() == BIPED.encode()
+    assert m.to_bvh() == BIPED
+
+
+@pytest.mark.parametrize("variant", {
+    "crlf": lambda s: s.replace("\n", "\r\n"),
+    "cr-only": lambda s: s.replace("\n", "\r"),
+    "trailing-blanks": lambda s: s.replace("\n", " \t \n"),
+    "brace-on-name-line": lambda s: re.sub(r"(ROOT|JOINT) ([^\n]+)\n\s*\{", r"\1 \2 {", s),
+    "brace-glued": lambda s: re.sub(r"(ROOT|JOINT) ([^\n]+)\n\s*\{", r"\1 \2{", s),
+    "end-site-brace-on-line": lambda s: s.replace("Toe0Nub\n\t\t\t{", "Toe0Nub {"),
+    "name-on-next-line": lambda s: s.replace("ROOT Bip01\n", "ROOT\n  Bip01\n"),
+}.items(), ids=lambda v: v[0])
+def test_names_with_spaces_layout_variants(variant):
+    text = variant[1](BIPED)
+    assert text != BIPED
+    m = kinemath.parse_bvh(text)
+    assert m.skeleton.names == BIPED_NAMES
+    assert_identical(m, kinemath.parse_bvh(BIPED))
+    assert m.to_bvh() == BIPED
+
+
+def test_one_line_hierarchy_names_stop_at_braces():
+    m = kinemath.parse_bvh("HIERARCHY ROOT a b { OFFSET 0 0 0 CHANNELS 1 Xrotation JOINT c d{OFFSET 1 0 0} "
+                           "End Site e f { OFFSET 0 1 0 } End Site { OFFSET 0 0 1 } } MOTION Frames: 1 "
+                           "Frame Time: 1\n5\n")
+    assert m.skeleton.names == ["a b", "c d", "e f", "a b_end"]
+    np.testing.assert_array_equal(m.skeleton.parents, [-1, 0, 0, 0])
+    np.testing.assert_array_equal(m.skeleton.end_site, [False, False, True, True])
+
+
+def test_name_errors_keep_line_and_column():
+    _raises_at("HIERARCHY\nROOT {\n", line=2, column=6)
+    err = _raises_at("HIERARCHY\nROOT Bip01 L Thigh\nOFFSET 0 0 0\n", line=3, column=1)
+    assert "expected `{` after `ROOT Bip01 L Thigh`, found `OFFSET`" in str(err)
+    err = _raises_at("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nEnd Site\nTip\n{\n", line=6, column=1)
+    assert "expected `{` after `End Site`, found `Tip`" in str(err)
+    err = _raises_at("HIERARCHY\nROOT \t\n", line=3, column=1)
+    assert "unexpected end of file: expected a joint name after `ROOT`" in str(err)
+
+
+def test_end_site_names():
+    text = BASE.replace("    End Site\n", "    End Site Chest Nub\n")
+    m = kinemath.parse_bvh(text)
+    assert m.skeleton.names == ["Hips", "Chest", "Chest Nub", "Leg"]
+    assert m.skeleton.end_site[2]
+    assert "\t\tEnd Site Chest Nub\n" in m.to_bvh()
+    assert_identical(kinemath.parse_bvh(m.to_bvh()), m)
+    # a plain End Site: <parent>_end, written plain
+    m = kinemath.parse_bvh(BASE)
+    assert m.skeleton.names[2] == "Chest_end"
+    assert "\t\tEnd Site\n" in m.to_bvh()
+
+
+# `Chest_end` is a real joint (after the end site) and `Chest_end_2` a named end site
+# under another joint: the plain end sites under Chest get `_3` and `_4`.
+COLLIDING = """HIERARCHY
+ROOT Hips
+{
+\tOFFSET 0 0 0
+\tCHANNELS 3 Zrotation Xrotation Yrotation
+\tJOINT Chest
+\t{
+\t\tOFFSET 0 1 0
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 1 0
+\t\t}
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 2 0
+\t\t}
+\t}
+\tEnd Site Chest_end_2
+\t{
+\t\tOFFSET 0 3 0
+\t}
+\tJOINT Chest_end
+\t{
+\t\tOFFSET 0 4 0
+\t}
+}
+MOTION
+Frames: 1
+Frame Time: 0.5
+1 2 3
+"""
+
+
+def test_generated_end_site_names_never_collide(tmp_path):
+    m = kinemath.parse_bvh(COLLIDING)
+    names = m.skeleton.names
+    assert names == ["Hips", "Chest", "Chest_end_3", "Chest_end_4", "Chest_end_2", "Chest_end"]
+    assert len(set(names)) == len(names)
+    np.testing.assert_array_equal(m.skeleton.end_site, [False, False, True, True, True, False])
+    # generated names are written as plain End Sites: byte-identical
+    assert m.to_bvh() == COLLIDING
+    p = tmp_path / "c.bvh"
+    m.write_bvh(p)
+    assert p.read_bytes() == COLLIDING.encode()
+
+
+def test_duplicate_names_are_kept_and_index_refuses_them():
+    text = BASE.replace("JOINT Leg", "JOINT Chest")
+    m = kinemath.parse_bvh(text)
+    sk = m.skeleton
+    assert sk.names == ["Hips", "Chest", "Chest_end", "Chest"]
+    assert m.to_bvh() == kinemath.parse_bvh(m.to_bvh()).to_bvh()
+    assert_identical(kinemath.parse_bvh(m.to_bvh()), m)
+    with pytest.raises(ValueError, match=r"^joint name 'Chest' is ambiguous: joints 1 and 3 are named so; use an "
+                                         r"index$"):
+        sk.index("Chest")
+    with pytest.raises(ValueError, match=r"^no joint named 'Nope'$"):
+        sk.index("Nope")
+    assert sk.index("Hips") == 0 and sk.index("Chest_end") == 2
+    three = kinemath.Skeleton(["a", "b", "a", "a"], [-1, 0, 0, 1], np.zeros((4, 3)))
+    with pytest.raises(ValueError, match=r"joints 0, 2 and 3 are named so"):
+        three.index("a")
+
+
+def _latin1_base(name: bytes) -> bytes:
+    return BASE.encode().replace(b"JOINT Chest", b"JOINT " + name)
+
+
+def test_latin1_names_round_trip_byte_for_byte(tmp_path):
+    data = _latin1_base(b"Caf\xe9 Br\xfcst")
+    p = tmp_path / "latin1.bvh"
+    p.write_bytes(data)
+    for m in (kinemath.read_bvh(p), kinemath.read_bvh(str(p)), kinemath.parse_bvh(data),
+              kinemath.parse_bvh(bytearray(data)), kinemath.parse_bvh(memoryview(data))):
+        sk = m.skeleton
+        assert sk.name_encoding == "latin-1"
+        assert sk.names == ["Hips", "Café Brüst", "Café Brüst_end", "Leg"]
+        np.testing.assert_array_equal(m.values, BASE_VALUES)
+    out = tmp_path / "out.bvh"
+    m.write_bvh(out)
+    written = out.read_bytes()
+    line = [ln for ln in written.split(b"\n") if b"JOINT Caf" in ln]
+    assert line == [b"\tJOINT Caf\xe9 Br\xfcst"]
+    assert [ln.strip() for ln in data.split(b"\n") if b"JOINT Caf" in ln] == [line[0].strip()]
+    assert_identical(kinemath.read_bvh(out), m)
+    assert kinemath.read_bvh(out).skeleton.name_encoding == "latin-1"
+    assert kinemath.bvh.format_bvh_bytes(m) == written
+    # the text form holds the characters; parsed as text its names are UTF-8
+    text = m.to_bvh()
+    assert "\tJOINT Café Brüst\n" in text
+    t = kinemath.parse_bvh(text)
+    assert t.skeleton.names == m.skeleton.names and t.skeleton.name_encoding == "utf-8"
+    assert t.skeleton == m.skeleton  # equality ignores the encoding
+    # a copy keeps the encoding
+    assert m.skeleton.copy().name_encoding == "latin-1"
+
+
+def test_utf8_file_with_latin1_looking_text_stays_utf8():
+    m = kinemath.parse_bvh(_latin1_base("Café".encode()))
+    assert m.skeleton.name_encoding == "utf-8" and m.skeleton.names[1] == "Café"
+    assert kinemath.bvh.format_bvh_bytes(m).count("JOINT Café".encode()) == 1
+
+
+def test_latin1_skeleton_is_written_as_utf8_when_latin1_would_not_read_back(tmp_path):
+    m = kinemath.parse_bvh(_latin1_base(b"Caf\xe9"))
+    for name, expected in [("Hip日本", "Hip日本".encode()), ("Ã©", "Ã©".encode()), ("plain", b"plain")]:
+        sk = m.skeleton.copy()
+        sk.names[1] = name
+        sk.names[2] = name + "_end"
+        mm = kinemath.Motion(sk, m.values, m.frame_time)
+        data = kinemath.bvh.format_bvh_bytes(mm)
+        assert b"JOINT " + expected + b"\n" in data
+        back = kinemath.parse_bvh(data)
+        assert back.skeleton.names == sk.names and back.skeleton.name_encoding == "utf-8"
+
+
+def test_name_encoding_is_validated():
+    with pytest.raises(ValueError, match=r"`name_encoding` must be 'utf-8' or 'latin-1', got 'ascii'\."):
+        kinemath.Skeleton(["a"], [-1], [[0, 0, 0]], name_encoding="ascii")
+
+
+def test_unwritable_names_are_rejected_by_the_writer():
+    m = kinemath.parse_bvh(BASE)
+    for bad in [" Chest", "Chest ", "Ch\nest", "Ch{est", "", "a\rb"]:
+        sk = m.skeleton.copy()
+        sk.names[1] = bad
+        with pytest.raises(ValueError, match=r"invalid Bvh: joint 1: name .* is empty, has leading or trailing "
+                                             r"whitespace, or contains a line break or a brace"):
+            kinemath.Motion(sk, m.values, m.frame_time).to_bvh()
+
+
+def test_parse_bvh_rejects_paths_and_other_types(tmp_path):
+    import pathlib
+
+    with pytest.raises(TypeError, match=r"`text` must be str or bytes, got pathlib\.\w*Path; use kinemath\.read_bvh"):
+        kinemath.parse_bvh(pathlib.Path(tmp_path / "x.bvh"))
+    with pytest.raises(TypeError, match=r"`text` must be str or bytes, got builtins\.int"):
+        kinemath.parse_bvh(3)
 
 
 # ---------------------------------------------------------------------------------------

@@ -497,8 +497,30 @@ def test_mirror_reflects_and_swaps(walk):
 
 
 def test_mirror_rejects_unknown_joint(walk):
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"^no joint named 'noSuchJoint'$"):
         walk.mirror({"lHip": "noSuchJoint"})
+
+
+def _with_duplicate_name(m: Motion) -> tuple[Motion, str, list[int]]:
+    """``m`` with joint 2 renamed to the root's name (BVH files may repeat names)."""
+    sk = m.skeleton.copy()
+    sk.names[2] = sk.names[0]
+    return Motion(sk, m.values, m.frame_time), sk.names[0], [0, 2]
+
+
+def test_name_lookups_refuse_ambiguous_names(walk):
+    dup, name, idx = _with_duplicate_name(walk)
+    message = rf"^joint name '{name}' is ambiguous: joints {idx[0]} and {idx[1]} are named so; use an index$"
+    with pytest.raises(ValueError, match=message):
+        dup.mirror({name: "lHip"})
+    with pytest.raises(ValueError, match=message):
+        dup.retarget(dup.skeleton.copy())
+    with pytest.raises(ValueError, match=message):
+        walk.retarget(dup.skeleton)
+    # unambiguous names still work on the same skeleton
+    pairs = lr_pairs(dup.skeleton.names, "l", "r")
+    assert "lHip" in pairs and name not in pairs and name not in pairs.values()
+    assert_same_fk(dup.mirror(pairs).mirror(pairs), dup)
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,10 +1,11 @@
 //! Bindings for reading and writing BVH files.
 
 use crate::{leading, new_array, slice, to_py_err, Flag};
-use kinemath::bvh::{self, Bvh, Channel, Joint, ReadOptions, WriteOptions};
+use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyBytes;
 
 /// The parsed parts of a BVH file, in the order `bvh_write` takes them.
 type Parsed<'py> = (
@@ -15,10 +16,21 @@ type Parsed<'py> = (
     Vec<bool>,
     f64,
     Bound<'py, PyArrayDyn<f64>>,
+    &'static str,
 );
 
-/// Parses BVH text: `(names, parents, offsets (J, 3), channels, end_site, frame_time,
-/// values (F, C))`. Malformed input raises `BvhError` with `line` and `column`.
+/// The Python codec name of a name encoding.
+fn codec(e: NameEncoding) -> &'static str {
+    match e {
+        NameEncoding::Utf8 => "utf-8",
+        NameEncoding::Latin1 => "latin-1",
+    }
+}
+
+/// Parses BVH bytes: `(names, parents, offsets (J, 3), channels, end_site, frame_time,
+/// values (F, C), name_encoding)` with `name_encoding` `"utf-8"` or `"latin-1"` (the
+/// file's names are not UTF-8). Malformed input raises `BvhError` with `line` and
+/// `column`.
 #[pyfunction]
 #[pyo3(signature = (data, accept_frame_count_mismatch=Flag(false)))]
 fn bvh_parse<'py>(
@@ -69,15 +81,18 @@ fn bvh_parse<'py>(
         end_site,
         b.frame_time,
         values,
+        codec(b.name_encoding),
     ))
 }
 
-/// Writes BVH text; the inverse of `bvh_parse` (`decimals=None` round-trips exactly).
+/// Writes a BVH file's bytes; the inverse of `bvh_parse` (`decimals=None` round-trips
+/// exactly). `name_encoding` `"latin-1"` writes the names as Latin-1 when the reader
+/// detects that again (some name is then not valid UTF-8), else as UTF-8.
 #[pyfunction]
-#[pyo3(signature = (names, parents, offsets, channels, end_site, frame_time, values, decimals=None))]
+#[pyo3(signature = (names, parents, offsets, channels, end_site, frame_time, values, decimals=None, name_encoding="utf-8"))]
 #[allow(clippy::too_many_arguments)]
-fn bvh_write(
-    py: Python<'_>,
+fn bvh_write<'py>(
+    py: Python<'py>,
     names: Vec<String>,
     parents: Vec<i64>,
     offsets: PyReadonlyArrayDyn<'_, f64>,
@@ -86,7 +101,17 @@ fn bvh_write(
     frame_time: f64,
     values: PyReadonlyArrayDyn<'_, f64>,
     decimals: Option<usize>,
-) -> PyResult<String> {
+    name_encoding: &str,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let name_encoding = match name_encoding {
+        "utf-8" => NameEncoding::Utf8,
+        "latin-1" => NameEncoding::Latin1,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "name_encoding must be 'utf-8' or 'latin-1', got {other:?}"
+            )))
+        }
+    };
     let j = names.len();
     if parents.len() != j || channels.len() != j || end_site.len() != j {
         return Err(PyValueError::new_err(
@@ -123,15 +148,18 @@ fn bvh_write(
             "Expected `values` to have shape (F, C)",
         ));
     }
-    let b = Bvh {
+    let mut b = Bvh {
         joints,
         frame_time,
         frames: lead[0],
         motion: slice(&values, "values")?.to_vec(),
+        name_encoding,
     };
+    b.name_encoding = b.written_name_encoding();
     b.validate().map_err(to_py_err)?;
     let opts = WriteOptions { decimals };
-    Ok(py.detach(|| bvh::write(&b, &opts)))
+    let bytes = py.detach(|| bvh::write_bytes(&b, &opts));
+    Ok(PyBytes::new(py, &bytes))
 }
 
 fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
@@ -190,6 +218,7 @@ fn bvh_local_pose<'py>(
         frame_time: 1.0,
         frames: f,
         motion: slice(&values, "values")?.to_vec(),
+        name_encoding: NameEncoding::Utf8,
     };
     let (q, t) = py.detach(|| b.local_pose());
     let qa = new_array(py, &[f, j, 4]);

@@ -65,9 +65,12 @@
 //! [`Bvh::name_encoding`] included. More generally this holds for every `Bvh` that
 //! passes [`Bvh::validate`]. ([`write()`] returns the same file as text; for UTF-8
 //! names its bytes are those of [`write_bytes`].) Joints flagged as end sites are
-//! written as `End Site` blocks: a plain `End Site` when the reader regenerates the
-//! name (so a file with plain `End Site`s reads and writes back unchanged), otherwise
-//! `End Site <name>`. A joint can only be written as an `End Site` if it has a
+//! written as `End Site` blocks: a plain `End Site` when the reader gives the name
+//! back, otherwise `End Site <name>`. So, for a parsed file whose named `End Site`s
+//! do not have names of the generated form for their parent (`<parent>_end`,
+//! `<parent>_end_<k>`), exactly the plain ones are written plain and every `ROOT`,
+//! `JOINT` and `End Site` line is written back as it was (up to indentation and
+//! trailing blanks). A joint can only be written as an `End Site` if it has a
 //! parent, no channels and no children, otherwise it is written as a `JOINT` (or
 //! `ROOT`) and reads back as an ordinary joint.
 
