@@ -69,8 +69,9 @@
 //! back, otherwise `End Site <name>`. So, for a parsed file whose named `End Site`s
 //! do not have names of the generated form for their parent (`<parent>_end`,
 //! `<parent>_end_<k>`), exactly the plain ones are written plain and every `ROOT`,
-//! `JOINT` and `End Site` line is written back as it was (up to indentation and
-//! trailing blanks). A joint can only be written as an `End Site` if it has a
+//! `JOINT` and `End Site` line keeps its text (the writer normalises only the
+//! layout: tab indentation, `{` on a line of its own). A joint can only be written
+//! as an `End Site` if it has a
 //! parent, no channels and no children, otherwise it is written as a `JOINT` (or
 //! `ROOT`) and reads back as an ordinary joint.
 
