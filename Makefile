@@ -1,7 +1,8 @@
 # make demo  - build everything needed and run the demo on the bundled sample data
 # make test  - all Rust and Python tests
 # make bench - benchmarks against scipy, numpy-quaternion and BVH readers (not part of test)
-# make fuzz  - mutation fuzzing of the BVH reader (FUZZ_SECONDS, default 300; not part of test)
+# make fuzz  - libFuzzer targets in fuzz/ (FUZZ_SECONDS each, default 300) and the mutation
+#              fuzzer of the BVH reader (FUZZ_MUTATION_SECONDS, default 30); not part of test
 # Every target installs what it needs into .venv by itself and is idempotent.
 
 PYTHON ?= python3
@@ -10,6 +11,9 @@ PY     := $(VENV)/bin/python
 DEPS   := $(VENV)/.deps-installed
 
 FUZZ_SECONDS ?= 300
+FUZZ_MUTATION_SECONDS ?= 30
+FUZZ_TARGETS := bvh_read rotation_kernels motion_kernels
+FUZZ_FLAGS ?= -max_len=32768 -timeout=10 -rss_limit_mb=4096
 
 .PHONY: all build demo test test-rust test-python bench fuzz clean
 
@@ -41,8 +45,17 @@ bench: build
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
 
+# One target at a time, one process each; the BVH corpus starts from the sample clips.
+# A crash or hang stops the run and leaves the input in fuzz/artifacts/TARGET/.
 fuzz:
-	cargo run -q --release -p kinemath --example fuzz_bvh -- $(FUZZ_SECONDS)
+	command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
+	mkdir -p $(addprefix fuzz/corpus/,$(FUZZ_TARGETS))
+	cp python/kinemath/data/bvh/*.bvh fuzz/corpus/bvh_read/
+	for t in $(FUZZ_TARGETS); do \
+	  cargo +nightly fuzz run --fuzz-dir fuzz $$t fuzz/corpus/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) || exit 1; \
+	done
+	cargo run -q --release -p kinemath --example fuzz_bvh -- $(FUZZ_MUTATION_SECONDS)
 
 clean:
 	rm -rf $(VENV) target python/kinemath/_core*.so
