@@ -44,6 +44,7 @@ bench: build
 	$(PY) bench/compare.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
+	$(PY) bench/memory.py
 
 # One target at a time, one process each; the BVH corpus starts from the sample clips.
 # A crash or hang stops the run and leaves the input in fuzz/artifacts/TARGET/.

@@ -66,12 +66,26 @@ fuzz_target!(|data: &[u8]| {
             };
             let (na, nb, nt) = (count(), count(), count());
             let kind = r.below(7);
-            let w = if kind == 0 { 3 } else if kind == 6 { 9 } else { 4 };
+            let w = if kind == 0 {
+                3
+            } else if kind == 6 {
+                9
+            } else {
+                4
+            };
             let a = r.elements(na, w, lay.ragged);
             let b = r.elements(nb, w, false);
-            let (a, b) = if w == 4 { (units(&a), units(&b)) } else { (a, b) };
+            let (a, b) = if w == 4 {
+                (units(&a), units(&b))
+            } else {
+                (a, b)
+            };
             let t = r.f64s(nt);
-            let m = if na == 0 || nb == 0 || nt == 0 { 0 } else { na.max(nb).max(nt) };
+            let m = if na == 0 || nb == 0 || nt == 0 {
+                0
+            } else {
+                na.max(nb).max(nt)
+            };
             let mut out = vec![0.0; lay.out_len(m, w)];
             let shortest = r.flag();
             let res = match kind {
@@ -84,23 +98,39 @@ fuzz_target!(|data: &[u8]| {
                 _ => interp::matrix_lerp_batch(&a, &b, &t, &mut out),
             };
             let compatible = [na, nb, nt].iter().all(|&k| k == m || k == 1);
-            assert_eq!(res.is_ok(), compatible && !lay.malformed(), "{na}, {nb}, {nt} elements, {lay:?}");
+            assert_eq!(
+                res.is_ok(),
+                compatible && !lay.malformed(w),
+                "{na}, {nb}, {nt} elements, {lay:?}"
+            );
             if res.is_err() {
                 return;
             }
             for i in 0..m {
-                let pick = |v: &[f64], k: usize, w: usize| if k == 1 { v[..w].to_vec() } else { v[i * w..(i + 1) * w].to_vec() };
+                let pick = |v: &[f64], k: usize, w: usize| {
+                    if k == 1 {
+                        v[..w].to_vec()
+                    } else {
+                        v[i * w..(i + 1) * w].to_vec()
+                    }
+                };
                 let (x, y, s) = (pick(&a, na, w), pick(&b, nb, w), pick(&t, nt, 1)[0]);
                 let o = &out[i * w..(i + 1) * w];
                 if kind == 0 && in_range(&x, 1e300) && in_range(&y, 1e300) {
+                    // Equal as numbers: `-0 + 0 * (b - a)` is +0 (as numpy's lerp).
                     if s == 0.0 {
-                        assert!(same(o, &x), "lerp at t = 0 is not a: {o:?} vs {x:?}");
+                        assert!(o == &x[..], "lerp at t = 0 is not a: {o:?} vs {x:?}");
                     } else if s == 1.0 {
-                        assert!(same(o, &y), "lerp at t = 1 is not b: {o:?} vs {y:?}");
+                        assert!(o == &y[..], "lerp at t = 1 is not b: {o:?} vs {y:?}");
                     }
                 }
                 if (2..=5).contains(&kind) && in_range(&[s], 1e6) {
-                    assert_unit(o, 1e-13, "quaternion interpolation", &[x, y, vec![s]].concat());
+                    assert_unit(
+                        o,
+                        1e-13,
+                        "quaternion interpolation",
+                        &[x, y, vec![s]].concat(),
+                    );
                 }
             }
         }
@@ -141,9 +171,16 @@ fuzz_target!(|data: &[u8]| {
                     assert_eq!(one_shot.is_ok(), via_buf.is_ok());
                     assert_eq!(one_shot.is_ok(), no_index.is_ok());
                     let inside = query.iter().all(|&x| x >= lo && x <= hi);
-                    assert_eq!(one_shot.is_ok(), inside && !lay.malformed(), "queries {query:?} in [{lo}, {hi}]");
+                    assert_eq!(
+                        one_shot.is_ok(),
+                        inside && !lay.malformed(4),
+                        "queries {query:?} in [{lo}, {hi}]"
+                    );
                     if one_shot.is_ok() {
-                        assert!(same(&out1, &out2) && same(&out1, &out3) && same(&out1, &out4), "slerp evaluators disagree");
+                        assert!(
+                            same(&out1, &out2) && same(&out1, &out3) && same(&out1, &out4),
+                            "slerp evaluators disagree"
+                        );
                         quat_unit_rows(&out1, 4, 1e-14, "slerp");
                     }
                 }
@@ -162,8 +199,16 @@ fuzz_target!(|data: &[u8]| {
                 let w = if order == 0 { 4 } else { 3 };
                 let mut out = vec![0.0; lay.out_len(n, w)];
                 let res = s.eval(&query, order, &mut out);
-                assert_eq!(res.is_ok(), order < 3 && !lay.bad_out, "spline order {order}, {lay:?}");
-                if res.is_ok() && order == 0 && in_range(&ts, 1e6) && ts.windows(2).all(|p| p[1] - p[0] > 1e-2) {
+                assert_eq!(
+                    res.is_ok(),
+                    order < 3 && !lay.bad_out,
+                    "spline order {order}, {lay:?}"
+                );
+                if res.is_ok()
+                    && order == 0
+                    && in_range(&ts, 1e6)
+                    && ts.windows(2).all(|p| p[1] - p[0] > 1e-2)
+                {
                     for (x, o) in query.iter().zip(out.chunks_exact(4)) {
                         if x.is_finite() && *x >= ts[0] && *x <= ts[k - 1] {
                             assert_unit(o, 1e-12, "spline", &[*x]);
@@ -178,8 +223,12 @@ fuzz_target!(|data: &[u8]| {
             let m = (q.len() / 4).saturating_sub(1);
             let mut out = vec![0.0; m + lay.bad_out as usize];
             if interp::angular_speed(&q, dt, &mut out).is_ok() {
-                assert!(!lay.malformed() && dt > 0.0 && dt.is_finite());
-                assert!(out.iter().all(|&s| s >= 0.0 && s <= std::f64::consts::PI / dt * (1.0 + 1e-15)), "speeds {out:?}");
+                assert!(!lay.malformed(4) && dt > 0.0 && dt.is_finite());
+                assert!(
+                    out.iter()
+                        .all(|&s| s >= 0.0 && s <= std::f64::consts::PI / dt * (1.0 + 1e-15)),
+                    "speeds {out:?}"
+                );
             }
         }
         4 => {
@@ -189,7 +238,7 @@ fuzz_target!(|data: &[u8]| {
             let bad = lay.bad_out as usize;
             let mut o7 = vec![0.0; 7 * m + bad];
             let ok = rigid::inverse_batch(&a, &mut o7).is_ok();
-            assert_eq!(ok, !lay.malformed());
+            assert_eq!(ok, !lay.malformed(7));
             if !ok {
                 return;
             }
@@ -215,7 +264,10 @@ fuzz_target!(|data: &[u8]| {
                 if in_range(&x[4..], 1e100) {
                     let scale = 1.0 + x[4..].iter().fold(0.0f64, |s, v| s.max(v.abs()));
                     for c in 4..7 {
-                        assert!((x[c] - y[c]).abs() <= 1e-12 * scale, "dual quaternion round trip: {x:?} -> {y:?}");
+                        assert!(
+                            (x[c] - y[c]).abs() <= 1e-12 * scale,
+                            "dual quaternion round trip: {x:?} -> {y:?}"
+                        );
                     }
                 }
             }
@@ -240,20 +292,27 @@ fuzz_target!(|data: &[u8]| {
             let compatible = n == nb || n == 1 || nb == 1;
             let mut o7 = vec![0.0; lay.out_len(m, 7)];
             let res = rigid::compose_batch(&a, &b, &mut o7);
-            assert_eq!(res.is_ok(), compatible && !lay.malformed());
+            assert_eq!(res.is_ok(), compatible && !lay.malformed(7));
             if res.is_ok() {
                 quat_unit_rows(&o7, 7, 1e-14, "rigid compose");
             }
             let mut o3 = vec![0.0; lay.out_len(m, 3)];
             let inverse = r.flag();
-            assert_eq!(rigid::apply_batch(&a, &v, &mut o3, inverse).is_ok(), compatible && !lay.malformed());
+            assert_eq!(
+                rigid::apply_batch(&a, &v, &mut o3, inverse).is_ok(),
+                compatible && !lay.malformed(7)
+            );
             let mut oc = vec![0.0; lay.out_len(m, 7)];
             let _ = rigid::from_components_batch(&v, &a[..a.len() / 7 * 4], &mut oc);
             let mm = if n == 0 || nb == 0 { 0 } else { n.max(nb) };
             let mut oi = vec![0.0; lay.out_len(mm, 7)];
-            let res = if r.flag() { rigid::sclerp_batch(&a, &b, &t, &mut oi) } else { rigid::interpolate_decoupled_batch(&a, &b, &t, &mut oi) };
+            let res = if r.flag() {
+                rigid::sclerp_batch(&a, &b, &t, &mut oi)
+            } else {
+                rigid::interpolate_decoupled_batch(&a, &b, &t, &mut oi)
+            };
             if res.is_ok() {
-                assert!(!lay.malformed());
+                assert!(!lay.malformed(7));
                 for (i, o) in oi.chunks_exact(7).enumerate() {
                     let s = t[if nb == 1 { 0 } else { i }];
                     if in_range(&[s], 1e3) && in_range(&a, 1e100) && in_range(&b, 1e100) {
@@ -265,15 +324,34 @@ fuzz_target!(|data: &[u8]| {
         _ => {
             // Forward kinematics and its inverse, on arbitrary parent arrays.
             let j = r.below(6);
-            let parents: Vec<i64> = (0..j).map(|i| if r.flag() { -1 } else { r.below(i + 2) as i64 - 1 + (r.byte() == 255) as i64 * 7 }).collect();
+            let parents: Vec<i64> = (0..j)
+                .map(|i| {
+                    if r.flag() {
+                        -1
+                    } else {
+                        r.below(i + 2) as i64 - 1 + (r.byte() == 255) as i64 * 7
+                    }
+                })
+                .collect();
             let frames = r.below(4);
             let offsets = r.f64s(3 * j);
             let rot = units(&r.elements(frames * j, 4, lay.ragged));
-            let trans = if r.flag() { Some(r.f64s(3 * j * frames)) } else { None };
+            let trans = if r.flag() {
+                Some(r.f64s(3 * j * frames))
+            } else {
+                None
+            };
             let mut pos = vec![0.0; lay.out_len(frames * j, 3)];
             let mut grot = vec![0.0; 4 * frames * j];
             let valid_parents = skeleton::check_parents(&parents).is_ok();
-            let res = skeleton::forward_kinematics(&parents, &offsets, &rot, trans.as_deref(), &mut pos, &mut grot);
+            let res = skeleton::forward_kinematics(
+                &parents,
+                &offsets,
+                &rot,
+                trans.as_deref(),
+                &mut pos,
+                &mut grot,
+            );
             if !valid_parents {
                 assert!(res.is_err());
                 return;
@@ -281,11 +359,12 @@ fuzz_target!(|data: &[u8]| {
             if res.is_err() || j == 0 {
                 return;
             }
-            assert!(!lay.malformed());
+            assert!(!lay.malformed(4));
             quat_unit_rows(&grot, 4, 1e-14 * (j as f64 + 1.0), "fk rotation");
             let mut lr = vec![0.0; 4 * frames * j];
             let mut lt = vec![0.0; 3 * frames * j];
-            skeleton::inverse_kinematics_local(&parents, &grot, &pos, &mut lr, &mut lt).expect("inverse of fk");
+            skeleton::inverse_kinematics_local(&parents, &grot, &pos, &mut lr, &mut lt)
+                .expect("inverse of fk");
             for (x, y) in rot.chunks_exact(4).zip(lr.chunks_exact(4)) {
                 let d = (x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>().abs() - 1.0).abs();
                 assert!(d < 1e-12, "inverse kinematics of fk: {x:?} -> {y:?}");

@@ -12,7 +12,10 @@ use kinemath_fuzz::{assert_unit, in_range, same, tile, units, Layout, Reader};
 use libfuzzer_sys::fuzz_target;
 use std::f64::consts::PI;
 
-const SEQS: [&str; 16] = ["XYZ", "zyx", "ZXY", "yxz", "ZYZ", "xyx", "YXY", "zxz", "X", "y", "XY", "zx", "XZX", "xzy", "YZX", "zyz"];
+const SEQS: [&str; 16] = [
+    "XYZ", "zyx", "ZXY", "yxz", "ZYZ", "xyx", "YXY", "zxz", "X", "y", "XY", "zx", "XZX", "xzy",
+    "YZX", "zyz",
+];
 
 /// A unary kernel: `width_in` numbers per element in, `width_out` out.
 type Unary<'a> = &'a dyn Fn(&[f64], &mut [f64]) -> kinemath::Result<()>;
@@ -20,12 +23,23 @@ type Unary<'a> = &'a dyn Fn(&[f64], &mut [f64]) -> kinemath::Result<()>;
 /// Runs `kernel` on `input` as the layout says; returns the output when the call
 /// succeeded. Checks that malformed lengths fail and that the tiled (parallel) run
 /// repeats the serial output.
-fn run_unary(lay: &Layout, input: &[f64], win: usize, wout: usize, kernel: Unary) -> Option<Vec<f64>> {
+fn run_unary(
+    lay: &Layout,
+    input: &[f64],
+    win: usize,
+    wout: usize,
+    kernel: Unary,
+) -> Option<Vec<f64>> {
     let n = input.len() / win;
     let mut out = vec![0.0; lay.out_len(n, wout)];
     let res = kernel(input, &mut out);
-    if lay.malformed() {
-        assert!(res.is_err(), "malformed lengths accepted: {} in, {} out", input.len(), out.len());
+    if lay.malformed(win) {
+        assert!(
+            res.is_err(),
+            "malformed lengths accepted: {} in, {} out",
+            input.len(),
+            out.len()
+        );
         return None;
     }
     if lay.tiled && res.is_ok() && n > 0 {
@@ -33,7 +47,10 @@ fn run_unary(lay: &Layout, input: &[f64], win: usize, wout: usize, kernel: Unary
         let mut big_out = vec![0.0; reps * n * wout];
         kernel(&big, &mut big_out).expect("tiled input fails though the serial run did not");
         for chunk in big_out.chunks(n * wout) {
-            assert!(same(chunk, &out), "parallel result differs from the serial one");
+            assert!(
+                same(chunk, &out),
+                "parallel result differs from the serial one"
+            );
         }
     }
     res.ok().map(|()| out)
@@ -78,8 +95,11 @@ fuzz_target!(|data: &[u8]| {
                         }
                     }
                 }
-                None if !lay.malformed() => {
-                    assert!(q.chunks_exact(4).any(|x| x.iter().all(|&c| c == 0.0)), "error without a zero quaternion");
+                None if !lay.malformed(4) => {
+                    assert!(
+                        q.chunks_exact(4).any(|x| x.iter().all(|&c| c == 0.0)),
+                        "error without a zero quaternion"
+                    );
                 }
                 None => {}
             }
@@ -87,11 +107,20 @@ fuzz_target!(|data: &[u8]| {
         1 => {
             let (canonical, sf) = (r.flag(), r.flag());
             let q = r.elements(n, 4, lay.ragged);
-            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| batch::quat_export(a, o, canonical, sf)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| {
+                batch::quat_export(a, o, canonical, sf)
+            }) {
                 for (x, y) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
-                    let y = if sf { [y[1], y[2], y[3], y[0]] } else { [y[0], y[1], y[2], y[3]] };
+                    let y = if sf {
+                        [y[1], y[2], y[3], y[0]]
+                    } else {
+                        [y[0], y[1], y[2], y[3]]
+                    };
                     let neg = x.iter().zip(&y).all(|(a, b)| same(&[-a], &[*b]));
-                    assert!(same(x, &y) || (canonical && neg), "export changed {x:?} to {y:?}");
+                    assert!(
+                        same(x, &y) || (canonical && neg),
+                        "export changed {x:?} to {y:?}"
+                    );
                 }
             }
         }
@@ -114,12 +143,15 @@ fuzz_target!(|data: &[u8]| {
             let m = r.elements(n, 9, lay.ragged);
             let mut out = vec![0.0; lay.out_len(n, 4)];
             let res = batch::matrix_to_quat(&m, &mut out, assume_valid);
-            if lay.malformed() {
+            if lay.malformed(9) {
                 assert!(res.is_err());
             } else if res.is_ok() && !assume_valid {
                 check_unit_outputs(&m, 9, &out, 1e100, "matrix_to_quat");
             } else if let Err(e) = res {
-                assert!(matches!(e, Error::NotRotation { .. } | Error::ZeroNorm { .. }), "{e:?}");
+                assert!(
+                    matches!(e, Error::NotRotation { .. } | Error::ZeroNorm { .. }),
+                    "{e:?}"
+                );
             }
         }
         4 => {
@@ -149,14 +181,19 @@ fuzz_target!(|data: &[u8]| {
             let q = units(&r.elements(n, 4, lay.ragged));
             if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| batch::quat_to_mrp(a, o)) {
                 for p in out.chunks_exact(3) {
-                    assert!((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() <= 1.0 + 1e-15, "|mrp| > 1: {p:?}");
+                    assert!(
+                        (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() <= 1.0 + 1e-15,
+                        "|mrp| > 1: {p:?}"
+                    );
                 }
             }
         }
         8 => {
             let (sq, s) = (seq(&mut r), scale(&mut r));
             let a = r.elements(n, sq.len, lay.ragged);
-            if let Some(out) = run_unary(&lay, &a, sq.len, 4, &|x, o| batch::euler_to_quat(&sq, x, o, s)) {
+            if let Some(out) = run_unary(&lay, &a, sq.len, 4, &|x, o| {
+                batch::euler_to_quat(&sq, x, o, s)
+            }) {
                 check_unit_outputs(&a, sq.len, &out, f64::MAX, "euler_to_quat");
             }
         }
@@ -166,20 +203,29 @@ fuzz_target!(|data: &[u8]| {
             let mut out = vec![0.0; lay.out_len(n, 3)];
             match batch::quat_to_euler(&sq, &q, &mut out, s) {
                 Ok(locked) => {
-                    assert!(sq.len == 3 && !lay.malformed() && locked <= n);
+                    assert!(sq.len == 3 && !lay.malformed(4) && locked <= n);
                     let tait_bryan = sq.axes[0] != sq.axes[2];
                     for a in out.chunks_exact(3) {
                         let a = [a[0] / s, a[1] / s, a[2] / s];
                         let lim = PI + 1e-12;
-                        assert!(a[0].abs() <= lim && a[2].abs() <= lim, "outer Euler angle beyond pi: {a:?}");
+                        assert!(
+                            a[0].abs() <= lim && a[2].abs() <= lim,
+                            "outer Euler angle beyond pi: {a:?}"
+                        );
                         if tait_bryan {
-                            assert!(a[1].abs() <= PI / 2.0 + 1e-12, "middle angle beyond pi/2: {a:?}");
+                            assert!(
+                                a[1].abs() <= PI / 2.0 + 1e-12,
+                                "middle angle beyond pi/2: {a:?}"
+                            );
                         } else {
-                            assert!(a[1] >= -1e-12 && a[1] <= lim, "middle angle outside [0, pi]: {a:?}");
+                            assert!(
+                                a[1] >= -1e-12 && a[1] <= lim,
+                                "middle angle outside [0, pi]: {a:?}"
+                            );
                         }
                     }
                 }
-                Err(_) => assert!(sq.len != 3 || lay.malformed()),
+                Err(_) => assert!(sq.len != 3 || lay.malformed(4)),
             }
         }
         10 => {
@@ -189,7 +235,7 @@ fuzz_target!(|data: &[u8]| {
             let a = r.elements(n, k, lay.ragged);
             let mut out = vec![0.0; lay.out_len(n, 4)];
             if batch::davenport_to_quat(&axes, extrinsic, &a, &mut out, s).is_ok() {
-                assert!(!lay.malformed());
+                assert!(!lay.malformed(k));
                 if in_range(axes.as_flattened(), 1e100) {
                     check_unit_outputs(&a, k, &out, 1e15, "davenport_to_quat");
                 }
@@ -197,7 +243,7 @@ fuzz_target!(|data: &[u8]| {
             let q = units(&r.elements(n, 4, lay.ragged));
             let mut out = vec![0.0; lay.out_len(n, 3)];
             if let Ok(locked) = batch::quat_to_davenport(&axes, extrinsic, &q, &mut out, s) {
-                assert!(!lay.malformed() && k == 3 && locked <= n);
+                assert!(!lay.malformed(4) && k == 3 && locked <= n);
             }
         }
         11 | 12 | 13 | 15 => {
@@ -226,7 +272,11 @@ fuzz_target!(|data: &[u8]| {
                 _ => batch::angle_between(&p, &b, &mut out),
             };
             let compatible = na == nb || na == 1 || nb == 1;
-            assert_eq!(res.is_ok(), compatible && !lay.malformed(), "{na} against {nb} elements, layout {lay:?}");
+            assert_eq!(
+                res.is_ok(),
+                compatible && !lay.malformed(4),
+                "{na} against {nb} elements, layout {lay:?}"
+            );
             if res.is_ok() {
                 match op % 19 {
                     11 => {
@@ -236,10 +286,20 @@ fuzz_target!(|data: &[u8]| {
                     }
                     13 => {
                         for (i, y) in out.chunks_exact(3).enumerate() {
-                            let x = if nb == 1 { &b[..3] } else { &b[3 * i..3 * i + 3] };
+                            let x = if nb == 1 {
+                                &b[..3]
+                            } else {
+                                &b[3 * i..3 * i + 3]
+                            };
                             if in_range(x, 1e150) {
-                                let (nx, ny) = (x.iter().map(|c| c * c).sum::<f64>().sqrt(), y.iter().map(|c| c * c).sum::<f64>().sqrt());
-                                assert!((nx - ny).abs() <= 1e-14 * nx, "apply changed a length: {x:?} -> {y:?}");
+                                let (nx, ny) = (
+                                    x.iter().map(|c| c * c).sum::<f64>().sqrt(),
+                                    y.iter().map(|c| c * c).sum::<f64>().sqrt(),
+                                );
+                                assert!(
+                                    (nx - ny).abs() <= 1e-14 * nx,
+                                    "apply changed a length: {x:?} -> {y:?}"
+                                );
                             }
                         }
                     }
@@ -255,11 +315,17 @@ fuzz_target!(|data: &[u8]| {
             let q = r.elements(n, 4, lay.ragged);
             if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| batch::inv(a, o)) {
                 for (x, y) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
-                    assert!(same(&[-x[0], -x[1], -x[2], x[3]], y), "inv of {x:?} is {y:?}");
+                    assert!(
+                        same(&[-x[0], -x[1], -x[2], x[3]], y),
+                        "inv of {x:?} is {y:?}"
+                    );
                 }
             }
             if let Some(out) = run_unary(&lay, &units(&q), 4, 1, &|a, o| batch::magnitude(a, o)) {
-                assert!(out.iter().all(|a| (0.0..=PI).contains(a)), "magnitude outside [0, pi]: {out:?}");
+                assert!(
+                    out.iter().all(|a| (0.0..=PI).contains(a)),
+                    "magnitude outside [0, pi]: {out:?}"
+                );
             }
         }
         16 => {
@@ -275,11 +341,17 @@ fuzz_target!(|data: &[u8]| {
             let k = r.below(5);
             let groups = r.below(4);
             let q = r.elements(groups * k, 4, lay.ragged);
-            let w = if r.flag() { Some(r.f64s(groups * k + lay.bad_out as usize)) } else { None };
+            let w = if r.flag() {
+                Some(r.f64s(groups * k + lay.bad_out as usize))
+            } else {
+                None
+            };
             let mut out = vec![0.0; 4 * groups];
             if batch::mean_groups(&q, w.as_deref(), k, &mut out).is_ok() {
                 assert!(k > 0 && !lay.ragged && !(lay.bad_out && w.is_some()));
-                let finite_weights = w.as_ref().is_none_or(|w| w.iter().all(|x| x.is_finite() && *x > 1e-100 && *x < 1e100));
+                let finite_weights = w
+                    .as_ref()
+                    .is_none_or(|w| w.iter().all(|x| x.is_finite() && *x > 1e-100 && *x < 1e100));
                 if finite_weights {
                     let uq = units(&q);
                     if same(&uq, &q) {
@@ -293,17 +365,28 @@ fuzz_target!(|data: &[u8]| {
         _ => {
             let nl = r.below(4);
             let nr = r.below(4);
-            let left: Vec<[f64; 4]> = units(&r.f64s(4 * nl)).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
-            let right: Vec<[f64; 4]> = units(&r.f64s(4 * nr)).chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+            let left: Vec<[f64; 4]> = units(&r.f64s(4 * nl))
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
+            let right: Vec<[f64; 4]> = units(&r.f64s(4 * nr))
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
             let q = units(&r.elements(n, 4, lay.ragged));
             let m = q.len() / 4;
             let mut out = vec![0.0; lay.out_len(m, 4)];
             let (mut li, mut ri) = (vec![0i64; m], vec![0i64; m]);
             if batch::reduce(&q, &left, &right, &mut out, &mut li, &mut ri).is_ok() {
-                assert!(!lay.malformed());
+                assert!(!lay.malformed(4));
                 for (i, q) in out.chunks_exact(4).enumerate() {
                     assert_unit(q, 1e-14, "reduce", &[]);
-                    assert!(li[i] >= 0 && (li[i] as usize) < nl.max(1) && ri[i] >= 0 && (ri[i] as usize) < nr.max(1));
+                    assert!(
+                        li[i] >= 0
+                            && (li[i] as usize) < nl.max(1)
+                            && ri[i] >= 0
+                            && (ri[i] as usize) < nr.max(1)
+                    );
                 }
             }
         }

@@ -90,7 +90,11 @@ impl<'a> Reader<'a> {
     /// `n` elements of `width` numbers, then, if `ragged`, one to `width - 1` extra
     /// numbers so that the length is not a multiple of `width`.
     pub fn elements(&mut self, n: usize, width: usize, ragged: bool) -> Vec<f64> {
-        let extra = if ragged && width > 1 { 1 + self.below(width - 1) } else { 0 };
+        let extra = if ragged && width > 1 {
+            1 + self.below(width - 1)
+        } else {
+            0
+        };
         self.f64s(n * width + extra)
     }
 }
@@ -109,7 +113,12 @@ pub struct Layout {
 impl Layout {
     pub fn read(r: &mut Reader) -> Self {
         let bits = r.byte();
-        Layout { n: r.below(9), ragged: bits & 0b0000_0011 == 0b11, bad_out: bits & 0b0000_1100 == 0b1100, tiled: bits & 0x70 == 0x70 }
+        Layout {
+            n: r.below(9),
+            ragged: bits & 0b0000_0011 == 0b11,
+            bad_out: bits & 0b0000_1100 == 0b1100,
+            tiled: bits & 0xf0 == 0xf0,
+        }
     }
 
     /// The output length for `n` elements of `width` numbers (one too many if
@@ -118,9 +127,10 @@ impl Layout {
         n * width + self.bad_out as usize
     }
 
-    /// Whether a kernel given this layout must fail on lengths alone.
-    pub fn malformed(&self) -> bool {
-        self.ragged || self.bad_out
+    /// Whether a kernel given this layout, for an operand of `width` numbers per
+    /// element, must fail on lengths alone (a width of 1 cannot be ragged).
+    pub fn malformed(&self, width: usize) -> bool {
+        (self.ragged && width > 1) || self.bad_out
     }
 }
 
@@ -138,7 +148,10 @@ pub fn tile(elems: &[f64], width: usize) -> (Vec<f64>, usize) {
 
 /// Equal as bits, except that any NaN equals any NaN.
 pub fn same(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
 /// Whether every number is finite and at most `limit` in magnitude.
@@ -149,7 +162,10 @@ pub fn in_range(v: &[f64], limit: f64) -> bool {
 /// Asserts that `q` (4 numbers) is a unit quaternion to `tol`.
 pub fn assert_unit(q: &[f64], tol: f64, what: &str, input: &[f64]) {
     let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!((n - 1.0).abs() <= tol, "{what}: |q| = {n} for {q:?} from {input:?}");
+    assert!(
+        (n - 1.0).abs() <= tol,
+        "{what}: |q| = {n} for {q:?} from {input:?}"
+    );
 }
 
 /// Unit quaternions from arbitrary numbers: each finite, non-zero, in-range group of
@@ -159,7 +175,11 @@ pub fn units(v: &[f64]) -> Vec<f64> {
     let mut out = Vec::with_capacity(v.len());
     for c in v.chunks(4) {
         let ok = c.len() == 4 && in_range(c, 1e150);
-        let n = if ok { c.iter().map(|x| x * x).sum::<f64>().sqrt() } else { 0.0 };
+        let n = if ok {
+            c.iter().map(|x| x * x).sum::<f64>().sqrt()
+        } else {
+            0.0
+        };
         if ok && n > 1e-150 {
             out.extend(c.iter().map(|x| x / n));
         } else {

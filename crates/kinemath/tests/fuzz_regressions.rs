@@ -1,0 +1,77 @@
+//! Inputs found by the fuzz targets in `fuzz/` (and by the robustness tests), kept as
+//! regression tests: each feeds the input and checks the documented result. A test
+//! marked `#[ignore]` records a known bug; remove the mark with the fix.
+
+use kinemath::{batch, quaternion};
+
+fn unit_norm_error(q: &[f64]) -> f64 {
+    (q.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs()
+}
+
+/// Quaternions whose norm is subnormal (below 2.2e-308): `1 / |q|` overflows to
+/// infinity, so scaling by it gives `[inf, NaN, NaN, NaN]` instead of a unit
+/// quaternion. Dividing by the norm (or rescaling by a power of two first) gives
+/// the exact unit quaternion, as scipy's `q / |q|` does.
+const TINY: [[f64; 4]; 3] = [[5e-324, 0.0, 0.0, 0.0], [1e-310, 0.0, 0.0, 1e-310], [0.0, 0.0, 0.0, 1e-309]];
+
+#[test]
+#[ignore = "bug in batch::quat_normalize: multiplies by 1/|q|, which is inf for subnormal |q|"]
+fn from_quat_of_a_subnormal_quaternion_is_unit() {
+    for q in TINY {
+        let mut out = [0.0; 4];
+        batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
+        assert!(unit_norm_error(&out) < 4e-16, "{q:?} -> {out:?}");
+    }
+}
+
+#[test]
+#[ignore = "bug in quaternion::normalize: multiplies by 1/|q|, which is inf for subnormal |q|"]
+fn normalize_of_a_subnormal_quaternion_is_unit() {
+    for q in TINY {
+        let u = quaternion::normalize(&q).expect("non-zero quaternion");
+        assert!(unit_norm_error(&u) < 4e-16, "{q:?} -> {u:?}");
+    }
+}
+
+// The inputs below made early versions of the fuzz targets fail because the targets
+// expected more than the kernels document; the tests pin the documented results.
+
+/// A one-axis sequence takes one angle per rotation, so any number of angles is a
+/// whole number of rotations (rotation_kernels, op `euler_to_quat`, 5 angles).
+#[test]
+fn one_axis_euler_angles_are_one_rotation_each() {
+    let seq = kinemath::euler::EulerSeq::parse("y").unwrap();
+    let angles = [0.5, -4.0, 1e300, -0.0, 3.0];
+    let mut out = [0.0; 20];
+    batch::euler_to_quat(&seq, &angles, &mut out, 1.0).unwrap();
+    for q in out.chunks_exact(4) {
+        assert!(unit_norm_error(q) < 4e-16, "{q:?}");
+        assert_eq!((q[0], q[2]), (0.0, 0.0));
+    }
+    let mut short = [0.0; 16];
+    assert!(batch::euler_to_quat(&seq, &angles, &mut short, 1.0).is_err());
+}
+
+/// Davenport angles about one axis: one angle per rotation (rotation_kernels, op
+/// `davenport_to_quat` with a single axis).
+#[test]
+fn one_axis_davenport_angles_are_one_rotation_each() {
+    let mut out = [0.0; 8];
+    batch::davenport_to_quat(&[[0.0, 0.0, 2.0]], false, &[0.25, 0.0], &mut out, 1.0).unwrap();
+    assert_eq!(out[4..], [0.0, 0.0, 0.0, 1.0]);
+    let half = 0.125f64;
+    assert_eq!(out[..4], [0.0, 0.0, half.sin(), half.cos()]);
+}
+
+/// `lerp(a, b, 0) == a` as numbers: a negative zero in `a` comes back as +0, since
+/// `-0 + 0 * (b - a)` is +0 (motion_kernels, crash-93bc17d1, `lerp_batch`).
+#[test]
+fn lerp_at_zero_gives_a_up_to_the_sign_of_zero() {
+    let a = [-0.0, -0.0, 3.625];
+    let b = [1.0, -2.5, 0.0];
+    let mut out = [f64::NAN; 3];
+    kinemath::interpolation::lerp_batch(&a, &b, &[0.0], &mut out).unwrap();
+    assert_eq!(out, a);
+    kinemath::interpolation::lerp_batch(&a, &b, &[1.0], &mut out).unwrap();
+    assert_eq!(out, b);
+}
