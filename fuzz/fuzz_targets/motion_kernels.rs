@@ -211,7 +211,7 @@ fuzz_target!(|data: &[u8]| {
                 {
                     for (x, o) in query.iter().zip(out.chunks_exact(4)) {
                         if x.is_finite() && *x >= ts[0] && *x <= ts[k - 1] {
-                            assert_unit(o, 1e-12, "spline", &[*x]);
+                            assert_unit(o, 1e-12, "spline", &[&[*x], &ts[..], &q[..]].concat());
                         }
                     }
                 }
@@ -316,7 +316,8 @@ fuzz_target!(|data: &[u8]| {
                 for (i, o) in oi.chunks_exact(7).enumerate() {
                     let s = t[if nb == 1 { 0 } else { i }];
                     if in_range(&[s], 1e3) && in_range(&a, 1e100) && in_range(&b, 1e100) {
-                        assert_unit(&o[..4], 1e-12, "rigid interpolation", &[s]);
+                        let (x, y) = (&a[7 * (i % n.max(1))..][..7], &b[7 * if nb == 1 { 0 } else { i }..][..7]);
+                        assert_unit(&o[..4], 1e-12, "rigid interpolation", &[&[s], x, y].concat());
                     }
                 }
             }

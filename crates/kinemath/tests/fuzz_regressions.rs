@@ -12,7 +12,11 @@ fn unit_norm_error(q: &[f64]) -> f64 {
 /// infinity, so scaling by it gives `[inf, NaN, NaN, NaN]` instead of a unit
 /// quaternion. Dividing by the norm (or rescaling by a power of two first) gives
 /// the exact unit quaternion, as scipy's `q / |q|` does.
-const TINY: [[f64; 4]; 3] = [[5e-324, 0.0, 0.0, 0.0], [1e-310, 0.0, 0.0, 1e-310], [0.0, 0.0, 0.0, 1e-309]];
+const TINY: [[f64; 4]; 3] = [
+    [5e-324, 0.0, 0.0, 0.0],
+    [1e-310, 0.0, 0.0, 1e-310],
+    [0.0, 0.0, 0.0, 1e-309],
+];
 
 #[test]
 #[ignore = "bug in batch::quat_normalize: multiplies by 1/|q|, which is inf for subnormal |q|"]
@@ -74,4 +78,56 @@ fn lerp_at_zero_gives_a_up_to_the_sign_of_zero() {
     assert_eq!(out, a);
     kinemath::interpolation::lerp_batch(&a, &b, &[1.0], &mut out).unwrap();
     assert_eq!(out, b);
+}
+
+/// Slerp between rotations a subnormal angle apart: `w = q - d p` has a subnormal
+/// norm, `1 / |w|` is inf and the re-orthogonalised direction NaN (motion_kernels,
+/// `interpolate_decoupled_batch`; `slerp_batch` and `interp.slerp` alike). The
+/// rotations are equal to rounding, so the result is `p` (or any unit quaternion
+/// within an ulp of it).
+#[test]
+#[ignore = "bug in interpolation::slerp: scales by 1/|w| for subnormal |w| (the 1e-3 > |w| > 0 branch)"]
+fn slerp_of_rotations_a_subnormal_angle_apart_is_unit() {
+    let p = [0.0, 0.0, 0.0, 1.0];
+    let q = [5e-324, 5e-324, 5e-324, -1.0];
+    for t in [-4.0, 0.5, 2.0] {
+        let r = kinemath::interpolation::slerp(&p, &q, t, true);
+        assert!(unit_norm_error(&r) < 4e-16, "t = {t}: {r:?}");
+    }
+}
+
+/// A rotation spline whose rate iteration diverges (keyframes 1e5 apart after one
+/// 4 apart): the fit succeeds but every evaluation, even at the keyframes, is NaN.
+/// scipy raises ValueError for these keyframes; the documented result is a spline
+/// through the keyframes, or an error from the fit (motion_kernels,
+/// `RotationSplineTable`).
+#[test]
+#[ignore = "bug in RotationSplineTable::new: non-finite rates after the iteration are not reported"]
+fn rotation_spline_with_diverging_rates_is_an_error_or_finite() {
+    let times = [-4.0, 0.0, 100000.0, 200000.0];
+    let quats = [
+        0.5773502690631801,
+        0.5773502690631801,
+        2.092894725354028e-5,
+        0.5773502690631801,
+        0.5,
+        0.5,
+        0.5,
+        0.5,
+        0.5773502691894754,
+        0.5773502691894754,
+        7.216878364868442e-7,
+        0.5773502691894754,
+        0.9999999982766299,
+        1.5707963240878333e-5,
+        -3.9999999931065196e-5,
+        -3.9999999931065196e-5,
+    ];
+    if let Ok(spline) = kinemath::interpolation::RotationSplineTable::new(&times, &quats) {
+        let mut out = [0.0; 16];
+        spline.eval(&times, 0, &mut out).unwrap();
+        for q in out.chunks_exact(4) {
+            assert!(unit_norm_error(q) < 1e-12, "{q:?}");
+        }
+    }
 }
