@@ -310,7 +310,7 @@ _VECTORS_MESSAGE = ("the message for a bad shape depends on the layout: a float6
                     "'Expected `vectors` to have shape (..., 3)', anything else the Python fallback's "
                     "'Expected input of shape (..., 3)' / 'Expected vector to have shape (..., 3)'")
 _MESSAGE_BUGS = {
-    **_RESULT_BUGS,
+    "vec.rotation_between_a": _RESULT_BUGS["vec.rotation_between_a"],  # (the draws for `b` miss the empty case)
     "Rotation.apply": _VECTORS_MESSAGE,
     "Rotation.apply_inverse": _VECTORS_MESSAGE,
     "Rotation.apply_many": _VECTORS_MESSAGE,
@@ -374,9 +374,11 @@ def test_integer_arguments_in_every_layout(spec, parents):
         pytest.param([5e-324, 0.0, 0.0, 0.0], id="subnormal_x"),
         pytest.param([1e-310, 0.0, 0.0, 1e-310], id="subnormal_xw"),
         pytest.param([0.0, 0.0, 0.0, 1e-309], id="subnormal_w"),
+        pytest.param([1.7976931348623157e308, 1e-300, 1e300, 1.7976931348623157e308], id="overflowing_norm"),
     ],
 )
-@pytest.mark.xfail(strict=True, reason="quat_normalize multiplies by 1/|q|, which overflows to inf for |q| < 5.6e-309")
+@pytest.mark.xfail(strict=True, reason="quat_normalize multiplies by 1/|q|: inf for |q| < 5.6e-309, 0 when |q| "
+                                       "overflows to inf")
 def test_from_quat_of_tiny_quaternion_is_unit(quat):
     # scipy divides by the norm: 5e-324 / 5e-324 = 1, so the result is exactly unit.
     q = Rotation.from_quat(quat).as_quat()

@@ -131,3 +131,33 @@ fn rotation_spline_with_diverging_rates_is_an_error_or_finite() {
         }
     }
 }
+
+/// A finite quaternion whose norm overflows (`|q| > f64::MAX`): `1 / |q|` is 0 and the
+/// "unit" quaternion is `[0, 0, 0, 0]` (rotation_kernels, `quat_normalize`). Scaling by
+/// a power of two before taking the norm gives the unit quaternion.
+#[test]
+#[ignore = "bug in batch::quat_normalize / quaternion::norm: the norm overflows to inf for |q| > f64::MAX"]
+fn from_quat_of_a_huge_quaternion_is_unit() {
+    let q = [f64::MAX, 1e-300, 1e300, f64::MAX];
+    let mut out = [0.0; 4];
+    batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
+    assert!(unit_norm_error(&out) < 4e-16, "{out:?}");
+}
+
+/// A Davenport axis with a subnormal norm: `vector::normalize` scales by `1 / |a|`,
+/// which is inf, so the rotation is NaN (rotation_kernels, `davenport_to_quat` with
+/// the axis `[5e-324, 0, 0]` and angle -4).
+#[test]
+#[ignore = "bug in vector::normalize: multiplies by 1/|a|, which is inf for subnormal |a|"]
+fn davenport_about_a_subnormal_axis_is_unit() {
+    for axis in [[5e-324, 0.0, 0.0], [1e-310, 0.0, 0.0]] {
+        let mut out = [0.0; 4];
+        batch::davenport_to_quat(&[axis], true, &[-4.0], &mut out, 1.0).unwrap();
+        assert!(unit_norm_error(&out) < 4e-16, "{axis:?}: {out:?}");
+        let expected = [(-2.0f64).sin(), 0.0, 0.0, (-2.0f64).cos()];
+        assert!(
+            out.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-15),
+            "{out:?}"
+        );
+    }
+}
