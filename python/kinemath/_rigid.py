@@ -8,6 +8,8 @@ homogeneous matrix ``[[R, t], [0, 0, 0, 1]]`` on demand.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 
 from kinemath import _core
@@ -23,6 +25,19 @@ def _tf(data: np.ndarray) -> RigidTransform:
     t = object.__new__(RigidTransform)
     t._tf = data
     return t
+
+
+def _from_state(tf) -> RigidTransform:
+    """Rebuild a transform from its pickled ``(..., 7)`` array (see ``__reduce__``)."""
+    return _tf(np.array(tf, dtype=np.float64, copy=True, order="C"))
+
+
+def _tf_of_matrix(m: np.ndarray) -> np.ndarray:
+    """The ``(..., 7)`` storage of homogeneous matrices, rotation block taken as is."""
+    out = np.empty(m.shape[:-2] + (7,))
+    out[..., :4] = _core.matrix_to_quat(np.ascontiguousarray(m[..., :3, :3]), True)
+    out[..., 4:] = m[..., :3, 3]
+    return out
 
 
 def _from_rotation(rotation: Rotation) -> np.ndarray:
@@ -48,7 +63,7 @@ class RigidTransform(Batched):
     array([1., 1., 0.])
     """
 
-    __slots__ = ("_tf", "__weakref__")
+    __slots__ = ("_tf", "_shared", "__weakref__")
     _field = "_tf"
     _noun = "transform"
     _empty_take = "cannot take from an empty array"
@@ -59,15 +74,18 @@ class RigidTransform(Batched):
             raise ValueError(f"Expected `matrix` to have shape (..., 4, 4), got {m.shape}.")
         if normalize:
             self._tf = _core.tf_from_matrix(m, 0.0)
+            return
+        # trust the rotation block (no orthogonalisation), still check the last row
+        bad = np.any(m[..., 3, :] != [0.0, 0.0, 0.0, 1.0], axis=-1)
+        if np.any(bad):
+            raise ValueError(f"Expected last row of transformation matrix to be exactly [0, 0, 0, 1], got {m[..., 3, :][bad][0]}")
+        if not copy and m is matrix:
+            # scipy keeps a reference to the caller's array: so does the view class,
+            # which reads the matrix on every use (same slots, so the class can switch)
+            self.__class__ = _SharedMatrixTransform
+            self._shared = m
         else:
-            # trust the rotation block (no orthogonalisation), still check the last row
-            bad = np.any(m[..., 3, :] != [0.0, 0.0, 0.0, 1.0], axis=-1)
-            if np.any(bad):
-                raise ValueError(f"Expected last row of transformation matrix to be exactly [0, 0, 0, 1], got {m[..., 3, :][bad][0]}")
-            out = np.empty(m.shape[:-2] + (7,))
-            out[..., :4] = _core.matrix_to_quat(np.ascontiguousarray(m[..., :3, :3]), True)
-            out[..., 4:] = m[..., :3, 3]
-            self._tf = out
+            self._tf = _tf_of_matrix(m)
 
     # ------------------------------------------------------------ constructors
 
@@ -150,14 +168,14 @@ class RigidTransform(Batched):
         if num is not None and shape is not None:
             raise ValueError("Only one of `num` and `shape` can be specified.")
         if num is not None:
-            shape = (num,)
+            shape = (operator.index(num),)  # a bool counts as 0 or 1, as in scipy
         elif shape is None:
             shape = ()
         elif isinstance(shape, (int, np.integer)):
-            shape = (int(shape),)
+            shape = (operator.index(shape),)
         elif not isinstance(shape, tuple):
             raise ValueError("`shape` must be an int or a tuple of ints or None.")
-        out = np.zeros(tuple(shape) + (7,))
+        out = np.zeros(tuple(operator.index(n) for n in shape) + (7,))
         out[..., 3] = 1.0
         return _tf(out)
 
@@ -178,36 +196,49 @@ class RigidTransform(Batched):
         return _core.tf_to_matrix(self._tf)
 
     def as_components(self) -> tuple[np.ndarray, Rotation]:
-        """``(translation, rotation)``."""
+        """``(translation, rotation)``: a new array and a new Rotation (no view of this
+        transform)."""
         return self.translation, self.rotation
 
     def as_exp_coords(self) -> np.ndarray:
         """Exponential coordinates ``(..., 6)`` ``[rotvec, v]``."""
         return _core.tf_to_exp_coords(self._tf)
 
-    def _matrix_sign(self) -> np.ndarray:
-        """+-1 per transform: the sign that makes the stored quaternion the one scipy
-        derives from the rotation matrix (Shepperd's choice), so quaternion outputs
-        match scipy's element for element, not only up to the double cover."""
-        q = np.ascontiguousarray(self._tf[..., :4])
-        qs = _core.matrix_to_quat(_core.quat_to_matrix(q), True)
-        return np.where(np.sum(q * qs, axis=-1) < 0, -1.0, 1.0)
-
     def as_dual_quat(self, *, scalar_first: bool = False) -> np.ndarray:
-        """Unit dual quaternions ``(..., 8)`` ``[real, dual]`` (of the pair ``+-(real,
-        dual)`` the one whose real part scipy would give)."""
-        return _core.tf_to_dual_quat(self._tf, scalar_first) * self._matrix_sign()[..., None]
+        """Unit dual quaternions ``(..., 8)`` ``[real, dual]``; of the pair ``+-(real,
+        dual)`` scipy's: the real part's component of largest magnitude is positive
+        (ties: ``x`` before ``y``, ``z``, ``w``), as scipy's ``Rotation.from_matrix``
+        of the rotation block gives it.
+
+        Examples
+        --------
+        An exact tie of ``x`` and ``w`` (90 degrees about ``-x``) goes to ``x``:
+
+        >>> m = [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]]
+        >>> RigidTransform.from_matrix(m).as_dual_quat()[:4].round(6) + 0.0
+        array([ 0.707107,  0.      ,  0.      , -0.707107])
+        """
+        return _core.tf_to_dual_quat(self._tf, scalar_first)
 
     @property
     def rotation(self) -> Rotation:
-        """The rotation parts, a Rotation of the same shape (quaternion signs as scipy's)."""
-        q = self._tf[..., :4] * self._matrix_sign()[..., None]
-        return _raw(np.ascontiguousarray(q))
+        """The rotation parts, a new Rotation of the same shape (quaternion signs as
+        scipy's, see :meth:`as_dual_quat`)."""
+        return _raw(_core.tf_rotation_quat(self._tf))
 
     @property
     def translation(self) -> np.ndarray:
-        """The translation parts ``(..., 3)``."""
-        return np.ascontiguousarray(self._tf[..., 4:])
+        """The translation parts ``(..., 3)``, a new array.
+
+        Examples
+        --------
+        >>> T = RigidTransform.from_translation([1, 2, 3])
+        >>> t = T.translation
+        >>> t[0] = 99
+        >>> T.translation
+        array([1., 2., 3.])
+        """
+        return self._tf[..., 4:].copy()
 
     # -------------------------------------------------------------- operations
 
@@ -223,12 +254,17 @@ class RigidTransform(Batched):
         tf = self._tf
         try:
             return _core.tf_apply(tf, vector, inverse)
-        except (TypeError, _core.ShapeMismatch):
-            pass
+        except (TypeError, ValueError):
+            pass  # not a float64 array, not pairable as is, or invalid: scipy's messages below
         v = as_float_array(vector, "vector")
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
-        tf, v = broadcast_pair(tf, tf.shape[:-1], v, v.shape[:-1], lambda: "operands could not be broadcast together")
+        lead_t, lead_v = tf.shape[:-1], v.shape[:-1]
+        try:
+            np.broadcast_shapes(lead_t, lead_v)
+        except ValueError:
+            raise ValueError("operands could not be broadcast together") from None
+        tf, v = broadcast_pair(tf, lead_t, v, lead_v, lambda: "operands could not be broadcast together")
         return _core.tf_apply(tf, v, bool(inverse))
 
     def __mul__(self, other):
@@ -278,6 +314,8 @@ class RigidTransform(Batched):
         nd = tf.ndim - 1
         ax = tuple(range(nd)) if axis is None else ((int(axis),) if isinstance(axis, (int, np.integer)) else axis)
         ax = tuple(sorted({a % nd for a in ax}))
+        if weights is not None and np.any(np.sum(w, axis=ax) == 0):
+            raise ZeroDivisionError("Weights sum to zero, can't be normalized")
         t = tf[..., 4:]
         if weights is None:
             t_mean = np.mean(t, axis=ax)
@@ -290,13 +328,53 @@ class RigidTransform(Batched):
 
     # -------------------------------------------------------- container protocol
 
-    def __getstate__(self):
-        return self._tf
-
-    def __setstate__(self, state) -> None:
-        self._tf = np.array(state, dtype=np.float64, copy=True, order="C")
+    def __reduce__(self):
+        """Pickles (every protocol) as the ``(..., 7)`` array, copied."""
+        return (_from_state, (self._tf.copy(),))
 
     def __repr__(self) -> str:
         m = f"{self.as_matrix()!r}".splitlines()
         m[1:] = [" " * 27 + line for line in m[1:]]
         return "RigidTransform.from_matrix(" + "\n".join(m) + ")"
+
+
+class _SharedMatrixTransform(RigidTransform):
+    """``RigidTransform(matrix, normalize=False, copy=False)``: the transforms of the
+    caller's ``(..., 4, 4)`` float64 array, read on every use, so that writes into that
+    array show (scipy's semantics). Results of operations are ordinary transforms."""
+
+    __slots__ = ()
+
+    @property
+    def _tf(self) -> np.ndarray:
+        return _tf_of_matrix(self._shared)
+
+    @classmethod
+    def _wrap(cls, data: np.ndarray) -> RigidTransform:
+        return _tf(data)
+
+    def __setitem__(self, indexer, value) -> None:
+        self._index(indexer)  # validates like the plain class
+        if not isinstance(value, RigidTransform):
+            raise TypeError("value must be a RigidTransform object")
+        self._shared[(indexer if isinstance(indexer, tuple) else (indexer,)) + (Ellipsis,)] = value.as_matrix()
+
+    def as_matrix(self) -> np.ndarray:
+        return self._shared.copy()
+
+    @property
+    def translation(self) -> np.ndarray:
+        return self._shared[..., :3, 3].copy()
+
+    def apply(self, vector, inverse: bool = False) -> np.ndarray:
+        m = self._shared
+        r, t = m[..., :3, :3], m[..., :3, 3]
+        v = as_float_array(vector, "vector")
+        if v.ndim == 0 or v.shape[-1] != 3:
+            raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
+        try:
+            if inverse:
+                return np.einsum("...ji,...j->...i", r, v - t)
+            return np.einsum("...ij,...j->...i", r, v) + t
+        except ValueError:
+            raise ValueError("operands could not be broadcast together") from None

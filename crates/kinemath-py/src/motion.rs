@@ -300,6 +300,37 @@ impl PySlerpTable {
     fn __len__(&self, py: Python<'_>) -> usize {
         self.table.bind(py).shape()[0]
     }
+
+    /// Pickles as `SlerpTable(times, quat)` of the keyframes (new arrays); building
+    /// from them gives the same table, bit for bit.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Out2<'py>, Out2<'py>))> {
+        let py = slf.py();
+        let tb = slf.get().table.bind(py).readonly();
+        let rs = slice(&tb, "table")?;
+        let n = rs.len() / interp::SLERP_RECORD;
+        let (times, quat) = (new_array(py, &[n]), new_array(py, &[n, 4]));
+        {
+            let (mut gt, mut gq) = (times.readwrite(), quat.readwrite());
+            let (ot, oq) = (gt.as_slice_mut().expect("fresh"), gq.as_slice_mut().expect("fresh"));
+            for (i, rec) in rs.chunks_exact(interp::SLERP_RECORD).enumerate() {
+                ot[i] = rec[7];
+                oq[4 * i..4 * i + 4].copy_from_slice(&rec[..4]);
+            }
+        }
+        Ok((slf.get_type().into_any(), (times, quat)))
+    }
+}
+
+type Out2<'py> = Bound<'py, PyArrayDyn<f64>>;
+
+/// A new float64 array of `shape` holding `data`.
+fn array_from<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> Out2<'py> {
+    let a = new_array(py, shape);
+    a.readwrite()
+        .as_slice_mut()
+        .expect("fresh")
+        .copy_from_slice(data);
+    a
 }
 
 /// scipy's `RotationSpline`: `RotationSplineTable(times (N,), quat (N, 4))`, called
@@ -338,12 +369,14 @@ impl PyRotationSplineTable {
     #[getter]
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let ts = self.inner.times();
-        let a = new_array(py, &[ts.len()]);
-        a.readwrite()
-            .as_slice_mut()
-            .expect("fresh")
-            .copy_from_slice(ts);
-        a
+        array_from(py, &[ts.len()], ts)
+    }
+
+    /// The keyframe quaternions `(N, 4)` as given (a copy).
+    #[getter]
+    fn quats<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let qs = self.inner.quats();
+        array_from(py, &[qs.len(), 4], qs.as_flattened())
     }
 
     /// The cubic coefficients `(N - 1, 3, 3)`: per segment `[c0, c1, c2]` with the
@@ -351,16 +384,19 @@ impl PyRotationSplineTable {
     #[getter]
     fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let c = self.inner.coefficients();
-        let a = new_array(py, &[c.len(), 3, 3]);
-        a.readwrite()
-            .as_slice_mut()
-            .expect("fresh")
-            .copy_from_slice(c.as_flattened().as_flattened());
-        a
+        array_from(py, &[c.len(), 3, 3], c.as_flattened().as_flattened())
     }
 
     fn __len__(&self) -> usize {
         self.inner.times().len()
+    }
+
+    /// Pickles as `RotationSplineTable(times, quat)` of the keyframes; the fit is
+    /// deterministic, so the rebuilt table is the same, bit for bit.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (Out2<'py>, Out2<'py>)) {
+        let py = slf.py();
+        let me = slf.get();
+        (slf.get_type().into_any(), (me.times(py), me.quats(py)))
     }
 }
 
@@ -434,6 +470,13 @@ fn tf_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py
         &[7],
         rigid::from_components_batch,
     )
+}
+
+/// The rotation parts of transforms `(..., 7)` as quaternions `(..., 4)`, with the
+/// sign scipy's `Rotation.from_matrix` gives ([`rigid::matrix_sign_quat`]).
+#[pyfunction]
+fn tf_rotation_quat<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[4], rigid::rotation_quat_batch)
 }
 
 /// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
@@ -548,6 +591,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tf_to_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(tf_from_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(tf_from_components, m)?)?;
+    m.add_function(wrap_pyfunction!(tf_rotation_quat, m)?)?;
     m.add_function(wrap_pyfunction!(tf_to_exp_coords, m)?)?;
     m.add_function(wrap_pyfunction!(tf_from_exp_coords, m)?)?;
     m.add_function(wrap_pyfunction!(tf_to_dual_quat, m)?)?;

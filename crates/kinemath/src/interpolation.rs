@@ -631,6 +631,18 @@ fn quat_at(quats: &[f64], i: usize) -> Quat {
     *arr::<4>(&quats[4 * i..4 * i + 4])
 }
 
+/// `p* q` grouped as `(pw qv - qw pv - pv x qv, pw qw + pv . qv)` (scipy's grouping
+/// of the Hamilton product): for `q == p` every term of the vector part cancels
+/// exactly, so equal keyframes give a relative rotation of exactly 0 (a constant
+/// attitude has exactly zero rate). Equals `quaternion::mul(&conj(p), q)` to rounding.
+#[inline(always)]
+fn conj_mul(p: &Quat, q: &Quat) -> Quat {
+    let (pv, qv) = ([p[0], p[1], p[2]], [q[0], q[1], q[2]]);
+    let c = vector::cross(&pv, &qv);
+    let v: Vec3 = std::array::from_fn(|k| (p[3] * qv[k] - q[3] * pv[k]) - c[k]);
+    [v[0], v[1], v[2], p[3] * q[3] + vector::dot(&pv, &qv)]
+}
+
 /// The rotation vector (angle in `[0, pi]`) of `p* q`: `v 2 atan2(|v|, w) / |v|` on
 /// the canonical (`w >= 0`) representative of the product. The angle comes from the
 /// ratio `|v| : w` and the axis from `v / |v|`, so the result does not depend on the
@@ -640,7 +652,7 @@ fn quat_at(quats: &[f64], i: usize) -> Quat {
 /// unit-scale quaternions; if it underflows to 0 the limit `2 v / w` is used.
 #[inline(always)]
 fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
-    let r = quaternion::canonical(&quaternion::mul(&quaternion::conj(p), q));
+    let r = quaternion::canonical(&conj_mul(p, q));
     let vn = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
     let s = if vn == 0.0 { 2.0 / r[3] } else { 2.0 * vn.atan2(r[3]) / vn };
     [r[0] * s, r[1] * s, r[2] * s]
@@ -1082,6 +1094,11 @@ impl RotationSplineTable {
     /// The keyframe times.
     pub fn times(&self) -> &[f64] {
         &self.times
+    }
+
+    /// The keyframe quaternions, as given to [`RotationSplineTable::new`].
+    pub fn quats(&self) -> &[Quat] {
+        &self.quats
     }
 
     /// Per segment `[c0, c1, c2]` with `r_i(s) = ((c0 s + c1) s + c2) s`; `c2` is the

@@ -122,28 +122,52 @@ pub fn k_cot(x: f64) -> f64 {
     }
 }
 
+/// `(a k_cos(a), a^2 k_sin(a)) = ((1 - cos a) / a, 1 - sin(a) / a)` for `a >= 0`: the
+/// left Jacobian's factors on the unit axis, bounded for every angle (both `0` at
+/// `a = 0`, the second tends to 1 as `a` grows), so nothing overflows for huge `a`.
+#[inline(always)]
+fn axis_jacobian_factors(a: f64) -> (f64, f64) {
+    let f2 = if a < SERIES_BELOW { a * a * poly(&K_SIN, a * a) } else { 1.0 - a.sin() / a };
+    (a * k_cos(a), f2)
+}
+
+/// The unit axis `r / |r|` and the angle `|r|` of a rotation vector; the zero vector
+/// gives the axis `0` (every Jacobian below is the identity there).
+#[inline(always)]
+fn axis_angle(r: &Vec3) -> (Vec3, f64) {
+    let a = vector::norm(r);
+    // a division (not a reciprocal, which overflows for subnormal `a`)
+    let n = if a > 0.0 { [r[0] / a, r[1] / a, r[2] / a] } else { [0.0; 3] };
+    (n, a)
+}
+
 /// `J_l(r) v` with the left Jacobian of SO(3), `J_l(r) = I + k_cos(|r|) [r]x +
 /// k_sin(|r|) [r]x^2` (the matrix `V` of the SE(3) exponential: a screw motion by
 /// exponential coordinates `(r, v)` translates by `J_l(r) v`). `J_l(0) = I`; exact
-/// to rounding at small `|r|`.
+/// to rounding at small `|r|`. Evaluated on the unit axis `n = r / |r|` as `v + (1 -
+/// cos a) / a [n]x v + (1 - sin(a) / a) [n]x^2 v`, so neither a huge `|r|` nor a
+/// huge `v` overflows an intermediate: the result is finite whenever it is
+/// representable.
 #[inline(always)]
 pub fn left_jacobian_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let a = vector::norm(r);
-    let c1 = vector::cross(r, v);
-    let c2 = vector::cross(r, &c1);
-    let (k1, k2) = (k_cos(a), k_sin(a));
+    let (n, a) = axis_angle(r);
+    let c1 = vector::cross(&n, v);
+    let c2 = vector::cross(&n, &c1);
+    let (k1, k2) = axis_jacobian_factors(a);
     [v[0] + k1 * c1[0] + k2 * c2[0], v[1] + k1 * c1[1] + k2 * c2[1], v[2] + k1 * c1[2] + k2 * c2[2]]
 }
 
 /// `J_l(r)^-1 v = v - [r]x v / 2 + k_cot(|r|) [r]x^2 v`, the inverse of
-/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`).
+/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`). Evaluated on the
+/// unit axis as `v - (a / 2) [n]x v + a^2 k_cot(a) [n]x^2 v` (`a^2 k_cot(a) <= 1` for
+/// `a <= pi`), so a huge `v` does not overflow an intermediate.
 #[inline(always)]
 pub fn left_jacobian_inv_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let a = vector::norm(r);
-    let c1 = vector::cross(r, v);
-    let c2 = vector::cross(r, &c1);
-    let k = k_cot(a);
-    [v[0] - 0.5 * c1[0] + k * c2[0], v[1] - 0.5 * c1[1] + k * c2[1], v[2] - 0.5 * c1[2] + k * c2[2]]
+    let (n, a) = axis_angle(r);
+    let c1 = vector::cross(&n, v);
+    let c2 = vector::cross(&n, &c1);
+    let (k1, k2) = (0.5 * a, a * a * k_cot(a));
+    [v[0] - k1 * c1[0] + k2 * c2[0], v[1] - k1 * c1[1] + k2 * c2[1], v[2] - k1 * c1[2] + k2 * c2[2]]
 }
 
 /// The matrix `I + a [r]x + b [r]x^2` (all SO(3) Jacobians have this form).
@@ -251,13 +275,43 @@ pub fn to_exp_coords(a: &Transform) -> [f64; 6] {
     [r[0], r[1], r[2], v[0], v[1], v[2]]
 }
 
+/// The representative of `+-q` that scipy's `Rotation.from_matrix` returns for
+/// `to_matrix(q)` (Shepperd's method as scipy implements it): of the decision values
+/// `[m00, m11, m22, trace]` of the matrix the first maximum (numpy's `argmax` order)
+/// selects a component (`x`, `y`, `z` or `w`), and that component is non-negative.
+/// In quaternion terms this is the component of largest magnitude, ties going to
+/// `x` before `y` before `z` before `w`; the decision values are formed from `q`
+/// exactly as [`quaternion::to_matrix`] forms the diagonal, so ties that are exact
+/// in the matrix (angle pi about a diagonal axis, angle pi/2 about a coordinate
+/// axis) are broken as scipy breaks them. Identity: `w > 0`.
+#[inline(always)]
+pub fn matrix_sign_quat(q: &Quat) -> Quat {
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    let (x2, y2, z2, w2) = (x * x, y * y, z * z, w * w);
+    let d = [x2 - y2 - z2 + w2, -x2 + y2 - z2 + w2, -x2 - y2 + z2 + w2];
+    let tr = d[0] + d[1] + d[2];
+    let mut k = 0;
+    for (i, &di) in d.iter().enumerate().skip(1) {
+        if di > d[k] {
+            k = i;
+        }
+    }
+    let k = if tr > d[k] { 3 } else { k };
+    if q[k] < 0.0 {
+        quaternion::scale(q, -1.0)
+    } else {
+        *q
+    }
+}
+
 /// The unit dual quaternion `real + eps dual` with `real = q` and
 /// `dual = (t, 0) q / 2` (scipy's `as_dual_quat`), as `[real, dual]`, each part
-/// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. The sign of
-/// the real part is the stored quaternion's (scipy derives it from the matrix).
+/// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. Of the pair
+/// `+-(real, dual)` (the same transform) it returns scipy's: `real` is
+/// [`matrix_sign_quat`] of the stored quaternion.
 #[inline(always)]
 pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
-    let q = a.rotation;
+    let q = matrix_sign_quat(&a.rotation);
     let t = a.translation;
     let d = quaternion::mul(&[t[0], t[1], t[2], 0.0], &q);
     [q[0], q[1], q[2], q[3], 0.5 * d[0], 0.5 * d[1], 0.5 * d[2], 0.5 * d[3]]
@@ -424,6 +478,12 @@ pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()>
 /// broadcasting of a single operand. The quaternions are copied as given.
 pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64]) -> Result<()> {
     map2::<3, 4, 7, _>(translation, quat, out, |t, q| [q[0], q[1], q[2], q[3], t[0], t[1], t[2]])
+}
+
+/// The rotation parts of transforms (7 numbers each) as quaternions (4 each) with
+/// scipy's sign ([`matrix_sign_quat`]).
+pub fn rotation_quat_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<7, 4, _>(input, out, |x| matrix_sign_quat(&[x[0], x[1], x[2], x[3]]))
 }
 
 /// [`to_exp_coords`] of every transform (6 numbers each).
