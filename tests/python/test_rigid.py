@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import pickle
+import warnings
 
 import mpmath
 import numpy as np
@@ -730,3 +731,245 @@ def test_inputs_not_mutated():
     k.rotation  # noqa: B018
     np.testing.assert_array_equal(r.as_quat(), r0)
     assert_same_rotation(k.rotation, r, atol=1e-15)
+
+
+# ------------------------------------------------ drop-in fidelity: ownership, signs, scale
+
+
+def _both_raise_matching(exc, fk, fs, match):
+    """kinemath and scipy raise ``exc``, both messages matching ``match`` (if given)."""
+    with pytest.raises(exc, match=match):
+        fs()
+    with pytest.raises(exc, match=match):
+        fk()
+
+
+
+def _mutate(a):
+    a[...] = 99.0
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_returned_arrays_do_not_alias_the_transform(shape):
+    _, t, k, s = make(shape, 60)
+    before = k.as_matrix()
+    outputs = [
+        k.translation,
+        k.as_components()[0],
+        k.as_matrix(),
+        k.as_exp_coords(),
+        k.as_dual_quat(),
+        k.as_dual_quat(scalar_first=True),
+        k.__reduce__()[1][0],
+    ]
+    for out in outputs:
+        _mutate(out)
+    rot, rot2 = k.rotation, k.as_components()[1]
+    if shape:
+        rot[0] = KR.from_rotvec([1.0, 0, 0])
+        rot2[0] = KR.from_rotvec([0, 1.0, 0])
+    np.testing.assert_array_equal(k.as_matrix(), before)
+    # scipy's translation is a copy too
+    st_ = s.translation
+    _mutate(st_)
+    np.testing.assert_allclose(s.translation, t, atol=1e-15)
+
+
+def test_translation_copy_single_by_hand():
+    T = KT.from_translation([1, 2, 3])
+    T.translation[0] = 99
+    tr, _ = T.as_components()
+    tr[1] = 99
+    np.testing.assert_array_equal(T.apply([0, 0, 0]), [1, 2, 3])
+
+
+def test_copy_false_shares_the_callers_matrix_like_scipy():
+    for m_k, m_s in ((np.eye(4), np.eye(4)), (np.tile(np.eye(4), (2, 1, 1)), np.tile(np.eye(4), (2, 1, 1)))):
+        k, s = KT(m_k, normalize=False, copy=False), ST(m_s, normalize=False, copy=False)
+        assert isinstance(k, KT)
+        m_k[..., 0, 3] = 5.0
+        m_s[..., 0, 3] = 5.0
+        m_k[..., 0, 0] = 2.0
+        m_s[..., 0, 0] = 2.0
+        np.testing.assert_array_equal(k.as_matrix(), s.as_matrix())
+        np.testing.assert_array_equal(k.translation, s.translation)
+        v = np.array([1.0, 2.0, 3.0])
+        np.testing.assert_array_equal(k.apply(v), s.apply(v))
+        # results of operations and copies are ordinary, independent transforms
+        c = copy.copy(k)
+        inv = k.inv()
+        m_k[..., 0, 3] = 7.0
+        assert type(c) is KT and type(inv) is KT
+        assert np.all(c.translation[..., 0] == 5.0)
+        back = pickle.loads(pickle.dumps(k))
+        assert np.all(back.translation[..., 0] == 7.0)
+    # copy=True, or normalize=True, copies (scipy: normalize always copies)
+    for kw in ({"normalize": False, "copy": True}, {"normalize": True, "copy": False}):
+        m = np.eye(4)
+        k = KT(m, **kw)
+        m[0, 3] = 5.0
+        assert k.translation[0] == 0.0
+    # a shared-matrix transform can be written through, like scipy's
+    m_k, m_s = np.tile(np.eye(4), (3, 1, 1)), np.tile(np.eye(4), (3, 1, 1))
+    k, s = KT(m_k, normalize=False, copy=False), ST(m_s, normalize=False, copy=False)
+    k[1] = KT.from_translation([1, 2, 3])
+    s[1] = ST.from_translation([1, 2, 3])
+    np.testing.assert_array_equal(m_k, m_s)
+
+
+def test_dual_quat_sign_matches_scipy_on_10000_random_transforms():
+    rng = np.random.default_rng(61)
+    q = rng.normal(size=(10_000, 4))
+    t = rng.normal(size=(10_000, 3)) * 5
+    k = KT.from_components(t, KR.from_quat(q))
+    s = ST.from_components(t, SR.from_quat(q))
+    kd, sd = k.as_dual_quat(), s.as_dual_quat()
+    # element for element, not only up to the sign of the pair
+    np.testing.assert_allclose(kd, sd, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(k.rotation.as_quat(), s.rotation.as_quat(), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(k.as_dual_quat(scalar_first=True), s.as_dual_quat(scalar_first=True), rtol=0, atol=1e-14)
+
+
+def test_dual_quat_sign_angle_pi_identity_and_exact_ties():
+    c = np.sqrt(0.5)
+    quats = [
+        [0, 0, 0, 1], [0, 0, 0, -1],  # identity, both signs
+        [1, 0, 0, 0], [-1, 0, 0, 0], [0, -1, 0, 0], [0, 0, -1, 0],  # pi about the axes
+        [c, c, 0, 0], [-c, -c, 0, 0], [c, -c, 0, 0], [0, -c, c, 0], [-c, 0, -c, 0],  # pi, diagonal axes
+        [c, 0, 0, c], [-c, 0, 0, c], [0, -c, 0, c], [0, 0, c, -c],  # pi/2: |x| = |w| ties
+        [0.5, 0.5, 0.5, 0.5], [-0.5, 0.5, -0.5, 0.5], [0.5, -0.5, 0.5, -0.5],  # four-way ties
+    ]
+    n = np.array([1.0, -2.0, 3.0]) / np.sqrt(14.0)
+    generic_pi = [[*n, 0.0], [*-n, 0.0], [n[2], n[0], n[1], 0.0], [0.0, 1e-9, -1.0, 0.0]]
+    for q in generic_pi:  # angle pi (w = 0), no ties: every constructor agrees
+        k = KT.from_components([1.0, -2.0, 3.0], KR.from_quat(q))
+        s = ST.from_components([1.0, -2.0, 3.0], SR.from_quat(q))
+        np.testing.assert_allclose(k.as_dual_quat(), s.as_dual_quat(), rtol=0, atol=1e-15, err_msg=str(q))
+    for q in quats:
+        # scipy builds the matrix from the quaternion and derives the sign from it (at ties
+        # within rounding its constructors differ among themselves: from_rotation is the
+        # one that forms the matrix as Rotation.as_matrix does)
+        k = KT.from_rotation(KR.from_quat(q))
+        s = ST.from_rotation(SR.from_quat(q))
+        np.testing.assert_allclose(k.as_dual_quat(), s.as_dual_quat(), rtol=0, atol=1e-15, err_msg=str(q))
+        np.testing.assert_allclose(k.rotation.as_quat(), s.rotation.as_quat(), rtol=0, atol=1e-15, err_msg=str(q))
+        # matrices with exact entries (exact ties among m00, m11, m22, trace)
+        m = np.eye(4)
+        m[:3, :3] = np.round(SR.from_quat(q).as_matrix())
+        m[:3, 3] = [1.0, -2.0, 3.0]
+        if len({*np.abs(q)} - {0}) == 1 and abs(np.linalg.det(m[:3, :3]) - 1) < 1e-12:
+            np.testing.assert_allclose(KT.from_matrix(m).as_dual_quat(), ST.from_matrix(m).as_dual_quat(), rtol=0,
+                                       atol=1e-15, err_msg=str(q))
+    # by hand: the tie |x| = |w| of 90 degrees about -x goes to x (numpy argmax order)
+    d = KT.from_matrix([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]]).as_dual_quat()
+    np.testing.assert_allclose(d, [c, 0, 0, -c, 0, 0, 0, 0], rtol=0, atol=2e-16)
+    np.testing.assert_array_equal(KT.identity().as_dual_quat(), [0, 0, 0, 1, 0, 0, 0, 0])
+
+
+BIG = np.finfo(np.float64).max
+
+
+@pytest.mark.parametrize("inverse", [False, True])
+def test_apply_extreme_magnitudes_vs_scipy(inverse):
+    rng = np.random.default_rng(62)
+    q = rng.normal(size=(50, 4))
+    for scale in (5e-324, 1e-320, 1e-310, 1e-300, 1.0, 1e300, 1e307, BIG):
+        v = rng.uniform(-1, 1, size=(50, 3)) * scale
+        v[::7, 1] = 0.0
+        k = KT.from_rotation(KR.from_quat(q))
+        s = ST.from_rotation(SR.from_quat(q))
+        with np.errstate(over="ignore", invalid="ignore"):
+            want = s.apply(v, inverse=inverse)
+        got = k.apply(v, inverse=inverse)
+        ok = np.isfinite(want)
+        assert np.all(np.isfinite(got[ok])), scale
+        # scipy's matrix product rounds subnormal products: compare on the scale of v
+        np.testing.assert_allclose(got[ok], want[ok], rtol=1e-13, atol=1e-14 * scale + 2e-323, err_msg=str(scale))
+
+
+def test_apply_scaling_never_changes_the_answer():
+    rng = np.random.default_rng(63)
+    k = KT.from_rotation(KR.from_quat(rng.normal(size=(20, 4))))
+    v = rng.uniform(-1, 1, size=(20, 3))
+    ref = k.apply(v)
+    for e in (-1060, -1000, -700, -500, 500, 700, 1000, 1023):
+        f = 2.0**e
+        got = k.apply(v * f)
+        np.testing.assert_allclose(got / f, ref, rtol=1e-15, atol=2.0**-1074 / f * 4, err_msg=str(e))
+
+
+def test_exp_coords_huge_translation_vs_scipy():
+    rng = np.random.default_rng(64)
+    for rot_scale in (0.0, 1e-300, 1e-8, 1.0, 3.0):
+        e = np.empty((40, 6))
+        e[:, :3] = rng.uniform(-1, 1, size=(40, 3)) * rot_scale
+        e[:, 3:] = rng.uniform(-1, 1, size=(40, 3)) * BIG
+        with np.errstate(over="ignore", invalid="ignore"):
+            want = ST.from_exp_coords(e).as_matrix()
+        got = KT.from_exp_coords(e).as_matrix()
+        ok = np.isfinite(want)
+        assert np.all(np.isfinite(got[ok])), rot_scale
+        np.testing.assert_allclose(got[ok], want[ok], rtol=1e-12, atol=1e-12 * BIG * (rot_scale > 0))
+    # by hand: angle 1 about x, v = (M, 0, M): t = v + (1 - cos 1)(n x v) + (1 - sin 1) n x (n x v)
+    got = KT.from_exp_coords([1, 0, 0, BIG, 0, BIG]).translation
+    np.testing.assert_allclose(got, [BIG, -(1 - np.cos(1)) * BIG, (1 - (1 - np.sin(1))) * BIG], rtol=1e-15)
+    # ... and the logarithm of a huge translation is finite and inverts it
+    T = KT.from_components([BIG / 2, -BIG / 2, BIG / 3], KR.from_rotvec([0.2, -0.3, 0.1]))
+    back = KT.from_exp_coords(T.as_exp_coords())
+    np.testing.assert_allclose(back.translation, T.translation, rtol=1e-14)
+
+
+def test_from_matrix_null_column_rejected_like_scipy():
+    for col in range(3):
+        m = np.eye(4)
+        m[:3, col] = 0.0
+        m[:3, 3] = [1.0, 2.0, 3.0]
+        _both_raise_matching(ValueError, lambda: KT.from_matrix(m), lambda: ST.from_matrix(m), "Non-positive determinant")
+        _both_raise_matching(ValueError, lambda: KT(m), lambda: ST(m), "Non-positive determinant")
+
+
+def test_mean_zero_weights_raise_like_scipy_without_warning():
+    k, s = KT.identity(1), ST.identity(1)
+    for w in ([0.0],):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            _both_raise_matching(ZeroDivisionError, lambda: k.mean(weights=w), lambda: s.mean(weights=w),
+                        "Weights sum to zero")
+    _, _, k3, s3 = make((3,), 65)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _both_raise_matching(ZeroDivisionError, lambda: k3.mean(weights=np.zeros(3)), lambda: s3.mean(weights=np.zeros(3)),
+                    "Weights sum to zero")
+    assert_tf(k3.mean(weights=[0.0, 1.0, 0.0]), s3.mean(weights=[0.0, 1.0, 0.0]))
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_pickle_every_protocol(shape, protocol):
+    _, _, k, _ = make(shape, 66)
+    back = pickle.loads(pickle.dumps(k, protocol=protocol))
+    assert type(back) is KT and back.shape == k.shape and back.single == k.single
+    np.testing.assert_array_equal(back.as_matrix(), k.as_matrix())
+    np.testing.assert_array_equal(back.as_dual_quat(), k.as_dual_quat())
+    v = random_vectors(shape, 67)
+    np.testing.assert_array_equal(back.apply(v), k.apply(v))
+
+
+def test_identity_bool_and_index_like_scipy():
+    for num in (True, False, np.int64(2)):
+        assert_tf(KT.identity(num), ST.identity(num), atol=0)
+    assert_tf(KT.identity(shape=True), ST.identity(shape=True), atol=0)
+    _both_raise_matching(TypeError, lambda: KT.identity(2.5), lambda: ST.identity(2.5), None)
+
+
+def test_apply_messages_like_scipy():
+    k, s = KT.identity(2), ST.identity(2)
+    for v in (np.zeros((2, 2)), [1.0, 2.0], np.zeros((2, 4))):
+        _both_raise_matching(ValueError, lambda: k.apply(v), lambda: s.apply(v), "Expected vector to have shape")
+    e_k, e_s = KT.from_matrix(np.empty((0, 4, 4))), ST.from_matrix(np.empty((0, 4, 4)))
+    _both_raise_matching(ValueError, lambda: e_k.apply(np.zeros((2, 3))), lambda: e_s.apply(np.zeros((2, 3))),
+                "operands could not be broadcast together")
+    assert e_k.apply(np.zeros(3)).shape == e_s.apply(np.zeros(3)).shape == (0, 3)
+    k3, s3 = KT.identity(3), ST.identity(3)
+    _both_raise_matching(ValueError, lambda: k3.apply(np.zeros((2, 3))), lambda: s3.apply(np.zeros((2, 3))),
+                "operands could not be broadcast together")

@@ -491,3 +491,173 @@ def test_nan_keyframe_times_rejected(cls, times):
 def test_complex_times_rejected():
     with pytest.raises((ValueError, TypeError)):
         KS(np.array([0, 1, 2], dtype=complex), KR.from_quat(Q3))
+
+
+# ------------------------------------------- drop-in fidelity: attributes, pickling, copies
+
+import copy  # noqa: E402
+import pickle  # noqa: E402
+
+from scipy.interpolate import PPoly  # noqa: E402
+
+
+def _keyframes(n=6, seed=70):
+    rng = np.random.default_rng(seed)
+    times = np.cumsum(rng.uniform(0.2, 1.5, n))
+    q = random_quats((n,), seed)
+    return times, q
+
+
+def test_slerp_attributes_vs_scipy_and_not_aliased():
+    times, q = _keyframes()
+    k, s = KS(times, KR.from_quat(q)), SS(times, SR.from_quat(q))
+    np.testing.assert_array_equal(k.times, s.times)
+    np.testing.assert_allclose(k.timedelta, s.timedelta, rtol=1e-15)
+    np.testing.assert_allclose(k.rotvecs, s.rotvecs, rtol=0, atol=1e-14)
+    assert_same_rotation(k.rotations, s.rotations, atol=1e-15)
+    assert k.rotvecs.shape == s.rotvecs.shape and len(k.rotations) == len(s.rotations) == len(times) - 1
+    query = np.linspace(times[0], times[-1], 37)
+    before = k(query).as_quat()
+    for a in (k.times, k.timedelta, k.rotvecs):
+        a[...] = 0.0
+    r = k.rotations
+    r[0] = KR.identity()
+    np.testing.assert_array_equal(k(query).as_quat(), before)
+    np.testing.assert_array_equal(k.times, s.times)
+
+
+@pytest.mark.parametrize("name", ["times", "timedelta", "rotvecs", "rotations"])
+def test_slerp_attribute_assignment_has_scipys_effect(name):
+    times, q = _keyframes(seed=71)
+    k, s = KS(times, KR.from_quat(q)), SS(times, SR.from_quat(q))
+    rng = np.random.default_rng(72)
+    if name == "times":
+        new_k = new_s = times + 0.5
+    elif name == "timedelta":
+        new_k = new_s = np.diff(times) * 2.0
+    elif name == "rotvecs":
+        new_k = new_s = s.rotvecs * 0.5
+    else:
+        rq = random_quats((len(times) - 1,), 73)
+        new_k, new_s = KR.from_quat(rq), SR.from_quat(rq)
+    setattr(k, name, new_k)
+    setattr(s, name, new_s)
+    lo, hi = s.times[0], s.times[-1]
+    query = np.concatenate([[lo, hi], rng.uniform(lo, hi, 30)])
+    assert_same_rotation(k(query), s(query), atol=1e-13)
+    assert_same_rotation(k(query[3]), s(query[3]), atol=1e-13)
+    assert k(query[3]).single
+    if name == "rotations":
+        assert_same_rotation(k.rotations, s.rotations, atol=1e-15)
+    else:
+        np.testing.assert_array_equal(getattr(k, name), getattr(s, name))
+    with pytest.raises(ValueError, match="Interpolation times must be within the range"):
+        s(hi + 1.0)
+    with pytest.raises(ValueError, match="Interpolation times must be within the range"):
+        k(hi + 1.0)
+
+
+def test_slerp_assignment_on_a_copy_leaves_the_original():
+    times, q = _keyframes(seed=74)
+    k = KS(times, KR.from_quat(q))
+    c = copy.copy(k)
+    c.times = times + 1.0
+    np.testing.assert_array_equal(k.times, times)
+    np.testing.assert_array_equal(c.times, times + 1.0)
+
+
+def _spline_and_slerp(seed=75):
+    times, q = _keyframes(seed=seed)
+    return times, KS(times, KR.from_quat(q)), KRS(times, KR.from_quat(q))
+
+
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_slerp_and_spline_pickle_every_protocol(protocol):
+    times, sl, sp = _spline_and_slerp()
+    query = np.linspace(times[0], times[-1], 41)
+    for obj in (sl, sp):
+        back = pickle.loads(pickle.dumps(obj, protocol=protocol))
+        assert type(back) is type(obj)
+        np.testing.assert_array_equal(back(query).as_quat(), obj(query).as_quat())
+        np.testing.assert_array_equal(back.times, obj.times)
+    back = pickle.loads(pickle.dumps(sp, protocol=protocol))
+    for order in (1, 2):
+        np.testing.assert_array_equal(back(query, order), sp(query, order))
+    # the tables themselves pickle too
+    for table in (sl._table, sp._table):
+        t2 = pickle.loads(pickle.dumps(table, protocol=protocol))
+        assert type(t2) is type(table) and len(t2) == len(table)
+    # a Slerp with assigned attributes keeps them
+    sl.rotvecs = sl.rotvecs * 0.5
+    back = pickle.loads(pickle.dumps(sl, protocol=protocol))
+    np.testing.assert_array_equal(back(query).as_quat(), sl(query).as_quat())
+
+
+def test_slerp_and_spline_copy_and_deepcopy():
+    times, sl, sp = _spline_and_slerp(76)
+    query = np.linspace(times[0], times[-1], 23)
+    for obj in (sl, sp):
+        for c in (copy.copy(obj), copy.deepcopy(obj)):
+            np.testing.assert_array_equal(c(query).as_quat(), obj(query).as_quat())
+
+
+def test_rotation_spline_attributes_vs_scipy():
+    times, q = _keyframes(seed=77)
+    k, s = KRS(times, KR.from_quat(q)), SRS(times, SR.from_quat(q))
+    np.testing.assert_array_equal(k.times, s.times)
+    assert_same_rotation(k.rotations, s.rotations, atol=0)
+    assert len(k.rotations) == len(times)
+    ki, si = k.interpolator, s.interpolator
+    assert isinstance(si, PPoly)
+    assert ki.c.shape == si.c.shape == (4, len(times) - 1, 3)
+    np.testing.assert_allclose(ki.c, si.c, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(ki.x, si.x)
+    query = np.concatenate([[times[0] - 1.0, times[-1] + 1.0], times, np.linspace(times[0], times[-1], 31)])
+    for nu in (0, 1, 2, 3):
+        np.testing.assert_allclose(ki(query, nu), si(query, nu), rtol=1e-9, atol=1e-11)
+        np.testing.assert_allclose(ki.derivative(nu)(query), si.derivative(nu)(query), rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(ki(query[5]), si(query[5]), rtol=1e-9, atol=1e-12)
+    # returned objects are new: changing them does not change the spline
+    before = k(query).as_quat()
+    k.times[...] = 0.0
+    k.interpolator.c[...] = 0.0
+    r = k.rotations
+    r[0] = KR.identity()
+    np.testing.assert_array_equal(k(query).as_quat(), before)
+
+
+def test_rotation_spline_interpolator_by_hand():
+    # two keyframes about z: the spline is the slerp, r(t) = (0, 0, angle * t / T)
+    k = KRS([0.0, 2.0], KR.from_rotvec([[0, 0, 0], [0, 0, 1.0]]))
+    np.testing.assert_allclose(k.interpolator([0.0, 1.0, 2.0]), [[0, 0, 0], [0, 0, 0.5], [0, 0, 1.0]], atol=1e-16)
+    np.testing.assert_allclose(k.interpolator(1.0, 1), [0, 0, 0.5], atol=1e-16)
+
+
+def test_rotation_spline_float_order_like_scipy():
+    times, q = _keyframes(seed=78)
+    k, s = KRS(times, KR.from_quat(q)), SRS(times, SR.from_quat(q))
+    query = np.linspace(times[0], times[-1], 9)
+    for order in (0.0, 1.0, 2.0, np.int64(1), np.float64(2.0), True):
+        kk, ss = k(query, order), s(query, order)
+        if isinstance(kk, KR):
+            assert_same_rotation(kk, ss, atol=1e-13)
+        else:
+            np.testing.assert_allclose(kk, ss, rtol=1e-9, atol=1e-11)
+    for bad in (1.5, 3, -1):
+        with pytest.raises(ValueError, match="`order` must be 0, 1 or 2."):
+            s(query, bad)
+        with pytest.raises(ValueError, match="`order` must be 0, 1 or 2."):
+            k(query, bad)
+
+
+def test_rotation_spline_constant_attitude_is_exactly_zero_rate():
+    # hand-derived: equal keyframes give the zero rotation vector on every segment
+    k = KRS(np.arange(10), KR.from_rotvec(np.ones((10, 3))))
+    query = np.linspace(-1, 11)
+    np.testing.assert_array_equal(k(query, 1), 0.0)
+    np.testing.assert_array_equal(k(query, 2), 0.0)
+    np.testing.assert_array_equal(k.interpolator.c, 0.0)
+    np.testing.assert_allclose(k(query).as_rotvec(), 1.0, rtol=1e-15)
+    # Slerp between equal keyframes too
+    s = KS(np.arange(3), KR.from_rotvec(np.ones((3, 3))))
+    np.testing.assert_array_equal(s.rotvecs, 0.0)
