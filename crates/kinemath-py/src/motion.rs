@@ -99,7 +99,13 @@ where
 }
 
 /// [`ternary`] for the quaternion interpolations: `p, q (..., 4)`, `t (...)`, out `(..., 4)`.
-fn quat_pair<'py, F>(py: Python<'py>, p: &Arr<'py>, q: &Arr<'py>, t: &Arr<'py>, kernel: F) -> Out<'py>
+fn quat_pair<'py, F>(
+    py: Python<'py>,
+    p: &Arr<'py>,
+    q: &Arr<'py>,
+    t: &Arr<'py>,
+    kernel: F,
+) -> Out<'py>
 where
     F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
@@ -176,7 +182,9 @@ fn quat_lerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out
 #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
 fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
     let shortest = shortest.0;
-    quat_pair(py, &p, &q, &t, |a, b, c, o| interp::nlerp_batch(a, b, c, o, shortest))
+    quat_pair(py, &p, &q, &t, |a, b, c, o| {
+        interp::nlerp_batch(a, b, c, o, shortest)
+    })
 }
 
 /// Spherical linear interpolation of unit quaternions.
@@ -184,7 +192,9 @@ fn nlerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: 
 #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
 fn slerp<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
     let shortest = shortest.0;
-    quat_pair(py, &p, &q, &t, |a, b, c, o| interp::slerp_batch(a, b, c, o, shortest))
+    quat_pair(py, &p, &q, &t, |a, b, c, o| {
+        interp::slerp_batch(a, b, c, o, shortest)
+    })
 }
 
 /// Lerp of rotation vectors, mapped back to quaternions.
@@ -303,7 +313,9 @@ impl PySlerpTable {
 
     /// Pickles as `SlerpTable(times, quat)` of the keyframes (new arrays); building
     /// from them gives the same table, bit for bit.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (Out2<'py>, Out2<'py>))> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Out2<'py>, Out2<'py>))> {
         let py = slf.py();
         let tb = slf.get().table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
@@ -311,7 +323,10 @@ impl PySlerpTable {
         let (times, quat) = (new_array(py, &[n]), new_array(py, &[n, 4]));
         {
             let (mut gt, mut gq) = (times.readwrite(), quat.readwrite());
-            let (ot, oq) = (gt.as_slice_mut().expect("fresh"), gq.as_slice_mut().expect("fresh"));
+            let (ot, oq) = (
+                gt.as_slice_mut().expect("fresh"),
+                gq.as_slice_mut().expect("fresh"),
+            );
             for (i, rec) in rs.chunks_exact(interp::SLERP_RECORD).enumerate() {
                 ot[i] = rec[7];
                 oq[4 * i..4 * i + 4].copy_from_slice(&rec[..4]);

@@ -761,7 +761,10 @@ mod tests {
         let mut dq = vec![0.0; 8 * n];
         to_dual_quat_batch(&tfs, &mut dq, true).unwrap();
         from_dual_quat_batch(&dq, &mut back, true).unwrap();
-        assert!(close(&back, &tfs, 1e-12));
+        for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
+            // the same transform; the quaternion is scipy's member of the pair
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
+        }
         let mut e = vec![0.0; 6 * n];
         to_exp_coords_batch(&tfs, &mut e).unwrap();
         from_exp_coords_batch(&e, &mut back).unwrap();
@@ -772,6 +775,42 @@ mod tests {
         sclerp_batch(&tfs, &one, &[0.0], &mut s).unwrap();
         assert_eq!(s, tfs);
         assert!(sclerp_batch(&tfs, &tfs[..14], &[0.5], &mut s).is_err());
+    }
+
+    #[test]
+    fn matrix_sign_quat_hand_cases() {
+        let c = std::f64::consts::FRAC_1_SQRT_2;
+        // largest magnitude positive; identity keeps w > 0
+        assert_eq!(matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]), [-0.0, -0.0, -0.0, 1.0]);
+        assert_eq!(matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]), [-0.1, 0.9, -0.2, -0.3]);
+        // exact ties go to x before y before z before w (numpy's argmax order)
+        assert_eq!(matrix_sign_quat(&[-c, 0.0, 0.0, c]), [c, -0.0, -0.0, -c]);
+        assert_eq!(matrix_sign_quat(&[0.0, -c, c, 0.0]), [-0.0, c, -c, -0.0]);
+        assert_eq!(matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]), [0.5, -0.5, -0.5, -0.5]);
+        // the dual quaternion uses it: -q gives the same dual quaternion as q
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let b = Transform { rotation: quaternion::scale(&a.rotation, -1.0), translation: a.translation };
+        assert_eq!(to_dual_quat(&a), to_dual_quat(&b));
+    }
+
+    #[test]
+    fn exp_coords_huge_translation_stays_finite() {
+        let m = f64::MAX;
+        // angle 1 about x, v = (M, 0, M): t = v + (1 - cos 1) n x v + (1 - sin 1) n x (n x v)
+        let t = from_exp_coords(&[1.0, 0.0, 0.0, m, 0.0, m]).translation;
+        let want = [m, -(1.0 - 1f64.cos()) * m, 1f64.sin() * m];
+        for k in 0..3 {
+            assert!((t[k] - want[k]).abs() <= 1e-15 * m, "{t:?}");
+        }
+        // the logarithm of a huge translation inverts it
+        let a = mk([0.2, -0.3, 0.1], [m / 2.0, -m / 2.0, m / 3.0]);
+        let back = from_exp_coords(&to_exp_coords(&a));
+        for k in 0..3 {
+            assert!((back.translation[k] - a.translation[k]).abs() <= 1e-14 * m);
+        }
+        // subnormal rotation vectors: the axis is found by division
+        let t = from_exp_coords(&[5e-324, 0.0, 0.0, 1.0, 2.0, 3.0]).translation;
+        assert_eq!(t, [1.0, 2.0, 3.0]);
     }
 
     proptest! {
