@@ -358,8 +358,7 @@ pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Res
     // scan finds the first one to report.
     #[inline(always)]
     fn unit(q: &Quat) -> ([f64; 4], bool) {
-        let n = quaternion::norm(q);
-        (quaternion::scale(q, 1.0 / n), n == 0.0)
+        quaternion::normalize_flagged(q)
     }
     let zeros = if scalar_first {
         map_count::<4, 4, _>(input, out, #[inline(always)] |q| unit(&[q[1], q[2], q[3], q[0]]))?

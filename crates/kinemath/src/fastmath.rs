@@ -219,24 +219,61 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 // ------------------------------------------------------------------------- norm
 
-/// The Euclidean norm of a 3-vector, branch-free: bit-identical to
-/// [`crate::vector::norm`] when the sum of squares lies in `(1e-300, 1e300)` (the
-/// square root of that sum, correctly rounded to within an ulp); outside that range
-/// the components are scaled by `2^600` or `2^-600` (exactly) before the sum, where
-/// `vector::norm` uses `hypot`, so it neither overflows nor underflows for any finite
-/// input (within 1 ulp of `hypot`). An infinite component gives infinity, else NaN
-/// propagates, as with `hypot`.
+/// `2^600`, `2^-600`: the rescaling factors of [`rescale`].
+const TWO_600: f64 = 4.149515568880993e180;
+const TWO_M600: f64 = 2.409919865102884e-181;
+/// Magnitudes outside `[2^-500, 2^500]` are rescaled by [`rescale`].
+const TWO_500: f64 = 3.273390607896142e150;
+const TWO_M500: f64 = 3.054936363499605e-151;
+
+/// The largest `|a_i|`, branch-free (NaN components may or may not be ignored; the
+/// callers propagate NaN through their arithmetic anyway).
+#[inline(always)]
+pub fn max_abs<const N: usize>(a: &[f64; N]) -> f64 {
+    let mut m = a[0].abs();
+    for x in &a[1..] {
+        let x = x.abs();
+        m = select(x > m, x, m);
+    }
+    m
+}
+
+/// Exact power-of-two factors `(f, 1 / f)` that bring a magnitude `m` (the largest
+/// component of a vector, [`max_abs`]) into `[2^-474, 2^424]`: `1` inside
+/// `[2^-500, 2^500]`, `2^-600` above, `2^600` below (subnormals included). Scaling a
+/// vector by `f` is exact, and the squares and products of the scaled components
+/// neither overflow nor lose precision to underflow; results linear in the vector
+/// are scaled back by `1 / f`. Branch-free.
+#[inline(always)]
+pub fn rescale(m: f64) -> (f64, f64) {
+    let (big, small) = (m > TWO_500, m < TWO_M500);
+    (select(big, TWO_M600, select(small, TWO_600, 1.0)), select(big, TWO_600, select(small, TWO_M600, 1.0)))
+}
+
+/// The Euclidean norm `|a|` of an `N`-vector, scale-invariant: the components are
+/// first scaled by the exact power of two of [`rescale`], so `norm(2^k a) == 2^k
+/// norm(a)` exactly for every `k` that keeps the result finite, and the result neither
+/// overflows nor underflows for any finite input (within 1 ulp of the correctly
+/// rounded norm). In `[2^-500, 2^500]` no scaling happens: it is the square root of
+/// the sum of squares. An infinite component gives infinity, else NaN propagates (as
+/// `hypot`). Branch-free.
+#[inline(always)]
+pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
+    let (f, g) = rescale(max_abs(a));
+    let mut s = 0.0;
+    let mut inf = false;
+    for x in a {
+        let y = x * f;
+        s += y * y;
+        inf |= x.abs() == f64::INFINITY;
+    }
+    select(inf, f64::INFINITY, s.sqrt() * g)
+}
+
+/// [`norm`] of a 3-vector.
 #[inline(always)]
 pub fn norm3(a: &[f64; 3]) -> f64 {
-    const UP: f64 = 4.149515568880993e180; // 2^600
-    const DOWN: f64 = 2.409919865102884e-181; // 2^-600
-    let s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    let (big, normal) = (s >= 1e300, s > 1e-300);
-    let f = select(big, DOWN, select(normal, 1.0, UP));
-    let (x, y, z) = (a[0] * f, a[1] * f, a[2] * f);
-    let n = (x * x + y * y + z * z).sqrt() * select(big, UP, select(normal, 1.0, DOWN));
-    let inf = (a[0].abs() == f64::INFINITY) | (a[1].abs() == f64::INFINITY) | (a[2].abs() == f64::INFINITY);
-    select(inf, f64::INFINITY, n)
+    norm(a)
 }
 
 /// [`norm3`] for the zero vector and where the sum of squares is in `(1e-300, 1e300)`
@@ -531,7 +568,7 @@ mod tests {
     }
 
     #[test]
-    fn norm3_matches_vector_norm() {
+    fn norm3_is_the_sum_of_squares_or_hypot() {
         let mut rng = Rng(3);
         for _ in 0..100_000 {
             let a = [
@@ -539,7 +576,8 @@ mod tests {
                 rng.log_uniform(-20.0, 20.0),
                 rng.log_uniform(-20.0, 20.0),
             ];
-            assert_eq!(norm3(&a).to_bits(), crate::vector::norm(&a).to_bits(), "{a:?}");
+            let s = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            assert_eq!(norm3(&a).to_bits(), s.to_bits(), "{a:?}");
         }
         for _ in 0..100_000 {
             let e = if rng.next() & 1 == 0 { -1074.0 } else { 1023.0 };
@@ -548,14 +586,20 @@ mod tests {
                 rng.log_uniform(-1074.0, 1023.0),
                 0.0,
             ];
-            let (got, want) = (norm3(&a), crate::vector::norm(&a));
+            let (got, want) = (norm3(&a), a[0].hypot(a[1]));
             assert!(ulps(got, want) <= 1, "{a:?}: {got:e} vs {want:e}");
         }
+        // scale invariance: powers of two factor out exactly
+        for a in [[0.3, -1.7, 2.9], [1.0, 1e-17, 0.0]] {
+            for k in [-1070, -600, -300, 0, 300, 600, 1000] {
+                let f = 2f64.powf(k as f64);
+                assert_eq!(norm3(&a.map(|x| x * f)), norm3(&a) * f, "{a:?} 2^{k}");
+            }
+        }
+        assert_eq!(norm(&[5e-324, 0.0, 0.0, 0.0]), 5e-324);
+        assert_eq!(norm(&[f64::MAX, 0.0, 0.0, 0.0]), f64::MAX);
         assert_eq!(norm3(&[0.0, -0.0, 0.0]), 0.0);
-        assert_eq!(
-            norm3(&[3e-320, 4e-320, 0.0]),
-            crate::vector::norm(&[3e-320, 4e-320, 0.0])
-        );
+        assert_eq!(norm3(&[3e-320, 4e-320, 0.0]), 3e-320f64.hypot(4e-320));
         assert_eq!(norm3(&[3e300, 4e300, 0.0]), 5e300);
         assert_eq!(norm3(&[f64::INFINITY, f64::NAN, 0.0]), f64::INFINITY);
         assert_eq!(norm3(&[1.0, f64::NEG_INFINITY, 0.0]), f64::INFINITY);

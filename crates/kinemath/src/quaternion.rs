@@ -6,6 +6,7 @@
 //! same rotation (the double cover) and [`canonical`] picks one of the pair.
 
 use crate::error::{Error, Result};
+use crate::fastmath;
 use crate::vector;
 use crate::{Mat3, Quat, Vec3};
 
@@ -68,36 +69,45 @@ pub fn norm_squared(q: &Quat) -> f64 {
     dot(q, q)
 }
 
-/// `|q|`: the square root of the sum of squares in the normal range, `hypot`
-/// outside it, so it neither overflows nor underflows.
+/// `|q|`, scale-invariant ([`fastmath::norm`]): neither overflows nor underflows
+/// for any finite `q` (within 1 ulp of the correctly rounded norm).
 #[inline(always)]
 pub fn norm(q: &Quat) -> f64 {
-    let s = norm_squared(q);
-    if s > 1e-300 && s < 1e300 {
-        s.sqrt()
-    } else {
-        q[0].hypot(q[1]).hypot(q[2].hypot(q[3]))
-    }
+    fastmath::norm(q)
 }
 
-/// `q / |q|`. A zero quaternion is an error; NaN propagates.
+/// `q / |q|`, scale-invariant: `q` is first scaled by an exact power of two
+/// ([`fastmath::rescale`]), so a subnormal or huge `q` gives the same unit quaternion
+/// as `2^k q` (`[5e-324, 0, 0, 0]` is `[1, 0, 0, 0]`). A zero quaternion is an error;
+/// NaN propagates.
 #[inline]
 pub fn normalize(q: &Quat) -> Result<Quat> {
-    let n = norm(q);
-    if n == 0.0 {
+    let (u, zero) = normalize_flagged(q);
+    if zero {
         return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
     }
-    Ok(scale(q, 1.0 / n))
+    Ok(u)
+}
+
+/// [`normalize`] without the error, branch-free (vectorizes): `(q / |q|, q == 0)`;
+/// the zero quaternion gives NaN.
+#[inline(always)]
+pub fn normalize_flagged(q: &Quat) -> (Quat, bool) {
+    let (f, _) = fastmath::rescale(fastmath::max_abs(q));
+    let s = scale(q, f);
+    let n = norm_squared(&s).sqrt();
+    (scale(&s, 1.0 / n), n == 0.0)
 }
 
 /// The multiplicative inverse `q^-1 = q* / |q|^2`, with `q q^-1 = q^-1 q = 1`.
 /// Zero has no inverse and is an error.
+/// Computed as `(q/|q|)* / |q|` (scale-invariant: no squared norm that could
+/// underflow or overflow).
 pub fn reciprocal(q: &Quat) -> Result<Quat> {
-    let n2 = norm_squared(q);
-    if n2 == 0.0 {
-        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
-    }
-    Ok(scale(&conj(q), 1.0 / n2))
+    let u = normalize(q)?;
+    let c = conj(&u);
+    let n = norm(q);
+    Ok([c[0] / n, c[1] / n, c[2] / n, c[3] / n])
 }
 
 /// `sin(x) / x`, exact to rounding near 0 by its Taylor series.
@@ -155,14 +165,20 @@ pub fn pow(q: &Quat, t: f64) -> Result<Quat> {
 
 /// Rotates `v` by the unit quaternion `q`: the vector part of `q (v, 0) q*`, i.e.
 /// `R(q) v`. Uses `v + 2w (u x v) + 2 u x (u x v)`: 15 multiplies, no matrix.
+/// Scale-invariant: `v` is rescaled by an exact power of two ([`fastmath::rescale`])
+/// when its largest component is outside `[2^-500, 2^500]`, so the intermediate
+/// `2 u x v` cannot overflow (`|v|` up to `f64::MAX` is fine) and subnormal
+/// components keep their relative precision. Branch-free.
 #[inline(always)]
 pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
+    let (f, g) = fastmath::rescale(fastmath::max_abs(v));
+    let v = vector::scale(v, f);
     let u = vec_part(q);
     let w = q[3];
-    let t = vector::cross(&u, v);
+    let t = vector::cross(&u, &v);
     let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
     let c = vector::cross(&u, &t);
-    [v[0] + w * t[0] + c[0], v[1] + w * t[1] + c[1], v[2] + w * t[2] + c[2]]
+    [(v[0] + w * t[0] + c[0]) * g, (v[1] + w * t[1] + c[1]) * g, (v[2] + w * t[2] + c[2]) * g]
 }
 
 /// `R(q)^T v`, the inverse rotation of `v` by unit `q`, without forming `q*`'s copy.
@@ -221,8 +237,7 @@ pub fn from_matrix(m: &Mat3) -> Quat {
     } else {
         [m[2][0] + m[0][2], m[2][1] + m[1][2], 1.0 - tr + 2.0 * m[2][2], m[1][0] - m[0][1]]
     };
-    let n = norm(&q);
-    scale(&q, 1.0 / n)
+    normalize_flagged(&q).0
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! and the minimal rotation between two directions.
 
 use crate::error::{Error, Result};
+use crate::fastmath;
 use crate::{Mat3, Quat, Vec3};
 
 /// `a . b`.
@@ -16,17 +17,13 @@ pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-/// Euclidean norm `|a|`. The square root of the sum of squares (correctly rounded to
-/// within an ulp) whenever that sum is in the normal range; otherwise `hypot`, so the
-/// result neither overflows nor underflows for any finite input.
+/// Euclidean norm `|a|`, scale-invariant ([`fastmath::norm`]): the square root of
+/// the sum of squares for components in `[2^-500, 2^500]`, and for larger or smaller
+/// ones the same after an exact power-of-two rescaling, so it neither overflows nor
+/// underflows for any finite input (within 1 ulp of `hypot`).
 #[inline(always)]
 pub fn norm(a: &Vec3) -> f64 {
-    let s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    if s > 1e-300 && s < 1e300 {
-        s.sqrt()
-    } else {
-        a[0].hypot(a[1]).hypot(a[2])
-    }
+    fastmath::norm(a)
 }
 
 /// `s * a`.
@@ -47,13 +44,24 @@ pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-/// `a / |a|`. The zero vector has no direction and is an error; NaN propagates.
+/// `a / |a|`, scale-invariant: `a` is first scaled by an exact power of two
+/// ([`fastmath::rescale`]), so subnormal and huge vectors give the same direction as
+/// `2^k a`. The zero vector has no direction and is an error; NaN propagates.
 pub fn normalize(a: &Vec3) -> Result<Vec3> {
-    let n = norm(a);
-    if n == 0.0 {
+    let (u, zero) = normalize_flagged(a);
+    if zero {
         return Err(Error::ZeroNorm { what: "vector", index: 0 });
     }
-    Ok(scale(a, 1.0 / n))
+    Ok(u)
+}
+
+/// [`normalize`] without the error, branch-free: `(a / |a|, a == 0)` (NaN for zero).
+#[inline(always)]
+pub fn normalize_flagged(a: &Vec3) -> (Vec3, bool) {
+    let (f, _) = fastmath::rescale(fastmath::max_abs(a));
+    let s = scale(a, f);
+    let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+    (scale(&s, 1.0 / n), n == 0.0)
 }
 
 /// The skew-symmetric matrix `[a]x` with `[a]x b = a x b` and `[a]x^T = -[a]x`.
@@ -82,8 +90,7 @@ pub fn perpendicular(a: &Vec3) -> Vec3 {
     } else {
         [0.0, 0.0, 1.0]
     };
-    let c = cross(a, &e);
-    scale(&c, 1.0 / norm(&c))
+    normalize_flagged(&cross(a, &e)).0
 }
 
 /// The minimal rotation (as a unit quaternion, xyzw) taking direction `a` to direction `b`:
@@ -106,16 +113,14 @@ pub fn rotation_between(a: &Vec3, b: &Vec3) -> Result<Quat> {
         return Ok([f64::NAN; 4]);
     }
     // `d` of rounding size may point anywhere, so the axis is normalised explicitly.
-    let n = cross(&ua, &d);
-    let nn = norm(&n);
-    if nn == 0.0 {
+    let (n, zero) = normalize_flagged(&cross(&ua, &d));
+    if zero {
         if c > 0.0 {
             return Ok([0.0, 0.0, 0.0, 1.0]);
         }
         let p = perpendicular(&ua);
         return Ok([p[0], p[1], p[2], 0.0]);
     }
-    let n = scale(&n, 1.0 / nn);
     let (sh, ch) = (0.5 * s.atan2(c)).sin_cos();
     Ok([n[0] * sh, n[1] * sh, n[2] * sh, ch])
 }
