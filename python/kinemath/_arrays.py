@@ -8,6 +8,9 @@ read it and always write their results into fresh arrays).
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 
 _REAL_KINDS = frozenset("fiub")
@@ -50,7 +53,7 @@ def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, m
     numpy-compatible pair is broadcast (copied) here; incompatible shapes raise
     ``ValueError(message())`` (a callable, so the text is only built on failure).
     """
-    if lead_a == lead_b or a.size <= a.shape[-1] or b.size <= b.shape[-1]:
+    if lead_a == lead_b or math.prod(lead_a) == 1 or math.prod(lead_b) == 1:
         return a, b
     try:
         shape = np.broadcast_shapes(lead_a, lead_b)
@@ -62,13 +65,23 @@ def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, m
 
 
 def exponent(n, modulus=None) -> float:
-    """The exponent of ``**`` as a float: a scalar or a one-element array (scipy's
-    rule); ``modulus`` is not supported."""
+    """The exponent of ``**`` as a float, checked as scipy does: a real scalar or a
+    one-element 1-D array (else ValueError "Array exponent must be a scalar"); strings,
+    ``None`` and other non-numbers raise TypeError; a complex exponent keeps its real
+    part with numpy's ComplexWarning; ``modulus`` is not supported.
+
+    >>> exponent(np.array([2]))
+    2.0
+    """
     if modulus is not None:
         raise NotImplementedError("modulus not supported")
-    if isinstance(n, np.ndarray):
-        if n.shape == (1,):
-            n = n[0]
-        elif n.ndim != 0:
-            raise ValueError("Array exponent must be a scalar")
-    return float(n)
+    a = np.asarray(n)
+    if a.dtype.kind not in "biufc":
+        raise TypeError(f"unsupported operand type(s) for ** or pow(): exponent of type {type(n).__name__}")
+    if a.ndim != 0 and a.shape != (1,):
+        raise ValueError("Array exponent must be a scalar")
+    a = a.reshape(())
+    if a.dtype.kind == "c":
+        warnings.warn("Casting complex values to real discards the imaginary part", np.exceptions.ComplexWarning, stacklevel=3)
+        a = a.real
+    return float(a)

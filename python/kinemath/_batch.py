@@ -13,12 +13,19 @@ import numpy as np
 
 
 class Batched:
-    """Mixin: ``_field`` names the storage attribute, ``_noun`` the element in messages."""
+    """Mixin: ``_field`` names the storage attribute, ``_noun`` the element in messages.
+
+    ``_empty_take`` is the IndexError message of an integer-array index into an empty
+    batch (scipy's wording differs by class). ``_empty_is_false`` makes an empty batch
+    falsy (``bool(x) == (len(x) != 0)``, so a single element raises TypeError as
+    ``len`` does), as scipy's ``RigidTransform``; scipy's ``Rotation`` is always true.
+    """
 
     __slots__ = ()
     _field: str
     _noun: str
     _empty_take: str
+    _empty_is_false: bool = False
 
     @classmethod
     def _wrap(cls, data: np.ndarray):
@@ -46,13 +53,17 @@ class Batched:
         return self._data.shape[0]
 
     def __bool__(self) -> bool:
+        if self._empty_is_false:
+            return len(self) != 0
         return True
 
-    def _index(self, indexer):
+    def _index(self, indexer, take: bool = True):
+        """``indexer`` extended to the storage array; ``take`` for reading (scipy
+        refuses an integer-array read from an empty batch, but not a write)."""
         data = self._data
         if data.ndim == 1:
             raise TypeError(f"Single {self._noun} is not subscriptable.")
-        if isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and data.shape[0] == 0:
+        if take and isinstance(indexer, np.ndarray) and indexer.dtype.kind in "iu" and data.shape[0] == 0:
             raise IndexError(self._empty_take)
         # the trailing slice keeps the element axis out of reach of the indexer
         if isinstance(indexer, tuple):
@@ -63,7 +74,7 @@ class Batched:
         return self._wrap(np.array(self._data[self._index(indexer)], copy=True, order="C"))
 
     def __setitem__(self, indexer, value) -> None:
-        idx = self._index(indexer)
+        idx = self._index(indexer, take=False)
         if not isinstance(value, type(self)):
             raise TypeError(f"value must be a {type(self).__name__} object")
         self._data[idx] = value._data

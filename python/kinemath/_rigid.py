@@ -52,6 +52,7 @@ class RigidTransform(Batched):
     _field = "_tf"
     _noun = "transform"
     _empty_take = "cannot take from an empty array"
+    _empty_is_false = True
 
     def __init__(self, matrix, normalize: bool = True, copy: bool = True):
         m = as_float_array(matrix, "matrix")

@@ -7,7 +7,9 @@ one call into the Rust core; this module only validates arguments and shapes.
 
 from __future__ import annotations
 
+import operator
 import warnings
+
 import numpy as np
 
 from kinemath import _core
@@ -42,17 +44,69 @@ def _legacy_random_state(seed) -> np.random.RandomState:
     raise ValueError(f"{seed!r} cannot be used to seed a numpy.random.RandomState instance")
 
 
+def _count(num) -> int:
+    """scipy's ``num`` argument: an int, or a real number truncated to one."""
+    if isinstance(num, (float, np.floating)) or (isinstance(num, np.ndarray) and num.ndim == 0):
+        num = int(num)
+    try:
+        n = operator.index(num)
+    except TypeError:
+        raise TypeError(f"Argument 'num' has incorrect type (expected int, got {type(num).__name__})") from None
+    if n < 0:
+        raise ValueError("negative dimensions are not allowed")
+    return n
+
+
+def _batch_shape(num, shape) -> tuple:
+    """The batch shape of ``identity`` / ``random``: from ``num`` or ``shape`` (an int or
+    a tuple of ints, as scipy checks them), ``()`` for neither."""
+    if num is not None and shape is not None:
+        raise ValueError("Only one of `num` or `shape` can be specified.")
+    if num is not None:
+        return (_count(num),)
+    if shape is None:
+        return ()
+    if type(shape) is int:
+        shape = (shape,)
+    elif isinstance(shape, bool):
+        raise TypeError("an integer is required")
+    elif not isinstance(shape, tuple):
+        raise ValueError("`shape` must be an int or a tuple of ints or None.")
+    if any(isinstance(d, (bool, np.bool_)) for d in shape):
+        raise TypeError("an integer is required")
+    dims = tuple(operator.index(d) for d in shape)
+    if any(d < 0 for d in dims):
+        raise ValueError("negative dimensions are not allowed")
+    return dims
+
+
 def _davenport_axes(axes) -> np.ndarray:
+    """Davenport axes as an array of shape ``(..., k, 3)``, ``k`` from 1 to 3."""
     ax = as_float_array(axes, "axes")
     if ax.ndim == 0 or ax.shape[-1] != 3:
         raise ValueError("Axes must be vectors of length 3.")
     if ax.ndim == 1:
         ax = ax.reshape(1, 3)
-    if ax.ndim != 2:
-        raise ValueError(f"Expected `axes` to have shape (3,) or (N, 3), got {ax.shape}.")
-    if not 1 <= ax.shape[0] <= 3:
-        raise ValueError(f"Expected up to 3 axes, got {ax.shape[0]}")
+    if not 1 <= ax.shape[-2] <= 3:
+        raise ValueError(f"Expected up to 3 axes, got {ax.shape[-2]}")
     return ax
+
+
+def _per_axes_set(axes: np.ndarray, x: np.ndarray, kernel, width: int) -> np.ndarray:
+    """``kernel(axes_set, x_part)`` over N-D Davenport axes: ``axes`` of shape
+    ``(..., k, 3)`` and ``x`` of shape ``(..., m)`` broadcast over their leading shapes;
+    each distinct axes set is one kernel call on the elements that use it. Returns
+    shape ``broadcast + (width,)``."""
+    lead = np.broadcast_shapes(axes.shape[:-2], x.shape[:-1])
+    ax = np.broadcast_to(axes, lead + axes.shape[-2:]).reshape(-1, axes.shape[-2] * 3)
+    xs = np.broadcast_to(x, lead + x.shape[-1:]).reshape(-1, x.shape[-1])
+    out = np.empty((xs.shape[0], width))
+    sets, which = np.unique(ax, axis=0, return_inverse=True)
+    which = which.reshape(-1)
+    for i, flat in enumerate(sets):
+        sel = which == i
+        out[sel] = kernel(np.ascontiguousarray(flat.reshape(-1, 3)), np.ascontiguousarray(xs[sel]))
+    return out.reshape(lead + (width,))
 
 
 def _davenport_order(order: str) -> bool:
@@ -193,7 +247,8 @@ class Rotation(Batched):
 
         Parameters
         ----------
-        axes : array_like, shape (3,) or (k, 3)
+        axes : array_like, shape (3,), (k, 3) or (..., k, 3)
+            One set of axes for all rotations, or sets broadcast against ``angles``.
         order : {'e', 'extrinsic', 'i', 'intrinsic'}
         angles : float or array_like, shape (..., k)
         degrees : bool, optional
@@ -203,10 +258,18 @@ class Rotation(Batched):
         >>> Rotation.from_davenport(np.eye(3), "e", [0, 0, 90], degrees=True).as_rotvec().round(6)
         array([0.      , 0.      , 1.570796])
         """
+        if not isinstance(order, str):
+            raise TypeError(f"Argument 'order' has incorrect type (expected str, got {type(order).__name__})")
         extrinsic = _davenport_order(order)
         ax = _davenport_axes(axes)
         a = as_float_array(angles, "angles")
-        return _raw(_core.davenport_to_quat(ax, extrinsic, a, _DEG if degrees else 1.0))
+        scale = _DEG if degrees else 1.0
+        k = ax.shape[-2]
+        if not (a.ndim == 0 and k == 1) and (a.ndim == 0 or a.shape[-1] != k):
+            raise ValueError(f"Expected `angles` to match number of axes, got {a.shape} angles and {ax.shape} axes.")
+        if ax.ndim == 2:
+            return _raw(_core.davenport_to_quat(ax, extrinsic, a, scale))
+        return _raw(_per_axes_set(ax, a, lambda s, x: _core.davenport_to_quat(s, extrinsic, x, scale), 4))
 
     @staticmethod
     def identity(num: int | None = None, *, shape=None) -> Rotation:
@@ -218,15 +281,8 @@ class Rotation(Batched):
         array([[0., 0., 0., 1.],
                [0., 0., 0., 1.]])
         """
-        if num is not None and shape is not None:
-            raise ValueError("Only one of `num` or `shape` can be specified.")
-        if num is not None:
-            shape = (num,)
-        elif shape is None:
-            shape = ()
-        elif isinstance(shape, (int, np.integer)):
-            shape = (int(shape),)
-        q = np.zeros(tuple(shape) + (4,))
+        shape = _batch_shape(num, shape)
+        q = np.zeros(shape + (4,))
         q[..., 3] = 1.0
         return _raw(q)
 
@@ -247,10 +303,9 @@ class Rotation(Batched):
         >>> Rotation.random(3, rng=0).shape
         (3,)
         """
-        if num is not None and shape is not None:
-            raise ValueError("Only one of `num` or `shape` can be specified.")
+        size = _batch_shape(num, shape) + (4,)
         if len(legacy) > 1:
-            raise TypeError(f"random() takes at most 2 positional arguments ({1 + len(legacy)} given)")
+            raise TypeError(f"random() takes from 0 to 2 positional arguments but {1 + len(legacy)} were given")
         if legacy:
             # scipy's transition rule: a positional seed keeps the legacy meaning of
             # `random_state` (numpy's RandomState), only the `rng=` keyword means a Generator.
@@ -261,16 +316,9 @@ class Rotation(Batched):
             raise TypeError("Use only one of `rng` and `random_state`.")
         if rng is None and random_state is not None:
             rng = random_state if isinstance(random_state, np.random.Generator) else _legacy_random_state(random_state)
-        elif rng is None or isinstance(rng, (int, np.integer, np.random.SeedSequence)):
-            rng = np.random.default_rng(rng)
         elif not isinstance(rng, (np.random.Generator, np.random.RandomState)):
-            raise ValueError(f"`rng` must be None, an int or a numpy Generator, got {type(rng).__name__}")
-        if num is not None:
-            size = (num, 4)
-        elif shape is None:
-            size = (4,)
-        else:
-            size = (tuple(shape) if not isinstance(shape, (int, np.integer)) else (int(shape),)) + (4,)
+            # seeds (ints, sequences of ints, SeedSequence); TypeError for anything else
+            rng = np.random.default_rng(rng)
         return _raw(_core.quat_normalize(np.ascontiguousarray(rng.normal(size=size)), False))
 
     @staticmethod
@@ -336,8 +384,17 @@ class Rotation(Batched):
                     f"got {w.shape[0]} values and {n} vectors."
                 )
             if n == 1 and w.shape[0] != 1:
-                w = w[:1]
-        q, rssd, sens = _core.align_vectors(a2, b2, w, bool(return_sensitivity))
+                raise ValueError(
+                    "Expected `weights` to have number of values equal to number of input vectors, "
+                    f"got {w.shape[0]} values and 1 vectors."
+                )
+        q, rssd, sens, unique = _core.align_vectors(a2, b2, w, bool(return_sensitivity))
+        if not unique:
+            warnings.warn(
+                "Optimal rotation is not uniquely or poorly defined for the given sets of vectors.",
+                UserWarning,
+                stacklevel=2,
+            )
         if return_sensitivity:
             return _raw(q), np.float64(rssd), sens
         return _raw(q), np.float64(rssd)
@@ -419,7 +476,9 @@ class Rotation(Batched):
         >>> Rotation.from_euler("XYZ", [10, 20, 30], degrees=True).as_euler("XYZ", degrees=True).round(6)
         array([10., 20., 30.])
         """
-        if not isinstance(seq, str) or len(seq) != 3:
+        if not isinstance(seq, str):
+            raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
+        if len(seq) != 3:
             raise ValueError(f"Expected 3 axes, got {seq}.")
         angles, locked = _core.quat_to_euler(seq, self._quat, _RAD if degrees else 1.0)
         if locked and not suppress_warnings:
@@ -429,21 +488,34 @@ class Rotation(Batched):
     def as_davenport(self, axes, order: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
         """Davenport angles about three consecutively orthogonal axes, shape ``(..., 3)``.
 
+        ``axes`` has shape ``(3, 3)``, or ``(..., 3, 3)`` broadcast against the rotations.
+
         Examples
         --------
         >>> r = Rotation.from_euler("xyz", [0.1, 0.2, 0.3])
         >>> r.as_davenport(np.eye(3), "e").round(6)
         array([0.1, 0.2, 0.3])
         """
+        if not isinstance(order, str):
+            raise TypeError(f"Argument 'order' has incorrect type (expected str, got {type(order).__name__})")
         extrinsic = _davenport_order(order)
         ax = as_float_array(axes, "axes")
         if ax.ndim < 2 or ax.shape[-2] != 3:
             raise ValueError(f"Expected 3 axes, got {ax.shape}.")
         if ax.shape[-1] != 3:
             raise ValueError("Axes must be vectors of length 3.")
-        if ax.ndim != 2:
-            raise ValueError(f"Expected `axes` to have shape (3, 3), got {ax.shape}.")
-        angles, locked = _core.quat_to_davenport(ax, extrinsic, self._quat, _RAD if degrees else 1.0)
+        scale = _RAD if degrees else 1.0
+        if ax.ndim == 2:
+            angles, locked = _core.quat_to_davenport(ax, extrinsic, self._quat, scale)
+        else:
+            locks = []
+
+            def run(s, q):
+                out, n = _core.quat_to_davenport(s, extrinsic, q, scale)
+                locks.append(n)
+                return out
+
+            angles, locked = _per_axes_set(ax, self._quat, run, 3), sum(locks)
         if locked and not suppress_warnings:
             warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
         return angles
@@ -464,7 +536,7 @@ class Rotation(Batched):
         q = self._quat
         try:
             return _core.apply(q, vectors, inverse)
-        except (TypeError, _core.ShapeMismatch):
+        except (TypeError, ValueError):  # converted and checked below, with scipy's messages
             pass
         v = as_float_array(vectors, "vectors")
         if v.ndim == 0 or v.shape[-1] != 3:
@@ -613,7 +685,9 @@ class Rotation(Batched):
     # -------------------------------------------------------- container protocol
 
     def __getstate__(self):
-        return (self._quat, self._quat.ndim == 1)
+        # a copy: the state must not alias the rotation (pickle protocol 5 or a
+        # caller could otherwise write into it)
+        return (self._quat.copy(), self._quat.ndim == 1)
 
     def __setstate__(self, state) -> None:
         quat, single = state

@@ -51,7 +51,7 @@ fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) ->
 
 #[pyfunction]
 fn rotvec_to_quat<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &rotvec, "rotvec", &[3], &[4], |i, o| {
+    unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| {
         batch::rotvec_to_quat(i, o, scale)
     })
 }
@@ -97,6 +97,12 @@ where
 {
     let single = angles.ndim() == 0;
     let angles = angles_view(py, angles, k)?;
+    let last = angles.shape().last().copied().unwrap_or(0);
+    if angles.ndim() == 0 || last != k {
+        return Err(PyValueError::new_err(format!(
+            "Expected last dimension of `angles` to match number of sequence axes specified, got {last}."
+        )));
+    }
     let out = unary(py, &angles, "angles", &[k], &[4], kernel)?;
     if single {
         return Ok(out.reshape(vec![4])?);
@@ -306,6 +312,7 @@ fn align_vectors<'py>(
     Bound<'py, PyArrayDyn<f64>>,
     f64,
     Option<Bound<'py, PyArrayDyn<f64>>>,
+    bool,
 )> {
     let return_sensitivity = return_sensitivity.0;
     let (va, vb): (Vec<Vec3>, Vec<Vec3>) = (rows(&a, "a")?, rows(&b, "b")?);
@@ -330,7 +337,7 @@ fn align_vectors<'py>(
             .copy_from_slice(&s.concat());
         arr
     });
-    Ok((q, res.rssd, sens))
+    Ok((q, res.rssd, sens, res.unique))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

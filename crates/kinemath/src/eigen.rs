@@ -78,6 +78,75 @@ pub fn largest_symmetric<const N: usize>(a: &[[f64; N]; N]) -> (f64, [f64; N]) {
     (vals[N - 1], vecs[N - 1])
 }
 
+/// The singular value decomposition `a = U diag(s) V^T` of a 3x3 matrix by one-sided
+/// (Hestenes) Jacobi: plane rotations of the columns of `a` until they are mutually
+/// orthogonal to rounding (`|w_p . w_q| <= eps |w_p| |w_q|`), accumulated in `V`.
+/// Returns `(U, s, V)` with `s` descending and non-negative and `U`, `V` orthogonal;
+/// where a singular value is zero the matching column of `U` completes an orthonormal
+/// basis. Unlike an eigen-decomposition of `a^T a`, small singular values keep their
+/// relative accuracy (no squaring), and singular vectors are accurate for matrices
+/// whose columns differ greatly in size (heavily weighted vector pairs).
+pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
+    let col = |m: &[[f64; 3]; 3], j: usize| [m[0][j], m[1][j], m[2][j]];
+    let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let mut w = *a;
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _sweep in 0..64 {
+        let mut rotated = false;
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            let (wp, wq) = (col(&w, p), col(&w, q));
+            let (alpha, beta, gamma) = (dot(&wp, &wp), dot(&wq, &wq), dot(&wp, &wq));
+            if !(gamma.abs() > f64::EPSILON * (alpha.sqrt() * beta.sqrt())) {
+                continue;
+            }
+            rotated = true;
+            let zeta = (beta - alpha) / (2.0 * gamma);
+            let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+            let c = 1.0 / (1.0 + t * t).sqrt();
+            let s = c * t;
+            for m in [&mut w, &mut v] {
+                for row in m.iter_mut() {
+                    let (x, y) = (row[p], row[q]);
+                    row[p] = c * x - s * y;
+                    row[q] = s * x + c * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    let norms = [0, 1, 2].map(|j| crate::fastmath::norm(&col(&w, j)));
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| norms[j].partial_cmp(&norms[i]).unwrap_or(std::cmp::Ordering::Equal));
+    let mut u = [[0.0; 3]; 3];
+    let mut vs = [[0.0; 3]; 3];
+    let mut sv = [0.0; 3];
+    let mut ucols: [[f64; 3]; 3] = [[0.0; 3]; 3];
+    for (k, &j) in order.iter().enumerate() {
+        sv[k] = norms[j];
+        let (d, zero) = crate::vector::normalize_flagged(&col(&w, j));
+        ucols[k] = if zero {
+            match k {
+                0 => [1.0, 0.0, 0.0],
+                1 => crate::vector::perpendicular(&ucols[0]),
+                _ => crate::vector::cross(&ucols[0], &ucols[1]),
+            }
+        } else {
+            d
+        };
+        for r in 0..3 {
+            vs[r][k] = v[r][j];
+        }
+    }
+    for r in 0..3 {
+        for k in 0..3 {
+            u[r][k] = ucols[k][r];
+        }
+    }
+    (u, sv, vs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,6 +158,21 @@ mod tests {
         assert!((vals[0] - 1.0).abs() < 1e-15 && (vals[1] - 3.0).abs() < 1e-15);
         let s = std::f64::consts::FRAC_1_SQRT_2;
         assert!((vecs[1][0].abs() - s).abs() < 1e-15);
+    }
+
+    #[test]
+    fn svd3_reconstructs_graded_matrix() {
+        // columns of very different sizes: U diag(s) V^T == a to rounding of each column
+        let a = [[1e10 * 0.99999999995, 0.0, 0.0], [1e10 * 1e-5, 1.0, 0.0], [1e10 * 1e-5, 0.0, 0.0]];
+        let (u, s, v) = svd3(&a);
+        for r in 0..3 {
+            for c in 0..3 {
+                let x: f64 = (0..3).map(|k| u[r][k] * s[k] * v[c][k]).sum();
+                assert!((x - a[r][c]).abs() <= 1e-15 * (1.0 + a[r][c].abs()) + 1e-16 * 1e10 * (c == 0) as u8 as f64, "{r} {c}: {x} vs {}", a[r][c]);
+            }
+        }
+        assert!(s[0] >= s[1] && s[1] >= s[2] && s[2] == 0.0);
+        assert!((s[1] - 1.0).abs() < 1e-9);
     }
 
     #[test]

@@ -24,7 +24,7 @@ impl fmt::Display for Error {
             Error::ZeroNorm { what, index } => write!(f, "zero-norm {what} at index {index}"),
             Error::NotRotation { index, det } => write!(
                 f,
-                "non-positive determinant (left-handed or null coordinate frame) in rotation matrix {index}: det = {det}"
+                "Non-positive determinant (left-handed or null coordinate frame) in rotation matrix {index}: det = {det}."
             ),
             Error::InvalidSequence(s) => write!(f, "{s}"),
             Error::InvalidArgument(s) => write!(f, "{s}"),

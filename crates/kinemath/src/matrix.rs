@@ -44,6 +44,23 @@ pub fn determinant(m: &Mat3) -> f64 {
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
+/// `2^k M` for the power of two that brings the largest `|m_ij|` into `[1, 2)`
+/// when it lies outside `[2^-100, 2^100]`, else `M` itself (bit for bit). Exact
+/// (a power-of-two scaling), and positive, so it changes neither the rotation nearest
+/// to `M` nor the sign of `det M`, while `det` and `M^T M` of the result can no
+/// longer overflow or underflow. The zero matrix and non-finite entries are returned
+/// as they are.
+pub fn rescaled(m: &Mat3) -> Mat3 {
+    let big = m.iter().flatten().fold(0.0f64, |acc, x| acc.max(x.abs()));
+    if !big.is_finite() || big == 0.0 || (2f64.powi(-100)..=2f64.powi(100)).contains(&big) {
+        return *m;
+    }
+    // 2^-e in two exact steps: 2^-e itself is not representable for e near -1074.
+    let e = big.log2().floor() as i32;
+    let (f1, f2) = (2f64.powi(-(e / 2)), 2f64.powi(-(e - e / 2)));
+    m.map(|row| row.map(|x| x * f1 * f2))
+}
+
 /// `M^-1` by the adjugate, with `M M^-1 = I`. A singular matrix (det exactly 0)
 /// is an error; for rotations use [`transpose`], which is exact.
 pub fn inverse(m: &Mat3) -> Result<Mat3> {

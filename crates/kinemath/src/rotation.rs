@@ -15,19 +15,24 @@ use crate::{Mat3, Quat, Vec3};
 /// `det <= 0` is an error and a matrix that is not orthogonal (see
 /// [`matrix::is_orthogonal`]) is replaced by its nearest rotation
 /// ([`matrix::nearest_rotation`]), so any positive-determinant matrix is accepted.
+/// Scale-invariant: `s M` gives the rotation of `M` for every `s > 0`, subnormal and
+/// huge entries included (see [`matrix::rescaled`]). A NaN or infinite entry gives
+/// NaN.
 #[inline(always)]
 pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
+    if !m.iter().flatten().all(|x| x.is_finite()) {
+        return Ok([f64::NAN; 4]);
+    }
     if !assume_valid {
-        let det = matrix::determinant(m);
-        if det.is_nan() {
-            return Ok([f64::NAN; 4]);
-        }
+        let r = matrix::rescaled(m);
+        let det = matrix::determinant(&r);
         if det <= 0.0 {
-            return Err(Error::NotRotation { index: 0, det });
+            return Err(Error::NotRotation { index: 0, det: matrix::determinant(m) });
         }
-        if !matrix::is_orthogonal(m) {
-            return Ok(matrix::nearest_rotation(m));
+        if !matrix::is_orthogonal(&r) {
+            return Ok(matrix::nearest_rotation(&r));
         }
+        return Ok(quaternion::from_matrix(&r));
     }
     Ok(quaternion::from_matrix(m))
 }
@@ -99,12 +104,17 @@ pub struct Alignment {
     pub rotation: Quat,
     pub rssd: f64,
     pub sensitivity: Option<Mat3>,
+    /// False when the optimum is not unique or poorly defined (finite weights, more
+    /// than one pair): the second and third singular values of `B` sum to less than
+    /// `1e-16` times the first, scipy's criterion for its warning.
+    pub unique: bool,
 }
 
 /// Aligns the vectors `b` onto `a` (`rotate(q, b_i) ~ a_i`).
 ///
-/// With all weights finite and more than one pair, this is Davenport's q-method on
-/// `B = sum w_i a_i b_i^T` (the same rotation as the SVD solution, det-corrected).
+/// With all weights finite and more than one pair, this is the SVD (Kabsch) solution
+/// on `B = sum w_i a_i b_i^T`, det-corrected, computed by one-sided Jacobi
+/// ([`eigen::svd3`]), which keeps the accuracy of weights of very different sizes.
 /// With one infinite weight (or a single pair) that pair is aligned exactly (the
 /// minimal rotation, stable for antiparallel vectors) and the remaining rotation about
 /// it minimises the rest. Negative weights, more than one infinite weight, zero primary
@@ -135,19 +145,21 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
             }
         }
     }
-    let q = matrix::nearest_rotation(&bm);
+    // Kabsch: B = U S V^T, C = U diag(1, 1, d) V^T with d = det(U V^T) = +-1.
+    let (mut u, mut sv, v) = eigen::svd3(&bm);
+    if matrix::determinant(&u) * matrix::determinant(&v) < 0.0 {
+        for row in u.iter_mut() {
+            row[2] = -row[2];
+        }
+        sv[2] = -sv[2];
+    }
+    let q = quaternion::from_matrix(&matrix::mul(&u, &matrix::transpose(&v)));
     // The residual is summed directly rather than as `sum |a|^2 + |b|^2 - 2 tr(C^T B)`,
     // which cancels catastrophically for good fits.
     let rssd = residual(a, b, weights, &q);
     let sensitivity = if want_sensitivity {
-        let btb = matrix::mul(&matrix::transpose(&bm), &bm);
-        let (vals, _) = eigen::symmetric(&btb);
-        let mut s = [vals[2].max(0.0).sqrt(), vals[1].max(0.0).sqrt(), vals[0].max(0.0).sqrt()];
-        if matrix::determinant(&bm) < 0.0 {
-            s[2] = -s[2];
-        }
-        let zeta = (s[0] + s[1]) * (s[1] + s[2]) * (s[2] + s[0]);
-        let kappa = s[0] * s[1] + s[1] * s[2] + s[2] * s[0];
+        let zeta = (sv[0] + sv[1]) * (sv[1] + sv[2]) * (sv[2] + sv[0]);
+        let kappa = sv[0] * sv[1] + sv[1] * sv[2] + sv[2] * sv[0];
         let mean_w = weights.iter().sum::<f64>() / n as f64;
         let bbt = matrix::mul(&bm, &matrix::transpose(&bm));
         let mut out = [[0.0; 3]; 3];
@@ -161,17 +173,17 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
     } else {
         None
     };
-    Ok(Alignment { rotation: q, rssd, sensitivity })
+    let unique = !(sv[1] + sv[2] < 1e-16 * sv[0]);
+    Ok(Alignment { rotation: q, rssd, sensitivity, unique })
 }
 
 fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignment> {
     let n = a.len();
     let p = if n == 1 { 0 } else { weights.iter().position(|w| w.is_infinite()).unwrap_or(0) };
-    let (na, nb) = (vector::norm(&a[p]), vector::norm(&b[p]));
-    if na == 0.0 || nb == 0.0 {
+    let ((a_pri, a_zero), (_, b_zero)) = (vector::normalize_flagged(&a[p]), vector::normalize_flagged(&b[p]));
+    if a_zero || b_zero {
         return Err(Error::InvalidArgument("Cannot align zero length primary vectors".into()));
     }
-    let a_pri = vector::scale(&a[p], 1.0 / na);
     let q_pri = vector::rotation_between(&b[p], &a[p])?;
     let mut q = q_pri;
     if n > 1 {
@@ -184,7 +196,7 @@ fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignme
         let phi = s.atan2(c);
         q = quaternion::mul(&rotvec::to_quat(&vector::scale(&a_pri, phi)), &q_pri);
     }
-    Ok(Alignment { rotation: q, rssd: residual(a, b, weights, &q), sensitivity: None })
+    Ok(Alignment { rotation: q, rssd: residual(a, b, weights, &q), sensitivity: None, unique: true })
 }
 
 /// `sqrt(sum w_i |a_i - R b_i|^2)` over the finite weights.
