@@ -355,7 +355,7 @@ class _SharedMatrixTransform(RigidTransform):
         return _tf(data)
 
     def __setitem__(self, indexer, value) -> None:
-        self._index(indexer)  # validates like the plain class
+        self._index(indexer, take=False)  # validates like the plain class
         if not isinstance(value, RigidTransform):
             raise TypeError("value must be a RigidTransform object")
         self._shared[(indexer if isinstance(indexer, tuple) else (indexer,)) + (Ellipsis,)] = value.as_matrix()

@@ -18,7 +18,7 @@ use crate::batch::{map, map2, try_map};
 use crate::error::{Error, Result};
 use crate::interpolation::{self, map3};
 use crate::quaternion::{self, IDENTITY};
-use crate::{rotation, rotvec, vector, Mat3, Quat, Vec3};
+use crate::{fastmath, rotation, rotvec, vector, Mat3, Quat, Vec3};
 
 /// A row-major 4x4 matrix.
 pub type Mat4 = [[f64; 4]; 4];
@@ -145,29 +145,38 @@ fn axis_angle(r: &Vec3) -> (Vec3, f64) {
 /// k_sin(|r|) [r]x^2` (the matrix `V` of the SE(3) exponential: a screw motion by
 /// exponential coordinates `(r, v)` translates by `J_l(r) v`). `J_l(0) = I`; exact
 /// to rounding at small `|r|`. Evaluated on the unit axis `n = r / |r|` as `v + (1 -
-/// cos a) / a [n]x v + (1 - sin(a) / a) [n]x^2 v`, so neither a huge `|r|` nor a
-/// huge `v` overflows an intermediate: the result is finite whenever it is
-/// representable.
+/// cos a) / a [n]x v + (1 - sin(a) / a) [n]x^2 v` with `v` rescaled by a power of
+/// two, so neither a huge `|r|` nor a huge or subnormal `v` overflows or underflows
+/// an intermediate: the result is finite whenever it is representable.
 #[inline(always)]
 pub fn left_jacobian_apply(r: &Vec3, v: &Vec3) -> Vec3 {
     let (n, a) = axis_angle(r);
-    let c1 = vector::cross(&n, v);
-    let c2 = vector::cross(&n, &c1);
     let (k1, k2) = axis_jacobian_factors(a);
-    [v[0] + k1 * c1[0] + k2 * c2[0], v[1] + k1 * c1[1] + k2 * c2[1], v[2] + k1 * c1[2] + k2 * c2[2]]
+    jacobian_on_axis(&n, k1, k2, v)
+}
+
+/// `v + k1 [n]x v + k2 [n]x^2 v` for a unit (or zero) axis `n`, linear in `v` and
+/// scale-invariant: `v` is rescaled by an exact power of two
+/// ([`fastmath::rescale`]) when its largest component is outside `[2^-500, 2^500]`,
+/// so the cross products neither overflow (`|v|` up to `f64::MAX`) nor lose the
+/// precision of subnormal components; the result is scaled back.
+#[inline(always)]
+fn jacobian_on_axis(n: &Vec3, k1: f64, k2: f64, v: &Vec3) -> Vec3 {
+    let (f, g) = fastmath::rescale(fastmath::max_abs(v));
+    let v = vector::scale(v, f);
+    let c1 = vector::cross(n, &v);
+    let c2 = vector::cross(n, &c1);
+    std::array::from_fn(|k| (v[k] + k1 * c1[k] + k2 * c2[k]) * g)
 }
 
 /// `J_l(r)^-1 v = v - [r]x v / 2 + k_cot(|r|) [r]x^2 v`, the inverse of
 /// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`). Evaluated on the
 /// unit axis as `v - (a / 2) [n]x v + a^2 k_cot(a) [n]x^2 v` (`a^2 k_cot(a) <= 1` for
-/// `a <= pi`), so a huge `v` does not overflow an intermediate.
+/// `a <= pi`), scale-invariant in `v` as [`left_jacobian_apply`].
 #[inline(always)]
 pub fn left_jacobian_inv_apply(r: &Vec3, v: &Vec3) -> Vec3 {
     let (n, a) = axis_angle(r);
-    let c1 = vector::cross(&n, v);
-    let c2 = vector::cross(&n, &c1);
-    let (k1, k2) = (0.5 * a, a * a * k_cot(a));
-    [v[0] - k1 * c1[0] + k2 * c2[0], v[1] - k1 * c1[1] + k2 * c2[1], v[2] - k1 * c1[2] + k2 * c2[2]]
+    jacobian_on_axis(&n, -0.5 * a, a * a * k_cot(a), v)
 }
 
 /// The matrix `I + a [r]x + b [r]x^2` (all SO(3) Jacobians have this form).
