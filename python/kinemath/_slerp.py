@@ -112,10 +112,10 @@ class Slerp:
         return np.diff(self._table.table[:, 7])
 
     def _table_rotations(self) -> Rotation:
-        return _raw(np.ascontiguousarray(self._table.table[:-1, :4]))
+        return _raw(self._table.table[:-1, :4].copy())  # copy(): a 1-row slice is contiguous
 
     def _table_rotvecs(self) -> np.ndarray:
-        return np.ascontiguousarray(self._table.table[:-1, 4:7])
+        return self._table.table[:-1, 4:7].copy()
 
     times = _slerp_attribute("times", "The keyframe times ``(N,)``.")
     timedelta = _slerp_attribute("timedelta", "The segment durations ``(N - 1,)``.")

@@ -661,3 +661,14 @@ def test_rotation_spline_constant_attitude_is_exactly_zero_rate():
     # Slerp between equal keyframes too
     s = KS(np.arange(3), KR.from_rotvec(np.ones((3, 3))))
     np.testing.assert_array_equal(s.rotvecs, 0.0)
+
+
+def test_two_keyframe_slerp_attributes_are_writable_copies():
+    # one segment: the table slices are contiguous, the attributes must still be copies
+    k = KS([0.0, 1.0], KR.from_rotvec([[0, 0, 0], [0, 0, 1.0]]))
+    r, v = k.rotations, k.rotvecs
+    assert r.as_quat().flags.writeable and v.flags.writeable
+    v[...] = 5.0
+    r[0] = KR.from_rotvec([1.0, 0, 0])
+    np.testing.assert_allclose(k(0.5).as_rotvec(), [0, 0, 0.5], atol=1e-16)
+    np.testing.assert_array_equal(k.rotvecs, [[0, 0, 1.0]])
