@@ -103,7 +103,7 @@ def test_rotation_between_any_scale(s):
 
     q = vec.rotation_between(np.array([1.0, 2, 3]) * s, np.array([-2.0, 0.5, 1]) * s)
     want = vec.rotation_between([1.0, 2, 3], [-2.0, 0.5, 1])
-    np.testing.assert_allclose(q, want, atol=1e-15)
+    np.testing.assert_allclose(q.as_quat(), want.as_quat(), atol=1e-15)
 
 
 # ----------------------------------------------------------- align_vectors
@@ -305,3 +305,25 @@ def test_copy_and_deepcopy_are_independent():
     for c in (copy.copy(r), copy.deepcopy(r)):
         c[0] = KR.identity()
         np.testing.assert_allclose(r[0].as_rotvec(), [0.1, 0.2, 0.3], atol=1e-15)
+
+
+# --------------------------------------------------- align_vectors accuracy
+
+
+def test_align_sensitivity_two_exact_pairs_matches_scipy():
+    a = np.array([[1.0, 0, 0], [0, 1, 0]])
+    b = _R0.inv().apply(a)
+    _, _, want = SR.align_vectors(a, b, return_sensitivity=True)
+    _, _, got = KR.align_vectors(a, b, return_sensitivity=True)
+    np.testing.assert_allclose(got, want, rtol=1e-15, atol=1e-15)
+
+
+def test_align_infinite_weight_agrees_with_huge_weight():
+    # scipy's expectation (its test_align_vectors_antiparallel): 1e-12
+    dr = SR.random(20, rng=1)
+    b = np.array([[-1.0, 0, 0], [0, 1, 0]])
+    for d in SR.from_rotvec(dr.as_rotvec() * 1e-4):
+        a = np.array([d.apply([1.0, 0, 0]), [0, 1, 0]])
+        r_inf, _ = KR.align_vectors(a, b, weights=[np.inf, 1])
+        r_big, _ = KR.align_vectors(a, b, weights=[1e10, 1])
+        np.testing.assert_allclose(r_inf.as_matrix(), r_big.as_matrix(), atol=1e-12)
