@@ -287,6 +287,19 @@ mod tests {
     }
 
     #[test]
+    fn rotate_and_normalize_any_scale() {
+        // rotation by pi about z: x -> -x, exactly, even at f64::MAX
+        assert_eq!(rotate(&[0.0, 0.0, 1.0, 0.0], &[f64::MAX, 0.0, 0.0]), [-f64::MAX, 0.0, 0.0]);
+        // by pi/2 about z: x -> y, for the smallest subnormal
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let r = rotate(&[0.0, 0.0, s, s], &[5e-324, 0.0, 0.0]);
+        assert_eq!(r[1], 5e-324);
+        assert_eq!(normalize(&[5e-324, 0.0, 0.0, 0.0]).unwrap(), [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(normalize(&[1e300, 1e300, 1e300, 1e300]).unwrap(), [0.5; 4]);
+        assert!(close(&mul(&[1e-200, 0.0, 0.0, 1e-200], &reciprocal(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()), &IDENTITY, 1e-15));
+    }
+
+    #[test]
     fn pow_half_is_sqrt() {
         let q = normalize(&[0.1, 0.2, 0.3, 0.9]).unwrap();
         let h = pow(&q, 0.5).unwrap();

@@ -253,6 +253,32 @@ mod tests {
     }
 
     #[test]
+    fn from_matrix_is_scale_invariant_and_nan_for_non_finite() {
+        let q = quaternion::normalize(&[0.2, -0.4, 0.1, 0.9]).unwrap();
+        let m = quaternion::to_matrix(&q);
+        for s in [1e300, 1e-300, 1e-310, 2f64.powi(-1000), 1.0] {
+            let r = from_matrix(&m.map(|row| row.map(|x| x * s)), false).unwrap();
+            assert!(quaternion::dot(&r, &q).abs() > 1.0 - 1e-12, "{s}: {r:?}");
+        }
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            let mut mb = m;
+            mb[1][2] = bad;
+            assert!(from_matrix(&mb, false).unwrap().iter().all(|x| x.is_nan()));
+            assert!(from_matrix(&mb, true).unwrap().iter().all(|x| x.is_nan()));
+        }
+        assert!(from_matrix(&[[0.0; 3]; 3], false).is_err());
+    }
+
+    #[test]
+    fn align_flags_non_unique_optimum() {
+        let a = [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        let b = [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]];
+        assert!(!align_vectors(&a, &b, &[1.0, 1.0], false).unwrap().unique);
+        let b2 = [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
+        assert!(align_vectors(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &b2, &[1.0, 1.0], false).unwrap().unique);
+    }
+
+    #[test]
     fn mean_of_double_cover_pair() {
         let q = quaternion::normalize(&[0.2, -0.4, 0.1, 0.9]).unwrap();
         let mut buf = q.to_vec();
