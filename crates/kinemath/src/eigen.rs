@@ -96,7 +96,9 @@ pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
         for (p, q) in [(0, 1), (0, 2), (1, 2)] {
             let (wp, wq) = (col(&w, p), col(&w, q));
             let (alpha, beta, gamma) = (dot(&wp, &wp), dot(&wq, &wq), dot(&wp, &wq));
-            if !(gamma.abs() > f64::EPSILON * (alpha.sqrt() * beta.sqrt())) {
+            // converged pair (NaN counts as converged: never loops on NaN input)
+            let tol = f64::EPSILON * (alpha.sqrt() * beta.sqrt());
+            if gamma.abs().partial_cmp(&tol) != Some(std::cmp::Ordering::Greater) {
                 continue;
             }
             rotated = true;
