@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import ast
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -140,5 +141,5 @@ def load_scipy_tests(filename: str, namespace: dict) -> None:
     tree = rewriter.visit(tree)
     rewriter.mark_private_tests(tree)
     ast.fix_missing_locations(tree)
-    namespace["__harness__"] = __import__(__name__)
+    namespace["__harness__"] = sys.modules[__name__]
     exec(compile(tree, str(path), "exec"), namespace)

@@ -7,10 +7,12 @@ here. The expected failures of ``expected_failures.py`` become strict xfails.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from expected_failures import EXPECTED_FAILURES
+from .expected_failures import EXPECTED_FAILURES
 
 
 def pytest_configure(config):
@@ -38,9 +40,13 @@ def xp(request):
 
 def pytest_collection_modifyitems(config, items):
     seen = set()
+    here = Path(__file__).parent
     for item in items:
+        if item.path.parent != here:  # the hook sees every item of the session
+            continue
         key = f"{item.path.name}::{item.name}"
-        reason = EXPECTED_FAILURES.get(key) or EXPECTED_FAILURES.get(f"{item.path.name}::{item.originalname}")
+        original = getattr(item, "originalname", item.name)
+        reason = EXPECTED_FAILURES.get(key) or EXPECTED_FAILURES.get(f"{item.path.name}::{original}")
         if reason:
             seen.add(key)
             item.add_marker(pytest.mark.xfail(strict=True, reason=reason))

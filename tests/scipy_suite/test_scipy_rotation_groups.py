@@ -1,5 +1,5 @@
 """scipy's own ``test_rotation_groups.py``, run against kinemath (see ``_harness.py``)."""
 
-from _harness import load_scipy_tests
+from ._harness import load_scipy_tests
 
 load_scipy_tests("test_rotation_groups.py", globals())
