@@ -18,7 +18,7 @@ use crate::batch::{map, map2, try_map};
 use crate::error::{Error, Result};
 use crate::interpolation::{self, map3};
 use crate::quaternion::{self, IDENTITY};
-use crate::{rotation, rotvec, vector, Mat3, Quat, Vec3};
+use crate::{fastmath, rotation, rotvec, vector, Mat3, Quat, Vec3};
 
 /// A row-major 4x4 matrix.
 pub type Mat4 = [[f64; 4]; 4];
@@ -122,28 +122,61 @@ pub fn k_cot(x: f64) -> f64 {
     }
 }
 
+/// `(a k_cos(a), a^2 k_sin(a)) = ((1 - cos a) / a, 1 - sin(a) / a)` for `a >= 0`: the
+/// left Jacobian's factors on the unit axis, bounded for every angle (both `0` at
+/// `a = 0`, the second tends to 1 as `a` grows), so nothing overflows for huge `a`.
+#[inline(always)]
+fn axis_jacobian_factors(a: f64) -> (f64, f64) {
+    let f2 = if a < SERIES_BELOW { a * a * poly(&K_SIN, a * a) } else { 1.0 - a.sin() / a };
+    (a * k_cos(a), f2)
+}
+
+/// The unit axis `r / |r|` and the angle `|r|` of a rotation vector; the zero vector
+/// gives the axis `0` (every Jacobian below is the identity there).
+#[inline(always)]
+fn axis_angle(r: &Vec3) -> (Vec3, f64) {
+    let a = vector::norm(r);
+    // a division (not a reciprocal, which overflows for subnormal `a`)
+    let n = if a > 0.0 { [r[0] / a, r[1] / a, r[2] / a] } else { [0.0; 3] };
+    (n, a)
+}
+
 /// `J_l(r) v` with the left Jacobian of SO(3), `J_l(r) = I + k_cos(|r|) [r]x +
 /// k_sin(|r|) [r]x^2` (the matrix `V` of the SE(3) exponential: a screw motion by
 /// exponential coordinates `(r, v)` translates by `J_l(r) v`). `J_l(0) = I`; exact
-/// to rounding at small `|r|`.
+/// to rounding at small `|r|`. Evaluated on the unit axis `n = r / |r|` as `v + (1 -
+/// cos a) / a [n]x v + (1 - sin(a) / a) [n]x^2 v` with `v` rescaled by a power of
+/// two, so neither a huge `|r|` nor a huge or subnormal `v` overflows or underflows
+/// an intermediate: the result is finite whenever it is representable.
 #[inline(always)]
 pub fn left_jacobian_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let a = vector::norm(r);
-    let c1 = vector::cross(r, v);
-    let c2 = vector::cross(r, &c1);
-    let (k1, k2) = (k_cos(a), k_sin(a));
-    [v[0] + k1 * c1[0] + k2 * c2[0], v[1] + k1 * c1[1] + k2 * c2[1], v[2] + k1 * c1[2] + k2 * c2[2]]
+    let (n, a) = axis_angle(r);
+    let (k1, k2) = axis_jacobian_factors(a);
+    jacobian_on_axis(&n, k1, k2, v)
+}
+
+/// `v + k1 [n]x v + k2 [n]x^2 v` for a unit (or zero) axis `n`, linear in `v` and
+/// scale-invariant: `v` is rescaled by an exact power of two
+/// ([`fastmath::rescale`]) when its largest component is outside `[2^-500, 2^500]`,
+/// so the cross products neither overflow (`|v|` up to `f64::MAX`) nor lose the
+/// precision of subnormal components; the result is scaled back.
+#[inline(always)]
+fn jacobian_on_axis(n: &Vec3, k1: f64, k2: f64, v: &Vec3) -> Vec3 {
+    let (f, g) = fastmath::rescale(fastmath::max_abs(v));
+    let v = vector::scale(v, f);
+    let c1 = vector::cross(n, &v);
+    let c2 = vector::cross(n, &c1);
+    std::array::from_fn(|k| (v[k] + k1 * c1[k] + k2 * c2[k]) * g)
 }
 
 /// `J_l(r)^-1 v = v - [r]x v / 2 + k_cot(|r|) [r]x^2 v`, the inverse of
-/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`).
+/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`). Evaluated on the
+/// unit axis as `v - (a / 2) [n]x v + a^2 k_cot(a) [n]x^2 v` (`a^2 k_cot(a) <= 1` for
+/// `a <= pi`), scale-invariant in `v` as [`left_jacobian_apply`].
 #[inline(always)]
 pub fn left_jacobian_inv_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let a = vector::norm(r);
-    let c1 = vector::cross(r, v);
-    let c2 = vector::cross(r, &c1);
-    let k = k_cot(a);
-    [v[0] - 0.5 * c1[0] + k * c2[0], v[1] - 0.5 * c1[1] + k * c2[1], v[2] - 0.5 * c1[2] + k * c2[2]]
+    let (n, a) = axis_angle(r);
+    jacobian_on_axis(&n, -0.5 * a, a * a * k_cot(a), v)
 }
 
 /// The matrix `I + a [r]x + b [r]x^2` (all SO(3) Jacobians have this form).
@@ -251,13 +284,43 @@ pub fn to_exp_coords(a: &Transform) -> [f64; 6] {
     [r[0], r[1], r[2], v[0], v[1], v[2]]
 }
 
+/// The representative of `+-q` that scipy's `Rotation.from_matrix` returns for
+/// `to_matrix(q)` (Shepperd's method as scipy implements it): of the decision values
+/// `[m00, m11, m22, trace]` of the matrix the first maximum (numpy's `argmax` order)
+/// selects a component (`x`, `y`, `z` or `w`), and that component is non-negative.
+/// In quaternion terms this is the component of largest magnitude, ties going to
+/// `x` before `y` before `z` before `w`; the decision values are formed from `q`
+/// exactly as [`quaternion::to_matrix`] forms the diagonal, so ties that are exact
+/// in the matrix (angle pi about a diagonal axis, angle pi/2 about a coordinate
+/// axis) are broken as scipy breaks them. Identity: `w > 0`.
+#[inline(always)]
+pub fn matrix_sign_quat(q: &Quat) -> Quat {
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    let (x2, y2, z2, w2) = (x * x, y * y, z * z, w * w);
+    let d = [x2 - y2 - z2 + w2, -x2 + y2 - z2 + w2, -x2 - y2 + z2 + w2];
+    let tr = d[0] + d[1] + d[2];
+    let mut k = 0;
+    for (i, &di) in d.iter().enumerate().skip(1) {
+        if di > d[k] {
+            k = i;
+        }
+    }
+    let k = if tr > d[k] { 3 } else { k };
+    if q[k] < 0.0 {
+        quaternion::scale(q, -1.0)
+    } else {
+        *q
+    }
+}
+
 /// The unit dual quaternion `real + eps dual` with `real = q` and
 /// `dual = (t, 0) q / 2` (scipy's `as_dual_quat`), as `[real, dual]`, each part
-/// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. The sign of
-/// the real part is the stored quaternion's (scipy derives it from the matrix).
+/// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. Of the pair
+/// `+-(real, dual)` (the same transform) it returns scipy's: `real` is
+/// [`matrix_sign_quat`] of the stored quaternion.
 #[inline(always)]
 pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
-    let q = a.rotation;
+    let q = matrix_sign_quat(&a.rotation);
     let t = a.translation;
     let d = quaternion::mul(&[t[0], t[1], t[2], 0.0], &q);
     [q[0], q[1], q[2], q[3], 0.5 * d[0], 0.5 * d[1], 0.5 * d[2], 0.5 * d[3]]
@@ -424,6 +487,12 @@ pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()>
 /// broadcasting of a single operand. The quaternions are copied as given.
 pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64]) -> Result<()> {
     map2::<3, 4, 7, _>(translation, quat, out, |t, q| [q[0], q[1], q[2], q[3], t[0], t[1], t[2]])
+}
+
+/// The rotation parts of transforms (7 numbers each) as quaternions (4 each) with
+/// scipy's sign ([`matrix_sign_quat`]).
+pub fn rotation_quat_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<7, 4, _>(input, out, |x| matrix_sign_quat(&[x[0], x[1], x[2], x[3]]))
 }
 
 /// [`to_exp_coords`] of every transform (6 numbers each).
@@ -701,7 +770,10 @@ mod tests {
         let mut dq = vec![0.0; 8 * n];
         to_dual_quat_batch(&tfs, &mut dq, true).unwrap();
         from_dual_quat_batch(&dq, &mut back, true).unwrap();
-        assert!(close(&back, &tfs, 1e-12));
+        for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
+            // the same transform; the quaternion is scipy's member of the pair
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
+        }
         let mut e = vec![0.0; 6 * n];
         to_exp_coords_batch(&tfs, &mut e).unwrap();
         from_exp_coords_batch(&e, &mut back).unwrap();
@@ -712,6 +784,42 @@ mod tests {
         sclerp_batch(&tfs, &one, &[0.0], &mut s).unwrap();
         assert_eq!(s, tfs);
         assert!(sclerp_batch(&tfs, &tfs[..14], &[0.5], &mut s).is_err());
+    }
+
+    #[test]
+    fn matrix_sign_quat_hand_cases() {
+        let c = std::f64::consts::FRAC_1_SQRT_2;
+        // largest magnitude positive; identity keeps w > 0
+        assert_eq!(matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]), [-0.0, -0.0, -0.0, 1.0]);
+        assert_eq!(matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]), [-0.1, 0.9, -0.2, -0.3]);
+        // exact ties go to x before y before z before w (numpy's argmax order)
+        assert_eq!(matrix_sign_quat(&[-c, 0.0, 0.0, c]), [c, -0.0, -0.0, -c]);
+        assert_eq!(matrix_sign_quat(&[0.0, -c, c, 0.0]), [-0.0, c, -c, -0.0]);
+        assert_eq!(matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]), [0.5, -0.5, -0.5, -0.5]);
+        // the dual quaternion uses it: -q gives the same dual quaternion as q
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let b = Transform { rotation: quaternion::scale(&a.rotation, -1.0), translation: a.translation };
+        assert_eq!(to_dual_quat(&a), to_dual_quat(&b));
+    }
+
+    #[test]
+    fn exp_coords_huge_translation_stays_finite() {
+        let m = f64::MAX;
+        // angle 1 about x, v = (M, 0, M): t = v + (1 - cos 1) n x v + (1 - sin 1) n x (n x v)
+        let t = from_exp_coords(&[1.0, 0.0, 0.0, m, 0.0, m]).translation;
+        let want = [m, -(1.0 - 1f64.cos()) * m, 1f64.sin() * m];
+        for k in 0..3 {
+            assert!((t[k] - want[k]).abs() <= 1e-15 * m, "{t:?}");
+        }
+        // the logarithm of a huge translation inverts it
+        let a = mk([0.2, -0.3, 0.1], [m / 2.0, -m / 2.0, m / 3.0]);
+        let back = from_exp_coords(&to_exp_coords(&a));
+        for k in 0..3 {
+            assert!((back.translation[k] - a.translation[k]).abs() <= 1e-14 * m);
+        }
+        // subnormal rotation vectors: the axis is found by division
+        let t = from_exp_coords(&[5e-324, 0.0, 0.0, 1.0, 2.0, 3.0]).translation;
+        assert_eq!(t, [1.0, 2.0, 3.0]);
     }
 
     proptest! {
