@@ -44,15 +44,30 @@ pub fn determinant(m: &Mat3) -> f64 {
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
-/// `2^k M` for the power of two that brings the largest `|m_ij|` into `[1, 2)`
-/// when it lies outside `[2^-100, 2^100]`, else `M` itself (bit for bit). Exact
-/// (a power-of-two scaling), and positive, so it changes neither the rotation nearest
-/// to `M` nor the sign of `det M`, while `det` and `M^T M` of the result can no
-/// longer overflow or underflow. The zero matrix and non-finite entries are returned
-/// as they are.
-pub fn rescaled(m: &Mat3) -> Mat3 {
-    let big = m.iter().flatten().fold(0.0f64, |acc, x| acc.max(x.abs()));
-    if !big.is_finite() || big == 0.0 || (2f64.powi(-100)..=2f64.powi(100)).contains(&big) {
+/// The largest `|m_ij|`, or `None` when an entry is NaN or infinite. One branch-free
+/// pass (`x * 0` is NaN exactly for non-finite `x`).
+#[inline(always)]
+pub fn max_abs_finite(m: &Mat3) -> Option<f64> {
+    let (mut big, mut poison) = (0.0f64, 0.0f64);
+    for x in m.iter().flatten() {
+        let a = x.abs();
+        big = if a > big { a } else { big };
+        poison += x * 0.0;
+    }
+    (poison == 0.0).then_some(big)
+}
+
+/// `2^k M` for the power of two that brings `big`, the largest `|m_ij|`
+/// ([`max_abs_finite`]), into `[1, 2)` when it lies outside `[2^-100, 2^100]`, else `M`
+/// itself (bit for bit). Exact (a power-of-two scaling), and positive, so it changes
+/// neither the rotation nearest to `M` nor the sign of `det M`, while `det` and
+/// `M^T M` of the result can no longer overflow or underflow. The zero matrix is
+/// returned as it is.
+#[inline(always)]
+pub fn rescaled(m: &Mat3, big: f64) -> Mat3 {
+    const LO: f64 = 7.888609052210118e-31; // 2^-100
+    const HI: f64 = 1.2676506002282294e30; // 2^100
+    if (LO..=HI).contains(&big) || big == 0.0 {
         return *m;
     }
     // 2^-e in two exact steps: 2^-e itself is not representable for e near -1074.

@@ -20,11 +20,11 @@ use crate::{Mat3, Quat, Vec3};
 /// NaN.
 #[inline(always)]
 pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
-    if !m.iter().flatten().all(|x| x.is_finite()) {
+    let Some(big) = matrix::max_abs_finite(m) else {
         return Ok([f64::NAN; 4]);
-    }
+    };
     if !assume_valid {
-        let r = matrix::rescaled(m);
+        let r = matrix::rescaled(m, big);
         let det = matrix::determinant(&r);
         if det <= 0.0 {
             return Err(Error::NotRotation { index: 0, det: matrix::determinant(m) });
