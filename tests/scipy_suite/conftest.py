@@ -39,7 +39,6 @@ def xp(request):
 
 
 def pytest_collection_modifyitems(config, items):
-    seen = set()
     here = Path(__file__).parent
     for item in items:
         if item.path.parent != here:  # the hook sees every item of the session
@@ -48,5 +47,4 @@ def pytest_collection_modifyitems(config, items):
         original = getattr(item, "originalname", item.name)
         reason = EXPECTED_FAILURES.get(key) or EXPECTED_FAILURES.get(f"{item.path.name}::{original}")
         if reason:
-            seen.add(key)
             item.add_marker(pytest.mark.xfail(strict=True, reason=reason))
