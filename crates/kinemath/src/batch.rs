@@ -46,7 +46,9 @@ fn elems_mut<const N: usize>(s: &mut [f64]) -> &mut [[f64; N]] {
 
 fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
     if len % width != 0 {
-        return Err(Error::InvalidArgument(format!("{what}: length {len} is not a multiple of {width}")));
+        return Err(Error::InvalidArgument(format!(
+            "{what}: length {len} is not a multiple of {width}"
+        )));
     }
     Ok(len / width)
 }
@@ -159,7 +161,11 @@ fn split<const I: usize, const O: usize>(
 ) -> Result<usize> {
     let n = check_len("input", input.len(), I)?;
     if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {} numbers, got {}",
+            n * O,
+            out.len()
+        )));
     }
     if n < PAR_THRESHOLD {
         return Ok(run(input, out));
@@ -174,7 +180,10 @@ fn split<const I: usize, const O: usize>(
 /// while the scheduler may have woken the pool's threads on one CPU together (seen
 /// after a few milliseconds of single-threaded work: the kernels then ran at the speed
 /// of one core).
-fn in_parallel<P: Send, R: Send>(pieces: impl Iterator<Item = P> + Send, run: impl Fn(P) -> R + Sync) -> Vec<R> {
+fn in_parallel<P: Send, R: Send>(
+    pieces: impl Iterator<Item = P> + Send,
+    run: impl Fn(P) -> R + Sync,
+) -> Vec<R> {
     let pieces = Mutex::new(pieces.enumerate());
     let results = Mutex::new(Vec::new());
     let work = || {
@@ -186,7 +195,10 @@ fn in_parallel<P: Send, R: Send>(pieces: impl Iterator<Item = P> + Send, run: im
                 None => break,
             }
         }
-        results.lock().unwrap_or_else(|e| e.into_inner()).append(&mut mine);
+        results
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .append(&mut mine);
     };
     rayon::in_place_scope(|s| {
         for _ in 1..rayon::current_num_threads() {
@@ -209,7 +221,13 @@ pub fn map<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f:
 where
     F: Fn(&[f64; I]) -> [f64; O] + Sync,
 {
-    map_count::<I, O, _>(input, out, #[inline(always)] move |x| (f(x), false)).map(|_| ())
+    map_count::<I, O, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |x| (f(x), false),
+    )
+    .map(|_| ())
 }
 
 #[inline(always)]
@@ -224,7 +242,12 @@ fn has_nan<const N: usize>(v: &[f64; N]) -> bool {
 /// which must give the same result as `fast` wherever that one has no NaN. (A NaN
 /// input is recomputed too, to the same NaN.) Meant for compute-bound element
 /// functions: the loop is compiled up to AVX-512 (see [`simd`]).
-pub fn map_checked<const I: usize, const O: usize, F, G>(input: &[f64], out: &mut [f64], fast: F, exact: G) -> Result<()>
+pub fn map_checked<const I: usize, const O: usize, F, G>(
+    input: &[f64],
+    out: &mut [f64],
+    fast: F,
+    exact: G,
+) -> Result<()>
 where
     F: Fn(&[f64; I]) -> [f64; O] + Sync,
     G: Fn(&[f64; I]) -> [f64; O] + Sync,
@@ -254,13 +277,21 @@ where
 }
 
 /// Like [`map`] for a fallible `f`; returns the error of the lowest failing index.
-pub fn try_map<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<()>
+pub fn try_map<const I: usize, const O: usize, F>(
+    input: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
 where
     F: Fn(&[f64; I]) -> Result<[f64; O]> + Sync,
 {
     let n = check_len("input", input.len(), I)?;
     if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {} numbers, got {}",
+            n * O,
+            out.len()
+        )));
     }
     let run = |base: usize, inp: &[f64], o: &mut [f64]| -> Result<()> {
         simd::<UP_TO_AVX2, _>(
@@ -279,8 +310,13 @@ where
     if n < PAR_THRESHOLD {
         run(0, input, out)
     } else {
-        let pieces = input.chunks(I * CHUNK).zip(out.chunks_mut(O * CHUNK)).enumerate();
-        in_parallel(pieces, |(c, (a, b))| run(c * CHUNK, a, b)).into_iter().collect()
+        let pieces = input
+            .chunks(I * CHUNK)
+            .zip(out.chunks_mut(O * CHUNK))
+            .enumerate();
+        in_parallel(pieces, |(c, (a, b))| run(c * CHUNK, a, b))
+            .into_iter()
+            .collect()
     }
 }
 
@@ -293,7 +329,12 @@ fn with_index(e: Error, index: usize) -> Error {
 }
 
 /// `out[i] = f(a[i or 0], b[i or 0])`: each operand holds one element or `n`.
-pub fn map2<const A: usize, const B: usize, const O: usize, F>(a: &[f64], b: &[f64], out: &mut [f64], f: F) -> Result<()>
+pub fn map2<const A: usize, const B: usize, const O: usize, F>(
+    a: &[f64],
+    b: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
 where
     F: Fn(&[f64; A], &[f64; B]) -> [f64; O] + Sync,
 {
@@ -301,10 +342,16 @@ where
     let nb = check_len("second operand", b.len(), B)?;
     let n = if na == 1 { nb } else { na };
     if !(na == nb || na == 1 || nb == 1) {
-        return Err(Error::InvalidArgument(format!("cannot broadcast {na} elements against {nb}")));
+        return Err(Error::InvalidArgument(format!(
+            "cannot broadcast {na} elements against {nb}"
+        )));
     }
     if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {} numbers, got {}",
+            n * O,
+            out.len()
+        )));
     }
     // Three loops so that each inner loop is a plain zip without index arithmetic.
     let run = |start: usize, o: &mut [f64]| {
@@ -336,7 +383,9 @@ where
     if n < PAR_THRESHOLD {
         run(0, out);
     } else {
-        in_parallel(out.chunks_mut(O * CHUNK).enumerate(), |(c, o)| run(c * CHUNK, o));
+        in_parallel(out.chunks_mut(O * CHUNK).enumerate(), |(c, o)| {
+            run(c * CHUNK, o)
+        });
     }
     Ok(())
 }
@@ -346,7 +395,12 @@ pub fn map_scalar<const I: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Re
 where
     F: Fn(&[f64; I]) -> f64 + Sync,
 {
-    map::<I, 1, _>(input, out, #[inline(always)] move |x| [f(x)])
+    map::<I, 1, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |x| [f(x)],
+    )
 }
 
 // ---------------------------------------------------------------- conversions
@@ -361,36 +415,68 @@ pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Res
         quaternion::normalize_flagged(q)
     }
     let zeros = if scalar_first {
-        map_count::<4, 4, _>(input, out, #[inline(always)] |q| unit(&[q[1], q[2], q[3], q[0]]))?
+        map_count::<4, 4, _>(
+            input,
+            out,
+            #[inline(always)]
+            |q| unit(&[q[1], q[2], q[3], q[0]]),
+        )?
     } else {
         map_count::<4, 4, _>(input, out, unit)?
     };
     if zeros > 0 {
-        let i = input.chunks_exact(4).position(|q| q.iter().all(|&x| x == 0.0)).unwrap_or(0);
-        return Err(Error::ZeroNorm { what: "quaternion", index: i });
+        let i = input
+            .chunks_exact(4)
+            .position(|q| q.iter().all(|&x| x == 0.0))
+            .unwrap_or(0);
+        return Err(Error::ZeroNorm {
+            what: "quaternion",
+            index: i,
+        });
     }
     Ok(())
 }
 
 /// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or
 /// reordered to `[w, x, y, z]`.
-pub fn quat_export(input: &[f64], out: &mut [f64], canonical: bool, scalar_first: bool) -> Result<()> {
-    map::<4, 4, _>(input, out, #[inline(always)] move |q| {
-        let q = if canonical { quaternion::canonical(q) } else { *q };
-        if scalar_first {
-            [q[3], q[0], q[1], q[2]]
-        } else {
-            q
-        }
-    })
+pub fn quat_export(
+    input: &[f64],
+    out: &mut [f64],
+    canonical: bool,
+    scalar_first: bool,
+) -> Result<()> {
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| {
+            let q = if canonical {
+                quaternion::canonical(q)
+            } else {
+                *q
+            };
+            if scalar_first {
+                [q[3], q[0], q[1], q[2]]
+            } else {
+                q
+            }
+        },
+    )
 }
 
 /// Quaternions to row-major rotation matrices (9 numbers each).
 pub fn quat_to_matrix(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 9, _>(input, out, #[inline(always)] |q| {
-        let m = quaternion::to_matrix(q);
-        [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
-    })
+    map::<4, 9, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| {
+            let m = quaternion::to_matrix(q);
+            [
+                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+            ]
+        },
+    )
 }
 
 #[inline(always)]
@@ -400,7 +486,12 @@ fn mat3(m: &[f64; 9]) -> Mat3 {
 
 /// Rotation matrices to unit quaternions; see [`rotation::from_matrix`].
 pub fn matrix_to_quat(input: &[f64], out: &mut [f64], assume_valid: bool) -> Result<()> {
-    try_map::<9, 4, _>(input, out, #[inline(always)] move |m| rotation::from_matrix(&mat3(m), assume_valid))
+    try_map::<9, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |m| rotation::from_matrix(&mat3(m), assume_valid),
+    )
 }
 
 /// Rotation vectors (times `scale`, e.g. degrees to radians) to quaternions.
@@ -462,7 +553,11 @@ pub fn euler_to_quat(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: f64
 }
 
 /// Like [`map`] for an `f` that also flags elements; returns how many were flagged.
-pub fn map_count<const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<usize>
+pub fn map_count<const I: usize, const O: usize, F>(
+    input: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<usize>
 where
     F: Fn(&[f64; I]) -> ([f64; O], bool) + Sync,
 {
@@ -470,7 +565,11 @@ where
 }
 
 /// [`map_count`] with its loop compiled for at most `MAX` (see [`simd`]).
-fn map_count_up_to<const MAX: u8, const I: usize, const O: usize, F>(input: &[f64], out: &mut [f64], f: F) -> Result<usize>
+fn map_count_up_to<const MAX: u8, const I: usize, const O: usize, F>(
+    input: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<usize>
 where
     F: Fn(&[f64; I]) -> ([f64; O], bool) + Sync,
 {
@@ -494,7 +593,10 @@ where
 /// rotations were at a gimbal lock.
 pub fn quat_to_euler(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
     if seq.len != 3 {
-        return Err(Error::InvalidSequence(format!("Expected 3 axes, got {}.", seq.len)));
+        return Err(Error::InvalidSequence(format!(
+            "Expected 3 axes, got {}.",
+            seq.len
+        )));
     }
     let m = euler::QuatToEuler::new(seq);
     // One loop per axis permutation, so that the components are picked with constant
@@ -524,7 +626,13 @@ pub fn quat_to_euler(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64)
 }
 
 /// Davenport angles about `axes` (one set of 1 to 3 axes shared by all) to quaternions.
-pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
+pub fn davenport_to_quat(
+    axes: &[Vec3],
+    extrinsic: bool,
+    angles: &[f64],
+    out: &mut [f64],
+    scale: f64,
+) -> Result<()> {
     let axes = euler::check_davenport_axes(axes)?;
     let k = axes.len();
     let n = check_len("angles", angles.len(), k)?;
@@ -539,27 +647,47 @@ pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64], out: &m
 }
 
 /// Quaternions to Davenport angles about three shared axes; returns the lock count.
-pub fn quat_to_davenport(axes: &[Vec3], extrinsic: bool, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
+pub fn quat_to_davenport(
+    axes: &[Vec3],
+    extrinsic: bool,
+    input: &[f64],
+    out: &mut [f64],
+    scale: f64,
+) -> Result<usize> {
     let axes = euler::check_davenport_axes(axes)?;
     if axes.len() != 3 {
-        return Err(Error::InvalidArgument(format!("Expected 3 axes, got {}.", axes.len())));
+        return Err(Error::InvalidArgument(format!(
+            "Expected 3 axes, got {}.",
+            axes.len()
+        )));
     }
     let ax = [axes[0], axes[1], axes[2]];
-    map_count::<4, 3, _>(input, out, #[inline(always)] move |q| {
-        let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
-        ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
-    })
+    map_count::<4, 3, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| {
+            let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
+            ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+        },
+    )
 }
 
 // ------------------------------------------------------------------ operations
 
 /// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
 pub fn compose(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 4, _>(p, q, out, #[inline(always)] |a, b| {
-        let r = quaternion::mul(a, b);
-        let n = quaternion::norm_squared(&r).sqrt();
-        quaternion::scale(&r, 1.0 / n)
-    })
+    map2::<4, 4, 4, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| {
+            let r = quaternion::mul(a, b);
+            let n = quaternion::norm_squared(&r).sqrt();
+            quaternion::scale(&r, 1.0 / n)
+        },
+    )
 }
 
 /// The inverse rotations (conjugates of unit quaternions).
@@ -589,19 +717,42 @@ pub fn magnitude(input: &[f64], out: &mut [f64]) -> Result<()> {
 
 /// `q^n` for every quaternion.
 pub fn pow(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
-    map::<4, 4, _>(input, out, #[inline(always)] move |q| rotation::pow(q, n))
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| rotation::pow(q, n),
+    )
 }
 
 /// The angle of `q_i^-1 p_i` (the geodesic distance), with broadcasting.
 pub fn angle_between(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 1, _>(p, q, out, #[inline(always)] |a, b| [rotation::magnitude(&quaternion::mul(b, &quaternion::conj(a)))])
+    map2::<4, 4, 1, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| {
+            [rotation::magnitude(&quaternion::mul(
+                b,
+                &quaternion::conj(a),
+            ))]
+        },
+    )
 }
 
 /// Means over `groups` consecutive runs of `k` quaternions each (`weights` has one
 /// entry per quaternion), in parallel over groups.
-pub fn mean_groups(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f64]) -> Result<()> {
+pub fn mean_groups(
+    quats: &[f64],
+    weights: Option<&[f64]>,
+    k: usize,
+    out: &mut [f64],
+) -> Result<()> {
     if k == 0 {
-        return Err(Error::InvalidArgument("Mean of an empty rotation set is undefined.".into()));
+        return Err(Error::InvalidArgument(
+            "Mean of an empty rotation set is undefined.".into(),
+        ));
     }
     let groups = check_len("quaternions", quats.len(), 4 * k)?;
     if out.len() != 4 * groups || weights.is_some_and(|w| w.len() != groups * k) {
@@ -610,7 +761,12 @@ pub fn mean_groups(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [
     let results: Vec<Result<Quat>> = (0..groups)
         .into_par_iter()
         .with_min_len(64)
-        .map(|g| rotation::mean(&quats[g * 4 * k..(g + 1) * 4 * k], weights.map(|w| &w[g * k..(g + 1) * k])))
+        .map(|g| {
+            rotation::mean(
+                &quats[g * 4 * k..(g + 1) * 4 * k],
+                weights.map(|w| &w[g * k..(g + 1) * k]),
+            )
+        })
         .collect();
     for (o, r) in out.chunks_exact_mut(4).zip(results) {
         o.copy_from_slice(&r?);
@@ -620,7 +776,14 @@ pub fn mean_groups(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [
 
 /// [`rotation::reduce`] for every quaternion; writes the reduced quaternions and
 /// the chosen left and right indices.
-pub fn reduce(input: &[f64], left: &[Quat], right: &[Quat], out: &mut [f64], li: &mut [i64], ri: &mut [i64]) -> Result<()> {
+pub fn reduce(
+    input: &[f64],
+    left: &[Quat],
+    right: &[Quat],
+    out: &mut [f64],
+    li: &mut [i64],
+    ri: &mut [i64],
+) -> Result<()> {
     let n = check_len("quaternions", input.len(), 4)?;
     if out.len() != 4 * n || li.len() != n || ri.len() != n {
         return Err(Error::InvalidArgument("reduce: length mismatch".into()));
@@ -641,7 +804,9 @@ mod tests {
     #[test]
     fn parallel_and_serial_agree() {
         let n = PAR_THRESHOLD * 3 + 17;
-        let q: Vec<f64> = (0..4 * n).map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0 + 1e-3).collect();
+        let q: Vec<f64> = (0..4 * n)
+            .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0 + 1e-3)
+            .collect();
         let mut a = vec![0.0; 4 * n];
         quat_normalize(&q, &mut a, false).unwrap();
         for (i, c) in q.chunks_exact(4).enumerate().step_by(997) {
@@ -684,7 +849,18 @@ mod tests {
                 ((x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * scale
             })
             .collect();
-        let specials = [0.0, -0.0, f64::NAN, 1e-300, -1e-170, 1e5, -3e4, f64::INFINITY, 1.0, -1.0];
+        let specials = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            1e-300,
+            -1e-170,
+            1e5,
+            -3e4,
+            f64::INFINITY,
+            1.0,
+            -1.0,
+        ];
         for (i, &sv) in specials.iter().enumerate() {
             for k in 0..width {
                 v[(37 * i + 5) * width + k] = if k == 0 { sv } else { 0.0 };
@@ -695,7 +871,9 @@ mod tests {
     }
 
     fn same_bits(a: &[f64], b: &[f64]) -> bool {
-        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
     /// Every instruction-set path gives the same bits, including the fallback of
@@ -705,7 +883,9 @@ mod tests {
         let n = 4_093;
         let q = inputs(n, 4, 1.0);
         let r = inputs(n, 3, 4.0);
-        let seqs = ["XYZ", "zyx", "ZYZ", "xyx", "YXZ", "xzy", "zxz", "Y", "xy", "ZX"];
+        let seqs = [
+            "XYZ", "zyx", "ZYZ", "xyx", "YXZ", "xzy", "zxz", "Y", "xy", "ZX",
+        ];
         let run = || {
             let mut res: Vec<Vec<f64>> = Vec::new();
             let mut out = vec![0.0; 4 * n];
@@ -729,7 +909,10 @@ mod tests {
         };
         let best = detect_simd();
         let mut results = Vec::new();
-        for level in [Simd::Baseline, Simd::Avx2, Simd::Avx512].into_iter().filter(|&l| l <= best) {
+        for level in [Simd::Baseline, Simd::Avx2, Simd::Avx512]
+            .into_iter()
+            .filter(|&l| l <= best)
+        {
             SIMD.store(level as u8, Ordering::Relaxed);
             results.push((level, run()));
         }
@@ -737,7 +920,10 @@ mod tests {
         let (_, base) = &results[0];
         for (level, res) in &results[1..] {
             for (k, (a, b)) in base.iter().zip(res).enumerate() {
-                assert!(same_bits(a, b), "{level:?} differs from the baseline in result {k}");
+                assert!(
+                    same_bits(a, b),
+                    "{level:?} differs from the baseline in result {k}"
+                );
             }
         }
     }
@@ -751,11 +937,17 @@ mod tests {
         let mut out = vec![0.0; 4 * n];
         rotvec_to_quat(&r, &mut out, 0.5).unwrap();
         for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {
-            assert!(same_bits(b, &rotvec::to_quat(&[a[0] * 0.5, a[1] * 0.5, a[2] * 0.5])), "rotvec {i}: {a:?}");
+            assert!(
+                same_bits(b, &rotvec::to_quat(&[a[0] * 0.5, a[1] * 0.5, a[2] * 0.5])),
+                "rotvec {i}: {a:?}"
+            );
         }
         magnitude(&q, &mut out[..n]).unwrap();
         for (i, a) in q.chunks_exact(4).enumerate() {
-            assert!(same_bits(&out[i..i + 1], &[rotation::magnitude(arr::<4>(a))]), "magnitude {i}");
+            assert!(
+                same_bits(&out[i..i + 1], &[rotation::magnitude(arr::<4>(a))]),
+                "magnitude {i}"
+            );
         }
         quat_to_rotvec(&q, &mut out[..3 * n], 1.0).unwrap();
         for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
@@ -765,7 +957,10 @@ mod tests {
             let seq = EulerSeq::parse(s).unwrap();
             quat_to_euler(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
             for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
-                assert!(same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0), "{s} {i}");
+                assert!(
+                    same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0),
+                    "{s} {i}"
+                );
             }
             euler_to_quat(&seq, &r, &mut out, 1.0).unwrap();
             for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {

@@ -60,7 +60,11 @@ pub fn symmetric<const N: usize>(a: &[[f64; N]; N]) -> ([f64; N], [[f64; N]; N])
     for (i, x) in idx.iter_mut().enumerate() {
         *x = i;
     }
-    idx.sort_by(|&i, &j| m[i][i].partial_cmp(&m[j][j]).unwrap_or(std::cmp::Ordering::Equal));
+    idx.sort_by(|&i, &j| {
+        m[i][i]
+            .partial_cmp(&m[j][j])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let mut vals = [0.0; N];
     let mut vecs = [[0.0; N]; N];
     for (r, &i) in idx.iter().enumerate() {
@@ -120,7 +124,11 @@ pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
     }
     let norms = [0, 1, 2].map(|j| crate::fastmath::norm(&col(&w, j)));
     let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| norms[j].partial_cmp(&norms[i]).unwrap_or(std::cmp::Ordering::Equal));
+    order.sort_by(|&i, &j| {
+        norms[j]
+            .partial_cmp(&norms[i])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let mut u = [[0.0; 3]; 3];
     let mut vs = [[0.0; 3]; 3];
     let mut sv = [0.0; 3];
@@ -165,12 +173,21 @@ mod tests {
     #[test]
     fn svd3_reconstructs_graded_matrix() {
         // columns of very different sizes: U diag(s) V^T == a to rounding of each column
-        let a = [[1e10 * 0.99999999995, 0.0, 0.0], [1e10 * 1e-5, 1.0, 0.0], [1e10 * 1e-5, 0.0, 0.0]];
+        let a = [
+            [1e10 * 0.99999999995, 0.0, 0.0],
+            [1e10 * 1e-5, 1.0, 0.0],
+            [1e10 * 1e-5, 0.0, 0.0],
+        ];
         let (u, s, v) = svd3(&a);
         for r in 0..3 {
             for c in 0..3 {
                 let x: f64 = (0..3).map(|k| u[r][k] * s[k] * v[c][k]).sum();
-                assert!((x - a[r][c]).abs() <= 1e-15 * (1.0 + a[r][c].abs()) + 1e-16 * 1e10 * (c == 0) as u8 as f64, "{r} {c}: {x} vs {}", a[r][c]);
+                assert!(
+                    (x - a[r][c]).abs()
+                        <= 1e-15 * (1.0 + a[r][c].abs()) + 1e-16 * 1e10 * (c == 0) as u8 as f64,
+                    "{r} {c}: {x} vs {}",
+                    a[r][c]
+                );
             }
         }
         assert!(s[0] >= s[1] && s[1] >= s[2] && s[2] == 0.0);

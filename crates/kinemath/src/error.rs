@@ -15,7 +15,11 @@ pub enum Error {
     /// Any other argument that is out of its domain.
     InvalidArgument(String),
     /// A malformed BVH file: 1-based line and column, and what was expected.
-    Bvh { line: usize, column: usize, message: String },
+    Bvh {
+        line: usize,
+        column: usize,
+        message: String,
+    },
 }
 
 impl fmt::Display for Error {

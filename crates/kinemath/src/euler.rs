@@ -58,14 +58,23 @@ impl EulerSeq {
                 _ => 2,
             };
         }
-        Ok(EulerSeq { axes, len: chars.len(), intrinsic: upper })
+        Ok(EulerSeq {
+            axes,
+            len: chars.len(),
+            intrinsic: upper,
+        })
     }
 }
 
 #[inline(always)]
 fn elementary<F: Flavour>(axis: usize, angle: f64) -> Quat {
     let (s, c) = F::sin_cos(0.5 * angle);
-    [select(axis == 0, s, 0.0), select(axis == 1, s, 0.0), select(axis == 2, s, 0.0), c]
+    [
+        select(axis == 0, s, 0.0),
+        select(axis == 1, s, 0.0),
+        select(axis == 2, s, 0.0),
+        c,
+    ]
 }
 
 /// The unit quaternion of Euler angles `angles[..seq.len]` in sequence `seq`. The
@@ -85,11 +94,19 @@ pub fn to_quat(seq: &EulerSeq, angles: &[f64]) -> Quat {
 /// runs [`fastmath::Fast`] (fully branch-free) and redoes its NaN results with
 /// [`Full`] (which is [`to_quat`]).
 #[inline(always)]
-pub fn to_quat_in<F: Flavour, const N: usize>(axes: &[usize; 3], intrinsic: bool, angles: &[f64; N]) -> Quat {
+pub fn to_quat_in<F: Flavour, const N: usize>(
+    axes: &[usize; 3],
+    intrinsic: bool,
+    angles: &[f64; N],
+) -> Quat {
     let mut q = elementary::<F>(axes[0], angles[0]);
     for i in 1..N {
         let e = elementary::<F>(axes[i], angles[i]);
-        q = if intrinsic { quaternion::mul(&q, &e) } else { quaternion::mul(&e, &q) };
+        q = if intrinsic {
+            quaternion::mul(&q, &e)
+        } else {
+            quaternion::mul(&e, &q)
+        };
     }
     q
 }
@@ -99,7 +116,16 @@ pub fn to_quat_in<F: Flavour, const N: usize>(axes: &[usize; 3], intrinsic: bool
 /// the middle angle is at a gimbal lock (then the third angle is zero). Branch-free.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f64, b: f64, c: f64, d: f64) -> ([f64; 3], bool) {
+fn angles_from_abcd(
+    extrinsic: bool,
+    symmetric: bool,
+    sign: f64,
+    lamb: f64,
+    a: f64,
+    b: f64,
+    c: f64,
+    d: f64,
+) -> ([f64; 3], bool) {
     let half_sum = fastmath::atan2(b, a);
     let half_diff = fastmath::atan2(d, c);
     // a, b, c, d are bounded by 2 in magnitude, so plain square roots cannot overflow.
@@ -110,7 +136,11 @@ fn angles_from_abcd(extrinsic: bool, symmetric: bool, sign: f64, lamb: f64, a: f
     // In a lock all of the rotation about the (coincident) outer axes goes into the
     // first angle (index 0) and the third is zero; else the first angle of the
     // sequence is half_sum - half_diff and the third half_sum + half_diff.
-    let lock0 = select(case1, 2.0 * half_sum, 2.0 * half_diff * select(extrinsic, -1.0, 1.0));
+    let lock0 = select(
+        case1,
+        2.0 * half_sum,
+        2.0 * half_diff * select(extrinsic, -1.0, 1.0),
+    );
     let (diff, sum) = (half_sum - half_diff, half_sum + half_diff);
     let angles0 = select(locked, lock0, select(extrinsic, diff, sum));
     let angles2 = select(locked, 0.0, select(extrinsic, sum, diff));
@@ -152,8 +182,16 @@ impl QuatToEuler {
         if symmetric {
             k = 3 - i - j;
         }
-        let sign = ((i as i64 - j as i64) * (j as i64 - k as i64) * (k as i64 - i as i64) / 2) as f64;
-        QuatToEuler { i, j, k, sign, symmetric, extrinsic }
+        let sign =
+            ((i as i64 - j as i64) * (j as i64 - k as i64) * (k as i64 - i as i64) / 2) as f64;
+        QuatToEuler {
+            i,
+            j,
+            k,
+            sign,
+            symmetric,
+            extrinsic,
+        }
     }
 
     /// [`from_quat`] from the components `w = q[3]`, `qi = q[i]`, `qj = q[j]`, `qk = q[k]`.
@@ -183,15 +221,23 @@ pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
 /// consecutive axes orthogonal within 1e-7.
 pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
     if axes.is_empty() || axes.len() > 3 {
-        return Err(Error::InvalidArgument(format!("Expected up to 3 axes, got {}", axes.len())));
+        return Err(Error::InvalidArgument(format!(
+            "Expected up to 3 axes, got {}",
+            axes.len()
+        )));
     }
     let mut out = Vec::with_capacity(axes.len());
     for a in axes {
-        out.push(vector::normalize(a).map_err(|_| Error::ZeroNorm { what: "axis", index: out.len() })?);
+        out.push(vector::normalize(a).map_err(|_| Error::ZeroNorm {
+            what: "axis",
+            index: out.len(),
+        })?);
     }
     for w in out.windows(2) {
         if vector::dot(&w[0], &w[1]).abs() > 1e-7 {
-            return Err(Error::InvalidArgument("Consecutive axes must be orthogonal.".into()));
+            return Err(Error::InvalidArgument(
+                "Consecutive axes must be orthogonal.".into(),
+            ));
         }
     }
     Ok(out)
@@ -204,7 +250,11 @@ pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64]) -> Quat
     let mut q = quaternion::IDENTITY;
     for (axis, &angle) in axes.iter().zip(angles) {
         let qi = rotvec::to_quat(&vector::scale(axis, angle));
-        q = if extrinsic { quaternion::mul(&qi, &q) } else { quaternion::mul(&q, &qi) };
+        q = if extrinsic {
+            quaternion::mul(&qi, &q)
+        } else {
+            quaternion::mul(&q, &qi)
+        };
     }
     q
 }
@@ -251,8 +301,8 @@ mod tests {
     use super::*;
 
     pub const ALL: [&str; 24] = [
-        "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz", "xzy", "yxz",
-        "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
+        "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz",
+        "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
     ];
 
     fn same_rotation(p: &Quat, q: &Quat, tol: f64) -> bool {
@@ -289,7 +339,11 @@ mod tests {
     fn gimbal_lock_reproduces_rotation() {
         for s in ALL {
             let seq = EulerSeq::parse(s).unwrap();
-            let mid = if seq.axes[0] == seq.axes[2] { 0.0 } else { PI / 2.0 };
+            let mid = if seq.axes[0] == seq.axes[2] {
+                0.0
+            } else {
+                PI / 2.0
+            };
             for m in [mid, -mid, PI] {
                 if seq.axes[0] != seq.axes[2] && m == PI {
                     continue;
@@ -298,7 +352,10 @@ mod tests {
                 let (back, locked) = from_quat(&seq, &q);
                 assert!(locked, "{s} {m}");
                 assert_eq!(back[2], 0.0);
-                assert!(same_rotation(&to_quat(&seq, &back), &q, 1e-14), "{s}: {back:?}");
+                assert!(
+                    same_rotation(&to_quat(&seq, &back), &q, 1e-14),
+                    "{s}: {back:?}"
+                );
             }
         }
     }

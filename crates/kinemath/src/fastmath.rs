@@ -106,7 +106,11 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     // from the subnormal range so that the split test below is not rounded. Exact
     // except that halving may round a subnormal mn, by at most one ulp of the (then
     // subnormal) result.
-    let f = select(mx > 1.0, 0.5, select(mx < 1e-290, 4.149515568880993e180, 1.0)); // 2^600
+    let f = select(
+        mx > 1.0,
+        0.5,
+        select(mx < 1e-290, 4.149515568880993e180, 1.0),
+    ); // 2^600
     let (mn, mx) = (mn * f, mx * f);
     // Both zero (0/0) and both infinite (inf/inf) are the limits t = 0 and t = 1,
     // that is u = 0 unreduced and reduced.
@@ -123,7 +127,8 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     // where (+-1) is added when reduced (the pi/4 of the reduction).
     let neg_x = x.is_sign_negative();
     let flip = neg_x != swap;
-    let k = select(swap, 2.0, select(neg_x, 4.0, 0.0)) + select(reduce, select(flip, -1.0, 1.0), 0.0);
+    let k =
+        select(swap, 2.0, select(neg_x, 4.0, 0.0)) + select(reduce, select(flip, -1.0, 1.0), 0.0);
     let v = f64::from_bits(u.to_bits() ^ ((flip as u64) << 63)); // sigma * u
     let c_hi = k * PI4_HI;
     // Fast2Sum: |c_hi| >= |v| whenever c_hi != 0 (|v| <= 9/16), exact when c_hi == 0.
@@ -247,7 +252,10 @@ pub fn max_abs<const N: usize>(a: &[f64; N]) -> f64 {
 #[inline(always)]
 pub fn rescale(m: f64) -> (f64, f64) {
     let (big, small) = (m > TWO_500, m < TWO_M500);
-    (select(big, TWO_M600, select(small, TWO_600, 1.0)), select(big, TWO_600, select(small, TWO_M600, 1.0)))
+    (
+        select(big, TWO_M600, select(small, TWO_600, 1.0)),
+        select(big, TWO_600, select(small, TWO_M600, 1.0)),
+    )
 }
 
 /// The Euclidean norm `|a|` of an `N`-vector, scale-invariant: the components are
@@ -389,7 +397,10 @@ mod tests {
             p.push((rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)));
         }
         for _ in 0..200_000 {
-            p.push((rng.log_uniform(-1070.0, 1023.0), rng.log_uniform(-1070.0, 1023.0)));
+            p.push((
+                rng.log_uniform(-1070.0, 1023.0),
+                rng.log_uniform(-1070.0, 1023.0),
+            ));
         }
         for _ in 0..200_000 {
             // nearby magnitudes: all octants, both sides of the reduction split
@@ -409,7 +420,10 @@ mod tests {
             // near the axes (tiny angles, near pi/2 and pi) and huge / tiny pairs
             p.push((rng.log_uniform(-60.0, 0.0), rng.sign()));
             p.push((rng.sign(), rng.log_uniform(-60.0, 0.0)));
-            p.push((rng.log_uniform(1000.0, 1023.9), rng.log_uniform(1000.0, 1023.9)));
+            p.push((
+                rng.log_uniform(1000.0, 1023.9),
+                rng.log_uniform(1000.0, 1023.9),
+            ));
         }
         p
     }
@@ -423,7 +437,10 @@ mod tests {
                 worst = (d, y, x);
             }
         }
-        eprintln!("atan2: max {} ulp from libm at ({:e}, {:e})", worst.0, worst.1, worst.2);
+        eprintln!(
+            "atan2: max {} ulp from libm at ({:e}, {:e})",
+            worst.0, worst.1, worst.2
+        );
         assert!(worst.0 <= 2, "{worst:?}");
     }
 
@@ -470,7 +487,11 @@ mod tests {
                 want.to_bits(),
                 "atan2({y:e}, {x:e}) = {got:e}, want {want:e}"
             );
-            assert_eq!(got.to_bits(), y.atan2(x).to_bits(), "atan2({y:e}, {x:e}) vs libm");
+            assert_eq!(
+                got.to_bits(),
+                y.atan2(x).to_bits(),
+                "atan2({y:e}, {x:e}) vs libm"
+            );
         }
         for (y, x) in [
             (f64::NAN, 1.0),
@@ -561,7 +582,10 @@ mod tests {
             assert!(s.is_nan() && c.is_nan(), "{x}");
             let (ls, lc) = x.sin_cos();
             let (fs, fc) = sin_cos(x);
-            assert!(ulps(fs, ls) == 0 && ulps(fc, lc) == 0, "{x}: falls back to libm");
+            assert!(
+                ulps(fs, ls) == 0 && ulps(fc, lc) == 0,
+                "{x}: falls back to libm"
+            );
         }
         let (s, c) = sin_cos_or_nan(SIN_COS_MAX);
         assert!(s.is_finite() && c.is_finite());

@@ -22,7 +22,9 @@ fn arr<const N: usize>(s: &[f64]) -> &[f64; N] {
 
 fn count(what: &str, len: usize, width: usize) -> Result<usize> {
     if len % width != 0 {
-        return Err(Error::InvalidArgument(format!("{what}: length {len} is not a multiple of {width}")));
+        return Err(Error::InvalidArgument(format!(
+            "{what}: length {len} is not a multiple of {width}"
+        )));
     }
     Ok(len / width)
 }
@@ -43,26 +45,50 @@ where
     let na = count("first operand", a.len(), A)?;
     let nb = count("second operand", b.len(), B)?;
     let nc = count("third operand", c.len(), C)?;
-    let n = if na == 0 || nb == 0 || nc == 0 { 0 } else { na.max(nb).max(nc) };
+    let n = if na == 0 || nb == 0 || nc == 0 {
+        0
+    } else {
+        na.max(nb).max(nc)
+    };
     if [na, nb, nc].iter().any(|&k| k != n && k != 1) {
-        return Err(Error::InvalidArgument(format!("cannot broadcast {na}, {nb} and {nc} elements together")));
+        return Err(Error::InvalidArgument(format!(
+            "cannot broadcast {na}, {nb} and {nc} elements together"
+        )));
     }
     if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", n * O, out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {} numbers, got {}",
+            n * O,
+            out.len()
+        )));
     }
     let run = |start: usize, o: &mut [f64]| {
         for (k, r) in o.chunks_exact_mut(O).enumerate() {
             let i = start + k;
-            let x = if na == 1 { &a[..A] } else { &a[i * A..(i + 1) * A] };
-            let y = if nb == 1 { &b[..B] } else { &b[i * B..(i + 1) * B] };
-            let z = if nc == 1 { &c[..C] } else { &c[i * C..(i + 1) * C] };
+            let x = if na == 1 {
+                &a[..A]
+            } else {
+                &a[i * A..(i + 1) * A]
+            };
+            let y = if nb == 1 {
+                &b[..B]
+            } else {
+                &b[i * B..(i + 1) * B]
+            };
+            let z = if nc == 1 {
+                &c[..C]
+            } else {
+                &c[i * C..(i + 1) * C]
+            };
             r.copy_from_slice(&f(arr::<A>(x), arr::<B>(y), arr::<C>(z)));
         }
     };
     if n < PAR_THRESHOLD {
         run(0, out);
     } else {
-        out.par_chunks_mut(O * CHUNK).enumerate().for_each(|(k, o)| run(k * CHUNK, o));
+        out.par_chunks_mut(O * CHUNK)
+            .enumerate()
+            .for_each(|(k, o)| run(k * CHUNK, o));
     }
     Ok(())
 }
@@ -84,14 +110,23 @@ fn lerp1(a: f64, b: f64, t: f64) -> f64 {
 /// (`lerp(a, b, 0) == a`, `lerp(a, b, 1) == b`), extrapolates outside `[0, 1]`.
 #[inline(always)]
 pub fn lerp(a: &Vec3, b: &Vec3, t: f64) -> Vec3 {
-    [lerp1(a[0], b[0], t), lerp1(a[1], b[1], t), lerp1(a[2], b[2], t)]
+    [
+        lerp1(a[0], b[0], t),
+        lerp1(a[1], b[1], t),
+        lerp1(a[2], b[2], t),
+    ]
 }
 
 /// Raw component-wise lerp of two 4-vectors (not normalised; `|result| < 1`
 /// between distinct unit quaternions). Exact endpoints as [`lerp`].
 #[inline(always)]
 pub fn quat_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
-    [lerp1(p[0], q[0], t), lerp1(p[1], q[1], t), lerp1(p[2], q[2], t), lerp1(p[3], q[3], t)]
+    [
+        lerp1(p[0], q[0], t),
+        lerp1(p[1], q[1], t),
+        lerp1(p[2], q[2], t),
+        lerp1(p[3], q[3], t),
+    ]
 }
 
 #[inline(always)]
@@ -148,17 +183,21 @@ pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
     if t == 1.0 {
         return q;
     }
-    let theta = 2.0 * quaternion::norm(&quaternion::sub(&q, p)).atan2(quaternion::norm(&quaternion::add(&q, p)));
+    let theta = 2.0
+        * quaternion::norm(&quaternion::sub(&q, p))
+            .atan2(quaternion::norm(&quaternion::add(&q, p)));
     let d = quaternion::dot(p, &q);
     let w = quaternion::sub(&q, &quaternion::scale(p, d));
     let wn = quaternion::norm(&w);
     let u = if wn > 1e-3 {
         quaternion::scale(&w, 1.0 / wn)
     } else if wn > 0.0 && d > -1.0 + 1e-15 {
-        // Re-orthogonalise: rounding in `w` is amplified by 1 / |w|.
-        let u = quaternion::scale(&w, 1.0 / wn);
+        // Re-orthogonalise: rounding in `w` is amplified by 1 / |w|. Both
+        // normalisations rescale by a power of two first, so a subnormal `w` (an
+        // angle below 1e-308) still gives a unit direction.
+        let (u, _) = quaternion::normalize_flagged(&w);
         let u = quaternion::sub(&u, &quaternion::scale(p, quaternion::dot(&u, p)));
-        quaternion::scale(&u, 1.0 / quaternion::norm(&u))
+        quaternion::normalize_flagged(&u).0
     } else if d > 0.0 || theta == 0.0 {
         return *p;
     } else {
@@ -166,7 +205,12 @@ pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
         [p[3], p[2], -p[1], -p[0]]
     };
     let (s, c) = (t * theta).sin_cos();
-    [c * p[0] + s * u[0], c * p[1] + s * u[1], c * p[2] + s * u[2], c * p[3] + s * u[3]]
+    [
+        c * p[0] + s * u[0],
+        c * p[1] + s * u[1],
+        c * p[2] + s * u[2],
+        c * p[3] + s * u[3],
+    ]
 }
 
 /// Linear interpolation of the rotation vectors (angles in `[0, pi]`) of `p` and `q`,
@@ -218,11 +262,16 @@ pub fn matrix_lerp(a: &Mat3, b: &Mat3, t: f64) -> Mat3 {
 pub fn angular_speed(quats: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
     let n = count("quaternions", quats.len(), 4)?;
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(Error::InvalidArgument(format!("`dt` must be positive and finite, got {dt:?}")));
+        return Err(Error::InvalidArgument(format!(
+            "`dt` must be positive and finite, got {dt:?}"
+        )));
     }
     let m = n.saturating_sub(1);
     if out.len() != m {
-        return Err(Error::InvalidArgument(format!("output: expected {m} numbers, got {}", out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {m} numbers, got {}",
+            out.len()
+        )));
     }
     let q = |i: usize| arr::<4>(&quats[4 * i..4 * i + 4]);
     let run = |start: usize, o: &mut [f64]| {
@@ -234,7 +283,9 @@ pub fn angular_speed(quats: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
     if m < PAR_THRESHOLD {
         run(0, out);
     } else {
-        out.par_chunks_mut(CHUNK).enumerate().for_each(|(k, o)| run(k * CHUNK, o));
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(k, o)| run(k * CHUNK, o));
     }
     Ok(())
 }
@@ -275,7 +326,9 @@ pub fn rotvec_offset_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64]) -> 
 pub fn matrix_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     map3::<9, 9, 1, 9, _>(a, b, t, out, |x, y, s| {
         let m = matrix_lerp(&mat3(x), &mat3(y), s[0]);
-        [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
+        [
+            m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+        ]
     })
 }
 
@@ -304,7 +357,9 @@ fn prefetch<T>(x: &T) {
     // nothing and reads nothing observable. The pointer comes from a reference. SSE
     // is part of the x86_64 baseline.
     unsafe {
-        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>((x as *const T).cast::<i8>())
+        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+            (x as *const T).cast::<i8>(),
+        )
     };
     #[cfg(not(target_arch = "x86_64"))]
     let _ = x;
@@ -557,7 +612,11 @@ where
     F: Fn(usize, f64, &mut Cursor) -> Result<[f64; O]> + Sync,
 {
     if out.len() != O * t.len() {
-        return Err(Error::InvalidArgument(format!("output: expected {} numbers, got {}", O * t.len(), out.len())));
+        return Err(Error::InvalidArgument(format!(
+            "output: expected {} numbers, got {}",
+            O * t.len(),
+            out.len()
+        )));
     }
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
         let mut cur = Cursor::new(times, bins);
@@ -594,7 +653,10 @@ where
 fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
     let n = times.len();
     if quats.len() % 4 != 0 {
-        return Err(Error::InvalidArgument(format!("quaternions: length {} is not a multiple of 4", quats.len())));
+        return Err(Error::InvalidArgument(format!(
+            "quaternions: length {} is not a multiple of 4",
+            quats.len()
+        )));
     }
     if quats.len() / 4 != n {
         return Err(Error::InvalidArgument(format!(
@@ -603,20 +665,26 @@ fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
         )));
     }
     if n < 2 {
-        return Err(Error::InvalidArgument(format!("At least 2 keyframes are required, got {n}.")));
+        return Err(Error::InvalidArgument(format!(
+            "At least 2 keyframes are required, got {n}."
+        )));
     }
-    let scan =
-        |a: usize, b: usize| (a..b).find(|&i| !times[i].is_finite() || (i + 1 < n && !(times[i + 1] > times[i])));
+    let scan = |a: usize, b: usize| {
+        (a..b).find(|&i| !times[i].is_finite() || (i + 1 < n && !(times[i + 1] > times[i])))
+    };
     let first_bad = if n < PAR_THRESHOLD {
         scan(0, n)
     } else {
-        (0..n.div_ceil(CHUNK)).into_par_iter().find_map_first(|c| scan(c * CHUNK, ((c + 1) * CHUNK).min(n)))
+        (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .find_map_first(|c| scan(c * CHUNK, ((c + 1) * CHUNK).min(n)))
     };
     match first_bad {
         None => Ok(n),
-        Some(i) if !times[i].is_finite() => {
-            Err(Error::InvalidArgument(format!("Times must be finite, got {:?} at index {i}.", times[i])))
-        }
+        Some(i) if !times[i].is_finite() => Err(Error::InvalidArgument(format!(
+            "Times must be finite, got {:?} at index {i}.",
+            times[i]
+        ))),
         Some(i) => Err(Error::InvalidArgument(format!(
             "Times must be in strictly increasing order (times[{i}] = {:?}, times[{}] = {:?}).",
             times[i],
@@ -654,7 +722,11 @@ fn conj_mul(p: &Quat, q: &Quat) -> Quat {
 fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
     let r = quaternion::canonical(&conj_mul(p, q));
     let vn = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let s = if vn == 0.0 { 2.0 / r[3] } else { 2.0 * vn.atan2(r[3]) / vn };
+    let s = if vn == 0.0 {
+        2.0 / r[3]
+    } else {
+        2.0 * vn.atan2(r[3]) / vn
+    };
     [r[0] * s, r[1] * s, r[2] * s]
 }
 
@@ -694,14 +766,21 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
         for (k, rec) in r.chunks_exact_mut(SLERP_RECORD).enumerate() {
             let i = start + k;
             let p = quat_at(quats, i);
-            let v = if i + 1 < n { relative_rotvec(&p, &quat_at(quats, i + 1)) } else { [0.0; 3] };
+            let v = if i + 1 < n {
+                relative_rotvec(&p, &quat_at(quats, i + 1))
+            } else {
+                [0.0; 3]
+            };
             rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i]]);
         }
     };
     if n < PAR_THRESHOLD {
         fill(0, table);
     } else {
-        table.par_chunks_mut(SLERP_RECORD * CHUNK).enumerate().for_each(|(c, r)| fill(c * CHUNK, r));
+        table
+            .par_chunks_mut(SLERP_RECORD * CHUNK)
+            .enumerate()
+            .for_each(|(c, r)| fill(c * CHUNK, r));
     }
 }
 
@@ -711,7 +790,11 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
 /// bucket, for random queries and unevenly spaced keyframes alike. Empty (meaning:
 /// guess from uniform spacing) for tables of more than `u32::MAX` keyframes.
 pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
-    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
+    let knots = Strided {
+        data: table,
+        stride: SLERP_RECORD,
+        offset: 7,
+    };
     segment_index(&knots)
 }
 
@@ -737,7 +820,9 @@ fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
     if n < PAR_THRESHOLD {
         fill(0, &mut bins);
     } else {
-        bins.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| fill(c * CHUNK, o));
+        bins.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, o)| fill(c * CHUNK, o));
     }
     bins
 }
@@ -752,7 +837,11 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
             table.len()
         )));
     }
-    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
+    let knots = Strided {
+        data: table,
+        stride: SLERP_RECORD,
+        offset: 7,
+    };
     let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
     for_queries::<4, _, _>(&knots, bins, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
@@ -762,7 +851,10 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
         let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
         let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
-        Ok(mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec::to_quat(&r)))
+        Ok(mul_normalized(
+            &[rec[0], rec[1], rec[2], rec[3]],
+            &rotvec::to_quat(&r),
+        ))
     })
 }
 
@@ -843,7 +935,10 @@ impl SlerpTable {
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    let knots = Keyed { times, payload: [(quats, 4)] };
+    let knots = Keyed {
+        times,
+        payload: [(quats, 4)],
+    };
     for_queries::<4, _, _>(&knots, &[], t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(range_error(lo, hi, x, k));
@@ -851,7 +946,10 @@ pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64])
         let i = cur.left(times, x);
         let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
         let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(mul_normalized(&p, &rotvec::to_quat(&vector::scale(&relative_rotvec(&p, &q), alpha))))
+        Ok(mul_normalized(
+            &p,
+            &rotvec::to_quat(&vector::scale(&relative_rotvec(&p, &q), alpha)),
+        ))
     })
 }
 
@@ -889,7 +987,11 @@ fn rate_to_rotvec_dot(r: &Vec3, w: &Vec3) -> Vec3 {
     let c1 = vector::cross(r, w);
     let c2 = vector::cross(r, &c1);
     let k = k_cot(vector::norm(r));
-    [w[0] + 0.5 * c1[0] + k * c2[0], w[1] + 0.5 * c1[1] + k * c2[1], w[2] + 0.5 * c1[2] + k * c2[2]]
+    [
+        w[0] + 0.5 * c1[0] + k * c2[0],
+        w[1] + 0.5 * c1[1] + k * c2[1],
+        w[2] + 0.5 * c1[2] + k * c2[2],
+    ]
 }
 
 /// `J_r(r) d = d - k_cos [r]x d + k_sin [r]x^2 d`: rotation-vector derivative `d` to
@@ -900,7 +1002,11 @@ fn rotvec_dot_to_rate(r: &Vec3, d: &Vec3) -> Vec3 {
     let c2 = vector::cross(r, &c1);
     let a = vector::norm(r);
     let (k1, k2) = (k_cos(a), k_sin(a));
-    [d[0] - k1 * c1[0] + k2 * c2[0], d[1] - k1 * c1[1] + k2 * c2[1], d[2] - k1 * c1[2] + k2 * c2[2]]
+    [
+        d[0] - k1 * c1[0] + k2 * c2[0],
+        d[1] - k1 * c1[1] + k2 * c2[1],
+        d[2] - k1 * c1[2] + k2 * c2[2],
+    ]
 }
 
 /// The part of the angular acceleration quadratic in the rotation-vector derivative
@@ -918,7 +1024,10 @@ fn accel_nonlinear(r: &Vec3, d: &Vec3) -> Vec3 {
     } else {
         let (s, c) = x.sin_cos();
         let x2 = x * x;
-        ((-x * s - 2.0 * (c - 1.0)) / (x2 * x2), (-2.0 * x + 3.0 * s - x * c) / (x2 * x2 * x))
+        (
+            (-x * s - 2.0 * (c - 1.0)) / (x2 * x2),
+            (-2.0 * x + 3.0 * s - x * c) / (x2 * x2 * x),
+        )
     };
     let k3 = k_sin(x);
     [
@@ -966,9 +1075,14 @@ impl BlockTridiagonal {
             if r > 0 {
                 mr = mat_sub(&mr, &matrix::mul(&sub[r], &cprime[r - 1]));
             }
-            let inv = matrix::inverse(&mr)
-                .map_err(|_| Error::InvalidArgument("RotationSpline: singular angular-rate system".into()))?;
-            cprime.push(if r + 1 < m { matrix::mul(&inv, &sup[r]) } else { [[0.0; 3]; 3] });
+            let inv = matrix::inverse(&mr).map_err(|_| {
+                Error::InvalidArgument("RotationSpline: singular angular-rate system".into())
+            })?;
+            cprime.push(if r + 1 < m {
+                matrix::mul(&inv, &sup[r])
+            } else {
+                [[0.0; 3]; 3]
+            });
             minv.push(inv);
         }
         Ok(BlockTridiagonal { sub, minv, cprime })
@@ -978,7 +1092,11 @@ impl BlockTridiagonal {
         let m = b.len();
         let mut y: Vec<Vec3> = Vec::with_capacity(m);
         for r in 0..m {
-            let rhs = if r > 0 { vector::sub(&b[r], &matrix::mul_vec(&self.sub[r], &y[r - 1])) } else { b[r] };
+            let rhs = if r > 0 {
+                vector::sub(&b[r], &matrix::mul_vec(&self.sub[r], &y[r - 1]))
+            } else {
+                b[r]
+            };
             y.push(matrix::mul_vec(&self.minv[r], &rhs));
         }
         for r in (0..m.saturating_sub(1)).rev() {
@@ -991,6 +1109,17 @@ impl BlockTridiagonal {
 /// Maximum iterations and relative tolerance of the angular-rate solve (scipy's).
 const SPLINE_MAX_ITER: usize = 10;
 const SPLINE_TOL: f64 = 1e-9;
+
+/// The error of a rate iteration that left the finite numbers (keyframes far apart
+/// in time after close ones make the quadratic term grow without bound). scipy's
+/// banded solver rejects the right-hand side with this message.
+fn diverged() -> Error {
+    Error::InvalidArgument(
+        "array must not contain infs or NaNs: the angular rates of the rotation spline diverged (keyframe \
+         intervals too uneven)"
+            .to_string(),
+    )
+}
 
 /// Rotation interpolation with continuous angular rate and acceleration, as scipy's
 /// `RotationSpline`: on segment `i` the rotation is `q_i exp(r_i(s))`, `s = t -
@@ -1017,16 +1146,26 @@ pub struct RotationSplineTable {
 
 impl RotationSplineTable {
     /// Fits the spline to `n >= 2` strictly increasing finite `times` and `n` unit
-    /// quaternions (`4n` numbers).
+    /// quaternions (`4n` numbers). An error if the rate iteration leaves the finite
+    /// numbers (as scipy, whose banded solve then raises "array must not contain
+    /// infs or NaNs"); every spline returned is finite at its keyframes.
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
         let n = check_keyframes(times, quats)?;
         let qs: Vec<Quat> = quats.chunks_exact(4).map(|c| *arr::<4>(c)).collect();
         let ns = n - 1;
         let dt: Vec<f64> = (0..ns).map(|i| times[i + 1] - times[i]).collect();
-        let rv: Vec<Vec3> = (0..ns).map(|i| relative_rotvec(&qs[i], &qs[i + 1])).collect();
-        let mut rates: Vec<Vec3> = (0..ns).map(|i| vector::scale(&rv[i], 1.0 / dt[i])).collect();
+        let rv: Vec<Vec3> = (0..ns)
+            .map(|i| relative_rotvec(&qs[i], &qs[i + 1]))
+            .collect();
+        let mut rates: Vec<Vec3> = (0..ns)
+            .map(|i| vector::scale(&rv[i], 1.0 / dt[i]))
+            .collect();
         let first = rates[0];
-        let rvdot: Vec<Vec3> = if n == 2 { rates.clone() } else { Self::solve_rates(&dt, &rv, &mut rates, &first)? };
+        let rvdot: Vec<Vec3> = if n == 2 {
+            rates.clone()
+        } else {
+            Self::solve_rates(&dt, &rv, &mut rates, &first)?
+        };
         let coeffs = (0..ns)
             .map(|i| {
                 let h = dt[i];
@@ -1041,7 +1180,11 @@ impl RotationSplineTable {
                 [c0, c1, w]
             })
             .collect();
-        Ok(RotationSplineTable { times: times.to_vec(), quats: qs, coeffs })
+        Ok(RotationSplineTable {
+            times: times.to_vec(),
+            quats: qs,
+            coeffs,
+        })
     }
 
     /// Solves for the interior angular rates. On entry `rates[k] = rv[k] / dt[k]`;
@@ -1051,7 +1194,10 @@ impl RotationSplineTable {
     fn solve_rates(dt: &[f64], rv: &[Vec3], rates: &mut [Vec3], first: &Vec3) -> Result<Vec<Vec3>> {
         let ns = dt.len();
         let m = ns - 1;
-        let a: Vec<Mat3> = rv.iter().map(|r| jacobian_matrix(r, 0.5, k_cot(vector::norm(r)))).collect();
+        let a: Vec<Mat3> = rv
+            .iter()
+            .map(|r| jacobian_matrix(r, 0.5, k_cot(vector::norm(r))))
+            .collect();
         let ainv: Vec<Mat3> = rv
             .iter()
             .map(|r| {
@@ -1060,27 +1206,51 @@ impl RotationSplineTable {
             })
             .collect();
         let sub: Vec<Mat3> = (0..m).map(|r| mat_scale(&ainv[r], 2.0 / dt[r])).collect();
-        let sup: Vec<Mat3> = (0..m).map(|r| mat_scale(&a[r + 1], 2.0 / dt[r + 1])).collect();
-        let diag: Vec<f64> = (0..m).map(|r| 4.0 * (1.0 / dt[r] + 1.0 / dt[r + 1])).collect();
+        let sup: Vec<Mat3> = (0..m)
+            .map(|r| mat_scale(&a[r + 1], 2.0 / dt[r + 1]))
+            .collect();
+        let diag: Vec<f64> = (0..m)
+            .map(|r| 4.0 * (1.0 / dt[r] + 1.0 / dt[r + 1]))
+            .collect();
         let system = BlockTridiagonal::new(sub, &diag, &sup)?;
         let mut b0: Vec<Vec3> = (0..m)
             .map(|r| {
                 let (h0, h1) = (dt[r], dt[r + 1]);
-                vector::scale(&axpy(1.0 / (h0 * h0), &rv[r], &vector::scale(&rv[r + 1], 1.0 / (h1 * h1))), 6.0)
+                vector::scale(
+                    &axpy(
+                        1.0 / (h0 * h0),
+                        &rv[r],
+                        &vector::scale(&rv[r + 1], 1.0 / (h1 * h1)),
+                    ),
+                    6.0,
+                )
             })
             .collect();
         b0[0] = axpy(-2.0 / dt[0], &matrix::mul_vec(&ainv[0], first), &b0[0]);
-        b0[m - 1] = axpy(-2.0 / dt[ns - 1], &matrix::mul_vec(&a[ns - 1], &rates[ns - 1]), &b0[m - 1]);
+        b0[m - 1] = axpy(
+            -2.0 / dt[ns - 1],
+            &matrix::mul_vec(&a[ns - 1], &rates[ns - 1]),
+            &b0[m - 1],
+        );
         for _ in 0..SPLINE_MAX_ITER {
             let b: Vec<Vec3> = (0..m)
-                .map(|r| vector::sub(&b0[r], &accel_nonlinear(&rv[r], &matrix::mul_vec(&a[r], &rates[r]))))
+                .map(|r| {
+                    vector::sub(
+                        &b0[r],
+                        &accel_nonlinear(&rv[r], &matrix::mul_vec(&a[r], &rates[r])),
+                    )
+                })
                 .collect();
+            if !b.as_flattened().iter().all(|x| x.is_finite()) {
+                return Err(diverged());
+            }
             let new = system.solve(&b);
             let mut converged = true;
             for r in 0..m {
                 for k in 0..3 {
                     // Written so that NaN never converges, as numpy's `all(delta < tol)`.
-                    converged &= (new[r][k] - rates[r][k]).abs() < SPLINE_TOL * (1.0 + new[r][k].abs());
+                    converged &=
+                        (new[r][k] - rates[r][k]).abs() < SPLINE_TOL * (1.0 + new[r][k].abs());
                 }
                 rates[r] = new[r];
             }
@@ -1088,7 +1258,16 @@ impl RotationSplineTable {
                 break;
             }
         }
-        Ok((0..ns).map(|k| matrix::mul_vec(&a[k], &rates[k])).collect())
+        let rvdot: Vec<Vec3> = (0..ns).map(|k| matrix::mul_vec(&a[k], &rates[k])).collect();
+        if !rates
+            .as_flattened()
+            .iter()
+            .chain(rvdot.as_flattened())
+            .all(|x| x.is_finite())
+        {
+            return Err(diverged());
+        }
+        Ok(rvdot)
     }
 
     /// The keyframe times.
@@ -1117,8 +1296,13 @@ impl RotationSplineTable {
     /// spline passes through the keyframe rotations exactly, up to normalisation).
     pub fn eval(&self, t: &[f64], order: usize, out: &mut [f64]) -> Result<()> {
         let times = &self.times[..];
-        let knots =
-            Keyed { times, payload: [(self.coeffs.as_flattened().as_flattened(), 9), (self.quats.as_flattened(), 4)] };
+        let knots = Keyed {
+            times,
+            payload: [
+                (self.coeffs.as_flattened().as_flattened(), 9),
+                (self.quats.as_flattened(), 4),
+            ],
+        };
         let locate = |x: f64, cur: &mut Cursor| {
             let i = cur.right(times, x);
             (i, x - times[i])
@@ -1143,7 +1327,10 @@ impl RotationSplineTable {
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
                 let d: Vec3 = std::array::from_fn(|k| (3.0 * c0[k] * s + 2.0 * c1[k]) * s + c2[k]);
                 let dd: Vec3 = std::array::from_fn(|k| 6.0 * c0[k] * s + 2.0 * c1[k]);
-                Ok(vector::add(&rotvec_dot_to_rate(&r, &dd), &accel_nonlinear(&r, &d)))
+                Ok(vector::add(
+                    &rotvec_dot_to_rate(&r, &dd),
+                    &accel_nonlinear(&r, &d),
+                ))
             }),
             _ => Err(Error::InvalidArgument("`order` must be 0, 1 or 2.".into())),
         }
@@ -1177,7 +1364,11 @@ mod tests {
         assert_eq!(lerp(&a, &b, 0.0), a);
         assert_eq!(lerp(&a, &b, 1.0), b);
         assert_eq!(lerp(&a, &a, 0.37), a);
-        assert!(close(&lerp(&a, &b, 0.5), &[0.2, -0.4, 0.5 * (1e10 - 7.0)], 1e-15 * 1e10));
+        assert!(close(
+            &lerp(&a, &b, 0.5),
+            &[0.2, -0.4, 0.5 * (1e10 - 7.0)],
+            1e-15 * 1e10
+        ));
     }
 
     #[test]
@@ -1199,7 +1390,10 @@ mod tests {
         let mq = quaternion::scale(&q, -1.0);
         assert!(close(&slerp(&p, &mq, 0.5, true), &e, 1e-16));
         let long = slerp(&p, &mq, 0.5, false);
-        assert!((angle(&long, &rotvec::to_quat(&[0.0, 0.0, -3.0 * PI / 4.0]))).abs() < 1e-15, "{long:?}");
+        assert!(
+            (angle(&long, &rotvec::to_quat(&[0.0, 0.0, -3.0 * PI / 4.0]))).abs() < 1e-15,
+            "{long:?}"
+        );
         assert_eq!(slerp(&p, &mq, 1.0, true), q);
         assert_eq!(slerp(&p, &mq, 1.0, false), mq);
     }
@@ -1211,7 +1405,10 @@ mod tests {
             let q = quaternion::mul(&p, &rotvec::to_quat(&[eps, -2.0 * eps, 0.5 * eps]));
             for t in [0.25, 0.5, 0.9, 1.5] {
                 let s = slerp(&p, &q, t, true);
-                let want = quaternion::mul(&p, &rotvec::to_quat(&[t * eps, -2.0 * t * eps, 0.5 * t * eps]));
+                let want = quaternion::mul(
+                    &p,
+                    &rotvec::to_quat(&[t * eps, -2.0 * t * eps, 0.5 * t * eps]),
+                );
                 assert!(close(&s, &want, 2e-16), "{eps} {t}: {s:?} {want:?}");
             }
         }
@@ -1238,19 +1435,29 @@ mod tests {
         let p = quaternion::IDENTITY;
         let q = [0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2];
         // nlerp agrees with slerp at 1/2.
-        assert!(close(&nlerp(&p, &q, 0.5, true), &slerp(&p, &q, 0.5, true), 1e-16));
+        assert!(close(
+            &nlerp(&p, &q, 0.5, true),
+            &slerp(&p, &q, 0.5, true),
+            1e-16
+        ));
         // rotvec lerp between Rx(90) and Ry(90) at 1/2: rotvec (pi/4, pi/4, 0).
         let a = rotvec::to_quat(&[FRAC_PI_2, 0.0, 0.0]);
         let b = rotvec::to_quat(&[0.0, FRAC_PI_2, 0.0]);
         let m = rotvec_lerp(&a, &b, 0.5);
-        assert!(close(&rotvec::from_quat(&m), &[PI / 4.0, PI / 4.0, 0.0], 1e-15));
+        assert!(close(
+            &rotvec::from_quat(&m),
+            &[PI / 4.0, PI / 4.0, 0.0],
+            1e-15
+        ));
         // ... which differs from the slerp midpoint (not a geodesic in general).
         assert!(angle(&m, &slerp(&a, &b, 0.5, true)) > 1e-3);
     }
 
     #[test]
     fn angular_speed_hand_values() {
-        let qs: Vec<f64> = (0..5).flat_map(|i| rotvec::to_quat(&[0.0, 0.1 * (i * i) as f64, 0.0])).collect();
+        let qs: Vec<f64> = (0..5)
+            .flat_map(|i| rotvec::to_quat(&[0.0, 0.1 * (i * i) as f64, 0.0]))
+            .collect();
         let mut out = vec![0.0; 4];
         angular_speed(&qs, 0.5, &mut out).unwrap();
         assert!(close(&out, &[0.2, 0.6, 1.0, 1.4], 1e-14), "{out:?}");
@@ -1262,10 +1469,18 @@ mod tests {
     #[test]
     fn map3_broadcasting() {
         let p = [0.0, 0.0, 0.0, 1.0];
-        let q: Vec<f64> = [[0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2], [FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2]].concat();
+        let q: Vec<f64> = [
+            [0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2],
+            [FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2],
+        ]
+        .concat();
         let mut out = vec![0.0; 8];
         slerp_batch(&p, &q, &[0.5], &mut out, true).unwrap();
-        assert!(close(&out[..4], &slerp(&p, arr::<4>(&q[..4]), 0.5, true), 0.0));
+        assert!(close(
+            &out[..4],
+            &slerp(&p, arr::<4>(&q[..4]), 0.5, true),
+            0.0
+        ));
         // Single p, q; many t.
         let mut out = vec![0.0; 12];
         slerp_batch(&p, &q[..4], &[0.0, 0.5, 1.0], &mut out, true).unwrap();
@@ -1276,7 +1491,9 @@ mod tests {
     }
 
     fn keyframes(n: usize) -> (Vec<f64>, Vec<f64>) {
-        let times: Vec<f64> = (0..n).map(|i| i as f64 * 0.5 + 0.01 * ((i * 7) % 5) as f64).collect();
+        let times: Vec<f64> = (0..n)
+            .map(|i| i as f64 * 0.5 + 0.01 * ((i * 7) % 5) as f64)
+            .collect();
         let quats: Vec<f64> = (0..n)
             .flat_map(|i| {
                 let x = i as f64;
@@ -1296,18 +1513,28 @@ mod tests {
         let mut out2 = vec![0.0; 4 * ts.len()];
         slerp_keyframes(&times, &quats, &ts, &mut out2).unwrap();
         assert_eq!(out, out2);
-        assert!(close(&out[..4], &quats[..4], 1e-15), "{:?} {:?}", &out[..4], &quats[..4]);
+        assert!(
+            close(&out[..4], &quats[..4], 1e-15),
+            "{:?} {:?}",
+            &out[..4],
+            &quats[..4]
+        );
         for (k, &t) in ts.iter().enumerate() {
             let i = times.partition_point(|&x| x < t).max(1) - 1;
             let a = (t - times[i]) / (times[i + 1] - times[i]);
             let want = slerp(&quat_at(&quats, i), &quat_at(&quats, i + 1), a, true);
-            assert!(angle(arr::<4>(&out[4 * k..4 * k + 4]), &want) < 1e-15, "{t}");
+            assert!(
+                angle(arr::<4>(&out[4 * k..4 * k + 4]), &want) < 1e-15,
+                "{t}"
+            );
         }
         // Knot values are reached (segment i, alpha = 1).
         assert!(angle(arr::<4>(&out[8..12]), &quat_at(&quats, 2)) < 1e-15);
         assert!(table.eval(&[times[6] + 1e-12], &mut out[..4]).is_err());
         match table.eval(&[0.1, f64::NAN], &mut out[..8]) {
-            Err(Error::InvalidArgument(m)) => assert!(m.contains("index 1") && m.contains("[0.0, "), "{m}"),
+            Err(Error::InvalidArgument(m)) => {
+                assert!(m.contains("index 1") && m.contains("[0.0, "), "{m}")
+            }
             other => panic!("{other:?}"),
         }
         assert!(SlerpTable::new(&[0.0, 1.0, 1.0], &quats[..12]).is_err());
@@ -1323,8 +1550,12 @@ mod tests {
         let table = SlerpTable::new(&times, &quats).unwrap();
         let (t0, t1) = (times[0], times[n - 1]);
         let m = 3 * PAR_THRESHOLD;
-        let sorted: Vec<f64> = (0..m).map(|k| t0 + (t1 - t0) * k as f64 / (m - 1) as f64).collect();
-        let random: Vec<f64> = (0..m).map(|k| t0 + (t1 - t0) * ((k * 7919) % m) as f64 / (m - 1) as f64).collect();
+        let sorted: Vec<f64> = (0..m)
+            .map(|k| t0 + (t1 - t0) * k as f64 / (m - 1) as f64)
+            .collect();
+        let random: Vec<f64> = (0..m)
+            .map(|k| t0 + (t1 - t0) * ((k * 7919) % m) as f64 / (m - 1) as f64)
+            .collect();
         let mut a = vec![0.0; 4 * m];
         let mut b = vec![0.0; 4 * m];
         table.eval(&sorted, &mut a).unwrap();
@@ -1346,7 +1577,10 @@ mod tests {
         assert_eq!(rec.as_slice(), table.records().as_flattened());
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
-        assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
+        assert_eq!(
+            table.rotvec(5),
+            relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6))
+        );
         slerp_table_eval(&rec, &[], &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
@@ -1361,7 +1595,9 @@ mod tests {
         bad[m - 10] = t1 + 1.0;
         bad[m - 5] = f64::NAN;
         match table.eval(&bad, &mut a) {
-            Err(Error::InvalidArgument(msg)) => assert!(msg.contains(&format!("index {}", m - 10)), "{msg}"),
+            Err(Error::InvalidArgument(msg)) => {
+                assert!(msg.contains(&format!("index {}", m - 10)), "{msg}")
+            }
             other => panic!("{other:?}"),
         }
     }
@@ -1371,11 +1607,24 @@ mod tests {
         let a: Vec<f64> = (0..50).map(|i| (i / 3) as f64).collect();
         for g in [0, 1, 7, 25, 49, 60] {
             for t in [-1.0, 0.0, 0.5, 3.0, 8.0, 16.0, 17.0] {
-                assert_eq!(partition_from(a.as_slice(), g, |x| x < t), a.partition_point(|&x| x < t));
-                assert_eq!(partition_from(a.as_slice(), g, |x| x <= t), a.partition_point(|&x| x <= t));
+                assert_eq!(
+                    partition_from(a.as_slice(), g, |x| x < t),
+                    a.partition_point(|&x| x < t)
+                );
+                assert_eq!(
+                    partition_from(a.as_slice(), g, |x| x <= t),
+                    a.partition_point(|&x| x <= t)
+                );
                 let rec: Vec<f64> = a.iter().flat_map(|&x| [0.0, x, 9.0]).collect();
-                let s = Strided { data: &rec, stride: 3, offset: 1 };
-                assert_eq!(partition_from(&s, g, |x| x < t), a.partition_point(|&x| x < t));
+                let s = Strided {
+                    data: &rec,
+                    stride: 3,
+                    offset: 1,
+                };
+                assert_eq!(
+                    partition_from(&s, g, |x| x < t),
+                    a.partition_point(|&x| x < t)
+                );
             }
         }
     }
@@ -1385,7 +1634,12 @@ mod tests {
         fn is_sync<T: Sync + Send>() {}
         is_sync::<SlerpTable>();
         is_sync::<RotationSplineTable>();
-        for r in [[0.0, 0.0, 0.0], [1e-7, -2e-7, 0.0], [0.3, -0.2, 0.9], [1.5, 2.0, -1.0]] {
+        for r in [
+            [0.0, 0.0, 0.0],
+            [1e-7, -2e-7, 0.0],
+            [0.3, -0.2, 0.9],
+            [1.5, 2.0, -1.0],
+        ] {
             let w = [0.4, -1.3, 0.8];
             let d = rate_to_rotvec_dot(&r, &w);
             assert!(close(&rotvec_dot_to_rate(&r, &d), &w, 1e-14));
@@ -1425,7 +1679,10 @@ mod tests {
         let mut out = vec![0.0; 4 * times.len()];
         sp.eval(&times, 0, &mut out).unwrap();
         for i in 0..times.len() {
-            assert!(angle(arr::<4>(&out[4 * i..4 * i + 4]), &quat_at(&quats, i)) < 1e-14, "{i}");
+            assert!(
+                angle(arr::<4>(&out[4 * i..4 * i + 4]), &quat_at(&quats, i)) < 1e-14,
+                "{i}"
+            );
         }
         // Rate and acceleration continuous at interior knots; the rotation too.
         for i in 1..times.len() - 1 {
@@ -1455,8 +1712,12 @@ mod tests {
         let mut w = vec![0.0; 3];
         sp.eval(&[t], 1, &mut w).unwrap();
         // Body rate 2 vec(q* dq/dt) by central differences.
-        let dq = quaternion::scale(&quaternion::sub(arr::<4>(&q[4..]), arr::<4>(&q[..4])), 1.0 / (2.0 * h));
-        let mid = quaternion::normalize(&quaternion::add(arr::<4>(&q[..4]), arr::<4>(&q[4..]))).unwrap();
+        let dq = quaternion::scale(
+            &quaternion::sub(arr::<4>(&q[4..]), arr::<4>(&q[..4])),
+            1.0 / (2.0 * h),
+        );
+        let mid =
+            quaternion::normalize(&quaternion::add(arr::<4>(&q[..4]), arr::<4>(&q[4..]))).unwrap();
         let wq = quaternion::scale(&quaternion::mul(&quaternion::conj(&mid), &dq), 2.0);
         let wb = [wq[0], wq[1], wq[2]];
         assert!(close(&wb, &w, 1e-7), "{wb:?} {w:?}");
@@ -1467,7 +1728,8 @@ mod tests {
         let (times, quats) = keyframes(5);
         let sp = RotationSplineTable::new(&times, &quats).unwrap();
         let mut out = vec![0.0; 12];
-        sp.eval(&[times[0] - 1.0, times[4] + 1.0, f64::NAN], 0, &mut out).unwrap();
+        sp.eval(&[times[0] - 1.0, times[4] + 1.0, f64::NAN], 0, &mut out)
+            .unwrap();
         assert!(out[..8].iter().all(|x| x.is_finite()));
         assert!(out[8..].iter().all(|x| x.is_nan()));
     }
@@ -1590,7 +1852,12 @@ mod tests {
             0.009152031480209865,
             -0.018284355942833463,
         ];
-        let err = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = |x: &[f64], y: &[f64]| {
+            x.iter()
+                .zip(y)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
         assert!(err(&q, &q_ref) < 1e-14, "{}", err(&q, &q_ref));
         assert!(err(&w, &w_ref) < 1e-15, "{}", err(&w, &w_ref));
         assert!(err(&a, &a_ref) < 1e-15, "{}", err(&a, &a_ref));

@@ -84,7 +84,10 @@ pub fn norm(q: &Quat) -> f64 {
 pub fn normalize(q: &Quat) -> Result<Quat> {
     let (u, zero) = normalize_flagged(q);
     if zero {
-        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
+        return Err(Error::ZeroNorm {
+            what: "quaternion",
+            index: 0,
+        });
     }
     Ok(u)
 }
@@ -139,7 +142,10 @@ pub fn exp(q: &Quat) -> Quat {
 pub fn log(q: &Quat) -> Result<Quat> {
     let n = norm(q);
     if n == 0.0 {
-        return Err(Error::ZeroNorm { what: "quaternion", index: 0 });
+        return Err(Error::ZeroNorm {
+            what: "quaternion",
+            index: 0,
+        });
     }
     let v = vec_part(q);
     let a = vector::norm(&v);
@@ -178,7 +184,11 @@ pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
     let t = vector::cross(&u, &v);
     let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
     let c = vector::cross(&u, &t);
-    [(v[0] + w * t[0] + c[0]) * g, (v[1] + w * t[1] + c[1]) * g, (v[2] + w * t[2] + c[2]) * g]
+    [
+        (v[0] + w * t[0] + c[0]) * g,
+        (v[1] + w * t[1] + c[1]) * g,
+        (v[2] + w * t[2] + c[2]) * g,
+    ]
 }
 
 /// `R(q)^T v`, the inverse rotation of `v` by unit `q`, without forming `q*`'s copy.
@@ -229,13 +239,33 @@ pub fn to_matrix(q: &Quat) -> Mat3 {
 pub fn from_matrix(m: &Mat3) -> Quat {
     let tr = m[0][0] + m[1][1] + m[2][2];
     let q = if tr >= m[0][0] && tr >= m[1][1] && tr >= m[2][2] {
-        [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1.0 + tr]
+        [
+            m[2][1] - m[1][2],
+            m[0][2] - m[2][0],
+            m[1][0] - m[0][1],
+            1.0 + tr,
+        ]
     } else if m[0][0] >= m[1][1] && m[0][0] >= m[2][2] {
-        [1.0 - tr + 2.0 * m[0][0], m[1][0] + m[0][1], m[2][0] + m[0][2], m[2][1] - m[1][2]]
+        [
+            1.0 - tr + 2.0 * m[0][0],
+            m[1][0] + m[0][1],
+            m[2][0] + m[0][2],
+            m[2][1] - m[1][2],
+        ]
     } else if m[1][1] >= m[2][2] {
-        [m[1][0] + m[0][1], 1.0 - tr + 2.0 * m[1][1], m[2][1] + m[1][2], m[0][2] - m[2][0]]
+        [
+            m[1][0] + m[0][1],
+            1.0 - tr + 2.0 * m[1][1],
+            m[2][1] + m[1][2],
+            m[0][2] - m[2][0],
+        ]
     } else {
-        [m[2][0] + m[0][2], m[2][1] + m[1][2], 1.0 - tr + 2.0 * m[2][2], m[1][0] - m[0][1]]
+        [
+            m[2][0] + m[0][2],
+            m[2][1] + m[1][2],
+            1.0 - tr + 2.0 * m[2][2],
+            m[1][0] - m[0][1],
+        ]
     };
     normalize_flagged(&q).0
 }
@@ -289,14 +319,27 @@ mod tests {
     #[test]
     fn rotate_and_normalize_any_scale() {
         // rotation by pi about z: x -> -x, exactly, even at f64::MAX
-        assert_eq!(rotate(&[0.0, 0.0, 1.0, 0.0], &[f64::MAX, 0.0, 0.0]), [-f64::MAX, 0.0, 0.0]);
+        assert_eq!(
+            rotate(&[0.0, 0.0, 1.0, 0.0], &[f64::MAX, 0.0, 0.0]),
+            [-f64::MAX, 0.0, 0.0]
+        );
         // by pi/2 about z: x -> y, for the smallest subnormal
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let r = rotate(&[0.0, 0.0, s, s], &[5e-324, 0.0, 0.0]);
         assert_eq!(r[1], 5e-324);
-        assert_eq!(normalize(&[5e-324, 0.0, 0.0, 0.0]).unwrap(), [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(
+            normalize(&[5e-324, 0.0, 0.0, 0.0]).unwrap(),
+            [1.0, 0.0, 0.0, 0.0]
+        );
         assert_eq!(normalize(&[1e300, 1e300, 1e300, 1e300]).unwrap(), [0.5; 4]);
-        assert!(close(&mul(&[1e-200, 0.0, 0.0, 1e-200], &reciprocal(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()), &IDENTITY, 1e-15));
+        assert!(close(
+            &mul(
+                &[1e-200, 0.0, 0.0, 1e-200],
+                &reciprocal(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()
+            ),
+            &IDENTITY,
+            1e-15
+        ));
     }
 
     #[test]

@@ -33,12 +33,18 @@ pub struct Transform {
 
 impl Transform {
     /// The identity transform.
-    pub const IDENTITY: Transform = Transform { rotation: IDENTITY, translation: [0.0; 3] };
+    pub const IDENTITY: Transform = Transform {
+        rotation: IDENTITY,
+        translation: [0.0; 3],
+    };
 
     /// From the 7-number batch layout `[qx, qy, qz, qw, tx, ty, tz]`.
     #[inline(always)]
     pub fn from_array(a: &[f64; 7]) -> Self {
-        Transform { rotation: [a[0], a[1], a[2], a[3]], translation: [a[4], a[5], a[6]] }
+        Transform {
+            rotation: [a[0], a[1], a[2], a[3]],
+            translation: [a[4], a[5], a[6]],
+        }
     }
 
     /// To the 7-number batch layout; `from_array(&t.to_array()) == t`.
@@ -127,7 +133,11 @@ pub fn k_cot(x: f64) -> f64 {
 /// `a = 0`, the second tends to 1 as `a` grows), so nothing overflows for huge `a`.
 #[inline(always)]
 fn axis_jacobian_factors(a: f64) -> (f64, f64) {
-    let f2 = if a < SERIES_BELOW { a * a * poly(&K_SIN, a * a) } else { 1.0 - a.sin() / a };
+    let f2 = if a < SERIES_BELOW {
+        a * a * poly(&K_SIN, a * a)
+    } else {
+        1.0 - a.sin() / a
+    };
     (a * k_cos(a), f2)
 }
 
@@ -137,7 +147,11 @@ fn axis_jacobian_factors(a: f64) -> (f64, f64) {
 fn axis_angle(r: &Vec3) -> (Vec3, f64) {
     let a = vector::norm(r);
     // a division (not a reciprocal, which overflows for subnormal `a`)
-    let n = if a > 0.0 { [r[0] / a, r[1] / a, r[2] / a] } else { [0.0; 3] };
+    let n = if a > 0.0 {
+        [r[0] / a, r[1] / a, r[2] / a]
+    } else {
+        [0.0; 3]
+    };
     (n, a)
 }
 
@@ -203,14 +217,20 @@ pub fn compose(a: &Transform, b: &Transform) -> Transform {
     let q = quaternion::mul(&a.rotation, &b.rotation);
     let n = quaternion::norm_squared(&q).sqrt();
     let rt = quaternion::rotate(&a.rotation, &b.translation);
-    Transform { rotation: quaternion::scale(&q, 1.0 / n), translation: vector::add(&a.translation, &rt) }
+    Transform {
+        rotation: quaternion::scale(&q, 1.0 / n),
+        translation: vector::add(&a.translation, &rt),
+    }
 }
 
 /// `T^-1 = (q*, -R^T t)`; `compose(a, inverse(a))` is the identity to rounding.
 #[inline(always)]
 pub fn inverse(a: &Transform) -> Transform {
     let t = quaternion::rotate_inverse(&a.rotation, &a.translation);
-    Transform { rotation: quaternion::conj(&a.rotation), translation: [-t[0], -t[1], -t[2]] }
+    Transform {
+        rotation: quaternion::conj(&a.rotation),
+        translation: [-t[0], -t[1], -t[2]],
+    }
 }
 
 /// `T x = R x + t`.
@@ -241,7 +261,10 @@ pub fn to_matrix(a: &Transform) -> Mat4 {
 
 fn last_row_ok(m: &Mat4, tol: f64) -> bool {
     // Written so that NaN fails.
-    m[3][0].abs() <= tol && m[3][1].abs() <= tol && m[3][2].abs() <= tol && (m[3][3] - 1.0).abs() <= tol
+    m[3][0].abs() <= tol
+        && m[3][1].abs() <= tol
+        && m[3][2].abs() <= tol
+        && (m[3][3] - 1.0).abs() <= tol
 }
 
 /// The transform of a homogeneous matrix: `from_matrix(&to_matrix(a), 0.0) == a`
@@ -257,9 +280,16 @@ pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
             m[3]
         )));
     }
-    let r = [[m[0][0], m[0][1], m[0][2]], [m[1][0], m[1][1], m[1][2]], [m[2][0], m[2][1], m[2][2]]];
+    let r = [
+        [m[0][0], m[0][1], m[0][2]],
+        [m[1][0], m[1][1], m[1][2]],
+        [m[2][0], m[2][1], m[2][2]],
+    ];
     let q = rotation::from_matrix(&r, false)?;
-    Ok(Transform { rotation: q, translation: [m[0][3], m[1][3], m[2][3]] })
+    Ok(Transform {
+        rotation: q,
+        translation: [m[0][3], m[1][3], m[2][3]],
+    })
 }
 
 /// The SE(3) exponential of exponential coordinates `e = [r, v]` (scipy's
@@ -269,7 +299,10 @@ pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
 #[inline(always)]
 pub fn from_exp_coords(e: &[f64; 6]) -> Transform {
     let r = [e[0], e[1], e[2]];
-    Transform { rotation: rotvec::to_quat(&r), translation: left_jacobian_apply(&r, &[e[3], e[4], e[5]]) }
+    Transform {
+        rotation: rotvec::to_quat(&r),
+        translation: left_jacobian_apply(&r, &[e[3], e[4], e[5]]),
+    }
 }
 
 /// The SE(3) logarithm (scipy's `as_exp_coords`): `[r, J_l(r)^-1 t]` with `r` the
@@ -323,7 +356,16 @@ pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
     let q = matrix_sign_quat(&a.rotation);
     let t = a.translation;
     let d = quaternion::mul(&[t[0], t[1], t[2], 0.0], &q);
-    [q[0], q[1], q[2], q[3], 0.5 * d[0], 0.5 * d[1], 0.5 * d[2], 0.5 * d[3]]
+    [
+        q[0],
+        q[1],
+        q[2],
+        q[3],
+        0.5 * d[0],
+        0.5 * d[1],
+        0.5 * d[2],
+        0.5 * d[3],
+    ]
 }
 
 /// Normalises a dual quaternion `[real, dual]` (scipy's
@@ -357,7 +399,10 @@ pub fn from_dual_quat(dq: &[f64; 8]) -> Transform {
     // The real part is unit already; scipy renormalises it once more.
     let r = quaternion::scale(&r, 1.0 / quaternion::norm_squared(&r).sqrt());
     let t = quaternion::mul(&d, &quaternion::conj(&r));
-    Transform { rotation: r, translation: [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]] }
+    Transform {
+        rotation: r,
+        translation: [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]],
+    }
 }
 
 /// `T^n` as scipy's `RigidTransform.__pow__`: the identity for `n = 0`, `T` for
@@ -459,13 +504,20 @@ pub fn to_matrix_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
 
 #[inline(always)]
 fn mat4(m: &[f64; 16]) -> Mat4 {
-    [[m[0], m[1], m[2], m[3]], [m[4], m[5], m[6], m[7]], [m[8], m[9], m[10], m[11]], [m[12], m[13], m[14], m[15]]]
+    [
+        [m[0], m[1], m[2], m[3]],
+        [m[4], m[5], m[6], m[7]],
+        [m[8], m[9], m[10], m[11]],
+        [m[12], m[13], m[14], m[15]],
+    ]
 }
 
 /// Row-major 4x4 matrices to transforms by [`from_matrix`]; the error names the
 /// index of the first matrix with a bad last row or a non-positive determinant.
 pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()> {
-    match try_map::<16, 7, _>(input, out, |m| from_matrix(&mat4(m), tol).map(|t| t.to_array())) {
+    match try_map::<16, 7, _>(input, out, |m| {
+        from_matrix(&mat4(m), tol).map(|t| t.to_array())
+    }) {
         Err(Error::InvalidArgument(msg)) if msg.starts_with("Expected last row") => {
             // Error path only: find the element (the lowest failing one, as try_map's).
             let (i, m) = input
@@ -486,7 +538,9 @@ pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()>
 /// Translations (3 each) and unit quaternions (4 each) to transforms, with
 /// broadcasting of a single operand. The quaternions are copied as given.
 pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<3, 4, 7, _>(translation, quat, out, |t, q| [q[0], q[1], q[2], q[3], t[0], t[1], t[2]])
+    map2::<3, 4, 7, _>(translation, quat, out, |t, q| {
+        [q[0], q[1], q[2], q[3], t[0], t[1], t[2]]
+    })
 }
 
 /// The rotation parts of transforms (7 numbers each) as quaternions (4 each) with
@@ -519,7 +573,9 @@ pub fn to_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) ->
 /// `scalar_first`).
 pub fn from_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
     if scalar_first {
-        map::<8, 7, _>(input, out, |d| from_dual_quat(&swap_scalar(d, false)).to_array())
+        map::<8, 7, _>(input, out, |d| {
+            from_dual_quat(&swap_scalar(d, false)).to_array()
+        })
     } else {
         map::<8, 7, _>(input, out, |d| from_dual_quat(d).to_array())
     }
@@ -528,7 +584,9 @@ pub fn from_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) 
 /// [`normalize_dual_quat`] of every dual quaternion, keeping the component order.
 pub fn normalize_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
     if scalar_first {
-        map::<8, 8, _>(input, out, |d| swap_scalar(&normalize_dual_quat(&swap_scalar(d, false)), true))
+        map::<8, 8, _>(input, out, |d| {
+            swap_scalar(&normalize_dual_quat(&swap_scalar(d, false)), true)
+        })
     } else {
         map::<8, 8, _>(input, out, normalize_dual_quat)
     }
@@ -542,12 +600,16 @@ pub fn pow_batch(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
 /// [`sclerp`] with broadcasting of `a`, `b` (7 numbers each) and `t` (one number
 /// each): every operand holds one element or `n`.
 pub fn sclerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| sclerp(&tf(x), &tf(y), s[0]).to_array())
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| {
+        sclerp(&tf(x), &tf(y), s[0]).to_array()
+    })
 }
 
 /// [`interpolate_decoupled`] with broadcasting as in [`sclerp_batch`].
 pub fn interpolate_decoupled_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| interpolate_decoupled(&tf(x), &tf(y), s[0]).to_array())
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| {
+        interpolate_decoupled(&tf(x), &tf(y), s[0]).to_array()
+    })
 }
 
 #[cfg(test)]
@@ -561,11 +623,15 @@ mod tests {
     }
 
     fn same_tf(a: &Transform, b: &Transform, tol: f64) -> bool {
-        quaternion::dot(&a.rotation, &b.rotation).abs() >= 1.0 - tol && close(&a.translation, &b.translation, tol)
+        quaternion::dot(&a.rotation, &b.rotation).abs() >= 1.0 - tol
+            && close(&a.translation, &b.translation, tol)
     }
 
     fn mk(r: Vec3, t: Vec3) -> Transform {
-        Transform { rotation: rotvec::to_quat(&r), translation: t }
+        Transform {
+            rotation: rotvec::to_quat(&r),
+            translation: t,
+        }
     }
 
     fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
@@ -579,7 +645,11 @@ mod tests {
     }
 
     fn arb_tf() -> impl Strategy<Value = Transform> {
-        (prop::array::uniform3(-3.0..3.0f64), prop::array::uniform3(-10.0..10.0f64)).prop_map(|(r, t)| mk(r, t))
+        (
+            prop::array::uniform3(-3.0..3.0f64),
+            prop::array::uniform3(-10.0..10.0f64),
+        )
+            .prop_map(|(r, t)| mk(r, t))
     }
 
     #[test]
@@ -600,12 +670,21 @@ mod tests {
 
     #[test]
     fn jacobian_inverse_pair() {
-        for r in [[0.0, 0.0, 0.0], [1e-9, 2e-9, -1e-9], [0.3, -0.2, 0.5], [2.0, 1.0, -1.5]] {
+        for r in [
+            [0.0, 0.0, 0.0],
+            [1e-9, 2e-9, -1e-9],
+            [0.3, -0.2, 0.5],
+            [2.0, 1.0, -1.5],
+        ] {
             let v = [0.7, -1.1, 2.3];
             let back = left_jacobian_inv_apply(&r, &left_jacobian_apply(&r, &v));
             assert!(close(&back, &v, 1e-14), "{r:?}: {back:?}");
             let m = jacobian_matrix(&r, k_cos(vector::norm(&r)), k_sin(vector::norm(&r)));
-            assert!(close(&matrix::mul_vec(&m, &v), &left_jacobian_apply(&r, &v), 1e-14));
+            assert!(close(
+                &matrix::mul_vec(&m, &v),
+                &left_jacobian_apply(&r, &v),
+                1e-14
+            ));
         }
     }
 
@@ -613,7 +692,10 @@ mod tests {
     fn hand_derived_compose_apply_inverse() {
         // Rz(90) with t = (1, 0, 0), then x = (1, 0, 0) -> (0, 1, 0) + (1, 0, 0).
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, 0.0, 0.0] };
+        let a = Transform {
+            rotation: [0.0, 0.0, s, s],
+            translation: [1.0, 0.0, 0.0],
+        };
         assert!(close(&apply(&a, &[1.0, 0.0, 0.0]), &[1.0, 1.0, 0.0], 1e-15));
         // a * a: Rz(180), t = t + R t = (1, 1, 0).
         let aa = compose(&a, &a);
@@ -622,7 +704,11 @@ mod tests {
         // a^-1 = (Rz(-90), -R^T t) = (.., (0, 1, 0)).
         let ai = inverse(&a);
         assert!(close(&ai.translation, &[0.0, 1.0, 0.0], 1e-15));
-        assert!(close(&apply_inverse(&a, &[1.0, 1.0, 0.0]), &[1.0, 0.0, 0.0], 1e-15));
+        assert!(close(
+            &apply_inverse(&a, &[1.0, 1.0, 0.0]),
+            &[1.0, 0.0, 0.0],
+            1e-15
+        ));
     }
 
     #[test]
@@ -647,7 +733,10 @@ mod tests {
         }
         let mut neg = m;
         neg[2] = [-neg[2][0], -neg[2][1], -neg[2][2], neg[2][3]];
-        assert!(matches!(from_matrix(&neg, 0.0), Err(Error::NotRotation { .. })));
+        assert!(matches!(
+            from_matrix(&neg, 0.0),
+            Err(Error::NotRotation { .. })
+        ));
     }
 
     #[test]
@@ -655,7 +744,14 @@ mod tests {
         // scipy: RigidTransform.from_components([1,2,3], Rotation.from_rotvec([.3,-.2,.5])).as_exp_coords()
         let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
         let e = to_exp_coords(&a);
-        let want = [0.3, -0.2, 0.5, 1.8033546372818674, 2.1127794306714534, 2.563098989899461];
+        let want = [
+            0.3,
+            -0.2,
+            0.5,
+            1.8033546372818674,
+            2.1127794306714534,
+            2.563098989899461,
+        ];
         assert!(close(&e, &want, 1e-14), "{e:?}");
         // ... and its dual quaternion.
         let dq = to_dual_quat(&a);
@@ -675,7 +771,13 @@ mod tests {
     #[test]
     fn exp_coords_pure_translation_and_tiny_angles() {
         let t = from_exp_coords(&[0.0, 0.0, 0.0, 1.0, 2.0, 3.0]);
-        assert_eq!(t, Transform { rotation: IDENTITY, translation: [1.0, 2.0, 3.0] });
+        assert_eq!(
+            t,
+            Transform {
+                rotation: IDENTITY,
+                translation: [1.0, 2.0, 3.0]
+            }
+        );
         for a in [0.0, 1e-300, 1e-12, 1e-7, 1e-3, 0.5, 1.0, 2.0, 3.1] {
             let e = [a * 0.6, 0.0, -a * 0.8, 1.0, -2.0, 0.5];
             let back = to_exp_coords(&from_exp_coords(&e));
@@ -689,7 +791,10 @@ mod tests {
         // x -> Rz x + (I - Rz)(1, 0, 0) = Rz x + (1, -1, 0).
         let h = std::f64::consts::FRAC_PI_2;
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, -1.0, 0.0] };
+        let a = Transform {
+            rotation: [0.0, 0.0, s, s],
+            translation: [1.0, -1.0, 0.0],
+        };
         // v = -w x p for a pure rotation about an axis through p: w = (0,0,h), p = (1,0,0) -> v = (0, -h, 0).
         let e = to_exp_coords(&a);
         assert!(close(&e, &[0.0, 0.0, h, 0.0, -h, 0.0], 1e-15), "{e:?}");
@@ -706,7 +811,11 @@ mod tests {
         let mut dq = to_dual_quat(&a).map(|x| 2.0 * x);
         dq[5] += 0.3;
         let b = from_dual_quat(&dq);
-        assert!(close(&b.translation, &[0.9261818721167371, 2.2858624558658085, 3.0442908767299586], 1e-14));
+        assert!(close(
+            &b.translation,
+            &[0.9261818721167371, 2.2858624558658085, 3.0442908767299586],
+            1e-14
+        ));
         let z = from_dual_quat(&[0.0; 8]);
         assert_eq!(z, Transform::IDENTITY);
     }
@@ -719,7 +828,11 @@ mod tests {
         assert_eq!(pow(&a, -1.0), inverse(&a));
         // scipy: (tf ** 0.5).as_matrix()[:3, 3]
         let h = pow(&a, 0.5);
-        assert!(close(&h.translation, &[0.7015985210021274, 1.0503996302505318, 1.3992007394989363], 1e-14));
+        assert!(close(
+            &h.translation,
+            &[0.7015985210021274, 1.0503996302505318, 1.3992007394989363],
+            1e-14
+        ));
         let hh = compose(&h, &h);
         assert!(same_tf(&hh, &a, 1e-14));
         let p2 = pow(&a, 2.0);
@@ -745,8 +858,11 @@ mod tests {
     #[test]
     fn batch_broadcasting_and_parallel_path() {
         let n = crate::batch::PAR_THRESHOLD + 11;
-        let tfs: Vec<f64> =
-            (0..n).flat_map(|i| mk([0.001 * i as f64, 0.2, -0.1], [0.001 * i as f64, 1.0, 2.0]).to_array()).collect();
+        let tfs: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                mk([0.001 * i as f64, 0.2, -0.1], [0.001 * i as f64, 1.0, 2.0]).to_array()
+            })
+            .collect();
         let one = mk([0.5, 0.1, 0.0], [0.0, 1.0, 0.0]).to_array();
         let mut out = vec![0.0; 7 * n];
         compose_batch(&one, &tfs, &mut out).unwrap();
@@ -765,20 +881,35 @@ mod tests {
         let mut back = vec![0.0; 7 * n];
         from_matrix_batch(&m, &mut back, 1e-12).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)).step_by(97) {
-            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
+            assert!(same_tf(
+                &tf(x.try_into().unwrap()),
+                &tf(y.try_into().unwrap()),
+                1e-12
+            ));
         }
         let mut dq = vec![0.0; 8 * n];
         to_dual_quat_batch(&tfs, &mut dq, true).unwrap();
         from_dual_quat_batch(&dq, &mut back, true).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
             // the same transform; the quaternion is scipy's member of the pair
-            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
+            assert!(same_tf(
+                &tf(x.try_into().unwrap()),
+                &tf(y.try_into().unwrap()),
+                1e-12
+            ));
         }
         let mut e = vec![0.0; 6 * n];
         to_exp_coords_batch(&tfs, &mut e).unwrap();
         from_exp_coords_batch(&e, &mut back).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
-            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-13), "{x:?} {y:?}");
+            assert!(
+                same_tf(
+                    &tf(x.try_into().unwrap()),
+                    &tf(y.try_into().unwrap()),
+                    1e-13
+                ),
+                "{x:?} {y:?}"
+            );
         }
         let mut s = vec![0.0; 7 * n];
         sclerp_batch(&tfs, &one, &[0.0], &mut s).unwrap();
@@ -790,15 +921,27 @@ mod tests {
     fn matrix_sign_quat_hand_cases() {
         let c = std::f64::consts::FRAC_1_SQRT_2;
         // largest magnitude positive; identity keeps w > 0
-        assert_eq!(matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]), [-0.0, -0.0, -0.0, 1.0]);
-        assert_eq!(matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]), [-0.1, 0.9, -0.2, -0.3]);
+        assert_eq!(
+            matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]),
+            [-0.0, -0.0, -0.0, 1.0]
+        );
+        assert_eq!(
+            matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]),
+            [-0.1, 0.9, -0.2, -0.3]
+        );
         // exact ties go to x before y before z before w (numpy's argmax order)
         assert_eq!(matrix_sign_quat(&[-c, 0.0, 0.0, c]), [c, -0.0, -0.0, -c]);
         assert_eq!(matrix_sign_quat(&[0.0, -c, c, 0.0]), [-0.0, c, -c, -0.0]);
-        assert_eq!(matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]), [0.5, -0.5, -0.5, -0.5]);
+        assert_eq!(
+            matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]),
+            [0.5, -0.5, -0.5, -0.5]
+        );
         // the dual quaternion uses it: -q gives the same dual quaternion as q
         let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
-        let b = Transform { rotation: quaternion::scale(&a.rotation, -1.0), translation: a.translation };
+        let b = Transform {
+            rotation: quaternion::scale(&a.rotation, -1.0),
+            translation: a.translation,
+        };
         assert_eq!(to_dual_quat(&a), to_dual_quat(&b));
     }
 

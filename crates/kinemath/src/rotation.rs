@@ -27,7 +27,10 @@ pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
         let r = matrix::rescaled(m, big);
         let det = matrix::determinant(&r);
         if det <= 0.0 {
-            return Err(Error::NotRotation { index: 0, det: matrix::determinant(m) });
+            return Err(Error::NotRotation {
+                index: 0,
+                det: matrix::determinant(m),
+            });
         }
         if !matrix::is_orthogonal(&r) {
             return Ok(matrix::nearest_rotation(&r));
@@ -73,7 +76,9 @@ pub fn pow(q: &Quat, n: f64) -> Quat {
 pub fn mean(quats: &[f64], weights: Option<&[f64]>) -> Result<Quat> {
     let n = quats.len() / 4;
     if n == 0 {
-        return Err(Error::InvalidArgument("Mean of an empty rotation set is undefined.".into()));
+        return Err(Error::InvalidArgument(
+            "Mean of an empty rotation set is undefined.".into(),
+        ));
     }
     let mut k = [[0.0; 4]; 4];
     for (i, q) in quats.chunks_exact(4).enumerate() {
@@ -119,19 +124,33 @@ pub struct Alignment {
 /// minimal rotation, stable for antiparallel vectors) and the remaining rotation about
 /// it minimises the rest. Negative weights, more than one infinite weight, zero primary
 /// vectors, or a sensitivity request in the exact-pair case are errors.
-pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: bool) -> Result<Alignment> {
+pub fn align_vectors(
+    a: &[Vec3],
+    b: &[Vec3],
+    weights: &[f64],
+    want_sensitivity: bool,
+) -> Result<Alignment> {
     let n = a.len();
     if weights.iter().any(|&w| w < 0.0) {
-        return Err(Error::InvalidArgument("`weights` may not contain negative values".into()));
+        return Err(Error::InvalidArgument(
+            "`weights` may not contain negative values".into(),
+        ));
     }
-    let n_inf = if n == 1 { 1 } else { weights.iter().filter(|w| w.is_infinite()).count() };
+    let n_inf = if n == 1 {
+        1
+    } else {
+        weights.iter().filter(|w| w.is_infinite()).count()
+    };
     if n_inf > 1 {
-        return Err(Error::InvalidArgument("Only one infinite weight is allowed".into()));
+        return Err(Error::InvalidArgument(
+            "Only one infinite weight is allowed".into(),
+        ));
     }
     if n_inf == 1 {
         if want_sensitivity {
             return Err(Error::InvalidArgument(
-                "Cannot return sensitivity matrix with an infinite weight or one vector pair".into(),
+                "Cannot return sensitivity matrix with an infinite weight or one vector pair"
+                    .into(),
             ));
         }
         return align_with_primary(a, b, weights);
@@ -174,15 +193,29 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
         None
     };
     let unique = !(sv[1] + sv[2] < 1e-16 * sv[0]);
-    Ok(Alignment { rotation: q, rssd, sensitivity, unique })
+    Ok(Alignment {
+        rotation: q,
+        rssd,
+        sensitivity,
+        unique,
+    })
 }
 
 fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignment> {
     let n = a.len();
-    let p = if n == 1 { 0 } else { weights.iter().position(|w| w.is_infinite()).unwrap_or(0) };
-    let ((a_pri, a_zero), (_, b_zero)) = (vector::normalize_flagged(&a[p]), vector::normalize_flagged(&b[p]));
+    let p = if n == 1 {
+        0
+    } else {
+        weights.iter().position(|w| w.is_infinite()).unwrap_or(0)
+    };
+    let ((a_pri, a_zero), (_, b_zero)) = (
+        vector::normalize_flagged(&a[p]),
+        vector::normalize_flagged(&b[p]),
+    );
     if a_zero || b_zero {
-        return Err(Error::InvalidArgument("Cannot align zero length primary vectors".into()));
+        return Err(Error::InvalidArgument(
+            "Cannot align zero length primary vectors".into(),
+        ));
     }
     let q_pri = vector::rotation_between(&b[p], &a[p])?;
     let mut q = q_pri;
@@ -191,19 +224,29 @@ fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignme
         for i in (0..n).filter(|&i| i != p) {
             let ci = quaternion::rotate(&q_pri, &b[i]);
             s += weights[i] * vector::dot(&vector::cross(&ci, &a[i]), &a_pri);
-            c += weights[i] * (vector::dot(&ci, &a[i]) - vector::dot(&ci, &a_pri) * vector::dot(&a[i], &a_pri));
+            c += weights[i]
+                * (vector::dot(&ci, &a[i]) - vector::dot(&ci, &a_pri) * vector::dot(&a[i], &a_pri));
         }
         let phi = s.atan2(c);
         q = quaternion::mul(&rotvec::to_quat(&vector::scale(&a_pri, phi)), &q_pri);
     }
-    Ok(Alignment { rotation: q, rssd: residual(a, b, weights, &q), sensitivity: None, unique: true })
+    Ok(Alignment {
+        rotation: q,
+        rssd: residual(a, b, weights, &q),
+        sensitivity: None,
+        unique: true,
+    })
 }
 
 /// `sqrt(sum w_i |a_i - R b_i|^2)` over the finite weights.
 fn residual(a: &[Vec3], b: &[Vec3], weights: &[f64], q: &Quat) -> f64 {
     let mut ssd = 0.0;
     for i in 0..a.len() {
-        let w = if weights[i].is_infinite() { 0.0 } else { weights[i] };
+        let w = if weights[i].is_infinite() {
+            0.0
+        } else {
+            weights[i]
+        };
         if w != 0.0 {
             let d = vector::sub(&a[i], &quaternion::rotate(q, &b[i]));
             ssd += w * vector::dot(&d, &d);
@@ -275,7 +318,11 @@ mod tests {
         let b = [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]];
         assert!(!align_vectors(&a, &b, &[1.0, 1.0], false).unwrap().unique);
         let b2 = [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
-        assert!(align_vectors(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &b2, &[1.0, 1.0], false).unwrap().unique);
+        assert!(
+            align_vectors(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &b2, &[1.0, 1.0], false)
+                .unwrap()
+                .unique
+        );
     }
 
     #[test]

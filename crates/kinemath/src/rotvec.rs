@@ -29,7 +29,11 @@ pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
     let (sh, ch) = F::sin_cos(0.5 * angle);
     let a2 = angle * angle;
     let series = 0.5 - a2 * (1.0 / 48.0) + a2 * a2 * (1.0 / 3840.0);
-    let s = if angle <= SMALL_ANGLE { series } else { sh / angle };
+    let s = if angle <= SMALL_ANGLE {
+        series
+    } else {
+        sh / angle
+    };
     [r[0] * s, r[1] * s, r[2] * s, ch]
 }
 
@@ -63,7 +67,10 @@ pub fn from_quat_in<F: Flavour>(q: &Quat) -> Vec3 {
 /// The unit quaternion of a rotation by `angle` about `axis` (normalised here; a zero
 /// axis is an error).
 pub fn axis_angle_to_quat(axis: &Vec3, angle: f64) -> Result<Quat> {
-    let n = vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "axis", index: 0 })?;
+    let n = vector::normalize(axis).map_err(|_| Error::ZeroNorm {
+        what: "axis",
+        index: 0,
+    })?;
     let (s, c) = (0.5 * angle).sin_cos();
     Ok([n[0] * s, n[1] * s, n[2] * s, c])
 }
@@ -87,7 +94,12 @@ pub fn quat_to_axis_angle(q: &Quat) -> (Vec3, f64) {
 pub fn mrp_to_quat(p: &Vec3) -> Quat {
     let p2 = vector::dot(p, p);
     let d = 1.0 + p2;
-    [2.0 * p[0] / d, 2.0 * p[1] / d, 2.0 * p[2] / d, (1.0 - p2) / d]
+    [
+        2.0 * p[0] / d,
+        2.0 * p[1] / d,
+        2.0 * p[2] / d,
+        (1.0 - p2) / d,
+    ]
 }
 
 /// The modified Rodrigues parameters of `q`, on the shadow-set branch with
@@ -102,7 +114,10 @@ pub fn quat_to_mrp(q: &Quat) -> Vec3 {
 /// Rodrigues' rotation formula: `v cos t + (k x v) sin t + k (k . v)(1 - cos t)` with
 /// `k = axis/|axis|`. Equals `rotate(axis_angle_to_quat(axis, t), v)`. Zero axis: error.
 pub fn rodrigues(axis: &Vec3, angle: f64, v: &Vec3) -> Result<Vec3> {
-    let k = vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "axis", index: 0 })?;
+    let k = vector::normalize(axis).map_err(|_| Error::ZeroNorm {
+        what: "axis",
+        index: 0,
+    })?;
     let (s, c) = angle.sin_cos();
     let kxv = vector::cross(&k, v);
     let kdv = vector::dot(&k, v) * (1.0 - c);

@@ -50,17 +50,25 @@ pub fn forward_kinematics(
     check_parents(parents)?;
     let j = parents.len();
     if offsets.len() != 3 * j {
-        return Err(Error::InvalidArgument(format!("offsets: expected {} numbers, got {}", 3 * j, offsets.len())));
+        return Err(Error::InvalidArgument(format!(
+            "offsets: expected {} numbers, got {}",
+            3 * j,
+            offsets.len()
+        )));
     }
     if j == 0 {
         return Ok(());
     }
     if local_rotations.len() % (4 * j) != 0 {
-        return Err(Error::InvalidArgument("local rotations: length is not a multiple of 4 * joints".into()));
+        return Err(Error::InvalidArgument(
+            "local rotations: length is not a multiple of 4 * joints".into(),
+        ));
     }
     let f = local_rotations.len() / (4 * j);
     if local_translations.is_some_and(|t| t.len() != 3 * j * f) {
-        return Err(Error::InvalidArgument("local translations: expected frames * joints * 3 numbers".into()));
+        return Err(Error::InvalidArgument(
+            "local translations: expected frames * joints * 3 numbers".into(),
+        ));
     }
     if positions.len() != 3 * j * f || rotations.len() != 4 * j * f {
         return Err(Error::InvalidArgument("outputs: length mismatch".into()));
@@ -88,7 +96,11 @@ pub fn forward_kinematics(
         }
     };
     let run = |first: usize, pos: &mut [f64], rot: &mut [f64]| {
-        for (n, (p, r)) in pos.chunks_exact_mut(3 * j).zip(rot.chunks_exact_mut(4 * j)).enumerate() {
+        for (n, (p, r)) in pos
+            .chunks_exact_mut(3 * j)
+            .zip(rot.chunks_exact_mut(4 * j))
+            .enumerate()
+        {
             frame(first + n, p, r);
         }
     };
@@ -120,8 +132,14 @@ pub fn inverse_kinematics_local(
         return Ok(());
     }
     let f = rotations.len() / (4 * j);
-    if rotations.len() != 4 * j * f || positions.len() != 3 * j * f || local_rotations.len() != 4 * j * f || local_translations.len() != 3 * j * f {
-        return Err(Error::InvalidArgument("global rotations and positions must be frames * joints * 4 and * 3".into()));
+    if rotations.len() != 4 * j * f
+        || positions.len() != 3 * j * f
+        || local_rotations.len() != 4 * j * f
+        || local_translations.len() != 3 * j * f
+    {
+        return Err(Error::InvalidArgument(
+            "global rotations and positions must be frames * joints * 4 and * 3".into(),
+        ));
     }
     let frame = |gr: &[f64], gp: &[f64], lr: &mut [f64], lt: &mut [f64]| {
         for i in 0..j {
@@ -134,7 +152,11 @@ pub fn inverse_kinematics_local(
                 let p = p as usize;
                 let gpar: Quat = [gr[4 * p], gr[4 * p + 1], gr[4 * p + 2], gr[4 * p + 3]];
                 let l = quaternion::mul(&quaternion::conj(&gpar), &g);
-                let d = [gp[3 * i] - gp[3 * p], gp[3 * i + 1] - gp[3 * p + 1], gp[3 * i + 2] - gp[3 * p + 2]];
+                let d = [
+                    gp[3 * i] - gp[3 * p],
+                    gp[3 * i + 1] - gp[3 * p + 1],
+                    gp[3 * i + 2] - gp[3 * p + 2],
+                ];
                 lr[4 * i..4 * i + 4].copy_from_slice(&l);
                 lt[3 * i..3 * i + 3].copy_from_slice(&quaternion::rotate_inverse(&gpar, &d));
             }
@@ -143,7 +165,11 @@ pub fn inverse_kinematics_local(
     rotations
         .par_chunks(4 * j)
         .zip(positions.par_chunks(3 * j))
-        .zip(local_rotations.par_chunks_mut(4 * j).zip(local_translations.par_chunks_mut(3 * j)))
+        .zip(
+            local_rotations
+                .par_chunks_mut(4 * j)
+                .zip(local_translations.par_chunks_mut(3 * j)),
+        )
         .with_min_len(FRAMES_PER_TASK)
         .for_each(|((gr, gp), (lr, lt))| frame(gr, gp, lr, lt));
     Ok(())

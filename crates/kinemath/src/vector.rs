@@ -14,7 +14,11 @@ pub fn dot(a: &Vec3, b: &Vec3) -> f64 {
 /// `a x b`; satisfies `skew(a) * b == cross(a, b)` and `dot(a, cross(a, b)) == 0`.
 #[inline(always)]
 pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// Euclidean norm `|a|`, scale-invariant ([`fastmath::norm`]): the square root of
@@ -50,7 +54,10 @@ pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
 pub fn normalize(a: &Vec3) -> Result<Vec3> {
     let (u, zero) = normalize_flagged(a);
     if zero {
-        return Err(Error::ZeroNorm { what: "vector", index: 0 });
+        return Err(Error::ZeroNorm {
+            what: "vector",
+            index: 0,
+        });
     }
     Ok(u)
 }
@@ -104,8 +111,14 @@ pub fn perpendicular(a: &Vec3) -> Vec3 {
 /// antiparallel input gives a rotation by pi about an axis perpendicular to `a`;
 /// zero vectors are an error; NaN propagates.
 pub fn rotation_between(a: &Vec3, b: &Vec3) -> Result<Quat> {
-    let ua = normalize(a).map_err(|_| Error::ZeroNorm { what: "vector `a`", index: 0 })?;
-    let ub = normalize(b).map_err(|_| Error::ZeroNorm { what: "vector `b`", index: 0 })?;
+    let ua = normalize(a).map_err(|_| Error::ZeroNorm {
+        what: "vector `a`",
+        index: 0,
+    })?;
+    let ub = normalize(b).map_err(|_| Error::ZeroNorm {
+        what: "vector `b`",
+        index: 0,
+    })?;
     let c = dot(&ua, &ub);
     let d = sub(&ub, &scale(&ua, c));
     let s = norm(&d);

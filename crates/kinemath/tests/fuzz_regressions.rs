@@ -18,22 +18,34 @@ const TINY: [[f64; 4]; 3] = [
     [0.0, 0.0, 0.0, 1e-309],
 ];
 
+/// The exact unit quaternions of `TINY`, by hand: `[1, 0, 0, 0]`, `[1, 0, 0, 1] /
+/// sqrt(2)` and `[0, 0, 0, 1]`.
+fn tiny_expected() -> [[f64; 4]; 3] {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    [[1.0, 0.0, 0.0, 0.0], [h, 0.0, 0.0, h], [0.0, 0.0, 0.0, 1.0]]
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
 #[test]
-#[ignore = "bug in batch::quat_normalize: multiplies by 1/|q|, which is inf for subnormal |q|"]
 fn from_quat_of_a_subnormal_quaternion_is_unit() {
-    for q in TINY {
+    for (q, e) in TINY.into_iter().zip(tiny_expected()) {
         let mut out = [0.0; 4];
         batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
-        assert!(unit_norm_error(&out) < 4e-16, "{q:?} -> {out:?}");
+        assert!(max_diff(&out, &e) < 2.5e-16, "{q:?} -> {out:?}");
     }
 }
 
 #[test]
-#[ignore = "bug in quaternion::normalize: multiplies by 1/|q|, which is inf for subnormal |q|"]
 fn normalize_of_a_subnormal_quaternion_is_unit() {
-    for q in TINY {
+    for (q, e) in TINY.into_iter().zip(tiny_expected()) {
         let u = quaternion::normalize(&q).expect("non-zero quaternion");
-        assert!(unit_norm_error(&u) < 4e-16, "{q:?} -> {u:?}");
+        assert!(max_diff(&u, &e) < 2.5e-16, "{q:?} -> {u:?}");
     }
 }
 
@@ -83,27 +95,27 @@ fn lerp_at_zero_gives_a_up_to_the_sign_of_zero() {
 /// Slerp between rotations a subnormal angle apart: `w = q - d p` has a subnormal
 /// norm, `1 / |w|` is inf and the re-orthogonalised direction NaN (motion_kernels,
 /// `interpolate_decoupled_batch`; `slerp_batch` and `interp.slerp` alike). The
-/// rotations are equal to rounding, so the result is `p` (or any unit quaternion
-/// within an ulp of it).
+/// rotations are equal to rounding, so the result is `p` to rounding: the angle is
+/// about 1e-323, so every component is within 1e-322 of `p`'s.
 #[test]
-#[ignore = "bug in interpolation::slerp: scales by 1/|w| for subnormal |w| (the 1e-3 > |w| > 0 branch)"]
 fn slerp_of_rotations_a_subnormal_angle_apart_is_unit() {
     let p = [0.0, 0.0, 0.0, 1.0];
     let q = [5e-324, 5e-324, 5e-324, -1.0];
     for t in [-4.0, 0.5, 2.0] {
         let r = kinemath::interpolation::slerp(&p, &q, t, true);
-        assert!(unit_norm_error(&r) < 4e-16, "t = {t}: {r:?}");
+        assert!(max_diff(&r, &p) < 1e-322, "t = {t}: {r:?}");
     }
+    let mut out = [f64::NAN; 4];
+    kinemath::interpolation::slerp_batch(&p, &q, &[0.5], &mut out, true).unwrap();
+    assert!(max_diff(&out, &p) < 1e-322, "{out:?}");
 }
 
 /// A rotation spline whose rate iteration diverges (keyframes 1e5 apart after one
-/// 4 apart): the fit succeeds but every evaluation, even at the keyframes, is NaN.
-/// scipy raises ValueError for these keyframes; the documented result is a spline
-/// through the keyframes, or an error from the fit (motion_kernels,
-/// `RotationSplineTable`).
+/// 4 apart): the rates overflow, and scipy 1.17.1 raises ValueError("array must not
+/// contain infs or NaNs") from its banded solve. The fit is the same error, never a
+/// spline that is NaN at its keyframes (motion_kernels, `RotationSplineTable`).
 #[test]
-#[ignore = "bug in RotationSplineTable::new: non-finite rates after the iteration are not reported"]
-fn rotation_spline_with_diverging_rates_is_an_error_or_finite() {
+fn rotation_spline_with_diverging_rates_is_an_error() {
     let times = [-4.0, 0.0, 100000.0, 200000.0];
     let quats = [
         0.5773502690631801,
@@ -123,32 +135,48 @@ fn rotation_spline_with_diverging_rates_is_an_error_or_finite() {
         -3.9999999931065196e-5,
         -3.9999999931065196e-5,
     ];
-    if let Ok(spline) = kinemath::interpolation::RotationSplineTable::new(&times, &quats) {
-        let mut out = [0.0; 16];
-        spline.eval(&times, 0, &mut out).unwrap();
-        for q in out.chunks_exact(4) {
-            assert!(unit_norm_error(q) < 1e-12, "{q:?}");
-        }
+    let err = kinemath::interpolation::RotationSplineTable::new(&times, &quats).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("array must not contain infs or NaNs"),
+        "{err}"
+    );
+    // The same keyframes on an even time grid converge.
+    let even = [0.0, 1.0, 2.0, 3.0];
+    let spline = kinemath::interpolation::RotationSplineTable::new(&even, &quats).unwrap();
+    let mut out = [0.0; 16];
+    spline.eval(&even, 0, &mut out).unwrap();
+    for q in out.chunks_exact(4) {
+        assert!(unit_norm_error(q) < 1e-15, "{q:?}");
     }
 }
 
 /// A finite quaternion whose norm overflows (`|q| > f64::MAX`): `1 / |q|` is 0 and the
 /// "unit" quaternion is `[0, 0, 0, 0]` (rotation_kernels, `quat_normalize`). Scaling by
 /// a power of two before taking the norm gives the unit quaternion.
+/// By hand: `1e300 / MAX` is about 5.6e-9, so the unit quaternion is `[1, 0, 0, 1] /
+/// sqrt(2)` plus `5.6e-9 / sqrt(2)` in z (and a 1e-17 change in x, w).
 #[test]
-#[ignore = "bug in batch::quat_normalize / quaternion::norm: the norm overflows to inf for |q| > f64::MAX"]
 fn from_quat_of_a_huge_quaternion_is_unit() {
     let q = [f64::MAX, 1e-300, 1e300, f64::MAX];
     let mut out = [0.0; 4];
     batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
-    assert!(unit_norm_error(&out) < 4e-16, "{out:?}");
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let z = 1e300 / f64::MAX * h;
+    assert!(max_diff(&out, &[h, 0.0, z, h]) < 2.5e-16, "{out:?}");
+    assert_eq!(out[1], 0.0);
+    assert!((out[2] - z).abs() < 1e-22, "{out:?}");
+    assert_eq!(quaternion::normalize(&q).unwrap(), *arr4(&out));
+}
+
+fn arr4(a: &[f64]) -> &[f64; 4] {
+    a.try_into().unwrap()
 }
 
 /// A Davenport axis with a subnormal norm: `vector::normalize` scales by `1 / |a|`,
 /// which is inf, so the rotation is NaN (rotation_kernels, `davenport_to_quat` with
 /// the axis `[5e-324, 0, 0]` and angle -4).
 #[test]
-#[ignore = "bug in vector::normalize: multiplies by 1/|a|, which is inf for subnormal |a|"]
 fn davenport_about_a_subnormal_axis_is_unit() {
     for axis in [[5e-324, 0.0, 0.0], [1e-310, 0.0, 0.0]] {
         let mut out = [0.0; 4];

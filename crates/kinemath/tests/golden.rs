@@ -6,13 +6,20 @@ use kinemath::{quaternion, rotation, rotvec, Mat3, Quat};
 use serde_json::Value;
 
 fn cases() -> Vec<Value> {
-    let path = format!("{}/../../tests/python/golden/rotations.json", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../tests/python/golden/rotations.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).expect("golden file");
     serde_json::from_str::<Vec<Value>>(&text).expect("golden JSON")
 }
 
 fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
 }
 
 fn quat_of(v: &Value) -> Quat {
@@ -22,7 +29,11 @@ fn quat_of(v: &Value) -> Quat {
 
 fn mat_of(v: &Value) -> Mat3 {
     let rows: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(vec_of).collect();
-    [[rows[0][0], rows[0][1], rows[0][2]], [rows[1][0], rows[1][1], rows[1][2]], [rows[2][0], rows[2][1], rows[2][2]]]
+    [
+        [rows[0][0], rows[0][1], rows[0][2]],
+        [rows[1][0], rows[1][1], rows[1][2]],
+        [rows[2][0], rows[2][1], rows[2][2]],
+    ]
 }
 
 fn same_rotation(p: &Quat, q: &Quat) -> f64 {
@@ -41,11 +52,17 @@ fn matrix_and_quaternion_agree_with_golden() {
         let got = quaternion::to_matrix(&q);
         for i in 0..3 {
             for j in 0..3 {
-                assert!((got[i][j] - m[i][j]).abs() <= 4e-16, "{name}: matrix {got:?} vs {m:?}");
+                assert!(
+                    (got[i][j] - m[i][j]).abs() <= 4e-16,
+                    "{name}: matrix {got:?} vs {m:?}"
+                );
             }
         }
         let back = rotation::from_matrix(&m, false).unwrap();
-        assert!(same_rotation(&back, &q) <= 4e-16, "{name}: from_matrix {back:?} vs {q:?}");
+        assert!(
+            same_rotation(&back, &q) <= 4e-16,
+            "{name}: from_matrix {back:?} vs {q:?}"
+        );
     }
 }
 
@@ -57,10 +74,16 @@ fn rotation_vectors_and_mrp_agree_with_golden() {
         let r = vec_of(&c["rotvec"]);
         let got = rotvec::from_quat(&q);
         for i in 0..3 {
-            assert!((got[i] - r[i]).abs() <= 1e-15 * (1.0 + r[i].abs()), "{name}: rotvec {got:?} vs {r:?}");
+            assert!(
+                (got[i] - r[i]).abs() <= 1e-15 * (1.0 + r[i].abs()),
+                "{name}: rotvec {got:?} vs {r:?}"
+            );
         }
         let back = rotvec::to_quat(&[r[0], r[1], r[2]]);
-        assert!(same_rotation(&back, &q) <= 4e-16, "{name}: from_rotvec {back:?} vs {q:?}");
+        assert!(
+            same_rotation(&back, &q) <= 4e-16,
+            "{name}: from_rotvec {back:?} vs {q:?}"
+        );
         let p = vec_of(&c["mrp"]);
         let gp = rotvec::quat_to_mrp(&quaternion::canonical(&q));
         for i in 0..3 {
@@ -74,12 +97,21 @@ fn euler_angles_agree_with_golden() {
     for c in cases() {
         let name = c["name"].as_str().unwrap();
         let q = quat_of(&c["quat"]);
-        let locked: Vec<&str> = c["gimbal_lock"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+        let locked: Vec<&str> = c["gimbal_lock"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
         for (seq, angles) in c["euler"].as_object().unwrap() {
             let s = EulerSeq::parse(seq).unwrap();
             let want = vec_of(angles);
             let (got, lock) = euler::from_quat(&s, &q);
-            assert_eq!(lock, locked.contains(&seq.as_str()), "{name} {seq}: lock flag");
+            assert_eq!(
+                lock,
+                locked.contains(&seq.as_str()),
+                "{name} {seq}: lock flag"
+            );
             // the recovered angles reproduce the rotation; within the lock tolerance
             // the part about the dropped third axis is lost
             let back = euler::to_quat(&s, &got);

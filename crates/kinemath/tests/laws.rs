@@ -5,8 +5,8 @@ use kinemath::{matrix, quaternion as q, rotation, rotvec, vector, Quat, Vec3};
 use proptest::prelude::*;
 
 const SEQS: [&str; 24] = [
-    "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz", "xzy", "yxz", "yzx",
-    "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
+    "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz",
+    "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
 ];
 
 fn unit_quat() -> impl Strategy<Value = Quat> {
@@ -24,7 +24,9 @@ fn vec3() -> impl Strategy<Value = Vec3> {
 }
 
 fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
 }
 
 fn same_rotation(a: &Quat, b: &Quat, tol: f64) -> bool {
