@@ -33,6 +33,35 @@ def as_float_array(x, name: str) -> np.ndarray:
     return np.asarray(a, dtype=np.float64, order="C")
 
 
+def as_vectors(x, name: str) -> np.ndarray:
+    """``x`` as a float64 array of shape ``(..., 3)`` (:func:`as_float_array`);
+    ValueError naming ``name`` and the shape received otherwise.
+
+    >>> as_vectors([1, 2, 3], "points")
+    array([1., 2., 3.])
+    """
+    a = as_float_array(x, name)
+    if a.ndim == 0 or a.shape[-1] != 3:
+        raise ValueError(f"Expected `{name}` to have shape (..., 3), got {a.shape}.")
+    return a
+
+
+def real_scalar(x, name: str) -> float:
+    """``x`` as a float: a real number (Python or numpy, or a 0-d array). Complex
+    numbers, strings and other objects raise TypeError (the imaginary part is never
+    dropped); arrays of any other shape raise ValueError, both naming ``name``.
+
+    >>> real_scalar(np.float32(0.5), "dt")
+    0.5
+    """
+    a = np.asarray(x) if not isinstance(x, (str, bytes)) else None
+    if a is None or a.dtype.kind not in _REAL_KINDS:
+        raise TypeError(f"`{name}` must be a real number, got {type(x).__name__}")
+    if a.ndim != 0:
+        raise ValueError(f"`{name}` must be a scalar, got an array of shape {a.shape}")
+    return float(a)
+
+
 def call(kernel, x, name: str, *args):
     """``kernel(x, *args)``, converting ``x`` with :func:`as_float_array` only when needed.
 

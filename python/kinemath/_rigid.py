@@ -15,7 +15,7 @@ import numpy as np
 from kinemath import _core
 from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
 from kinemath._batch import Batched
-from kinemath._rotation import Rotation, _raw
+from kinemath._rotation import EMPTY_MEAN, Rotation, _raw
 
 __all__ = ["RigidTransform"]
 
@@ -301,7 +301,7 @@ class RigidTransform(Batched):
         """Chordal mean of the rotations and (weighted) mean of the translations."""
         tf = np.atleast_2d(self._tf)
         if tf.shape[0] == 0:
-            raise ValueError("Mean of an empty rotation set is undefined.")
+            raise ValueError("Mean of an empty transform set is undefined.")
         rot = _raw(np.ascontiguousarray(tf[..., :4]))
         if weights is not None:
             w = as_float_array(weights, "weights")
@@ -311,7 +311,12 @@ class RigidTransform(Batched):
                 raise ValueError(
                     f"Expected `weights` to match transform shape, got shape {w.shape} for {tf.shape[:-1]} transformations."
                 )
-        r_mean = rot.mean(weights=weights, axis=axis)  # also validates `axis`
+        try:
+            r_mean = rot.mean(weights=weights, axis=axis)  # also validates `axis`
+        except ValueError as e:
+            if str(e) == EMPTY_MEAN:  # a group with no transforms, e.g. shape (2, 0)
+                raise ValueError("Mean of an empty transform set is undefined.") from None
+            raise
         nd = tf.ndim - 1
         ax = tuple(range(nd)) if axis is None else ((int(axis),) if isinstance(axis, (int, np.integer)) else axis)
         ax = tuple(sorted({a % nd for a in ax}))

@@ -120,6 +120,9 @@ def _davenport_order(order: str) -> bool:
     )
 
 
+# The error of a mean over no rotations (scipy's message).
+EMPTY_MEAN = "Mean of an empty rotation set is undefined."
+
 class Rotation(Batched):
     """Rotations in 3 dimensions, compatible with ``scipy.spatial.transform.Rotation``.
 
@@ -540,7 +543,7 @@ class Rotation(Batched):
             pass
         v = as_float_array(vectors, "vectors")
         if v.ndim == 0 or v.shape[-1] != 3:
-            raise ValueError(f"Expected input of shape (..., 3), got {v.shape}.")
+            raise ValueError(f"Expected input of shape (..., 3) for `vectors`, got {v.shape}.")
         q, v = broadcast_pair(
             q, q.shape[:-1], v, v.shape[:-1],
             lambda: f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
@@ -630,7 +633,7 @@ class Rotation(Batched):
         """
         q = np.atleast_2d(self._quat)
         if q.shape[0] == 0:
-            raise ValueError("Mean of an empty rotation set is undefined.")
+            raise ValueError(EMPTY_MEAN)
         nd = q.ndim - 1
         all_axes = tuple(range(nd))
         if axis is None:
@@ -647,6 +650,8 @@ class Rotation(Batched):
         kept_shape = tuple(q.shape[i] for i in keep)
         moved = np.ascontiguousarray(np.transpose(q, order + (nd,)))
         k = int(np.prod([q.shape[i] for i in axis], dtype=np.int64))
+        if k == 0:  # every group empty, e.g. shape (2, 0) over all axes
+            raise ValueError(EMPTY_MEAN)
         groups = moved.reshape(-1, k, 4)
         w = None
         if weights is not None:

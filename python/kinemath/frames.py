@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinemath._arrays import as_vectors
 from kinemath._rigid import RigidTransform, _tf
 from kinemath._skeleton import _parents
 
@@ -40,22 +41,22 @@ def _frame(frame) -> RigidTransform:
 
 def to_global(frame: RigidTransform, points) -> np.ndarray:
     """Object-frame points ``(..., 3)`` in global coordinates: ``R p + t``."""
-    return _frame(frame).apply(points)
+    return _frame(frame).apply(as_vectors(points, "points"))
 
 
 def to_object(frame: RigidTransform, points) -> np.ndarray:
     """Global points ``(..., 3)`` in object coordinates: ``R^T (x - t)``."""
-    return _frame(frame).apply(points, inverse=True)
+    return _frame(frame).apply(as_vectors(points, "points"), inverse=True)
 
 
 def direction_to_global(frame: RigidTransform, directions) -> np.ndarray:
     """Object-frame directions in global coordinates: ``R d``."""
-    return _frame(frame).rotation.apply(directions)
+    return _frame(frame).rotation.apply(as_vectors(directions, "directions"))
 
 
 def direction_to_object(frame: RigidTransform, directions) -> np.ndarray:
     """Global directions in object coordinates: ``R^T d``."""
-    return _frame(frame).rotation.apply(directions, inverse=True)
+    return _frame(frame).rotation.apply(as_vectors(directions, "directions"), inverse=True)
 
 
 def chain(local: RigidTransform, parents=None) -> RigidTransform:

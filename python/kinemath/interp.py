@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array
+from kinemath._arrays import as_float_array, real_scalar
 from kinemath._rigid import RigidTransform, _tf
 from kinemath._rotation import Rotation, _raw
 
@@ -128,7 +128,7 @@ def angular_speed(rotations: Rotation, dt: float) -> np.ndarray:
     q = _rot(rotations, "rotations")
     if q.ndim != 2:
         raise ValueError(f"Expected `rotations` to have shape (N,), got {rotations.shape}.")
-    dt = float(dt)
+    dt = real_scalar(dt, "dt")
     if not dt > 0:
         raise ValueError(f"`dt` must be positive, got {dt}")
     return _core.angular_speed(q, dt)

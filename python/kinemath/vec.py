@@ -14,17 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair
+from kinemath._arrays import as_float_array, as_vectors, broadcast_pair
 from kinemath._rotation import Rotation, _raw
 
 __all__ = ["skew", "vee", "rotation_between", "rodrigues"]
 
-
-def _v(x, name: str) -> np.ndarray:
-    a = as_float_array(x, name)
-    if a.ndim == 0 or a.shape[-1] != 3:
-        raise ValueError(f"Expected `{name}` to have shape (..., 3), got {a.shape}.")
-    return a
 
 
 def skew(a) -> np.ndarray:
@@ -37,7 +31,7 @@ def skew(a) -> np.ndarray:
            [ 3.,  0., -1.],
            [-2.,  1.,  0.]])
     """
-    v = _v(a, "a")
+    v = as_vectors(a, "a")
     m = np.zeros(v.shape + (3,))
     x, y, z = v[..., 0], v[..., 1], v[..., 2]
     m[..., 0, 1], m[..., 0, 2] = -z, y
@@ -76,7 +70,7 @@ def rotation_between(a, b) -> Rotation:
     >>> rotation_between([1, 0, 0], [0, 0, 2]).as_rotvec().round(6)
     array([ 0.      , -1.570796,  0.      ])
     """
-    x, y = _v(a, "a"), _v(b, "b")
+    x, y = as_vectors(a, "a"), as_vectors(b, "b")
     x, y = broadcast_pair(x, x.shape[:-1], y, y.shape[:-1],
                           lambda: f"Cannot broadcast `a` of shape {x.shape} against `b` of shape {y.shape}.")
     return _raw(_core.rotation_between(x, y))
@@ -93,7 +87,7 @@ def rodrigues(axis, angle, v) -> np.ndarray:
     >>> rodrigues([0, 0, 1], np.pi / 2, [1, 0, 0]).round(12)
     array([0., 1., 0.])
     """
-    k = _v(axis, "axis")
+    k = as_vectors(axis, "axis")
     t = as_float_array(angle, "angle")
     try:
         lead = np.broadcast_shapes(k.shape[:-1], t.shape)
@@ -102,7 +96,7 @@ def rodrigues(axis, angle, v) -> np.ndarray:
     kt = np.empty(lead + (4,))
     kt[..., :3] = k
     kt[..., 3] = t
-    w = _v(v, "v")
+    w = as_vectors(v, "v")
     kt, w = broadcast_pair(kt, kt.shape[:-1], w, w.shape[:-1],
                            lambda: f"Cannot broadcast `axis` of shape {k.shape} against `v` of shape {w.shape}.")
     return _core.rodrigues(kt, w)

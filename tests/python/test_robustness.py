@@ -91,8 +91,8 @@ SPECS = [
     ("Rotation", "quat", (4,), "any", lambda x: Rotation(x)),
     ("Rotation.from_matrix", "matrix", (3, 3), "any", lambda x: _rotation_methods(Rotation.from_matrix(x))),
     ("Rotation.from_matrix_valid", "matrix", (3, 3), "any", lambda x: Rotation.from_matrix(x, assume_valid=True)),
-    ("Rotation.from_rotvec", "rotvec", (3,), "any", lambda x: _rotation_methods(Rotation.from_rotvec(x))),
-    ("Rotation.from_rotvec_degrees", "rotvec", (3,), "any", lambda x: Rotation.from_rotvec(x, degrees=True)),
+    ("Rotation.from_rotvec", "rot_vec", (3,), "any", lambda x: _rotation_methods(Rotation.from_rotvec(x))),
+    ("Rotation.from_rotvec_degrees", "rot_vec", (3,), "any", lambda x: Rotation.from_rotvec(x, degrees=True)),
     ("Rotation.from_mrp", "mrp", (3,), "any", lambda x: _rotation_methods(Rotation.from_mrp(x))),
     ("Rotation.from_euler", "angles", (3,), "any", lambda x: _rotation_methods(Rotation.from_euler("xyz", x))),
     ("Rotation.from_euler_2", "angles", (2,), "any", lambda x: Rotation.from_euler("ZX", x, degrees=True)),
@@ -107,7 +107,7 @@ SPECS = [
     ("Rotation.apply_inverse", "vectors", (3,), "any", lambda x: _R1.apply(x, inverse=True)),
     ("Rotation.apply_many", "vectors", (3,), (3,), lambda x: _R3.apply(x)),
     ("Rotation.mean_weights", "weights", (), (3,), lambda x: _R3.mean(weights=x), np.abs),
-    ("Rotation.pow_array", "n", (), (1,), lambda x: _R3**x),  # a list: see test_pow_accepts_a_list
+    ("Rotation.pow_array", "n", (), (1,), lambda x: _R3**x),
     # RigidTransform
     ("RigidTransform.from_matrix", "matrix", (4, 4), "any", lambda x: _rigid_methods(RigidTransform.from_matrix(x))),
     ("RigidTransform.from_translation", "translation", (3,), "any", lambda x: _rigid_methods(RigidTransform.from_translation(x))),
@@ -248,7 +248,7 @@ def _outcome(fn, arg):
         warnings.simplefilter("ignore")
         try:
             return "ok", _canon(fn(arg))
-        except (ValueError, TypeError) as e:
+        except (ValueError, TypeError, ZeroDivisionError) as e:  # ZeroDivisionError: zero weights, as scipy
             return "error", (type(e), str(e))
 
 
@@ -299,58 +299,26 @@ def _draw(spec, data):
     return (prep[0](x) if prep else x), name, fn
 
 
-# Known bugs outside the tests, by entry point (each also has a test of its own below).
-_RESULT_BUGS = {
-    "vec.rotation_between_a": "an empty `a` against a single `b` panics in the bindings (PanicException)",
-    "vec.rotation_between_b": "an empty `b` against a single `a` panics in the bindings (PanicException)",
-}
-# Arguments converted with float(): complex, object and string values are accepted.
-_ACCEPTS_NON_REAL = {"Rotation.pow_array", "interp.angular_speed"}
-_VECTORS_MESSAGE = ("the message for a bad shape depends on the layout: a float64 array gets the kernel's "
-                    "'Expected `vectors` to have shape (..., 3)', anything else the Python fallback's "
-                    "'Expected input of shape (..., 3)' / 'Expected vector to have shape (..., 3)'")
-_MESSAGE_BUGS = {
-    "vec.rotation_between_a": _RESULT_BUGS["vec.rotation_between_a"],  # (the draws for `b` miss the empty case)
-    "Rotation.apply": _VECTORS_MESSAGE,
-    "Rotation.apply_inverse": _VECTORS_MESSAGE,
-    "Rotation.apply_many": _VECTORS_MESSAGE,
-    "RigidTransform.apply": _VECTORS_MESSAGE,
-    "RigidTransform.apply_inverse": _VECTORS_MESSAGE,
-    "frames.to_global": _VECTORS_MESSAGE,
-    "frames.to_object": _VECTORS_MESSAGE,
-    "frames.direction_to_global": _VECTORS_MESSAGE,
-    "frames.direction_to_object": _VECTORS_MESSAGE,
-    "interp.angular_speed": "an array `dt` of shape (2,) raises numpy's TypeError 'only 0-dimensional arrays can be "
-                            "converted to Python scalars', which does not name `dt`",
-}
+# Complex, object and string exponents: scipy's rules (see test_pow_follows_scipy_for_non_real_exponents).
+_ACCEPTS_NON_REAL = {"Rotation.pow_array"}
 
 
-def _param(spec, bugs):
-    reason = bugs.get(spec[0])
-    marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-    return pytest.param(spec, id=spec[0], marks=marks)
-
-
-@pytest.mark.parametrize("spec", [_param(s, _RESULT_BUGS) for s in SPECS])
+@pytest.mark.parametrize("spec", SPECS, ids=[s[0] for s in SPECS])
 @ROBUST
 @given(data=st.data())
 def test_every_layout_gives_the_float64_result(spec, data):
     x, name, fn = _draw(spec, data)
-    layouts = _layouts(x)
-    if spec[0] == "Rotation.pow_array":  # see test_pow_accepts_a_list
-        layouts = [lay for lay in layouts if lay[0] != "list"]
-    _check_layouts(fn, x, layouts, name)
+    _check_layouts(fn, x, _layouts(x), name)
     if spec[0] not in _ACCEPTS_NON_REAL:  # see test_non_real_scalars_are_rejected
         _check_rejected(fn, x, name)
 
 
-@pytest.mark.parametrize("spec", [_param(s, _MESSAGE_BUGS) for s in SPECS])
+@pytest.mark.parametrize("spec", SPECS, ids=[s[0] for s in SPECS])
 @ROBUST
 @given(data=st.data())
 def test_errors_name_the_argument_in_every_layout(spec, data):
     x, name, fn = _draw(spec, data)
-    layouts = [lay for lay in _layouts(x) if not (spec[0] == "Rotation.pow_array" and lay[0] == "list")]
-    _check_layouts(fn, x, layouts, name, messages=True)
+    _check_layouts(fn, x, _layouts(x), name, messages=True)
 
 
 @pytest.mark.parametrize("spec", INT_SPECS, ids=[s[0] for s in INT_SPECS])
@@ -377,52 +345,116 @@ def test_integer_arguments_in_every_layout(spec, parents):
         pytest.param([1.7976931348623157e308, 1e-300, 1e300, 1.7976931348623157e308], id="overflowing_norm"),
     ],
 )
-@pytest.mark.xfail(strict=True, reason="quat_normalize multiplies by 1/|q|: inf for |q| < 5.6e-309, 0 when |q| "
-                                       "overflows to inf")
 def test_from_quat_of_tiny_quaternion_is_unit(quat):
-    # scipy divides by the norm: 5e-324 / 5e-324 = 1, so the result is exactly unit.
+    # scipy divides by the norm: 5e-324 / 5e-324 = 1, so the result is exactly unit;
+    # the reference divides by the largest component first (exact), then normalises.
     q = Rotation.from_quat(quat).as_quat()
     expected = np.asarray(quat) / np.max(np.abs(quat))
     np.testing.assert_allclose(q, expected / np.linalg.norm(expected), rtol=0, atol=1e-15)
 
 
-@pytest.mark.xfail(strict=True, reason="Rotation.__pow__ converts a non-array exponent with float(), so a list raises TypeError")
+def test_from_quat_of_a_subnormal_quaternion_is_the_half_turn_about_x():
+    # By hand: [1, 0, 0, 0] is the rotation by pi about x.
+    r = Rotation.from_quat([5e-324, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(r.as_rotvec(), [np.pi, 0.0, 0.0], rtol=0, atol=1e-15)
+
+
 def test_pow_accepts_a_list():
-    # scipy 1.17 takes a one-element list like a one-element array.
+    # scipy 1.17 takes a one-element list like a one-element array (checked against scipy).
+    spatial = pytest.importorskip("scipy.spatial.transform")
     r = Rotation.from_rotvec([0.3, 0.0, 0.0])
+    ref = spatial.Rotation.from_rotvec([0.3, 0.0, 0.0]) ** [0.5]
+    np.testing.assert_allclose((r ** [0.5]).as_quat(), ref.as_quat(), rtol=0, atol=1e-15)
     np.testing.assert_array_equal((r ** [0.5]).as_quat(), (r ** np.array([0.5])).as_quat())
 
 
 @pytest.mark.parametrize("a, b", [(np.zeros((0, 3)), [1.0, 0, 0]), ([1.0, 0, 0], np.zeros((2, 0, 3)))])
-@pytest.mark.xfail(strict=True, reason="bindings rotation_between loops over max(len a, len b) elements instead of "
-                                       "the broadcast count, indexing the empty operand: a Rust panic")
 def test_rotation_between_of_no_vectors_is_empty(a, b):
+    # numpy broadcasting: (0, 3) against (3,) is (0,); (3,) against (2, 0, 3) is (2, 0).
     r = vec.rotation_between(a, b)
     assert r.as_quat().shape == np.broadcast_shapes(np.shape(a), np.shape(b))[:-1] + (4,)
 
 
 @pytest.mark.parametrize(
-    "call",
+    "call, error, match",
     [
-        pytest.param(lambda: Rotation.from_rotvec([0.3, 0, 0]) ** np.array([0.5 + 1j]), id="pow_complex"),
-        pytest.param(lambda: Rotation.from_rotvec([0.3, 0, 0]) ** np.array(["0.5"]), id="pow_str"),
-        pytest.param(lambda: interp.angular_speed(_R3, np.array([0.5 + 1j])[0]), id="angular_speed_complex"),
-        pytest.param(lambda: interp.angular_speed(_R3, "0.5"), id="angular_speed_str"),
+        pytest.param(lambda: Rotation.from_rotvec([0.3, 0, 0]) ** "2", TypeError, "unsupported operand", id="pow_str"),
+        pytest.param(lambda: Rotation.from_rotvec([0.3, 0, 0]) ** np.array(["0.5"]), TypeError, "unsupported operand",
+                     id="pow_str_array"),
+        pytest.param(lambda: interp.angular_speed(_R3, np.array([0.5 + 1j])[0]), TypeError, "`dt` must be a real number",
+                     id="angular_speed_complex"),
+        pytest.param(lambda: interp.angular_speed(_R3, 0.5 + 0j), TypeError, "`dt` must be a real number",
+                     id="angular_speed_python_complex"),
+        pytest.param(lambda: interp.angular_speed(_R3, "0.5"), TypeError, "`dt` must be a real number",
+                     id="angular_speed_str"),
+        pytest.param(lambda: interp.angular_speed(_R3, np.array([0.5, 0.5])), ValueError,
+                     r"`dt` must be a scalar, got an array of shape \(2,\)", id="angular_speed_array"),
     ],
 )
-@pytest.mark.xfail(strict=True, reason="the exponent and `dt` are converted with float(), which takes complex "
-                                       "(dropping the imaginary part), object and numeric strings")
-def test_non_real_scalars_are_rejected(call):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with pytest.raises((ValueError, TypeError), match="real|dtype|exponent|dt"):
-            call()
+def test_non_real_scalars_are_rejected(call, error, match):
+    with pytest.raises(error, match=match):
+        call()
+
+
+def test_angular_speed_takes_numpy_real_scalars():
+    # By hand: 10 and 20 degrees between successive rotations, over dt = 0.5.
+    r = Rotation.from_euler("z", [[0], [10], [30]], degrees=True)
+    for dt in (np.float32(0.5), np.array(0.5), np.int64(1) / 2):
+        np.testing.assert_allclose(np.degrees(interp.angular_speed(r, dt)), [20.0, 40.0], rtol=1e-12)
+
+
+def test_pow_follows_scipy_for_non_real_exponents():
+    # scipy 1.17.1 casts a complex exponent to its real part with numpy's ComplexWarning
+    # (Rotation.__pow__ is a drop-in), and rejects strings with a TypeError.
+    spatial = pytest.importorskip("scipy.spatial.transform")
+    r = Rotation.from_rotvec([0.3, 0, 0])
+    ref = spatial.Rotation.from_rotvec([0.3, 0, 0])
+    for n in (0.5 + 1j, np.array([0.5 + 1j])):
+        with pytest.warns(np.exceptions.ComplexWarning):
+            got = r**n
+        with pytest.warns(np.exceptions.ComplexWarning):
+            want = ref**n
+        np.testing.assert_allclose(got.as_quat(), want.as_quat(), rtol=0, atol=1e-15)
+    with pytest.raises(TypeError):
+        ref ** "2"
 
 
 @pytest.mark.parametrize("cls", [Rotation, RigidTransform], ids=["Rotation", "RigidTransform"])
-@pytest.mark.xfail(strict=True, reason="mean() of a (2, 0) object raises numpy's 'cannot reshape array of size 0 "
-                                       "into shape (0,4)' instead of the documented 'Mean of an empty ... set'")
-def test_mean_of_no_rotations_names_the_problem(cls):
-    empty = Rotation.from_rotvec(np.zeros((2, 0, 3))) if cls is Rotation else RigidTransform.from_translation(np.zeros((2, 0, 3)))
-    with pytest.raises(ValueError, match="empty"):
+@pytest.mark.parametrize("shape", [(2, 0), (0,), (0, 2)])
+def test_mean_of_no_rotations_names_the_problem(cls, shape):
+    # scipy 1.17.1: "Mean of an empty rotation set is undefined." / "... transform set ..."
+    # for a (0,) object (and a LinAlgError, a ValueError, for (2, 0)).
+    what = "rotation" if cls is Rotation else "transform"
+    zeros = np.zeros(shape + (3,))
+    empty = Rotation.from_rotvec(zeros) if cls is Rotation else RigidTransform.from_translation(zeros)
+    with pytest.raises(ValueError, match=rf"^Mean of an empty {what} set is undefined\.$"):
         empty.mean()
+
+
+def test_mean_over_a_non_empty_axis_of_an_empty_object_is_empty():
+    # Shape (2, 0) averaged over axis 0: no groups, so an empty (0,) result.
+    assert Rotation.from_rotvec(np.zeros((2, 0, 3))).mean(axis=0).as_quat().shape == (0, 4)
+
+
+def test_rotation_spline_with_diverging_rates_raises_as_scipy():
+    # scipy 1.17.1 raises ValueError("array must not contain infs or NaNs") here (its banded
+    # solve gets the overflowed rates); kinemath used to return a spline that is NaN everywhere.
+    times = [-4.0, 0.0, 1e5, 2e5]
+    q = np.array([
+        [0.5773502690631801, 0.5773502690631801, 2.092894725354028e-5, 0.5773502690631801],
+        [0.5, 0.5, 0.5, 0.5],
+        [0.5773502691894754, 0.5773502691894754, 7.216878364868442e-7, 0.5773502691894754],
+        [0.9999999982766299, 1.5707963240878333e-5, -3.9999999931065196e-5, -3.9999999931065196e-5],
+    ])
+    with pytest.raises(ValueError, match="array must not contain infs or NaNs"):
+        RotationSpline(times, Rotation.from_quat(q))
+
+
+def test_decoupled_lerp_of_rotations_a_subnormal_angle_apart_is_the_first():
+    # By hand: the rotations differ by about 1e-323 rad, so every t gives p to rounding.
+    p = RigidTransform.from_translation([0.0, 0.0, 0.0])
+    q = RigidTransform.from_rotation(Rotation.from_quat([5e-324, 5e-324, 5e-324, -1.0]))
+    for t in (-4.0, 0.5, 2.0):
+        np.testing.assert_allclose(interp.decoupled_lerp(p, q, t).as_matrix(), np.eye(4), rtol=0, atol=1e-300)
+        got = interp.slerp(p.rotation, q.rotation, t).as_quat()
+        np.testing.assert_allclose(np.abs(got), [0, 0, 0, 1], rtol=0, atol=1e-300)

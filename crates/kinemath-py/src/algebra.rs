@@ -101,9 +101,9 @@ fn qrotate<'py>(py: Python<'py>, x: Arr<'py>, v: Arr<'py>) -> Out<'py> {
 #[pyfunction]
 fn rotation_between<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
     binary(py, &a, &b, ("a", "b"), &[3], &[3], &[4], |x, y, o| {
+        // The broadcast count is the output's (0 when either operand is empty).
         let (nx, ny) = (x.len() / 3, y.len() / 3);
-        let n = nx.max(ny);
-        for i in 0..n {
+        for i in 0..o.len() / 4 {
             let (ia, ib) = (if nx == 1 { 0 } else { i }, if ny == 1 { 0 } else { i });
             let va = [x[3 * ia], x[3 * ia + 1], x[3 * ia + 2]];
             let vb = [y[3 * ib], y[3 * ib + 1], y[3 * ib + 2]];
