@@ -543,7 +543,7 @@ class Rotation(Batched):
             pass
         v = as_float_array(vectors, "vectors")
         if v.ndim == 0 or v.shape[-1] != 3:
-            raise ValueError(f"Expected input of shape (..., 3) for `vectors`, got {v.shape}.")
+            raise ValueError(f"Expected input of shape (..., 3), got {v.shape}.")
         q, v = broadcast_pair(
             q, q.shape[:-1], v, v.shape[:-1],
             lambda: f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",

@@ -103,9 +103,10 @@ SPECS = [
     ("Rotation.align_vectors_b", "b", (3,), (2,), lambda x: Rotation.align_vectors(_V2, x, return_sensitivity=False)),
     ("Rotation.align_vectors_weights", "weights", (), (2,), lambda x: Rotation.align_vectors(_V2, _V2[::-1], weights=x)),
     # Rotation methods with an array argument
-    ("Rotation.apply", "vectors", (3,), "any", lambda x: _R1.apply(x)),
-    ("Rotation.apply_inverse", "vectors", (3,), "any", lambda x: _R1.apply(x, inverse=True)),
-    ("Rotation.apply_many", "vectors", (3,), (3,), lambda x: _R3.apply(x)),
+    # scipy's shape error for `vectors` calls it "input" ("Expected input of shape (..., 3)").
+    ("Rotation.apply", "input", (3,), "any", lambda x: _R1.apply(x)),
+    ("Rotation.apply_inverse", "input", (3,), "any", lambda x: _R1.apply(x, inverse=True)),
+    ("Rotation.apply_many", "input", (3,), (3,), lambda x: _R3.apply(x)),
     ("Rotation.mean_weights", "weights", (), (3,), lambda x: _R3.mean(weights=x), np.abs),
     ("Rotation.pow_array", "n", (), (1,), lambda x: _R3**x),
     # RigidTransform
