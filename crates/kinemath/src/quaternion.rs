@@ -164,21 +164,20 @@ pub fn pow(q: &Quat, t: f64) -> Result<Quat> {
 }
 
 /// Rotates `v` by the unit quaternion `q`: the vector part of `q (v, 0) q*`, i.e.
-/// `R(q) v`. Uses `v + 2w (u x v) + 2 u x (u x v)`: 15 multiplies, no matrix.
-/// Scale-invariant: `v` is rescaled by an exact power of two ([`fastmath::rescale`])
-/// when its largest component is outside `[2^-500, 2^500]`, so the intermediate
-/// `2 u x v` cannot overflow (`|v|` up to `f64::MAX` is fine) and subnormal
-/// components keep their relative precision. Branch-free.
+/// `R(q) v`, as the product [`to_matrix`]`(q) v`. The matrix entries are bounded by 1
+/// and each output is a three-term dot product, so the error is within about 2 ulp of
+/// `|v|` (the form `v + 2w (u x v) + 2 u x (u x v)` has intermediate terms up to
+/// `2|v|` that cancel, about twice the error). Scale-invariant: `v` is rescaled by an
+/// exact power of two ([`fastmath::rescale`]) when its largest component is outside
+/// `[2^-500, 2^500]`, so the sums cannot overflow (`|v|` up to `f64::MAX` is fine) and
+/// subnormal components keep their relative precision. Branch-free.
 #[inline(always)]
 pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
     let (f, g) = fastmath::rescale(fastmath::max_abs(v));
     let v = vector::scale(v, f);
-    let u = vec_part(q);
-    let w = q[3];
-    let t = vector::cross(&u, &v);
-    let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
-    let c = vector::cross(&u, &t);
-    [(v[0] + w * t[0] + c[0]) * g, (v[1] + w * t[1] + c[1]) * g, (v[2] + w * t[2] + c[2]) * g]
+    let m = to_matrix(q);
+    let r = |i: usize| (m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]) * g;
+    [r(0), r(1), r(2)]
 }
 
 /// `R(q)^T v`, the inverse rotation of `v` by unit `q`, without forming `q*`'s copy.
@@ -205,17 +204,23 @@ pub fn canonical(q: &Quat) -> Quat {
     scale(q, if flip { -1.0 } else { 1.0 })
 }
 
-/// The rotation matrix of a unit quaternion; satisfies `to_matrix(q) v == rotate(q, v)`
-/// and `to_matrix(q) == to_matrix(-q)`.
+/// The rotation matrix of `q / |q|`; satisfies `to_matrix(q) v == rotate(q, v)` and
+/// `to_matrix(q) == to_matrix(-q)`. The entries are the usual quadratic forms
+/// (`w^2 + x^2 - y^2 - z^2`, `2 (xy - zw)`, ...) divided by `|q|^2`, which removes the
+/// error of a stored unit quaternion whose norm is 1 only to rounding (about 1.6 ulp
+/// in the angle metric instead of 2 to 3). For `|q|` far from 1 the squares may
+/// overflow or underflow; rotations are stored normalised.
 #[inline(always)]
 pub fn to_matrix(q: &Quat) -> Mat3 {
     let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
     let (x2, y2, z2, w2) = (x * x, y * y, z * z, w * w);
+    let s = 1.0 / (x2 + y2 + z2 + w2);
+    let d = 2.0 * s;
     let (xy, zw, xz, yw, yz, xw) = (x * y, z * w, x * z, y * w, y * z, x * w);
     [
-        [x2 - y2 - z2 + w2, 2.0 * (xy - zw), 2.0 * (xz + yw)],
-        [2.0 * (xy + zw), -x2 + y2 - z2 + w2, 2.0 * (yz - xw)],
-        [2.0 * (xz - yw), 2.0 * (yz + xw), -x2 - y2 + z2 + w2],
+        [(x2 - y2 - z2 + w2) * s, (xy - zw) * d, (xz + yw) * d],
+        [(xy + zw) * d, (-x2 + y2 - z2 + w2) * s, (yz - xw) * d],
+        [(xz - yw) * d, (yz + xw) * d, (-x2 - y2 + z2 + w2) * s],
     ]
 }
 

@@ -128,20 +128,38 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
     if n_inf > 1 {
         return Err(Error::InvalidArgument("Only one infinite weight is allowed".into()));
     }
+    // The solution depends on `a`, `b` and the weights only up to positive factors, so
+    // each is scaled by an exact power of two that brings its largest magnitude to
+    // [1, 2): the products `w a b^T` then neither overflow (inputs near 1e300) nor
+    // underflow (subnormal inputs). The residual uses one factor for `a` and `b`.
+    let ka = pow2_exponent(a.iter().flatten());
+    let kb = pow2_exponent(b.iter().flatten());
+    let kab = ka.min(kb);
+    // An even exponent for the weights, so that sqrt of their factor is exact.
+    let kw = pow2_exponent(weights.iter().filter(|w| w.is_finite())) & !1;
+    let a_s: Vec<Vec3> = a.iter().map(|v| v.map(|x| mul_pow2(x, ka))).collect();
+    let b_s: Vec<Vec3> = b.iter().map(|v| v.map(|x| mul_pow2(x, kb))).collect();
+    let w_s: Vec<f64> = weights.iter().map(|&w| mul_pow2(w, kw)).collect();
+    let rssd_of = |q: &Quat| {
+        let a_r: Vec<Vec3> = a.iter().map(|v| v.map(|x| mul_pow2(x, kab))).collect();
+        let b_r: Vec<Vec3> = b.iter().map(|v| v.map(|x| mul_pow2(x, kab))).collect();
+        mul_pow2(residual(&a_r, &b_r, &w_s, q), -kab - kw / 2)
+    };
     if n_inf == 1 {
         if want_sensitivity {
             return Err(Error::InvalidArgument(
                 "Cannot return sensitivity matrix with an infinite weight or one vector pair".into(),
             ));
         }
-        return align_with_primary(a, b, weights);
+        let q = align_with_primary(&a_s, &b_s, &w_s)?;
+        return Ok(Alignment { rotation: q, rssd: rssd_of(&q), sensitivity: None, unique: true });
     }
     let mut bm = [[0.0; 3]; 3];
     for i in 0..n {
-        let w = weights[i];
+        let w = w_s[i];
         for r in 0..3 {
             for c in 0..3 {
-                bm[r][c] += w * a[i][r] * b[i][c];
+                bm[r][c] += w * a_s[i][r] * b_s[i][c];
             }
         }
     }
@@ -156,17 +174,19 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
     let q = quaternion::from_matrix(&matrix::mul(&u, &matrix::transpose(&v)));
     // The residual is summed directly rather than as `sum |a|^2 + |b|^2 - 2 tr(C^T B)`,
     // which cancels catastrophically for good fits.
-    let rssd = residual(a, b, weights, &q);
+    let rssd = rssd_of(&q);
     let sensitivity = if want_sensitivity {
+        // Of the scaled problem; the sensitivity of the original is `2^(ka + kb)` times
+        // it (it scales as mean(w) / |B| and B carries the factor of a, b and w).
         let zeta = (sv[0] + sv[1]) * (sv[1] + sv[2]) * (sv[2] + sv[0]);
         let kappa = sv[0] * sv[1] + sv[1] * sv[2] + sv[2] * sv[0];
-        let mean_w = weights.iter().sum::<f64>() / n as f64;
+        let mean_w = w_s.iter().sum::<f64>() / n as f64;
         let bbt = matrix::mul(&bm, &matrix::transpose(&bm));
         let mut out = [[0.0; 3]; 3];
         for r in 0..3 {
             for k in 0..3 {
                 let e = if r == k { kappa } else { 0.0 };
-                out[r][k] = mean_w / zeta * (e + bbt[r][k]);
+                out[r][k] = mul_pow2(mean_w / zeta * (e + bbt[r][k]), ka + kb);
             }
         }
         Some(out)
@@ -177,7 +197,25 @@ pub fn align_vectors(a: &[Vec3], b: &[Vec3], weights: &[f64], want_sensitivity: 
     Ok(Alignment { rotation: q, rssd, sensitivity, unique })
 }
 
-fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignment> {
+/// The exponent `k` with `2^k max|x|` in `[1, 2)` over the finite non-zero `x`
+/// (`0` when there is none).
+fn pow2_exponent<'a>(xs: impl Iterator<Item = &'a f64>) -> i32 {
+    let m = xs.map(|x| x.abs()).filter(|x| x.is_finite()).fold(0.0, f64::max);
+    if m == 0.0 {
+        return 0;
+    }
+    let (m, extra) = if m < f64::MIN_POSITIVE { (m * 2f64.powi(64), 64) } else { (m, 0) };
+    let e = ((m.to_bits() >> 52) & 0x7ff) as i32 - 1023 - extra;
+    -e
+}
+
+/// `x 2^k`, exact unless the result overflows or underflows; `k` in `[-2100, 2100]`
+/// (applied in two halves, so neither factor overflows).
+fn mul_pow2(x: f64, k: i32) -> f64 {
+    x * 2f64.powi(k / 2) * 2f64.powi(k - k / 2)
+}
+
+fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Quat> {
     let n = a.len();
     let p = if n == 1 { 0 } else { weights.iter().position(|w| w.is_infinite()).unwrap_or(0) };
     let ((a_pri, a_zero), (_, b_zero)) = (vector::normalize_flagged(&a[p]), vector::normalize_flagged(&b[p]));
@@ -196,7 +234,7 @@ fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Alignme
         let phi = s.atan2(c);
         q = quaternion::mul(&rotvec::to_quat(&vector::scale(&a_pri, phi)), &q_pri);
     }
-    Ok(Alignment { rotation: q, rssd: residual(a, b, weights, &q), sensitivity: None, unique: true })
+    Ok(q)
 }
 
 /// `sqrt(sum w_i |a_i - R b_i|^2)` over the finite weights.
@@ -267,6 +305,35 @@ mod tests {
             assert!(from_matrix(&mb, true).unwrap().iter().all(|x| x.is_nan()));
         }
         assert!(from_matrix(&[[0.0; 3]; 3], false).is_err());
+    }
+
+    #[test]
+    fn align_is_scale_invariant() {
+        let q = quaternion::normalize(&[0.2, -0.4, 0.1, 0.9]).unwrap();
+        let b = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, 0.5, -2.0]];
+        let mut a: Vec<Vec3> = b.iter().map(|v| quaternion::rotate(&q, v)).collect();
+        a[2][0] += 1e-3; // a residual to compare
+        let w = [1.0, 2.0, 0.5];
+        let base = align_vectors(&a, &b, &w, true).unwrap();
+        for (sa, sb, sw) in [(1e300, 1e300, 1.0), (1e-310, 1e-310, 1.0), (1e300, 1e-300, 1e-310), (1.0, 1.0, 1e300)] {
+            let a2: Vec<Vec3> = a.iter().map(|v| vector::scale(v, sa)).collect();
+            let b2: Vec<Vec3> = b.iter().map(|v| vector::scale(v, sb)).collect();
+            let w2 = w.map(|x| x * sw);
+            let r = align_vectors(&a2, &b2, &w2, false).unwrap();
+            assert!(quaternion::dot(&r.rotation, &base.rotation).abs() > 1.0 - 1e-15, "{sa} {sb} {sw}");
+            if sa == sb {
+                let want = base.rssd * sa * sw.sqrt();
+                assert!((r.rssd - want).abs() <= 1e-10 * want, "{sa}: {} vs {want}", r.rssd);
+            }
+            let r = align_vectors(&a2, &b2, &[f64::INFINITY, 2.0 * sw, 0.5 * sw], false).unwrap();
+            let p = align_vectors(&a, &b, &[f64::INFINITY, 2.0, 0.5], false).unwrap();
+            assert!(quaternion::dot(&r.rotation, &p.rotation).abs() > 1.0 - 1e-15, "inf {sa} {sb} {sw}");
+        }
+        // the sensitivity scales as 1 / (|a| |b|)
+        let a2: Vec<Vec3> = a.iter().map(|v| vector::scale(v, 1e100)).collect();
+        let s2 = align_vectors(&a2, &b, &w, true).unwrap().sensitivity.unwrap();
+        let s1 = base.sensitivity.unwrap();
+        assert!((s2[0][0] * 1e100 - s1[0][0]).abs() < 1e-12 * s1[0][0].abs());
     }
 
     #[test]
