@@ -427,21 +427,21 @@ fn swap_scalar(dq: &[f64; 8], to_first: bool) -> [f64; 8] {
 
 /// [`compose`] over `(7n, 7n)` buffers with broadcasting of a single transform.
 pub fn compose_batch(a: &[f64], b: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<7, 7, 7, _>(a, b, out, |x, y| compose(&tf(x), &tf(y)).to_array())
+    map2::<7, 7, 7, _>(a, b, out, #[inline(always)] |x, y| compose(&tf(x), &tf(y)).to_array())
 }
 
 /// [`inverse`] of every transform.
 pub fn inverse_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<7, 7, _>(input, out, |x| inverse(&tf(x)).to_array())
+    map::<7, 7, _>(input, out, #[inline(always)] |x| inverse(&tf(x)).to_array())
 }
 
 /// [`apply`] (or [`apply_inverse`]) of transforms (7 each) to vectors (3 each), with
 /// broadcasting of a single transform or a single vector.
 pub fn apply_batch(a: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
     if inverse {
-        map2::<7, 3, 3, _>(a, v, out, |x, y| apply_inverse(&tf(x), y))
+        map2::<7, 3, 3, _>(a, v, out, #[inline(always)] |x, y| apply_inverse(&tf(x), y))
     } else {
-        map2::<7, 3, 3, _>(a, v, out, |x, y| apply(&tf(x), y))
+        map2::<7, 3, 3, _>(a, v, out, #[inline(always)] |x, y| apply(&tf(x), y))
     }
 }
 
