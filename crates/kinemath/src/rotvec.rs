@@ -36,10 +36,9 @@ pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
 /// The rotation vector of the unit quaternion `q`, with angle in `[0, pi]`:
 /// `to_quat(from_quat(q)) == canonical(q)`. The angle is `2 atan2(|v|, |w|)`, which
 /// is accurate everywhere, including angle 0 (series for `angle / sin(angle/2)`) and
-/// angle pi (where `w = 0` and the axis is the unit vector part). The factor
-/// `angle / sin(angle/2)` is computed as `angle sqrt(1 + (w/|v|)^2)` (the same
-/// number: `sin(atan2(|v|, w)) = |v| / |q|`, for any `|q|`), so no sine is needed.
-/// Branch-free.
+/// angle pi (where `w = 0` and the axis is the unit vector part). Above the series
+/// range the result is `(v / |v|) angle` (no sine; independent of `|q|`), within
+/// about 3 ulp of pi. Branch-free.
 #[inline(always)]
 pub fn from_quat(q: &Quat) -> Vec3 {
     from_quat_in::<Full>(q)
@@ -54,10 +53,13 @@ pub fn from_quat_in<F: Flavour>(q: &Quat) -> Vec3 {
     let angle = 2.0 * fastmath::atan2(vn, q[3]);
     let a2 = angle * angle;
     let series = 2.0 + a2 * (1.0 / 12.0) + a2 * a2 * (7.0 / 2880.0);
-    let t = q[3] / vn;
-    let ratio = angle * (1.0 + t * t).sqrt();
-    let s = if angle <= SMALL_ANGLE { series } else { ratio };
-    [q[0] * s, q[1] * s, q[2] * s]
+    // Above the series range: the unit axis `v / |v|` times the angle. Each component
+    // has two roundings besides those of `|v|` and the angle; forming the factor
+    // `angle / sin(angle / 2)` first (as `angle sqrt(1 + (w/|v|)^2)`) has about twice
+    // the error.
+    let small = angle <= SMALL_ANGLE;
+    let r = |i: usize| if small { q[i] * series } else { q[i] / vn * angle };
+    [r(0), r(1), r(2)]
 }
 
 /// The unit quaternion of a rotation by `angle` about `axis` (normalised here; a zero
