@@ -601,3 +601,76 @@ def test_extrinsic_vs_intrinsic_hand_value():
 @given(angles=euler_angles(), seq=st.sampled_from(TAIT_BRYAN + PROPER_EULER))
 def test_from_euler_property_vs_scipy(angles, seq):
     assert_same_rotation(KR.from_euler(seq, angles), SR.from_euler(seq, angles), atol=1e-15 * 4)
+
+
+# ---------------------------------------------------------------------------------------
+# Error bounds against mpmath (the formulas of as_matrix, apply and as_rotvec)
+# ---------------------------------------------------------------------------------------
+
+ULP = 2.0**-52
+
+
+def _mp_matrix(q):
+    """R(q / |q|) at 40 digits, from the exact float64 components."""
+    with mp.workdps(40):
+        x, y, z, w = (mp.mpf(float(t)) for t in q)
+        n2 = x * x + y * y + z * z + w * w
+        return [
+            [(w * w + x * x - y * y - z * z) / n2, 2 * (x * y - z * w) / n2, 2 * (x * z + y * w) / n2],
+            [2 * (x * y + z * w) / n2, (w * w - x * x + y * y - z * z) / n2, 2 * (y * z - x * w) / n2],
+            [2 * (x * z - y * w) / n2, 2 * (y * z + x * w) / n2, (w * w - x * x - y * y + z * z) / n2],
+        ]
+
+
+def _bound_quats():
+    rng = np.random.default_rng(20261216)
+    q = rng.normal(size=(300, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    return q
+
+
+@kinemath_only
+def test_as_matrix_and_apply_within_two_ulp_of_mpmath():
+    """Both go through the matrix divided by |q|^2: Frobenius error of the matrix and
+    relative error of R v within 2.5 ulp (the cross-product form of apply reached 5.8)."""
+    q = _bound_quats()
+    v = np.random.default_rng(7).normal(size=(len(q), 3))
+    r = KR.from_quat(q)
+    mats, out = r.as_matrix(), r.apply(v)
+    stored = r.as_quat()
+    worst_m = worst_v = 0.0
+    with mp.workdps(40):
+        for i in range(len(q)):
+            ref = _mp_matrix(stored[i])
+            em = mp.sqrt(sum((mp.mpf(float(mats[i][a][b])) - ref[a][b]) ** 2 for a in range(3) for b in range(3)))
+            rv = [sum(ref[a][b] * mp.mpf(float(v[i][b])) for b in range(3)) for a in range(3)]
+            ev = mp.sqrt(sum((mp.mpf(float(out[i][a])) - rv[a]) ** 2 for a in range(3))) / mp.sqrt(
+                sum(t * t for t in rv)
+            )
+            worst_m, worst_v = max(worst_m, float(em) / ULP), max(worst_v, float(ev) / ULP)
+    assert worst_m <= 2.5, worst_m
+    assert worst_v <= 2.5, worst_v
+
+
+@kinemath_only
+def test_as_rotvec_within_four_ulp_of_mpmath():
+    """The unit axis times 2 atan2(|v|, w): absolute error within 4 ulp at angle scale
+    (the angle / sin(angle / 2) factor form reached 6.1), at random and near-pi angles."""
+    q = _bound_quats()
+    rng = np.random.default_rng(11)
+    ax = unit(rng.normal(size=(150, 3)))
+    ang = np.pi - 10.0 ** rng.uniform(-12, -3, 150)
+    q = np.concatenate([q, np.hstack([ax * np.sin(ang / 2)[:, None], np.cos(ang / 2)[:, None]])])
+    stored = KR.from_quat(q).as_quat()
+    got = KR.from_quat(q).as_rotvec()
+    worst = 0.0
+    with mp.workdps(40):
+        for i in range(len(q)):
+            x, y, z, w = (mp.mpf(float(t)) for t in stored[i])
+            if w < 0:
+                x, y, z, w = -x, -y, -z, -w
+            vn = mp.sqrt(x * x + y * y + z * z)
+            f = 2 * mp.atan2(vn, w) / vn
+            e = mp.sqrt(sum((mp.mpf(float(got[i][a])) - c * f) ** 2 for a, c in enumerate((x, y, z))))
+            worst = max(worst, float(e) / ULP)
+    assert worst <= 4.0, worst
