@@ -502,7 +502,9 @@ def test_quaternion_near_minus_one(eps):
     r = KR.from_quat(q)
     expected = -2 * np.arctan(eps) * n
     assert_rotvec_close(r.as_rotvec(), expected, rtol=1e-15, atol=1e-320)
-    assert_same_matrix(r.as_matrix(), SR.from_quat(q).as_matrix(), atol=1e-16)
+    # Both are within about 1 ulp of the exact matrix, not always on the same side
+    # (eps = 1e-6, diagonal: kinemath +0.8, scipy -1.2 in units of 2^-53, the ulp below 1).
+    assert_same_matrix(r.as_matrix(), SR.from_quat(q).as_matrix(), atol=2.3e-16)
     np.testing.assert_allclose(r.as_quat(canonical=True), -q / np.linalg.norm(q), rtol=0, atol=4.5e-16)
 
 
