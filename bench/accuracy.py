@@ -1431,6 +1431,32 @@ def verdict(res: RowResult) -> tuple[bool, bool]:
     return not_worse, ulp_level
 
 
+#: Why kinemath's max is above scipy's, by row-key prefix, where the cause is known.
+NORMALISE_REASON = ("from_quat normalises with one reciprocal and four products (q * (1/|q|), "
+                    "two roundings per component; scipy divides, one rounding)")
+REASONS = {
+    "from_quat/": NORMALISE_REASON,
+    "as_quat_canonical/": NORMALISE_REASON + "; the output is the stored quaternion",
+    "inv/": NORMALISE_REASON + "; the conjugate itself is exact",
+    "as_rotvec/pi": ("at w = 0 the axis v / |v| adds the rounding of |v| and a division to the stored v "
+                     "(scipy's factor angle / sin(angle / 2) is exactly float(pi) there); elsewhere the "
+                     "axis form halves the error"),
+}
+
+
+def reason(res: RowResult) -> str:
+    """The known cause for a row above scipy at rounding level, else what the RMS says."""
+    key = res.row.key
+    for prefix, text in REASONS.items():
+        if key.startswith(prefix):
+            return text
+    km, sp = res.km, res.sp
+    if km.rms <= sp.rms:
+        return (f"RMS {km.rms:.3g} <= scipy's {sp.rms:.3g}: only the single worst sample of "
+                f"{res.row.n} is larger")
+    return f"RMS {km.rms:.3g} vs scipy's {sp.rms:.3g} ({km.rms / sp.rms:.2f}x)"
+
+
 def note(res: RowResult) -> str:
     not_worse, ulp_level = verdict(res)
     km, sp = res.km, res.sp
@@ -1440,7 +1466,7 @@ def note(res: RowResult) -> str:
     if not not_worse and km.bad + km.exc <= sp.bad + sp.exc:
         if ulp_level:
             parts.append(f"both at rounding level (kinemath {km.max_ulps:.2g}, scipy {sp.max_ulps:.2g} ulp"
-                         f"{' / cond' if res.row.cond else ''})")
+                         f"{' / cond' if res.row.cond else ''}); {reason(res)}")
         else:
             parts.append(f"kinemath {km.max / sp.max:.3g}x scipy's max")
     if not ulp_level and not (km.bad + km.exc) and not math.isnan(km.max_ulps):

@@ -570,9 +570,9 @@ pub fn inv(input: &[f64], out: &mut [f64]) -> Result<()> {
 /// Rotates vectors by unit quaternions (or by their inverses), with broadcasting.
 pub fn apply(q: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
     if inverse {
-        map2::<4, 3, 3, _>(q, v, out, #[inline(always)] |a, b| quaternion::rotate_inverse(a, b))
+        map2::<4, 3, 3, _>(q, v, out, quaternion::rotate_inverse)
     } else {
-        map2::<4, 3, 3, _>(q, v, out, #[inline(always)] |a, b| quaternion::rotate(a, b))
+        map2::<4, 3, 3, _>(q, v, out, quaternion::rotate)
     }
 }
 
