@@ -278,23 +278,6 @@ pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
     select(inf, f64::INFINITY, s.sqrt() * g)
 }
 
-/// `(a / |a|, a == 0)` for an `N`-vector, scale-invariant and branch-free: `a` is
-/// first scaled by the exact power of two of [`rescale`], so `2^k a` has the same
-/// direction for every `k` (subnormal and huge inputs included). The zero vector gives
-/// NaN and the flag; NaN propagates.
-#[inline(always)]
-pub fn normalize_flagged<const N: usize>(a: &[f64; N]) -> ([f64; N], bool) {
-    let (f, _) = rescale(max_abs(a));
-    let s = a.map(|x| x * f);
-    let mut n2 = 0.0;
-    for x in &s {
-        n2 += x * x;
-    }
-    let n = n2.sqrt();
-    let r = 1.0 / n;
-    (s.map(|x| x * r), n == 0.0)
-}
-
 /// [`norm`] of a 3-vector.
 #[inline(always)]
 pub fn norm3(a: &[f64; 3]) -> f64 {

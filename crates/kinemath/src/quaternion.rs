@@ -96,7 +96,10 @@ pub fn normalize(q: &Quat) -> Result<Quat> {
 /// the zero quaternion gives NaN.
 #[inline(always)]
 pub fn normalize_flagged(q: &Quat) -> (Quat, bool) {
-    fastmath::normalize_flagged(q)
+    let (f, _) = fastmath::rescale(fastmath::max_abs(q));
+    let s = scale(q, f);
+    let n = norm_squared(&s).sqrt();
+    (scale(&s, 1.0 / n), n == 0.0)
 }
 
 /// The multiplicative inverse `q^-1 = q* / |q|^2`, with `q q^-1 = q^-1 q = 1`.
