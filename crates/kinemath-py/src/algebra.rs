@@ -70,10 +70,7 @@ fn qpow<'py>(py: Python<'py>, x: Arr<'py>, t: Arr<'py>) -> Out<'py> {
     binary(py, &x, &t, ("q", "t"), &[4], &[], &[4], |a, b, o| {
         // try_map2 is not needed elsewhere: check for zeros first, then map.
         if let Some(i) = a.chunks_exact(4).position(|c| c.iter().all(|&v| v == 0.0)) {
-            return Err(Error::ZeroNorm {
-                what: "quaternion",
-                index: i,
-            });
+            return Err(Error::ZeroNormQuaternion { index: i });
         }
         map2::<4, 1, 4, _>(a, b, o, |x, t| q::pow(x, t[0]).unwrap_or([f64::NAN; 4]))
     })
@@ -84,10 +81,7 @@ fn qpow<'py>(py: Python<'py>, x: Arr<'py>, t: Arr<'py>) -> Out<'py> {
 fn qrotate<'py>(py: Python<'py>, x: Arr<'py>, v: Arr<'py>) -> Out<'py> {
     binary(py, &x, &v, ("q", "v"), &[4], &[3], &[3], |a, b, o| {
         if let Some(i) = a.chunks_exact(4).position(|c| c.iter().all(|&v| v == 0.0)) {
-            return Err(Error::ZeroNorm {
-                what: "quaternion",
-                index: i,
-            });
+            return Err(Error::ZeroNormQuaternion { index: i });
         }
         map2::<4, 3, 3, _>(a, b, o, |x, v| {
             let n2 = q::norm_squared(x);

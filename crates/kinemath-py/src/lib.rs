@@ -12,46 +12,12 @@ use pyo3::prelude::*;
 
 mod algebra;
 mod bvh;
+mod errors;
 mod motion;
 mod rotations;
 mod skeleton;
 
-pyo3::create_exception!(
-    kinemath._core,
-    BvhError,
-    PyValueError,
-    "A malformed BVH file (carries line and column)."
-);
-pyo3::create_exception!(
-    kinemath._core,
-    ShapeMismatch,
-    PyValueError,
-    "Leading shapes the kernels cannot pair directly (neither equal nor one a single element)."
-);
-
-/// The one place where core errors become Python exceptions.
-pub(crate) fn to_py_err(e: kinemath::Error) -> PyErr {
-    use kinemath::Error as E;
-    match e {
-        E::ZeroNorm {
-            what: "quaternion", ..
-        } => PyValueError::new_err("Found zero norm quaternions in `quat`."),
-        E::ZeroNorm { what, index } => {
-            PyValueError::new_err(format!("Found zero-norm {what} at index {index}."))
-        }
-        E::Bvh { line, column, .. } => {
-            let err = BvhError::new_err(e.to_string());
-            Python::attach(|py| {
-                let v = err.value(py);
-                // Attributes for programmatic use; setting them on a fresh exception cannot fail.
-                let _ = v.setattr("line", line);
-                let _ = v.setattr("column", column);
-            });
-            err
-        }
-        other => PyValueError::new_err(other.to_string()),
-    }
-}
+pub(crate) use errors::{to_py_err, ShapeMismatch};
 
 /// A flag argument: any Python object, taken by its truth value as Python's `if`
 /// would (so `1`, `numpy.True_` and `True` all work, as they do in scipy).
@@ -66,12 +32,13 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Flag {
     }
 }
 
-/// Inputs at least this large (in elements) run with the GIL released.
+/// Calls of at least this many elements (rotations, vectors, transforms, joint-frames:
+/// not numbers) run with the GIL released.
 const DETACH_AT: usize = 2048;
 
-/// Runs `f` with the GIL released when the work is large enough to be worth it.
-pub(crate) fn run<T: Send, F: FnOnce() -> T + Send>(py: Python<'_>, n: usize, f: F) -> T {
-    if n >= DETACH_AT {
+/// Runs `f` with the GIL released when `elements` is at least [`DETACH_AT`].
+pub(crate) fn run<T: Send, F: FnOnce() -> T + Send>(py: Python<'_>, elements: usize, f: F) -> T {
+    if elements >= DETACH_AT {
         py.detach(f)
     } else {
         f()
@@ -157,7 +124,7 @@ where
     {
         let mut guard = out.readwrite();
         let o = guard.as_slice_mut().expect("fresh array is contiguous");
-        let n = input.len();
+        let n = lead.iter().product();
         run(py, n, || kernel(input, o)).map_err(to_py_err)?;
     }
     Ok(out)
@@ -224,16 +191,14 @@ where
     {
         let mut guard = out.readwrite();
         let o = guard.as_slice_mut().expect("fresh array is contiguous");
-        let n = o.len();
-        run(py, n, || kernel(sa, sb, o)).map_err(to_py_err)?;
+        run(py, lead.iter().product(), || kernel(sa, sb, o)).map_err(to_py_err)?;
     }
     Ok(out)
 }
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("BvhError", m.py().get_type::<BvhError>())?;
-    m.add("ShapeMismatch", m.py().get_type::<ShapeMismatch>())?;
+    errors::register(m)?;
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
     rotations::register(m)?;
     algebra::register(m)?;

@@ -300,7 +300,7 @@ where
                 for (k, (a, b)) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)).enumerate() {
                     match f(a) {
                         Ok(v) => *b = v,
-                        Err(e) => return Err(with_index(e, base + k)),
+                        Err(e) => return Err(e.at(base + k)),
                     }
                 }
                 Ok(())
@@ -317,14 +317,6 @@ where
         in_parallel(pieces, |(c, (a, b))| run(c * CHUNK, a, b))
             .into_iter()
             .collect()
-    }
-}
-
-fn with_index(e: Error, index: usize) -> Error {
-    match e {
-        Error::ZeroNorm { what, .. } => Error::ZeroNorm { what, index },
-        Error::NotRotation { det, .. } => Error::NotRotation { index, det },
-        other => other,
     }
 }
 
@@ -429,10 +421,7 @@ pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Res
             .chunks_exact(4)
             .position(|q| q.iter().all(|&x| x == 0.0))
             .unwrap_or(0);
-        return Err(Error::ZeroNorm {
-            what: "quaternion",
-            index: i,
-        });
+        return Err(Error::ZeroNormQuaternion { index: i });
     }
     Ok(())
 }
@@ -682,11 +671,7 @@ pub fn compose(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
         q,
         out,
         #[inline(always)]
-        |a, b| {
-            let r = quaternion::mul(a, b);
-            let n = quaternion::norm_squared(&r).sqrt();
-            quaternion::scale(&r, 1.0 / n)
-        },
+        |a, b| quaternion::mul_normalized(a, b),
     )
 }
 
@@ -843,7 +828,7 @@ mod tests {
         }
         let mut out = vec![0.0; 4 * n];
         match quat_normalize(&q, &mut out, false) {
-            Err(Error::ZeroNorm { index, .. }) => assert_eq!(index, n - 5),
+            Err(Error::ZeroNormQuaternion { index }) => assert_eq!(index, n - 5),
             other => panic!("{other:?}"),
         }
     }

@@ -232,13 +232,7 @@ pub fn rotvec_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
 #[inline(always)]
 pub fn rotvec_offset(p: &Quat, q: &Quat, t: f64) -> Quat {
     let rv = relative_rotvec(p, q);
-    mul_normalized(p, &rotvec::to_quat(&vector::scale(&rv, t)))
-}
-
-#[inline(always)]
-fn mul_normalized(p: &Quat, q: &Quat) -> Quat {
-    let r = quaternion::mul(p, q);
-    quaternion::scale(&r, 1.0 / quaternion::norm_squared(&r).sqrt())
+    quaternion::mul_normalized(p, &rotvec::to_quat(&vector::scale(&rv, t)))
 }
 
 /// Entry-wise `(1 - t) A + t B` of 3x3 matrices: deliberately naive, the result is
@@ -851,7 +845,7 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
         let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
         let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
-        Ok(mul_normalized(
+        Ok(quaternion::mul_normalized(
             &[rec[0], rec[1], rec[2], rec[3]],
             &rotvec::to_quat(&r),
         ))
@@ -946,7 +940,7 @@ pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64])
         let i = cur.left(times, x);
         let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
         let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(mul_normalized(
+        Ok(quaternion::mul_normalized(
             &p,
             &rotvec::to_quat(&vector::scale(&relative_rotvec(&p, &q), alpha)),
         ))
@@ -1312,7 +1306,10 @@ impl RotationSplineTable {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
-                Ok(mul_normalized(&self.quats[i], &rotvec::to_quat(&r)))
+                Ok(quaternion::mul_normalized(
+                    &self.quats[i],
+                    &rotvec::to_quat(&r),
+                ))
             }),
             1 => for_queries::<3, _, _>(&knots, &[], t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);

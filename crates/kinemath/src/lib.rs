@@ -11,6 +11,18 @@
 //! [`quaternion`], [`rotvec`], [`euler`]); [`batch`] runs them over flat buffers,
 //! in parallel above [`batch::PAR_THRESHOLD`] elements.
 
+/// Checks a precondition of a per-element function (a unit quaternion, a proper
+/// rotation matrix) when the crate is built with the `assert-preconditions` feature;
+/// compiles to nothing otherwise, so the kernels stay branch-free. Functions that use
+/// it say so under `# Panics`.
+#[macro_export]
+macro_rules! precondition {
+    ($cond:expr, $($msg:tt)+) => {
+        #[cfg(feature = "assert-preconditions")]
+        assert!($cond, $($msg)+);
+    };
+}
+
 pub mod batch;
 pub mod bvh;
 pub mod eigen;

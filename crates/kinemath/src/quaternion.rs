@@ -50,6 +50,16 @@ pub fn mul(p: &Quat, q: &Quat) -> Quat {
     ]
 }
 
+/// `p q / |p q|`: the composition of two rotations, renormalised so that long
+/// chains of products do not drift from unit norm (each call restores `|r| = 1` to
+/// about 1 ulp, whatever the inputs' drift). `p = q = 0` gives NaN.
+#[inline(always)]
+#[must_use]
+pub fn mul_normalized(p: &Quat, q: &Quat) -> Quat {
+    let r = mul(p, q);
+    scale(&r, 1.0 / norm_squared(&r).sqrt())
+}
+
 /// The conjugate `q* = (-v, w)`; satisfies `q q* = |q|^2`.
 #[inline(always)]
 pub fn conj(q: &Quat) -> Quat {
@@ -84,10 +94,7 @@ pub fn norm(q: &Quat) -> f64 {
 pub fn normalize(q: &Quat) -> Result<Quat> {
     let (u, zero) = normalize_flagged(q);
     if zero {
-        return Err(Error::ZeroNorm {
-            what: "quaternion",
-            index: 0,
-        });
+        return Err(Error::ZeroNormQuaternion { index: 0 });
     }
     Ok(u)
 }
@@ -142,10 +149,7 @@ pub fn exp(q: &Quat) -> Quat {
 pub fn log(q: &Quat) -> Result<Quat> {
     let n = norm(q);
     if n == 0.0 {
-        return Err(Error::ZeroNorm {
-            what: "quaternion",
-            index: 0,
-        });
+        return Err(Error::ZeroNormQuaternion { index: 0 });
     }
     let v = vec_part(q);
     let a = vector::norm(&v);

@@ -214,11 +214,9 @@ pub fn jacobian_matrix(r: &Vec3, a: f64, b: f64) -> Mat3 {
 /// product quaternion is renormalised so long chains do not drift.
 #[inline(always)]
 pub fn compose(a: &Transform, b: &Transform) -> Transform {
-    let q = quaternion::mul(&a.rotation, &b.rotation);
-    let n = quaternion::norm_squared(&q).sqrt();
     let rt = quaternion::rotate(&a.rotation, &b.translation);
     Transform {
-        rotation: quaternion::scale(&q, 1.0 / n),
+        rotation: quaternion::mul_normalized(&a.rotation, &b.rotation),
         translation: vector::add(&a.translation, &rt),
     }
 }
@@ -758,7 +756,7 @@ mod tests {
         neg[2] = [-neg[2][0], -neg[2][1], -neg[2][2], neg[2][3]];
         assert!(matches!(
             from_matrix(&neg, 0.0),
-            Err(Error::NotRotation { .. })
+            Err(Error::NonPositiveDeterminant { .. })
         ));
     }
 

@@ -27,7 +27,7 @@ pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
         let r = matrix::rescaled(m, big);
         let det = matrix::determinant(&r);
         if det <= 0.0 {
-            return Err(Error::NotRotation {
+            return Err(Error::NonPositiveDeterminant {
                 index: 0,
                 det: matrix::determinant(m),
             });
