@@ -40,6 +40,10 @@ pub mod vector;
 
 pub use error::{Error, Result};
 
+#[cfg(test)]
+#[path = "../tests/support/mod.rs"]
+pub(crate) mod support;
+
 /// A 3-vector.
 pub type Vec3 = [f64; 3];
 /// A quaternion `[x, y, z, w]`.
