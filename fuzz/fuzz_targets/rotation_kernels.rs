@@ -5,7 +5,7 @@
 //! gives the serial path's bits.
 #![no_main]
 
-use kinemath::batch;
+use kinemath::rotation;
 use kinemath::euler::EulerSeq;
 use kinemath::Error;
 use kinemath_fuzz::{assert_unit, in_range, same, tile, units, Layout, Reader};
@@ -86,7 +86,7 @@ fuzz_target!(|data: &[u8]| {
             // from_quat: unit output for finite non-zero input; zero norm is an error.
             let sf = r.flag();
             let q = r.elements(n, 4, lay.ragged);
-            match run_unary(&lay, &q, 4, 4, &|a, o| batch::quat_normalize(a, o, sf)) {
+            match run_unary(&lay, &q, 4, 4, &|a, o| rotation::from_quat_batch(a, o, sf)) {
                 Some(out) => {
                     for (x, u) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
                         assert!(x.iter().any(|&c| c != 0.0), "zero quaternion accepted");
@@ -108,7 +108,7 @@ fuzz_target!(|data: &[u8]| {
             let (canonical, sf) = (r.flag(), r.flag());
             let q = r.elements(n, 4, lay.ragged);
             if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| {
-                batch::quat_export(a, o, canonical, sf)
+                rotation::to_quat_batch(a, o, canonical, sf)
             }) {
                 for (x, y) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
                     let y = if sf {
@@ -126,7 +126,7 @@ fuzz_target!(|data: &[u8]| {
         }
         2 => {
             let q = units(&r.elements(n, 4, lay.ragged));
-            if let Some(m) = run_unary(&lay, &q, 4, 9, &|a, o| batch::quat_to_matrix(a, o)) {
+            if let Some(m) = run_unary(&lay, &q, 4, 9, &|a, o| rotation::to_matrix_batch(a, o)) {
                 for c in m.chunks_exact(9) {
                     for i in 0..3 {
                         for j in 0..3 {
@@ -142,7 +142,7 @@ fuzz_target!(|data: &[u8]| {
             let assume_valid = r.flag();
             let m = r.elements(n, 9, lay.ragged);
             let mut out = vec![0.0; lay.out_len(n, 4)];
-            let res = batch::matrix_to_quat(&m, &mut out, assume_valid);
+            let res = rotation::from_matrix_batch(&m, &mut out, assume_valid);
             if lay.malformed(9) {
                 assert!(res.is_err());
             } else if res.is_ok() && !assume_valid {
@@ -157,14 +157,14 @@ fuzz_target!(|data: &[u8]| {
         4 => {
             let s = scale(&mut r);
             let v = r.elements(n, 3, lay.ragged);
-            if let Some(out) = run_unary(&lay, &v, 3, 4, &|a, o| batch::rotvec_to_quat(a, o, s)) {
+            if let Some(out) = run_unary(&lay, &v, 3, 4, &|a, o| rotation::from_rotvec_batch(a, o, s)) {
                 check_unit_outputs(&v, 3, &out, 1e150, "rotvec_to_quat");
             }
         }
         5 => {
             let s = scale(&mut r);
             let q = units(&r.elements(n, 4, lay.ragged));
-            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| batch::quat_to_rotvec(a, o, s)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| rotation::to_rotvec_batch(a, o, s)) {
                 for v in out.chunks_exact(3) {
                     let a = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
                     assert!(a <= (PI + 1e-12) * s, "rotvec angle {a} beyond pi");
@@ -173,13 +173,13 @@ fuzz_target!(|data: &[u8]| {
         }
         6 => {
             let p = r.elements(n, 3, lay.ragged);
-            if let Some(out) = run_unary(&lay, &p, 3, 4, &|a, o| batch::mrp_to_quat(a, o)) {
+            if let Some(out) = run_unary(&lay, &p, 3, 4, &|a, o| rotation::from_mrp_batch(a, o)) {
                 check_unit_outputs(&p, 3, &out, 1e100, "mrp_to_quat");
             }
         }
         7 => {
             let q = units(&r.elements(n, 4, lay.ragged));
-            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| batch::quat_to_mrp(a, o)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| rotation::to_mrp_batch(a, o)) {
                 for p in out.chunks_exact(3) {
                     assert!(
                         (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() <= 1.0 + 1e-15,
@@ -192,7 +192,7 @@ fuzz_target!(|data: &[u8]| {
             let (sq, s) = (seq(&mut r), scale(&mut r));
             let a = r.elements(n, sq.len, lay.ragged);
             if let Some(out) = run_unary(&lay, &a, sq.len, 4, &|x, o| {
-                batch::euler_to_quat(&sq, x, o, s)
+                rotation::from_euler_batch(&sq, x, o, s)
             }) {
                 check_unit_outputs(&a, sq.len, &out, f64::MAX, "euler_to_quat");
             }
@@ -201,7 +201,7 @@ fuzz_target!(|data: &[u8]| {
             let (sq, s) = (seq(&mut r), scale(&mut r));
             let q = units(&r.elements(n, 4, lay.ragged));
             let mut out = vec![0.0; lay.out_len(n, 3)];
-            match batch::quat_to_euler(&sq, &q, &mut out, s) {
+            match rotation::to_euler_batch(&sq, &q, &mut out, s) {
                 Ok(locked) => {
                     assert!(sq.len == 3 && !lay.malformed(4) && locked <= n);
                     let tait_bryan = sq.axes[0] != sq.axes[2];
@@ -234,7 +234,7 @@ fuzz_target!(|data: &[u8]| {
             let (extrinsic, s) = (r.flag(), scale(&mut r));
             let a = r.elements(n, k, lay.ragged);
             let mut out = vec![0.0; lay.out_len(n, 4)];
-            if batch::davenport_to_quat(&axes, extrinsic, &a, &mut out, s).is_ok() {
+            if rotation::from_davenport_batch(&axes, extrinsic, &a, &mut out, s).is_ok() {
                 assert!(!lay.malformed(k));
                 if in_range(axes.as_flattened(), 1e100) {
                     check_unit_outputs(&a, k, &out, 1e15, "davenport_to_quat");
@@ -242,7 +242,7 @@ fuzz_target!(|data: &[u8]| {
             }
             let q = units(&r.elements(n, 4, lay.ragged));
             let mut out = vec![0.0; lay.out_len(n, 3)];
-            if let Ok(locked) = batch::quat_to_davenport(&axes, extrinsic, &q, &mut out, s) {
+            if let Ok(locked) = rotation::to_davenport_batch(&axes, extrinsic, &q, &mut out, s) {
                 assert!(!lay.malformed(4) && k == 3 && locked <= n);
             }
         }
@@ -267,9 +267,9 @@ fuzz_target!(|data: &[u8]| {
             let mut out = vec![0.0; lay.out_len(m, wout)];
             let inverse = r.flag();
             let res = match op % 19 {
-                11 => batch::compose(&p, &b, &mut out),
-                13 => batch::apply(&p, &b, &mut out, inverse),
-                _ => batch::angle_between(&p, &b, &mut out),
+                11 => rotation::compose_batch(&p, &b, &mut out),
+                13 => rotation::apply_batch(&p, &b, &mut out, inverse),
+                _ => rotation::angle_between_batch(&p, &b, &mut out),
             };
             let compatible = na == nb || na == 1 || nb == 1;
             assert_eq!(
@@ -313,7 +313,7 @@ fuzz_target!(|data: &[u8]| {
         }
         14 => {
             let q = r.elements(n, 4, lay.ragged);
-            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| batch::inv(a, o)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| rotation::inv_batch(a, o)) {
                 for (x, y) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
                     assert!(
                         same(&[-x[0], -x[1], -x[2], x[3]], y),
@@ -321,7 +321,7 @@ fuzz_target!(|data: &[u8]| {
                     );
                 }
             }
-            if let Some(out) = run_unary(&lay, &units(&q), 4, 1, &|a, o| batch::magnitude(a, o)) {
+            if let Some(out) = run_unary(&lay, &units(&q), 4, 1, &|a, o| rotation::magnitude_batch(a, o)) {
                 assert!(
                     out.iter().all(|a| (0.0..=PI).contains(a)),
                     "magnitude outside [0, pi]: {out:?}"
@@ -331,7 +331,7 @@ fuzz_target!(|data: &[u8]| {
         16 => {
             let e = r.f64();
             let q = units(&r.elements(n, 4, lay.ragged));
-            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| batch::pow(a, o, e)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 4, &|a, o| rotation::pow_batch(a, o, e)) {
                 if in_range(&[e], 1e6) {
                     check_unit_outputs(&q, 4, &out, 1.0, "pow");
                 }
@@ -347,7 +347,7 @@ fuzz_target!(|data: &[u8]| {
                 None
             };
             let mut out = vec![0.0; 4 * groups];
-            if batch::mean_groups(&q, w.as_deref(), k, &mut out).is_ok() {
+            if rotation::mean_batch(&q, w.as_deref(), k, &mut out).is_ok() {
                 assert!(k > 0 && !lay.ragged && !(lay.bad_out && w.is_some()));
                 let finite_weights = w
                     .as_ref()
@@ -377,7 +377,7 @@ fuzz_target!(|data: &[u8]| {
             let m = q.len() / 4;
             let mut out = vec![0.0; lay.out_len(m, 4)];
             let (mut li, mut ri) = (vec![0i64; m], vec![0i64; m]);
-            if batch::reduce(&q, &left, &right, &mut out, &mut li, &mut ri).is_ok() {
+            if rotation::reduce_batch(&q, &left, &right, &mut out, &mut li, &mut ri).is_ok() {
                 assert!(!lay.malformed(4));
                 for (i, q) in out.chunks_exact(4).enumerate() {
                     assert_unit(q, 1e-14, "reduce", &[]);

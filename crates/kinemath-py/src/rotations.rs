@@ -1,8 +1,8 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`.
 
 use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
-use kinemath::batch;
 use kinemath::euler::EulerSeq;
+use kinemath::rotation;
 use kinemath::{Quat, Vec3};
 use numpy::ndarray::IxDyn;
 use numpy::{
@@ -18,7 +18,7 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
     let scalar_first = scalar_first.0;
     unary(py, &quat, "quat", &[4], &[4], |i, o| {
-        batch::quat_normalize(i, o, scalar_first)
+        rotation::from_quat_batch(i, o, scalar_first)
     })
 }
 
@@ -32,45 +32,45 @@ fn quat_export<'py>(
     let canonical = canonical.0;
     let scalar_first = scalar_first.0;
     unary(py, &quat, "quat", &[4], &[4], |i, o| {
-        batch::quat_export(i, o, canonical, scalar_first)
+        rotation::to_quat_batch(i, o, canonical, scalar_first)
     })
 }
 
 #[pyfunction]
 fn quat_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3, 3], batch::quat_to_matrix)
+    unary(py, &quat, "quat", &[4], &[3, 3], rotation::to_matrix_batch)
 }
 
 #[pyfunction]
 fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
     let assume_valid = assume_valid.0;
     unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| {
-        batch::matrix_to_quat(i, o, assume_valid)
+        rotation::from_matrix_batch(i, o, assume_valid)
     })
 }
 
 #[pyfunction]
 fn rotvec_to_quat<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
     unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| {
-        batch::rotvec_to_quat(i, o, scale)
+        rotation::from_rotvec_batch(i, o, scale)
     })
 }
 
 #[pyfunction]
 fn quat_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        batch::quat_to_rotvec(i, o, scale)
+        rotation::to_rotvec_batch(i, o, scale)
     })
 }
 
 #[pyfunction]
 fn mrp_to_quat<'py>(py: Python<'py>, mrp: Arr<'py>) -> Out<'py> {
-    unary(py, &mrp, "mrp", &[3], &[4], batch::mrp_to_quat)
+    unary(py, &mrp, "mrp", &[3], &[4], rotation::from_mrp_batch)
 }
 
 #[pyfunction]
 fn quat_to_mrp<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3], batch::quat_to_mrp)
+    unary(py, &quat, "quat", &[4], &[3], rotation::to_mrp_batch)
 }
 
 fn parse_seq(seq: &str) -> PyResult<EulerSeq> {
@@ -114,7 +114,7 @@ where
 fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
     let s = parse_seq(seq)?;
     angles_to_quat(py, angles, s.len, |i, o| {
-        batch::euler_to_quat(&s, i, o, scale)
+        rotation::from_euler_batch(&s, i, o, scale)
     })
 }
 
@@ -134,7 +134,7 @@ fn quat_to_euler<'py>(
     }
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        locked = batch::quat_to_euler(&s, i, o, scale)?;
+        locked = rotation::to_euler_batch(&s, i, o, scale)?;
         Ok(())
     })?;
     Ok((out, locked))
@@ -162,7 +162,7 @@ fn davenport_to_quat<'py>(
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let k = ax.len();
     angles_to_quat(py, angles, k, |i, o| {
-        batch::davenport_to_quat(&ax, extrinsic, i, o, scale)
+        rotation::from_davenport_batch(&ax, extrinsic, i, o, scale)
     })
 }
 
@@ -178,7 +178,7 @@ fn quat_to_davenport<'py>(
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        locked = batch::quat_to_davenport(&ax, extrinsic, i, o, scale)?;
+        locked = rotation::to_davenport_batch(&ax, extrinsic, i, o, scale)?;
         Ok(())
     })?;
     Ok((out, locked))
@@ -186,12 +186,21 @@ fn quat_to_davenport<'py>(
 
 #[pyfunction]
 fn compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[4], batch::compose)
+    binary(
+        py,
+        &p,
+        &q,
+        ("p", "q"),
+        &[4],
+        &[4],
+        &[4],
+        rotation::compose_batch,
+    )
 }
 
 #[pyfunction]
 fn inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], batch::inv)
+    unary(py, &quat, "quat", &[4], &[4], rotation::inv_batch)
 }
 
 #[pyfunction]
@@ -205,18 +214,20 @@ fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: Flag)
         &[4],
         &[3],
         &[3],
-        |a, b, o| batch::apply(a, b, o, inverse),
+        |a, b, o| rotation::apply_batch(a, b, o, inverse),
     )
 }
 
 #[pyfunction]
 fn magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[], batch::magnitude)
+    unary(py, &quat, "quat", &[4], &[], rotation::magnitude_batch)
 }
 
 #[pyfunction]
 fn power<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], |i, o| batch::pow(i, o, n))
+    unary(py, &quat, "quat", &[4], &[4], |i, o| {
+        rotation::pow_batch(i, o, n)
+    })
 }
 
 #[pyfunction]
@@ -229,7 +240,7 @@ fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
         &[4],
         &[4],
         &[],
-        batch::angle_between,
+        rotation::angle_between_batch,
     )
 }
 
@@ -258,7 +269,7 @@ fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<
     {
         let mut guard = out.readwrite();
         let o = guard.as_slice_mut().expect("fresh array");
-        run(py, q.len(), || batch::mean_groups(q, w, k, o)).map_err(to_py_err)?;
+        run(py, q.len(), || rotation::mean_batch(q, w, k, o)).map_err(to_py_err)?;
     }
     Ok(out)
 }
@@ -292,7 +303,7 @@ fn reduce<'py>(
             rg.as_slice_mut().unwrap(),
         );
         run(py, n * l.len() * r.len(), || {
-            batch::reduce(q, &l, &r, o, lo, ro)
+            rotation::reduce_batch(q, &l, &r, o, lo, ro)
         })
         .map_err(to_py_err)?;
     }

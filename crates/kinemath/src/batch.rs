@@ -11,10 +11,6 @@
 //! and `sin_cos`), so the loops vectorize. Results are bit-identical on every path.
 
 use crate::error::{Error, Result};
-use crate::euler::{self, EulerSeq};
-use crate::fastmath::{Fast, Full};
-use crate::{quaternion, rotation, rotvec, Mat3, Quat, Vec3};
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Mutex;
 
@@ -26,7 +22,7 @@ pub const PAR_THRESHOLD: usize = 16_384;
 pub const CHUNK: usize = 4_096;
 
 #[inline(always)]
-fn arr<const N: usize>(s: &[f64]) -> &[f64; N] {
+pub(crate) fn arr<const N: usize>(s: &[f64]) -> &[f64; N] {
     // Callers pass slices of exactly N numbers, so this never fails.
     s.try_into().expect("chunk length")
 }
@@ -44,7 +40,7 @@ fn elems_mut<const N: usize>(s: &mut [f64]) -> &mut [[f64; N]] {
     s.as_chunks_mut::<N>().0
 }
 
-fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
+pub(crate) fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
     if len % width != 0 {
         return Err(Error::InvalidArgument(format!(
             "{what}: length {len} is not a multiple of {width}"
@@ -133,9 +129,9 @@ fn simd<const MAX: u8, R>(f: impl FnOnce() -> R) -> R {
 }
 
 /// The `MAX` of [`simd`] for the memory-bound loops.
-const UP_TO_AVX2: u8 = Simd::Avx2 as u8;
+pub(crate) const UP_TO_AVX2: u8 = Simd::Avx2 as u8;
 /// The `MAX` of [`simd`] for the compute-bound loops.
-const UP_TO_AVX512: u8 = Simd::Avx512 as u8;
+pub(crate) const UP_TO_AVX512: u8 = Simd::Avx512 as u8;
 
 /// `f()` compiled with AVX2 and FMA enabled. Safety: the CPU must support both.
 #[cfg(target_arch = "x86_64")]
@@ -395,152 +391,6 @@ where
     )
 }
 
-// ---------------------------------------------------------------- conversions
-
-/// Normalises `n` quaternions (zero norm is an error at its index; NaN propagates).
-/// With `scalar_first` the input is `[w, x, y, z]` and the output `[x, y, z, w]`.
-pub fn quat_normalize(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
-    // One branch-free pass that counts zero norms; only if there are any, a second
-    // scan finds the first one to report.
-    #[inline(always)]
-    fn unit(q: &Quat) -> ([f64; 4], bool) {
-        quaternion::normalize_flagged(q)
-    }
-    let zeros = if scalar_first {
-        map_count::<4, 4, _>(
-            input,
-            out,
-            #[inline(always)]
-            |q| unit(&[q[1], q[2], q[3], q[0]]),
-        )?
-    } else {
-        map_count::<4, 4, _>(input, out, unit)?
-    };
-    if zeros > 0 {
-        let i = input
-            .chunks_exact(4)
-            .position(|q| q.iter().all(|&x| x == 0.0))
-            .unwrap_or(0);
-        return Err(Error::ZeroNormQuaternion { index: i });
-    }
-    Ok(())
-}
-
-/// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or
-/// reordered to `[w, x, y, z]`.
-pub fn quat_export(
-    input: &[f64],
-    out: &mut [f64],
-    canonical: bool,
-    scalar_first: bool,
-) -> Result<()> {
-    map::<4, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |q| {
-            let q = if canonical {
-                quaternion::canonical(q)
-            } else {
-                *q
-            };
-            if scalar_first {
-                [q[3], q[0], q[1], q[2]]
-            } else {
-                q
-            }
-        },
-    )
-}
-
-/// Quaternions to row-major rotation matrices (9 numbers each).
-pub fn quat_to_matrix(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 9, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| {
-            let m = quaternion::to_matrix(q);
-            [
-                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-            ]
-        },
-    )
-}
-
-#[inline(always)]
-fn mat3(m: &[f64; 9]) -> Mat3 {
-    [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
-}
-
-/// Rotation matrices to unit quaternions; see [`rotation::from_matrix`].
-pub fn matrix_to_quat(input: &[f64], out: &mut [f64], assume_valid: bool) -> Result<()> {
-    try_map::<9, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |m| rotation::from_matrix(&mat3(m), assume_valid),
-    )
-}
-
-/// Rotation vectors (times `scale`, e.g. degrees to radians) to quaternions.
-pub fn rotvec_to_quat(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    map_checked::<3, 4, _, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |r| rotvec::to_quat_in::<Fast>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
-        move |r| rotvec::to_quat_in::<Full>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
-    )
-}
-
-/// Quaternions to rotation vectors, multiplied by `scale`.
-pub fn quat_to_rotvec(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    map_checked::<4, 3, _, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |q| rotvec::from_quat_in::<Fast>(q).map(|x| x * scale),
-        move |q| rotvec::from_quat_in::<Full>(q).map(|x| x * scale),
-    )
-}
-
-/// Modified Rodrigues parameters to quaternions.
-pub fn mrp_to_quat(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<3, 4, _>(input, out, |p| rotvec::mrp_to_quat(p))
-}
-
-/// Quaternions to modified Rodrigues parameters (`|p| <= 1`).
-pub fn quat_to_mrp(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 3, _>(input, out, |q| rotvec::quat_to_mrp(q))
-}
-
-/// Euler angles (`seq.len` per rotation, times `scale`) to quaternions.
-pub fn euler_to_quat(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
-    // One loop per length and kind, so that both are constants inside it. The
-    // closures capture by value: a load through a captured reference could alias
-    // the output, and keeps the loop from vectorizing.
-    let axes = seq.axes;
-    macro_rules! run {
-        ($n:literal, $intrinsic:literal) => {
-            map_checked::<$n, 4, _, _>(
-                angles,
-                out,
-                #[inline(always)]
-                move |a| euler::to_quat_in::<Fast, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
-                move |a| euler::to_quat_in::<Full, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
-            )
-        };
-    }
-    match (seq.len, seq.intrinsic) {
-        (1, _) => run!(1, true),
-        (2, true) => run!(2, true),
-        (2, false) => run!(2, false),
-        (_, true) => run!(3, true),
-        (_, false) => run!(3, false),
-    }
-}
-
 /// Like [`map`] for an `f` that also flags elements; returns how many were flagged.
 pub fn map_count<const I: usize, const O: usize, F>(
     input: &[f64],
@@ -554,7 +404,7 @@ where
 }
 
 /// [`map_count`] with its loop compiled for at most `MAX` (see [`simd`]).
-fn map_count_up_to<const MAX: u8, const I: usize, const O: usize, F>(
+pub(crate) fn map_count_up_to<const MAX: u8, const I: usize, const O: usize, F>(
     input: &[f64],
     out: &mut [f64],
     f: F,
@@ -578,229 +428,11 @@ where
     })
 }
 
-/// Quaternions to Euler angles of a 3-axis `seq` (times `scale`); returns how many
-/// rotations were at a gimbal lock.
-pub fn quat_to_euler(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
-    if seq.len != 3 {
-        return Err(Error::InvalidSequence(format!(
-            "Expected 3 axes, got {}.",
-            seq.len
-        )));
-    }
-    let m = euler::QuatToEuler::new(seq);
-    // One loop per axis permutation, so that the components are picked with constant
-    // indices (a variable index would be a gather); captures by value (see
-    // `euler_to_quat`).
-    macro_rules! run {
-        ($i:literal, $j:literal, $k:literal) => {
-            map_count_up_to::<UP_TO_AVX512, 4, 3, _>(
-                input,
-                out,
-                #[inline(always)]
-                move |q| {
-                    let (a, locked) = m.angles(q[3], q[$i], q[$j], q[$k]);
-                    ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
-                },
-            )
-        };
-    }
-    match (m.i, m.j, m.k) {
-        (0, 1, _) => run!(0, 1, 2),
-        (0, 2, _) => run!(0, 2, 1),
-        (1, 0, _) => run!(1, 0, 2),
-        (1, 2, _) => run!(1, 2, 0),
-        (2, 0, _) => run!(2, 0, 1),
-        _ => run!(2, 1, 0),
-    }
-}
-
-/// Davenport angles about `axes` (one set of 1 to 3 axes shared by all) to quaternions.
-pub fn davenport_to_quat(
-    axes: &[Vec3],
-    extrinsic: bool,
-    angles: &[f64],
-    out: &mut [f64],
-    scale: f64,
-) -> Result<()> {
-    let axes = euler::check_davenport_axes(axes)?;
-    let k = axes.len();
-    let n = check_len("angles", angles.len(), k)?;
-    if out.len() != 4 * n {
-        return Err(Error::InvalidArgument("output length mismatch".into()));
-    }
-    for (a, o) in angles.chunks_exact(k).zip(out.chunks_exact_mut(4)) {
-        let scaled: Vec<f64> = a.iter().map(|x| x * scale).collect();
-        o.copy_from_slice(&euler::davenport_to_quat(&axes, extrinsic, &scaled));
-    }
-    Ok(())
-}
-
-/// Quaternions to Davenport angles about three shared axes; returns the lock count.
-pub fn quat_to_davenport(
-    axes: &[Vec3],
-    extrinsic: bool,
-    input: &[f64],
-    out: &mut [f64],
-    scale: f64,
-) -> Result<usize> {
-    let axes = euler::check_davenport_axes(axes)?;
-    if axes.len() != 3 {
-        return Err(Error::InvalidArgument(format!(
-            "Expected 3 axes, got {}.",
-            axes.len()
-        )));
-    }
-    let ax = [axes[0], axes[1], axes[2]];
-    map_count::<4, 3, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |q| {
-            let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
-            ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
-        },
-    )
-}
-
-// ------------------------------------------------------------------ operations
-
-/// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
-pub fn compose(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 4, _>(
-        p,
-        q,
-        out,
-        #[inline(always)]
-        |a, b| quaternion::mul_normalized(a, b),
-    )
-}
-
-/// The inverse rotations (conjugates of unit quaternions).
-pub fn inv(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 4, _>(input, out, |q| quaternion::conj(q))
-}
-
-/// Rotates vectors by unit quaternions (or by their inverses), with broadcasting.
-// The `#[inline(always)]` closures (rather than the functions themselves) are what
-// gets the rotation inlined into the vectorised loop: passing `quaternion::rotate`
-// directly measured 2x slower at N = 1,000,000.
-#[allow(clippy::redundant_closure)]
-pub fn apply(q: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
-    if inverse {
-        map2::<4, 3, 3, _>(
-            q,
-            v,
-            out,
-            #[inline(always)]
-            |a, b| quaternion::rotate_inverse(a, b),
-        )
-    } else {
-        map2::<4, 3, 3, _>(
-            q,
-            v,
-            out,
-            #[inline(always)]
-            |a, b| quaternion::rotate(a, b),
-        )
-    }
-}
-
-/// Rotation angles in `[0, pi]`.
-pub fn magnitude(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map_checked::<4, 1, _, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| [rotation::magnitude_in::<Fast>(q)],
-        |q| [rotation::magnitude_in::<Full>(q)],
-    )
-}
-
-/// `q^n` for every quaternion.
-pub fn pow(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
-    map::<4, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |q| rotation::pow(q, n),
-    )
-}
-
-/// The angle of `q_i^-1 p_i` (the geodesic distance), with broadcasting.
-pub fn angle_between(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 1, _>(
-        p,
-        q,
-        out,
-        #[inline(always)]
-        |a, b| {
-            [rotation::magnitude(&quaternion::mul(
-                b,
-                &quaternion::conj(a),
-            ))]
-        },
-    )
-}
-
-/// Means over `groups` consecutive runs of `k` quaternions each (`weights` has one
-/// entry per quaternion), in parallel over groups.
-pub fn mean_groups(
-    quats: &[f64],
-    weights: Option<&[f64]>,
-    k: usize,
-    out: &mut [f64],
-) -> Result<()> {
-    if k == 0 {
-        return Err(Error::InvalidArgument(
-            "Mean of an empty rotation set is undefined.".into(),
-        ));
-    }
-    let groups = check_len("quaternions", quats.len(), 4 * k)?;
-    if out.len() != 4 * groups || weights.is_some_and(|w| w.len() != groups * k) {
-        return Err(Error::InvalidArgument("mean: length mismatch".into()));
-    }
-    let results: Vec<Result<Quat>> = (0..groups)
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|g| {
-            rotation::mean(
-                &quats[g * 4 * k..(g + 1) * 4 * k],
-                weights.map(|w| &w[g * k..(g + 1) * k]),
-            )
-        })
-        .collect();
-    for (o, r) in out.chunks_exact_mut(4).zip(results) {
-        o.copy_from_slice(&r?);
-    }
-    Ok(())
-}
-
-/// [`rotation::reduce`] for every quaternion; writes the reduced quaternions and
-/// the chosen left and right indices.
-pub fn reduce(
-    input: &[f64],
-    left: &[Quat],
-    right: &[Quat],
-    out: &mut [f64],
-    li: &mut [i64],
-    ri: &mut [i64],
-) -> Result<()> {
-    let n = check_len("quaternions", input.len(), 4)?;
-    if out.len() != 4 * n || li.len() != n || ri.len() != n {
-        return Err(Error::InvalidArgument("reduce: length mismatch".into()));
-    }
-    for (i, q) in input.chunks_exact(4).enumerate() {
-        let (r, l, rr) = rotation::reduce(arr::<4>(q), left, right);
-        out[4 * i..4 * i + 4].copy_from_slice(&r);
-        li[i] = l as i64;
-        ri[i] = rr as i64;
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::euler::{self, EulerSeq};
+    use crate::{quaternion, rotation, rotvec};
 
     #[test]
     fn parallel_and_serial_agree() {
@@ -809,7 +441,7 @@ mod tests {
             .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0 + 1e-3)
             .collect();
         let mut a = vec![0.0; 4 * n];
-        quat_normalize(&q, &mut a, false).unwrap();
+        crate::rotation::from_quat_batch(&q, &mut a, false).unwrap();
         for (i, c) in q.chunks_exact(4).enumerate().step_by(997) {
             let e = quaternion::normalize(arr::<4>(c)).unwrap();
             for k in 0..4 {
@@ -827,7 +459,7 @@ mod tests {
             q[4 * (n - 2) + k] = 0.0;
         }
         let mut out = vec![0.0; 4 * n];
-        match quat_normalize(&q, &mut out, false) {
+        match crate::rotation::from_quat_batch(&q, &mut out, false) {
             Err(Error::ZeroNormQuaternion { index }) => assert_eq!(index, n - 5),
             other => panic!("{other:?}"),
         }
@@ -836,7 +468,7 @@ mod tests {
     #[test]
     fn broadcasting_mismatch_is_error() {
         let mut out = vec![0.0; 8];
-        assert!(compose(&[0.0; 8], &[0.0; 12], &mut out).is_err());
+        assert!(crate::rotation::compose_batch(&[0.0; 8], &[0.0; 12], &mut out).is_err());
     }
 
     /// Inputs with the special values the kernels must handle alike on every path.
@@ -890,20 +522,22 @@ mod tests {
         let run = || {
             let mut res: Vec<Vec<f64>> = Vec::new();
             let mut out = vec![0.0; 4 * n];
-            magnitude(&q, &mut out[..n]).unwrap();
+            crate::rotation::magnitude_batch(&q, &mut out[..n]).unwrap();
             res.push(out[..n].to_vec());
-            quat_to_rotvec(&q, &mut out[..3 * n], 1.0).unwrap();
+            crate::rotation::to_rotvec_batch(&q, &mut out[..3 * n], 1.0).unwrap();
             res.push(out[..3 * n].to_vec());
-            rotvec_to_quat(&r, &mut out, 1.0).unwrap();
+            crate::rotation::from_rotvec_batch(&r, &mut out, 1.0).unwrap();
             res.push(out.clone());
             for s in seqs {
                 let seq = EulerSeq::parse(s).unwrap();
                 if seq.len == 3 {
-                    let locked = quat_to_euler(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
+                    let locked =
+                        crate::rotation::to_euler_batch(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
                     res.push(out[..3 * n].to_vec());
                     res.push(vec![locked as f64]);
                 }
-                euler_to_quat(&seq, &inputs(n, seq.len, 4.0), &mut out, 2.0).unwrap();
+                crate::rotation::from_euler_batch(&seq, &inputs(n, seq.len, 4.0), &mut out, 2.0)
+                    .unwrap();
                 res.push(out.clone());
             }
             res
@@ -936,34 +570,34 @@ mod tests {
         let q = inputs(n, 4, 1.0);
         let r = inputs(n, 3, 30.0);
         let mut out = vec![0.0; 4 * n];
-        rotvec_to_quat(&r, &mut out, 0.5).unwrap();
+        crate::rotation::from_rotvec_batch(&r, &mut out, 0.5).unwrap();
         for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {
             assert!(
                 same_bits(b, &rotvec::to_quat(&[a[0] * 0.5, a[1] * 0.5, a[2] * 0.5])),
                 "rotvec {i}: {a:?}"
             );
         }
-        magnitude(&q, &mut out[..n]).unwrap();
+        crate::rotation::magnitude_batch(&q, &mut out[..n]).unwrap();
         for (i, a) in q.chunks_exact(4).enumerate() {
             assert!(
                 same_bits(&out[i..i + 1], &[rotation::magnitude(arr::<4>(a))]),
                 "magnitude {i}"
             );
         }
-        quat_to_rotvec(&q, &mut out[..3 * n], 1.0).unwrap();
+        crate::rotation::to_rotvec_batch(&q, &mut out[..3 * n], 1.0).unwrap();
         for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
             assert!(same_bits(b, &rotvec::from_quat(arr::<4>(a))), "rotvec {i}");
         }
         for s in ["XYZ", "zxz", "yxz", "YZY"] {
             let seq = EulerSeq::parse(s).unwrap();
-            quat_to_euler(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
+            crate::rotation::to_euler_batch(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
             for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
                 assert!(
                     same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0),
                     "{s} {i}"
                 );
             }
-            euler_to_quat(&seq, &r, &mut out, 1.0).unwrap();
+            crate::rotation::from_euler_batch(&seq, &r, &mut out, 1.0).unwrap();
             for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {
                 assert!(same_bits(b, &euler::to_quat(&seq, a)), "{s} {i}: {a:?}");
             }

@@ -2,14 +2,19 @@
 //! conversion, magnitude, powers, the chordal mean, Wahba's problem
 //! (`align_vectors`) and reduction by symmetry groups.
 
+use crate::batch::{
+    arr, check_len, map, map2, map_checked, map_count, map_count_up_to, try_map, UP_TO_AVX512,
+};
 use crate::eigen;
 use crate::error::{Error, Result};
-use crate::fastmath::{self, Flavour, Full};
+use crate::euler::{self, EulerSeq};
+use crate::fastmath::{self, Fast, Flavour, Full};
 use crate::matrix;
 use crate::quaternion::{self, IDENTITY};
 use crate::rotvec;
 use crate::vector;
 use crate::{Mat3, Quat, Vec3};
+use rayon::prelude::*;
 
 /// The unit quaternion of a rotation matrix. Unless `assume_valid`, a matrix with
 /// `det <= 0` is an error and a matrix that is not orthogonal (see
@@ -322,6 +327,362 @@ pub fn reduce(p: &Quat, left: &[Quat], right: &[Quat]) -> (Quat, usize, usize) {
         return ([f64::NAN; 4], 0, 0);
     }
     (best.1, best.2, best.3)
+}
+
+// ------------------------------------------- batch kernels of the Rotation class
+
+/// Normalises `n` quaternions (zero norm is an error at its index; NaN propagates).
+/// With `scalar_first` the input is `[w, x, y, z]` and the output `[x, y, z, w]`.
+pub fn from_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
+    // One branch-free pass that counts zero norms; only if there are any, a second
+    // scan finds the first one to report.
+    #[inline(always)]
+    fn unit(q: &Quat) -> ([f64; 4], bool) {
+        quaternion::normalize_flagged(q)
+    }
+    let zeros = if scalar_first {
+        map_count::<4, 4, _>(
+            input,
+            out,
+            #[inline(always)]
+            |q| unit(&[q[1], q[2], q[3], q[0]]),
+        )?
+    } else {
+        map_count::<4, 4, _>(input, out, unit)?
+    };
+    if zeros > 0 {
+        let i = input
+            .chunks_exact(4)
+            .position(|q| q.iter().all(|&x| x == 0.0))
+            .unwrap_or(0);
+        return Err(Error::ZeroNormQuaternion { index: i });
+    }
+    Ok(())
+}
+
+/// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or
+/// reordered to `[w, x, y, z]`.
+pub fn to_quat_batch(
+    input: &[f64],
+    out: &mut [f64],
+    canonical: bool,
+    scalar_first: bool,
+) -> Result<()> {
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| {
+            let q = if canonical {
+                quaternion::canonical(q)
+            } else {
+                *q
+            };
+            if scalar_first {
+                [q[3], q[0], q[1], q[2]]
+            } else {
+                q
+            }
+        },
+    )
+}
+
+/// Quaternions to row-major rotation matrices (9 numbers each).
+pub fn to_matrix_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<4, 9, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| {
+            let m = quaternion::to_matrix(q);
+            [
+                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+            ]
+        },
+    )
+}
+
+#[inline(always)]
+fn mat3(m: &[f64; 9]) -> Mat3 {
+    [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
+}
+
+/// Rotation matrices to unit quaternions; see [`from_matrix`].
+pub fn from_matrix_batch(input: &[f64], out: &mut [f64], assume_valid: bool) -> Result<()> {
+    try_map::<9, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |m| from_matrix(&mat3(m), assume_valid),
+    )
+}
+
+/// Rotation vectors (times `scale`, e.g. degrees to radians) to quaternions.
+pub fn from_rotvec_batch(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
+    map_checked::<3, 4, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |r| rotvec::to_quat_in::<Fast>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
+        move |r| rotvec::to_quat_in::<Full>(&[r[0] * scale, r[1] * scale, r[2] * scale]),
+    )
+}
+
+/// Quaternions to rotation vectors, multiplied by `scale`.
+pub fn to_rotvec_batch(input: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
+    map_checked::<4, 3, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| rotvec::from_quat_in::<Fast>(q).map(|x| x * scale),
+        move |q| rotvec::from_quat_in::<Full>(q).map(|x| x * scale),
+    )
+}
+
+/// Modified Rodrigues parameters to quaternions.
+pub fn from_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<3, 4, _>(input, out, |p| rotvec::mrp_to_quat(p))
+}
+
+/// Quaternions to modified Rodrigues parameters (`|p| <= 1`).
+pub fn to_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<4, 3, _>(input, out, |q| rotvec::quat_to_mrp(q))
+}
+
+/// Euler angles (`seq.len` per rotation, times `scale`) to quaternions.
+pub fn from_euler_batch(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: f64) -> Result<()> {
+    // One loop per length and kind, so that both are constants inside it. The
+    // closures capture by value: a load through a captured reference could alias
+    // the output, and keeps the loop from vectorizing.
+    let axes = seq.axes;
+    macro_rules! run {
+        ($n:literal, $intrinsic:literal) => {
+            map_checked::<$n, 4, _, _>(
+                angles,
+                out,
+                #[inline(always)]
+                move |a| euler::to_quat_in::<Fast, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
+                move |a| euler::to_quat_in::<Full, $n>(&axes, $intrinsic, &a.map(|x| x * scale)),
+            )
+        };
+    }
+    match (seq.len, seq.intrinsic) {
+        (1, _) => run!(1, true),
+        (2, true) => run!(2, true),
+        (2, false) => run!(2, false),
+        (_, true) => run!(3, true),
+        (_, false) => run!(3, false),
+    }
+}
+
+/// Quaternions to Euler angles of a 3-axis `seq` (times `scale`); returns how many
+/// rotations were at a gimbal lock.
+pub fn to_euler_batch(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
+    if seq.len != 3 {
+        return Err(Error::InvalidSequence(format!(
+            "Expected 3 axes, got {}.",
+            seq.len
+        )));
+    }
+    let m = euler::QuatToEuler::new(seq);
+    // One loop per axis permutation, so that the components are picked with constant
+    // indices (a variable index would be a gather); captures by value (see
+    // `from_euler_batch`).
+    macro_rules! run {
+        ($i:literal, $j:literal, $k:literal) => {
+            map_count_up_to::<UP_TO_AVX512, 4, 3, _>(
+                input,
+                out,
+                #[inline(always)]
+                move |q| {
+                    let (a, locked) = m.angles(q[3], q[$i], q[$j], q[$k]);
+                    ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+                },
+            )
+        };
+    }
+    match (m.i, m.j, m.k) {
+        (0, 1, _) => run!(0, 1, 2),
+        (0, 2, _) => run!(0, 2, 1),
+        (1, 0, _) => run!(1, 0, 2),
+        (1, 2, _) => run!(1, 2, 0),
+        (2, 0, _) => run!(2, 0, 1),
+        _ => run!(2, 1, 0),
+    }
+}
+
+/// Davenport angles about `axes` (one set of 1 to 3 axes shared by all) to quaternions.
+pub fn from_davenport_batch(
+    axes: &[Vec3],
+    extrinsic: bool,
+    angles: &[f64],
+    out: &mut [f64],
+    scale: f64,
+) -> Result<()> {
+    let axes = euler::check_davenport_axes(axes)?;
+    let k = axes.len();
+    let n = check_len("angles", angles.len(), k)?;
+    if out.len() != 4 * n {
+        return Err(Error::InvalidArgument("output length mismatch".into()));
+    }
+    for (a, o) in angles.chunks_exact(k).zip(out.chunks_exact_mut(4)) {
+        let scaled: Vec<f64> = a.iter().map(|x| x * scale).collect();
+        o.copy_from_slice(&euler::davenport_to_quat(&axes, extrinsic, &scaled));
+    }
+    Ok(())
+}
+
+/// Quaternions to Davenport angles about three shared axes; returns the lock count.
+pub fn to_davenport_batch(
+    axes: &[Vec3],
+    extrinsic: bool,
+    input: &[f64],
+    out: &mut [f64],
+    scale: f64,
+) -> Result<usize> {
+    let axes = euler::check_davenport_axes(axes)?;
+    if axes.len() != 3 {
+        return Err(Error::InvalidArgument(format!(
+            "Expected 3 axes, got {}.",
+            axes.len()
+        )));
+    }
+    let ax = [axes[0], axes[1], axes[2]];
+    map_count::<4, 3, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| {
+            let (a, locked) = euler::quat_to_davenport(q, &ax, extrinsic);
+            ([a[0] * scale, a[1] * scale, a[2] * scale], locked)
+        },
+    )
+}
+
+// ------------------------------------------------------------------ operations
+
+/// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
+pub fn compose_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<4, 4, 4, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| quaternion::mul_normalized(a, b),
+    )
+}
+
+/// The inverse rotations (conjugates of unit quaternions).
+pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<4, 4, _>(input, out, |q| quaternion::conj(q))
+}
+
+/// Rotates vectors by unit quaternions (or by their inverses), with broadcasting.
+// The `#[inline(always)]` closures (rather than the functions themselves) are what
+// gets the rotation inlined into the vectorised loop: passing `quaternion::rotate`
+// directly measured 2x slower at N = 1,000,000.
+#[allow(clippy::redundant_closure)]
+pub fn apply_batch(q: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
+    if inverse {
+        map2::<4, 3, 3, _>(
+            q,
+            v,
+            out,
+            #[inline(always)]
+            |a, b| quaternion::rotate_inverse(a, b),
+        )
+    } else {
+        map2::<4, 3, 3, _>(
+            q,
+            v,
+            out,
+            #[inline(always)]
+            |a, b| quaternion::rotate(a, b),
+        )
+    }
+}
+
+/// Rotation angles in `[0, pi]`.
+pub fn magnitude_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map_checked::<4, 1, _, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| [magnitude_in::<Fast>(q)],
+        |q| [magnitude_in::<Full>(q)],
+    )
+}
+
+/// `q^n` for every quaternion.
+pub fn pow_batch(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        move |q| pow(q, n),
+    )
+}
+
+/// The angle of `q_i^-1 p_i` (the geodesic distance), with broadcasting.
+pub fn angle_between_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<4, 4, 1, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| [magnitude(&quaternion::mul(b, &quaternion::conj(a)))],
+    )
+}
+
+/// Means over `groups` consecutive runs of `k` quaternions each (`weights` has one
+/// entry per quaternion), in parallel over groups.
+pub fn mean_batch(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f64]) -> Result<()> {
+    if k == 0 {
+        return Err(Error::InvalidArgument(
+            "Mean of an empty rotation set is undefined.".into(),
+        ));
+    }
+    let groups = check_len("quaternions", quats.len(), 4 * k)?;
+    if out.len() != 4 * groups || weights.is_some_and(|w| w.len() != groups * k) {
+        return Err(Error::InvalidArgument("mean: length mismatch".into()));
+    }
+    let results: Vec<Result<Quat>> = (0..groups)
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|g| {
+            mean(
+                &quats[g * 4 * k..(g + 1) * 4 * k],
+                weights.map(|w| &w[g * k..(g + 1) * k]),
+            )
+        })
+        .collect();
+    for (o, r) in out.chunks_exact_mut(4).zip(results) {
+        o.copy_from_slice(&r?);
+    }
+    Ok(())
+}
+
+/// [`reduce`] for every quaternion; writes the reduced quaternions and
+/// the chosen left and right indices.
+pub fn reduce_batch(
+    input: &[f64],
+    left: &[Quat],
+    right: &[Quat],
+    out: &mut [f64],
+    li: &mut [i64],
+    ri: &mut [i64],
+) -> Result<()> {
+    let n = check_len("quaternions", input.len(), 4)?;
+    if out.len() != 4 * n || li.len() != n || ri.len() != n {
+        return Err(Error::InvalidArgument("reduce: length mismatch".into()));
+    }
+    for (i, q) in input.chunks_exact(4).enumerate() {
+        let (r, l, rr) = reduce(arr::<4>(q), left, right);
+        out[4 * i..4 * i + 4].copy_from_slice(&r);
+        li[i] = l as i64;
+        ri[i] = rr as i64;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

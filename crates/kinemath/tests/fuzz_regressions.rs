@@ -2,7 +2,7 @@
 //! regression tests: each feeds the input and checks the documented result. A test
 //! marked `#[ignore]` records a known bug; remove the mark with the fix.
 
-use kinemath::{batch, quaternion};
+use kinemath::{quaternion, rotation};
 
 fn unit_norm_error(q: &[f64]) -> f64 {
     (q.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs()
@@ -36,7 +36,7 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 fn from_quat_of_a_subnormal_quaternion_is_unit() {
     for (q, e) in TINY.into_iter().zip(tiny_expected()) {
         let mut out = [0.0; 4];
-        batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
+        rotation::from_quat_batch(&q, &mut out, false).expect("non-zero quaternion");
         assert!(max_diff(&out, &e) < 2.5e-16, "{q:?} -> {out:?}");
     }
 }
@@ -59,13 +59,13 @@ fn one_axis_euler_angles_are_one_rotation_each() {
     let seq = kinemath::euler::EulerSeq::parse("y").unwrap();
     let angles = [0.5, -4.0, 1e300, -0.0, 3.0];
     let mut out = [0.0; 20];
-    batch::euler_to_quat(&seq, &angles, &mut out, 1.0).unwrap();
+    rotation::from_euler_batch(&seq, &angles, &mut out, 1.0).unwrap();
     for q in out.chunks_exact(4) {
         assert!(unit_norm_error(q) < 4e-16, "{q:?}");
         assert_eq!((q[0], q[2]), (0.0, 0.0));
     }
     let mut short = [0.0; 16];
-    assert!(batch::euler_to_quat(&seq, &angles, &mut short, 1.0).is_err());
+    assert!(rotation::from_euler_batch(&seq, &angles, &mut short, 1.0).is_err());
 }
 
 /// Davenport angles about one axis: one angle per rotation (rotation_kernels, op
@@ -73,7 +73,7 @@ fn one_axis_euler_angles_are_one_rotation_each() {
 #[test]
 fn one_axis_davenport_angles_are_one_rotation_each() {
     let mut out = [0.0; 8];
-    batch::davenport_to_quat(&[[0.0, 0.0, 2.0]], false, &[0.25, 0.0], &mut out, 1.0).unwrap();
+    rotation::from_davenport_batch(&[[0.0, 0.0, 2.0]], false, &[0.25, 0.0], &mut out, 1.0).unwrap();
     assert_eq!(out[4..], [0.0, 0.0, 0.0, 1.0]);
     let half = 0.125f64;
     assert_eq!(out[..4], [0.0, 0.0, half.sin(), half.cos()]);
@@ -160,7 +160,7 @@ fn rotation_spline_with_diverging_rates_is_an_error() {
 fn from_quat_of_a_huge_quaternion_is_unit() {
     let q = [f64::MAX, 1e-300, 1e300, f64::MAX];
     let mut out = [0.0; 4];
-    batch::quat_normalize(&q, &mut out, false).expect("non-zero quaternion");
+    rotation::from_quat_batch(&q, &mut out, false).expect("non-zero quaternion");
     let h = std::f64::consts::FRAC_1_SQRT_2;
     let z = 1e300 / f64::MAX * h;
     assert!(max_diff(&out, &[h, 0.0, z, h]) < 2.5e-16, "{out:?}");
@@ -180,7 +180,7 @@ fn arr4(a: &[f64]) -> &[f64; 4] {
 fn davenport_about_a_subnormal_axis_is_unit() {
     for axis in [[5e-324, 0.0, 0.0], [1e-310, 0.0, 0.0]] {
         let mut out = [0.0; 4];
-        batch::davenport_to_quat(&[axis], true, &[-4.0], &mut out, 1.0).unwrap();
+        rotation::from_davenport_batch(&[axis], true, &[-4.0], &mut out, 1.0).unwrap();
         assert!(unit_norm_error(&out) < 4e-16, "{axis:?}: {out:?}");
         let expected = [(-2.0f64).sin(), 0.0, 0.0, (-2.0f64).cos()];
         assert!(
