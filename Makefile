@@ -1,5 +1,8 @@
 # make demo  - build everything needed and run the demo on the bundled sample data
 # make test  - all Rust and Python tests
+# make lint  - rustfmt, clippy (warnings are errors), the stubs of the extension against
+#              the built module (mypy stubtest) and the golden file against its generator
+# make golden-check - tests/python/golden/rotations.json is what make_golden.py writes
 # make bench - benchmarks against scipy, numpy-quaternion and BVH readers (not part of test)
 # make accuracy - errors of kinemath and scipy against mpmath, writes docs/accuracy.md (not part of test)
 # make fuzz  - libFuzzer targets in fuzz/ (FUZZ_SECONDS each, default 300) and the mutation
@@ -16,7 +19,7 @@ FUZZ_MUTATION_SECONDS ?= 30
 FUZZ_TARGETS := bvh_read rotation_kernels motion_kernels
 FUZZ_FLAGS ?= -max_len=32768 -timeout=10 -rss_limit_mb=4096
 
-.PHONY: all build demo test test-rust test-python bench accuracy fuzz clean
+.PHONY: all build demo test test-rust test-python lint lint-fmt lint-clippy lint-stubs golden-check bench accuracy fuzz clean
 
 all: test
 
@@ -40,6 +43,22 @@ test-python: build
 	$(PY) -m pytest -p no:cacheprovider
 
 test: test-rust test-python
+
+# `make -k lint` runs every check and reports each failure.
+lint: lint-fmt lint-clippy lint-stubs golden-check
+
+lint-fmt:
+	cargo fmt --all --check
+
+lint-clippy:
+	cargo clippy --workspace --all-targets -- -D warnings
+
+# The stubs are checked against the extension as built, so this needs `build`.
+lint-stubs: build
+	$(PY) -m mypy.stubtest kinemath._core --allowlist tests/stubtest-allowlist.txt
+
+golden-check: $(DEPS)
+	$(PY) tests/python/golden/make_golden.py --check
 
 bench: build
 	$(PY) bench/compare.py

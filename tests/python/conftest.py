@@ -1,9 +1,9 @@
 """Shared hypothesis strategies, data sets and comparison helpers for the kinemath tests.
 
 The class under test is ``kinemath.Rotation`` (imported here as ``KR``); the reference is
-scipy's ``Rotation`` (``SR``), mpmath, numpy-quaternion or hand-derived values.  To check
-the suite itself, it can be run against a shim package whose ``Rotation`` *is* scipy's;
-tests of kinemath-only behaviour are then skipped via ``kinemath_only``.
+scipy's ``Rotation`` (``SR``), mpmath, numpy-quaternion or hand-derived values.  Rotations
+are compared by the angle of the rotation between them (``rotation_angle``,
+``assert_same_rotation``), never by ``|q1 . q2|`` or component-wise up to sign.
 
 Test modules import the helpers directly (``from conftest import ...``); pytest puts this
 directory on ``sys.path``.
@@ -15,7 +15,6 @@ import contextlib
 import warnings
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -24,10 +23,6 @@ from scipy.spatial.transform import Rotation as SR
 import kinemath
 
 KR = kinemath.Rotation
-
-#: True when the suite runs against the scipy-backed validation shim.
-IS_SHIM = KR is SR
-kinemath_only = pytest.mark.skipif(IS_SHIM, reason="kinemath-specific behaviour (scipy differs)")
 
 # Deterministic (derandomize) and stateless (no example database on disk), so that
 # `make test` is reproducible; raise max_examples locally to search harder.
@@ -171,23 +166,44 @@ def as_matrix_array(x) -> np.ndarray:
     return np.asarray(x, dtype=float)
 
 
+def rotation_angle(q1, q2) -> np.ndarray:
+    """Angle in ``[0, pi]`` of the rotation taking ``q1`` to ``q2`` (xyzw, broadcast).
+
+    ``2 atan2(|v|, |w|)`` of ``conj(q1) q2``: the same for ``q`` and ``-q``, and accurate
+    down to the smallest angles (unlike ``2 acos(|q1 . q2|)``, which cannot resolve
+    angles below about 1e-8 rad).  Independent of scipy and kinemath.
+    """
+    p, q = np.broadcast_arrays(np.asarray(q1, dtype=float), np.asarray(q2, dtype=float))
+    px, py, pz, pw = -p[..., 0], -p[..., 1], -p[..., 2], p[..., 3]
+    qx, qy, qz, qw = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    x = pw * qx + px * qw + py * qz - pz * qy
+    y = pw * qy - px * qz + py * qw + pz * qx
+    z = pw * qz + px * qy - py * qx + pz * qw
+    w = pw * qw - px * qx - py * qy - pz * qz
+    return 2.0 * np.arctan2(np.sqrt(x * x + y * y + z * z), np.abs(w))
+
+
 def assert_same_rotation(q1, q2, atol=1e-12):
-    """Assert that two (stacks of) rotations agree, quaternion-wise up to sign (q ~ -q).
+    """Assert that two (stacks of) rotations agree to ``atol`` radians.
 
     ``q1`` / ``q2`` may be Rotation objects (scipy or kinemath) or xyzw arrays of the same
-    shape.  For each rotation the smaller of ``|q1 - q2|`` and ``|q1 + q2|`` (max-norm)
-    must be at most ``atol``.
+    shape.  For each pair, the angle of the rotation between them (``rotation_angle``, so
+    ``q`` and ``-q`` are the same rotation) must be at most ``atol``, and the two norms
+    must agree to ``atol`` (plus an ulp each), so a wrongly scaled quaternion fails too.
+    NaN anywhere fails.
     """
     a, b = as_quat_array(q1), as_quat_array(q2)
     assert a.shape == b.shape, f"shape {a.shape} != {b.shape}"
-    err = np.minimum(np.abs(a - b).max(axis=-1, initial=0), np.abs(a + b).max(axis=-1, initial=0))
-    bad = ~(err <= atol)  # NaN counts as bad
+    err = rotation_angle(a, b)
+    norm_err = np.abs(np.linalg.norm(a, axis=-1) - np.linalg.norm(b, axis=-1))
+    bad = ~((err <= atol) & (norm_err <= atol + 2.3e-16))  # NaN counts as bad
     if np.any(bad):
         idx = np.argwhere(np.atleast_1d(bad))[:5]
+        first = tuple(idx[0]) if a.ndim > 1 else ()
         raise AssertionError(
-            f"rotations differ (up to sign) by up to {np.nanmax(err) if err.size else err} > {atol} "
-            f"at {idx.tolist()}:\n{np.atleast_2d(a)[tuple(idx[0])] if a.ndim > 1 else a}\n"
-            f"vs\n{np.atleast_2d(b)[tuple(idx[0])] if b.ndim > 1 else b}"
+            f"rotations differ by up to {np.nanmax(err) if err.size else err} rad (norms by up to "
+            f"{np.nanmax(norm_err) if norm_err.size else norm_err}), tolerance {atol}, "
+            f"at {idx.tolist()}:\n{a[first]}\nvs\n{b[first]}"
         )
 
 

@@ -14,9 +14,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import kinemath_only
-
-pytestmark = kinemath_only  # the table is of kinemath itself
 
 ROOT = Path(__file__).resolve().parents[2]
 TABLE = ROOT / "docs" / "accuracy.md"

@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import KR, SR, assert_same_rotation, kinemath_only, random_quats, random_vectors
+from conftest import KR, SR, assert_same_rotation, random_quats, random_vectors
 
 _Q3 = random_quats(3, seed=1)
 _A2 = np.array([[1.0, 0, 0], [0, 1, 0]])
@@ -208,7 +208,6 @@ def test_nan_inf_propagate(name, bad):
     assert_same_rotation(q[[0, 2]], _Q3[[0, 2]], atol=1e-12)
 
 
-@kinemath_only
 @pytest.mark.parametrize("bad", [np.nan, np.inf], ids=["nan", "inf"])
 def test_from_quat_nan_gives_nan_rotation(bad):
     """kinemath documents that from_quat with NaN gives a NaN rotation, not an error

@@ -20,6 +20,8 @@ from scipy.spatial.transform import Rotation as SR
 import kinemath
 from kinemath import cli
 
+from conftest import assert_same_rotation
+
 WALK = kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh")  # y-up, metres, XYZ channels, 60 fps
 BVHIO = kinemath.sample_bvh("bvhio_example.bvh")  # ZXY channels, 2 frames
 CLIPS = [kinemath.sample_bvh(n) for n in kinemath.sample_bvh_names()]
@@ -298,9 +300,11 @@ def test_convert_matches_scipy(capsys, source, target):
     code, out, _ = run(capsys, *argv)
     assert code == 0
     got, expected = numbers(out), dst_numbers(_R)
-    if dst.startswith("quat"):  # q and -q are the same rotation
-        expected = expected if np.dot(got, expected) >= 0 else -expected
-    np.testing.assert_allclose(got, expected, rtol=0, atol=2e-6)
+    if dst.startswith("quat"):  # q and -q are the same rotation: compare by angle (xyzw)
+        xyzw = [1, 2, 3, 0] if dst == "quat:wxyz" else [0, 1, 2, 3]
+        assert_same_rotation(got[xyzw], expected[xyzw], atol=4e-6)
+    else:
+        np.testing.assert_allclose(got, expected, rtol=0, atol=2e-6)
 
 
 def test_convert_readme_example(capsys):

@@ -33,7 +33,6 @@ from conftest import (
     assert_same_rotation,
     euler_angles,
     is_proper,
-    kinemath_only,
     no_warnings,
     random_quats,
     rotvecs,
@@ -508,7 +507,7 @@ def test_quaternion_near_minus_one(eps):
     np.testing.assert_allclose(r.as_quat(canonical=True), -q / np.linalg.norm(q), rtol=0, atol=4.5e-16)
 
 
-@pytest.mark.parametrize("eps", [pytest.param(1e-300, marks=kinemath_only), 1e-12, 1e-9, 1e-6, 0.3])
+@pytest.mark.parametrize("eps", [1e-300, 1e-12, 1e-9, 1e-6, 0.3])
 def test_magnitude_small_angle_relative_accuracy(eps):
     """magnitude() of (eps n, +-1) is 2 atan(eps) to relative rounding, even at 1e-300.
 
@@ -631,7 +630,6 @@ def _bound_quats():
     return q
 
 
-@kinemath_only
 def test_as_matrix_and_apply_within_two_ulp_of_mpmath():
     """Both go through the matrix divided by |q|^2: Frobenius error of the matrix and
     relative error of R v within 2.5 ulp (the cross-product form of apply reached 5.8)."""
@@ -654,7 +652,6 @@ def test_as_matrix_and_apply_within_two_ulp_of_mpmath():
     assert worst_v <= 2.5, worst_v
 
 
-@kinemath_only
 def test_as_rotvec_within_four_ulp_of_mpmath():
     """The unit axis times 2 atan2(|v|, w): absolute error within 4 ulp at angle scale
     (the angle / sin(angle / 2) factor form reached 6.1), at random and near-pi angles."""

@@ -26,7 +26,6 @@ from conftest import (
     SR,
     assert_same_rotation,
     axis_angle_quat,
-    kinemath_only,
     random_quats,
     random_vectors,
     unit_quats,
@@ -416,7 +415,6 @@ def test_repr_vs_scipy():
 # ---------------------------------------------------------------------------------------
 
 
-@kinemath_only
 @pytest.mark.parametrize("tshape,rshape", [((), ()), ((5,), ()), ((), (5,)), ((5,), (5,)), ((2, 3), (3,))])
 def test_compose_with_rotation(tshape, rshape):
     _, _, k, s = make(tshape, 37)

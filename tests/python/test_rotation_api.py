@@ -22,6 +22,7 @@ from conftest import (
     assert_same_rotation,
     random_quats,
     random_vectors,
+    rotation_angle,
     unit_quats,
     vectors,
 )
@@ -551,12 +552,12 @@ def test_create_group_vs_scipy(group, order, axis):
     assert isinstance(k, KR)
     assert len(k) == order and k.shape == s.shape
     kq, sq = k.as_quat(), s.as_quat()
-    # Same set of rotations (each element of one is in the other, up to sign).
-    d = np.minimum(np.abs(kq[:, None] - sq[None]).max(-1), np.abs(kq[:, None] + sq[None]).max(-1))
+    # Same set of rotations (each element of one is in the other, by angle).
+    d = rotation_angle(kq[:, None], sq[None])
     assert np.all(d.min(axis=1) < 1e-12) and np.all(d.min(axis=0) < 1e-12)
     # Closed under composition (group law, independent of scipy).
     prod = (KR.from_quat(kq[:, None]) * KR.from_quat(kq[None, :])).as_quat().reshape(-1, 4)
-    dp = np.minimum(np.abs(prod[:, None] - kq[None]).max(-1), np.abs(prod[:, None] + kq[None]).max(-1))
+    dp = rotation_angle(prod[:, None], kq[None])
     assert np.all(dp.min(axis=1) < 1e-12)
 
 

@@ -17,7 +17,7 @@ from scipy.spatial.transform import RotationSpline as SRS
 from scipy.spatial.transform import Slerp as SS
 
 import kinemath
-from conftest import KR, SR, assert_same_rotation, axis_angle_quat, kinemath_only, random_quats
+from conftest import KR, SR, assert_same_rotation, axis_angle_quat, random_quats
 
 KS = kinemath.Slerp
 KRS = kinemath.RotationSpline
@@ -477,7 +477,6 @@ def test_spline_bad_order(order):
     assert "order" in str(ek)
 
 
-@kinemath_only
 @pytest.mark.parametrize("cls", ["slerp", "spline"])
 @pytest.mark.parametrize("times", [[0, np.nan, 2], [np.nan, 1, 2], [0, 1, np.inf]])
 def test_nan_keyframe_times_rejected(cls, times):

@@ -9,21 +9,9 @@
 use kinemath::bvh::{self, WriteOptions};
 use std::time::{Duration, Instant};
 
-struct XorShift(u64);
-
-impl XorShift {
-    fn next(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
+#[path = "../tests/support/mod.rs"]
+mod support;
+use support::XorShift;
 
 const TOKENS: &[&[u8]] = &[
     b"{",
@@ -65,7 +53,7 @@ fn mutate(rng: &mut XorShift, seed: &[u8]) -> Vec<u8> {
         match rng.below(5) {
             0 if !v.is_empty() => {
                 let p = pos.min(v.len() - 1);
-                v[p] = rng.next() as u8;
+                v[p] = rng.next_u64() as u8;
             }
             1 => {
                 let t = TOKENS[rng.below(TOKENS.len())];

@@ -9,6 +9,9 @@ use kinemath::euler::{self, EulerSeq};
 use kinemath::Error;
 use proptest::prelude::*;
 
+mod support;
+use support::{close, XorShift};
+
 // ---------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------
@@ -77,24 +80,6 @@ fn assert_err(text: &str, line: usize, column: usize, needle: &str) {
     let (l, c, m) = err(text);
     assert_eq!((l, c), (line, column), "position of `{m}`\n{text}");
     assert!(m.contains(needle), "`{m}` does not contain `{needle}`");
-}
-
-/// A deterministic xorshift64 generator.
-struct XorShift(u64);
-
-impl XorShift {
-    fn next(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
 }
 
 const SMALL: &str = "HIERARCHY
@@ -1368,7 +1353,7 @@ fn random_bytes_are_rejected() {
     let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
     for _ in 0..4000 {
         let len = rng.below(300);
-        let bytes: Vec<u8> = (0..len).map(|_| rng.next() as u8).collect();
+        let bytes: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
         assert!(matches!(bvh::parse(&bytes), Err(Error::Bvh { .. })));
     }
 }
@@ -1435,7 +1420,7 @@ fn random_mutations_never_panic() {
         for _ in 0..1 + rng.below(4) {
             let at = rng.below(text.len() + 1);
             match rng.below(5) {
-                0 if at < text.len() => text[at] = rng.next() as u8,
+                0 if at < text.len() => text[at] = rng.next_u64() as u8,
                 1 if at < text.len() => text[at] = INTERESTING[rng.below(INTERESTING.len())],
                 2 if at < text.len() => {
                     text.remove(at);
@@ -1465,10 +1450,6 @@ fn random_mutations_never_panic() {
 // ---------------------------------------------------------------------------------
 // Local pose
 // ---------------------------------------------------------------------------------
-
-fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
-}
 
 #[test]
 fn local_pose_composes_channels_in_order() {

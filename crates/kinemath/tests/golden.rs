@@ -5,6 +5,9 @@ use kinemath::euler::{self, EulerSeq};
 use kinemath::{quaternion, rotation, rotvec, Mat3, Quat};
 use serde_json::Value;
 
+mod support;
+use support::rotation_angle;
+
 fn cases() -> Vec<Value> {
     let path = format!(
         "{}/../../tests/python/golden/rotations.json",
@@ -36,13 +39,6 @@ fn mat_of(v: &Value) -> Mat3 {
     ]
 }
 
-fn same_rotation(p: &Quat, q: &Quat) -> f64 {
-    // |p| = |q| = 1: distance up to the double cover
-    let d1: f64 = (0..4).map(|i| (p[i] - q[i]).abs()).fold(0.0, f64::max);
-    let d2: f64 = (0..4).map(|i| (p[i] + q[i]).abs()).fold(0.0, f64::max);
-    d1.min(d2)
-}
-
 #[test]
 fn matrix_and_quaternion_agree_with_golden() {
     for c in cases() {
@@ -60,7 +56,7 @@ fn matrix_and_quaternion_agree_with_golden() {
         }
         let back = rotation::from_matrix(&m, false).unwrap();
         assert!(
-            same_rotation(&back, &q) <= 4e-16,
+            rotation_angle(&back, &q) <= 4e-16,
             "{name}: from_matrix {back:?} vs {q:?}"
         );
     }
@@ -81,7 +77,7 @@ fn rotation_vectors_and_mrp_agree_with_golden() {
         }
         let back = rotvec::to_quat(&[r[0], r[1], r[2]]);
         assert!(
-            same_rotation(&back, &q) <= 4e-16,
+            rotation_angle(&back, &q) <= 4e-16,
             "{name}: from_rotvec {back:?} vs {q:?}"
         );
         let p = vec_of(&c["mrp"]);
@@ -116,7 +112,7 @@ fn euler_angles_agree_with_golden() {
             // the part about the dropped third axis is lost
             let back = euler::to_quat(&s, &got);
             let tol = if lock { euler::GIMBAL_EPS } else { 1e-15 };
-            assert!(same_rotation(&back, &q) <= tol, "{name} {seq}: {got:?}");
+            assert!(rotation_angle(&back, &q) <= tol, "{name} {seq}: {got:?}");
             if !lock {
                 for i in 0..3 {
                     let d = (got[i] - want[i]).abs();

@@ -4,34 +4,14 @@ use kinemath::euler::{self, EulerSeq};
 use kinemath::{matrix, quaternion as q, rotation, rotvec, vector, Quat, Vec3};
 use proptest::prelude::*;
 
+mod support;
+use support::strategies::{angle, any_quat, euler_angles, rotvec as rotvec3, unit_quat, vec3};
+use support::{close, rotation_angle};
+
 const SEQS: [&str; 24] = [
     "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz",
     "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
 ];
-
-fn unit_quat() -> impl Strategy<Value = Quat> {
-    prop::array::uniform4(-1.0f64..1.0)
-        .prop_filter("non-degenerate", |v| q::norm(v) > 1e-3)
-        .prop_map(|v| q::normalize(&v).unwrap())
-}
-
-fn any_quat() -> impl Strategy<Value = Quat> {
-    prop::array::uniform4(-3.0f64..3.0).prop_filter("non-zero", |v| q::norm(v) > 1e-3)
-}
-
-fn vec3() -> impl Strategy<Value = Vec3> {
-    prop::array::uniform3(-10.0f64..10.0)
-}
-
-fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-    a.iter()
-        .zip(b)
-        .all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
-}
-
-fn same_rotation(a: &Quat, b: &Quat, tol: f64) -> bool {
-    q::dot(a, b).abs() >= 1.0 - tol
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
@@ -72,8 +52,10 @@ proptest! {
     fn matrix_roundtrip(a in unit_quat()) {
         let m = q::to_matrix(&a);
         prop_assert!(matrix::is_rotation(&m, 1e-13));
-        prop_assert!(same_rotation(&q::from_matrix(&m), &a, 1e-15));
-        prop_assert!(same_rotation(&rotation::from_matrix(&m, false).unwrap(), &a, 1e-15));
+        let angle = rotation_angle(&q::from_matrix(&m), &a);
+        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+        let angle = rotation_angle(&rotation::from_matrix(&m, false).unwrap(), &a);
+        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
     }
 
     #[test]
@@ -88,7 +70,18 @@ proptest! {
     fn rotvec_roundtrip(a in unit_quat()) {
         let r = rotvec::from_quat(&a);
         prop_assert!(vector::norm(&r) <= std::f64::consts::PI + 1e-15);
-        prop_assert!(same_rotation(&rotvec::to_quat(&r), &a, 1e-15));
+        let angle = rotation_angle(&rotvec::to_quat(&r), &a);
+        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+    }
+
+    #[test]
+    fn rotvec_to_quat_and_back(r in rotvec3()) {
+        // The rotation vector comes back up to a multiple of 2 pi along its axis.
+        let a = rotvec::to_quat(&r);
+        let back = rotvec::from_quat(&a);
+        prop_assert!(vector::norm(&back) <= std::f64::consts::PI * (1.0 + 4.0 * f64::EPSILON));
+        let angle = rotation_angle(&rotvec::to_quat(&back), &a);
+        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
     }
 
     #[test]
@@ -100,18 +93,20 @@ proptest! {
     fn euler_roundtrip_all_sequences(a in unit_quat(), k in 0usize..24) {
         let s = EulerSeq::parse(SEQS[k]).unwrap();
         let (angles, locked) = euler::from_quat(&s, &a);
-        let tol = if locked { 1e-7 } else { 1e-14 };
-        prop_assert!(same_rotation(&euler::to_quat(&s, &angles), &a, tol));
+        let tol = if locked { euler::GIMBAL_EPS } else { 1e-15 };
+        let angle = rotation_angle(&euler::to_quat(&s, &angles), &a);
+        prop_assert!(angle <= tol, "angle {:e}", angle);
     }
 
     #[test]
-    fn intrinsic_is_reversed_extrinsic(x in -3.0f64..3.0, y in -3.0f64..3.0, z in -3.0f64..3.0, k in 0usize..12) {
+    fn intrinsic_is_reversed_extrinsic([x, y, z] in euler_angles(), k in 0usize..12) {
         let upper = EulerSeq::parse(SEQS[k]).unwrap();
         let rev: String = SEQS[k].chars().rev().collect::<String>().to_lowercase();
         let lower = EulerSeq::parse(&rev).unwrap();
         let p = euler::to_quat(&upper, &[x, y, z]);
         let r = euler::to_quat(&lower, &[z, y, x]);
-        prop_assert!(same_rotation(&p, &r, 1e-15));
+        let angle = rotation_angle(&p, &r);
+        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
     }
 
     #[test]
@@ -130,11 +125,12 @@ proptest! {
     fn nearest_rotation_of_a_rotation_is_itself(a in unit_quat(), s in 0.1f64..10.0) {
         let mut m = q::to_matrix(&a);
         for row in m.iter_mut() { for x in row.iter_mut() { *x *= s; } }
-        prop_assert!(same_rotation(&matrix::nearest_rotation(&m), &a, 1e-14));
+        let angle = rotation_angle(&matrix::nearest_rotation(&m), &a);
+        prop_assert!(angle <= 1e-14, "angle {:e}", angle);
     }
 
     #[test]
-    fn rodrigues_matches_rotation(axis in vec3(), angle in -7.0f64..7.0, v in vec3()) {
+    fn rodrigues_matches_rotation(axis in vec3(), angle in angle(), v in vec3()) {
         prop_assume!(vector::norm(&axis) > 1e-6);
         let r1 = rotvec::rodrigues(&axis, angle, &v).unwrap();
         let r2 = q::rotate(&rotvec::axis_angle_to_quat(&axis, angle).unwrap(), &v);

@@ -7,7 +7,9 @@ the nearest float64.  Only mpmath is used: no scipy, no numpy, no kinemath.
 
 Run from anywhere::
 
-    python tests/python/golden/make_golden.py      # rewrites rotations.json next to it
+    python tests/python/golden/make_golden.py          # rewrites rotations.json next to it
+    python tests/python/golden/make_golden.py --check  # exit 1 (with a summary of the
+                                                       # differences) if the file is stale
 
 File format: a JSON list of cases, each an object with
 
@@ -29,8 +31,8 @@ File format: a JSON list of cases, each an object with
                 singular value, i.e. where a gimbal-lock warning is expected
 
 The generator checks itself at full precision: the matrix is orthogonal with det 1,
-and re-composing every Euler triple reproduces the quaternion (up to sign; to 1e-40,
-or to 1e-6 for sequences at or within 1e-7 rad of gimbal lock, where scipy's convention
+and re-composing every Euler triple reproduces the rotation (by the angle between the
+two; to 1e-40 rad, or to 1e-6 rad for sequences at or within 1e-7 rad of gimbal lock, where scipy's convention
 sets the third angle to zero).
 """
 
@@ -201,8 +203,10 @@ def euler_angles(q, seq):
     return [wrap(out[0]), out[1], wrap(out[2])], gimbal
 
 
-def close_up_to_sign(p, q, tol=mp.mpf("1e-40")):
-    return max(abs(a - b) for a, b in zip(p, q)) < tol or max(abs(a + b) for a, b in zip(p, q)) < tol
+def rotation_angle(p, q):
+    """Angle of the rotation taking ``p`` to ``q`` (xyzw): ``2 atan2(|v|, |w|)`` of ``conj(p) q``."""
+    x, y, z, w = qmul([-p[0], -p[1], -p[2], p[3]], q)
+    return 2 * mp.atan2(mp.sqrt(x * x + y * y + z * z), abs(w))
 
 
 def check_case(q, m, euler, gimbal):
@@ -218,7 +222,7 @@ def check_case(q, m, euler, gimbal):
         # At (near-)gimbal lock scipy's convention zeroes the third angle whenever the
         # middle one is within 1e-7 of singular, so re-composition is only that close.
         tol = mp.mpf("1e-6") if seq in gimbal else mp.mpf("1e-40")
-        assert close_up_to_sign(back, q, tol), (seq, angles)
+        assert rotation_angle(back, q) < tol, (seq, angles)
         mid = angles[1]
         if seq[0].lower() == seq[2].lower():
             assert 0 <= mid <= PI
@@ -280,7 +284,8 @@ def dump(cases) -> str:
     return "[\n" + ",\n".join(blocks) + "\n]\n"
 
 
-def main(out: Path) -> None:
+def build() -> str:
+    """The text of ``rotations.json``, computed from the case lists above."""
     cases = []
     for name, axis, angle_expr in AXIS_ANGLE_CASES:
         angle = ev(angle_expr)
@@ -292,9 +297,67 @@ def main(out: Path) -> None:
         q = euler_quat(seq, angles)
         spec = f"euler {seq!r} angles [{', '.join(angle_exprs)}]"
         cases.append(make_case(name, spec, q))
-    out.write_text(dump(cases))
-    print(f"wrote {len(cases)} cases to {out}", file=sys.stderr)
+    return dump(cases)
+
+
+def _numbers(value):
+    """The numbers of a (nested) JSON value, flattened in order."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return [float(value)]
+    if isinstance(value, list):
+        return [x for v in value for x in _numbers(v)]
+    if isinstance(value, dict):
+        return [x for k in sorted(value) for x in _numbers(value[k])]
+    return []
+
+
+def differences(stored: str, fresh: str) -> list[str]:
+    """One line per difference between two versions of the file: cases added or
+    removed, and for each changed field its largest numeric change."""
+    if stored == fresh:
+        return []
+    try:
+        old = {c["name"]: c for c in json.loads(stored)}
+    except (ValueError, TypeError, KeyError) as e:
+        return [f"the stored file is not a valid golden file ({e})"]
+    new = {c["name"]: c for c in json.loads(fresh)}
+    lines = [f"case {n!r} is missing from the stored file" for n in new if n not in old]
+    lines += [f"case {n!r} is stored but no longer generated" for n in old if n not in new]
+    for name in (n for n in new if n in old):
+        for key in sorted(set(old[name]) | set(new[name])):
+            a, b = old[name].get(key), new[name].get(key)
+            if a == b:
+                continue
+            na, nb = _numbers(a), _numbers(b)
+            if a is not None and b is not None and len(na) == len(nb) and na:
+                worst = max(abs(x - y) for x, y in zip(na, nb))
+                lines.append(f"case {name!r}, {key}: numbers differ by up to {worst:.3g}")
+            else:
+                lines.append(f"case {name!r}, {key}: {json.dumps(a)[:60]} -> {json.dumps(b)[:60]}")
+    if not lines:  # same content, different layout
+        lines.append("same values, different formatting (regenerate to fix)")
+    return lines
+
+
+def main(argv: list[str]) -> int:
+    out = Path(__file__).with_name("rotations.json")
+    fresh = build()
+    if argv == ["--check"]:
+        diff = differences(out.read_text() if out.exists() else "", fresh)
+        if diff:
+            print(f"{out} is out of date ({len(diff)} differences); run {Path(__file__).name}:", file=sys.stderr)
+            for line in diff:
+                print(f"  {line}", file=sys.stderr)
+            return 1
+        print(f"{out.name} is up to date ({len(json.loads(fresh))} cases)", file=sys.stderr)
+        return 0
+    if argv:
+        print(f"usage: {Path(__file__).name} [--check]", file=sys.stderr)
+        return 2
+    out.write_text(fresh)
+    print(f"wrote {len(json.loads(fresh))} cases to {out}", file=sys.stderr)
+    return 0
 
 
 if __name__ == "__main__":
-    main(Path(__file__).with_name("rotations.json"))
+    sys.exit(main(sys.argv[1:]))
