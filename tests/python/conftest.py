@@ -174,12 +174,14 @@ def rotation_angle(q1, q2) -> np.ndarray:
     angles below about 1e-8 rad).  Independent of scipy and kinemath.
     """
     p, q = np.broadcast_arrays(np.asarray(q1, dtype=float), np.asarray(q2, dtype=float))
-    px, py, pz, pw = -p[..., 0], -p[..., 1], -p[..., 2], p[..., 3]
+    px, py, pz, pw = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
     qx, qy, qz, qw = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    x = pw * qx + px * qw + py * qz - pz * qy
-    y = pw * qy - px * qz + py * qw + pz * qx
-    z = pw * qz + px * qy - py * qx + pz * qw
-    w = pw * qw - px * qx - py * qy - pz * qz
+    # conj(p) q = (pw qv - qw pv - pv x qv, pw qw + pv . qv), paired so that q = +-p
+    # gives exactly zero (each bracket is a b - b a).
+    x = (pw * qx - qw * px) - (py * qz - pz * qy)
+    y = (pw * qy - qw * py) - (pz * qx - px * qz)
+    z = (pw * qz - qw * pz) - (px * qy - py * qx)
+    w = pw * qw + px * qx + py * qy + pz * qz
     return 2.0 * np.arctan2(np.sqrt(x * x + y * y + z * z), np.abs(w))
 
 

@@ -468,9 +468,9 @@ def test_angular_speed_hand_values():
 def test_bad_rotation_inputs(fname):
     f = getattr(interp, fname)
     a = KR.from_quat(random_quats(5, 140))
-    with pytest.raises(TypeError, match="Rotation"):
+    with pytest.raises(TypeError, match=r"^`a` must be a Rotation, got ndarray$"):
         f(a.as_quat(), a, 0.5)
-    with pytest.raises(TypeError, match="Rotation"):
+    with pytest.raises(TypeError, match=r"^`b` must be a Rotation, got "):
         f(a, SR.from_quat(a.as_quat()), 0.5)
     with pytest.raises(ValueError):
         f(a, KR.from_quat(random_quats(3, 141)), 0.5)
@@ -483,9 +483,9 @@ def test_bad_rotation_inputs(fname):
 def test_bad_transform_inputs():
     k = KT.identity(5)
     for f in (interp.sclerp, interp.decoupled_lerp):
-        with pytest.raises(TypeError, match="RigidTransform"):
+        with pytest.raises(TypeError, match=r"^`a` must be a RigidTransform, got Rotation$"):
             f(KR.identity(5), k, 0.5)
-        with pytest.raises(TypeError, match="RigidTransform"):
+        with pytest.raises(TypeError, match=r"^`b` must be a RigidTransform, got "):
             f(k, ST.identity(5), 0.5)
         with pytest.raises(ValueError):
             f(k, KT.identity(3), 0.5)
@@ -507,7 +507,7 @@ def test_bad_vector_inputs():
 
 @pytest.mark.parametrize("dt", [0.0, -1.0, np.nan, -np.inf])
 def test_angular_speed_bad_dt(dt):
-    with pytest.raises(ValueError, match="dt"):
+    with pytest.raises(ValueError, match=r"^`dt` must be positive, got "):
         interp.angular_speed(KR.from_quat(random_quats(3, 150)), dt)
 
 

@@ -36,7 +36,7 @@ def test_view_axes_are_a_rotation(up):
 
 
 def test_view_axes_rejects_bad_up():
-    with pytest.raises(ValueError, match="`up`"):
+    with pytest.raises(ValueError, match=r"^`up` must be one of 'x', 'y', 'z', got 'w'$"):
         plot.view_axes("w")
 
 
@@ -85,11 +85,11 @@ def test_plot_skeleton_3d_is_upright():
 def test_plot_skeleton_bad_input():
     fig = Figure()
     ax = fig.add_subplot()
-    with pytest.raises(ValueError, match="positions_frame"):
+    with pytest.raises(ValueError, match=r"^Expected `positions_frame` to have shape \(J, 3\), got \(4, 2\)\.$"):
         plot.plot_skeleton(ax, np.zeros((4, 2)), [-1, 0, 1, 2])
-    with pytest.raises(ValueError, match="parents"):
+    with pytest.raises(ValueError, match=r"^Expected `parents` to have shape \(4,\), got \(2,\)\.$"):
         plot.plot_skeleton(ax, np.zeros((4, 3)), [-1, 0])
-    with pytest.raises(ValueError, match="view"):
+    with pytest.raises(ValueError, match=r"^`view` must be one of side, front, top, got 'back'$"):
         plot.plot_skeleton(ax, np.zeros((2, 3)), [-1, 0], view="back")
 
 
@@ -133,7 +133,9 @@ def test_plot_motion_into_a_given_figure_and_single_frame(tmp_path):
 
 @pytest.mark.parametrize("frames", [[182], [-1], [0.5], []])
 def test_plot_motion_bad_frames(frames):
-    with pytest.raises(ValueError, match="frame"):
+    message = (rf"^frame {frames[0]} is not an index of a clip of 182 frames \(0 to 181\)$" if frames
+               else r"^`frames` is empty$")
+    with pytest.raises(ValueError, match=message):
         plot.plot_motion(WALK, frames=frames)
 
 
@@ -150,7 +152,7 @@ def test_missing_matplotlib_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     with pytest.raises(ImportError, match=r"pip install 'kinemath\[plot\]'"):
         plot.plot_motion(WALK)
-    with pytest.raises(ImportError, match="matplotlib"):
+    with pytest.raises(ImportError, match=r"^kinemath's plotting needs matplotlib, which is not installed: pip install"):
         plot.plot_skeleton(None, np.zeros((1, 3)), [-1])
 
 

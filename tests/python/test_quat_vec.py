@@ -5,6 +5,8 @@ and kinemath.vec (skew / vee / rotation_between / rodrigues), against numpy-quat
 
 from __future__ import annotations
 
+import re
+
 import mpmath as mp
 import numpy as np
 import pytest
@@ -167,7 +169,7 @@ def test_zero_quaternion_raises(fn):
 )
 @pytest.mark.parametrize("bad", [[1.0, 2, 3], np.ones((2, 5)), 1.0], ids=["3", "2x5", "scalar"])
 def test_bad_shape_raises(fn, bad):
-    with pytest.raises(ValueError, match=r"\(\.\.\., 4\)|shape|4"):
+    with pytest.raises(ValueError, match=rf"^Expected `q` to have shape \(\.\.\., 4\), got {re.escape(str(np.shape(bad)))}\.$"):
         fn(bad)
 
 

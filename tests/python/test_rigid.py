@@ -198,7 +198,7 @@ def test_identity():
         assert_tf(k, s, atol=0)
     with pytest.raises(ValueError):
         ST.identity(2, shape=(2,))
-    with pytest.raises(ValueError, match="num"):
+    with pytest.raises(ValueError, match=r"^Only one of `num` and `shape` can be specified\.$"):
         KT.identity(2, shape=(2,))
 
 
@@ -211,7 +211,7 @@ def test_concatenate():
     assert_tf(KT.concatenate(k2), ST.concatenate(s2))
     with pytest.raises(TypeError):
         ST.concatenate([s1, 3])
-    with pytest.raises(TypeError, match="RigidTransform"):
+    with pytest.raises(TypeError, match=r"^input must contain RigidTransform objects only$"):
         KT.concatenate([k1, 3])
 
 

@@ -13,6 +13,7 @@ input.
 from __future__ import annotations
 
 import pickle
+import re
 import warnings
 
 import numpy as np
@@ -281,10 +282,19 @@ def _check_layouts(fn, x, layouts, name, messages=False):
             assert named, f"{layout}: the message does not name `{name}`: {message}"
 
 
+#: Argument names where the spec's ``name`` is scipy's name in its shape messages.
+_ARGUMENT_OF = {"rot_vec": "rotvec", "input": "vectors"}
+
+
 def _check_rejected(fn, x, name):
+    arg = _ARGUMENT_OF.get(name, name)
     for bad in (x.astype(np.complex128), x.astype(object), x.astype(str)):
         before = pickle.dumps(bad)
-        with pytest.raises((ValueError, TypeError), match=rf"`?{name}`?|real|dtype|float"):
+        if name == "dt":  # a scalar argument
+            error, message = TypeError, r"^`dt` must be a real number, got ndarray$"
+        else:
+            error, message = ValueError, rf"^`{arg}` must be an array of real numbers, got dtype {re.escape(str(bad.dtype))}$"
+        with pytest.raises(error, match=message):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 fn(bad)

@@ -483,7 +483,12 @@ def test_nan_keyframe_times_rejected(cls, times):
     # scipy accepts these (NaN <= 0 is False) and interpolates garbage; kinemath checks
     # that the keyframe times are finite and increasing (documented in interpolation.rs).
     ck = KS if cls == "slerp" else KRS
-    with pytest.raises(ValueError, match="(?i)increasing|finite|nan"):
+    message = {  # the first time that is not finite or not after the one before it
+        "[0, nan, 2]": r"^Times must be in strictly increasing order \(times\[0\] = 0\.0, times\[1\] = NaN\)\.$",
+        "[nan, 1, 2]": r"^Times must be finite, got NaN at index 0\.$",
+        "[0, 1, inf]": r"^Times must be finite, got inf at index 2\.$",
+    }[str(times)]
+    with pytest.raises(ValueError, match=message):
         ck(times, KR.from_quat(Q3))
 
 

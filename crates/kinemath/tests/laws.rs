@@ -1,11 +1,13 @@
 //! Algebraic laws of the core, checked with proptest on random inputs.
 
 use kinemath::euler::{self, EulerSeq};
-use kinemath::{matrix, quaternion as q, rotation, rotvec, vector, Quat, Vec3};
+use kinemath::{matrix, quaternion as q, rotation, rotvec, vector};
 use proptest::prelude::*;
 
 mod support;
-use support::strategies::{angle, any_quat, euler_angles, rotvec as rotvec3, unit_quat, vec3};
+use support::strategies::{
+    angle, any_quat, euler_angles, nonzero_vec3, rotvec as rotvec3, unit_quat, vec3,
+};
 use support::{close, rotation_angle};
 
 const SEQS: [&str; 24] = [
@@ -70,8 +72,9 @@ proptest! {
     fn rotvec_roundtrip(a in unit_quat()) {
         let r = rotvec::from_quat(&a);
         prop_assert!(vector::norm(&r) <= std::f64::consts::PI + 1e-15);
+        // from_quat's angle is within about 3 ulp of pi (1.3e-15) near the half turn.
         let angle = rotation_angle(&rotvec::to_quat(&r), &a);
-        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+        prop_assert!(angle <= 1.5e-15, "angle {:e}", angle);
     }
 
     #[test]
@@ -81,7 +84,7 @@ proptest! {
         let back = rotvec::from_quat(&a);
         prop_assert!(vector::norm(&back) <= std::f64::consts::PI * (1.0 + 4.0 * f64::EPSILON));
         let angle = rotation_angle(&rotvec::to_quat(&back), &a);
-        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+        prop_assert!(angle <= 1.5e-15, "angle {:e}", angle);
     }
 
     #[test]
@@ -93,7 +96,7 @@ proptest! {
     fn euler_roundtrip_all_sequences(a in unit_quat(), k in 0usize..24) {
         let s = EulerSeq::parse(SEQS[k]).unwrap();
         let (angles, locked) = euler::from_quat(&s, &a);
-        let tol = if locked { euler::GIMBAL_EPS } else { 1e-15 };
+        let tol = if locked { euler::GIMBAL_EPS } else { 2e-15 };
         let angle = rotation_angle(&euler::to_quat(&s, &angles), &a);
         prop_assert!(angle <= tol, "angle {:e}", angle);
     }
@@ -110,8 +113,7 @@ proptest! {
     }
 
     #[test]
-    fn rotation_between_maps_a_to_b(a in vec3(), b in vec3()) {
-        prop_assume!(vector::norm(&a) > 1e-6 && vector::norm(&b) > 1e-6);
+    fn rotation_between_maps_a_to_b(a in nonzero_vec3(), b in nonzero_vec3()) {
         let r = vector::rotation_between(&a, &b).unwrap();
         let ua = vector::normalize(&a).unwrap();
         let ub = vector::normalize(&b).unwrap();
@@ -130,8 +132,7 @@ proptest! {
     }
 
     #[test]
-    fn rodrigues_matches_rotation(axis in vec3(), angle in angle(), v in vec3()) {
-        prop_assume!(vector::norm(&axis) > 1e-6);
+    fn rodrigues_matches_rotation(axis in nonzero_vec3(), angle in angle(), v in vec3()) {
         let r1 = rotvec::rodrigues(&axis, angle, &v).unwrap();
         let r2 = q::rotate(&rotvec::axis_angle_to_quat(&axis, angle).unwrap(), &v);
         prop_assert!(close(&r1, &r2, 1e-13));

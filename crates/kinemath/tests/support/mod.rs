@@ -46,16 +46,17 @@ pub fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
 
 /// The angle in `[0, pi]` of the rotation taking unit quaternion `p` (`[x, y, z, w]`)
 /// to `q`: `2 atan2(|v|, |w|)` of `p* q`. Accurate for tiny angles (unlike
-/// `acos(|p.q|)`, which cannot resolve angles below about 1e-8) and the same for `q`
-/// and `-q`.
+/// `acos(|p.q|)`, which cannot resolve angles below about 1e-8), the same for `q`
+/// and `-q`, and exactly 0 for `q = +-p`.
 pub fn rotation_angle(p: &[f64; 4], q: &[f64; 4]) -> f64 {
-    // p* q with p* = (-pv, pw)
-    let (px, py, pz, pw) = (-p[0], -p[1], -p[2], p[3]);
+    // p* q = (pw qv - qw pv - pv x qv, pw qw + pv . qv), paired so that q = +-p gives
+    // exactly zero (each bracket is a b - b a).
+    let (px, py, pz, pw) = (p[0], p[1], p[2], p[3]);
     let (qx, qy, qz, qw) = (q[0], q[1], q[2], q[3]);
-    let x = pw * qx + px * qw + py * qz - pz * qy;
-    let y = pw * qy - px * qz + py * qw + pz * qx;
-    let z = pw * qz + px * qy - py * qx + pz * qw;
-    let w = pw * qw - px * qx - py * qy - pz * qz;
+    let x = (pw * qx - qw * px) - (py * qz - pz * qy);
+    let y = (pw * qy - qw * py) - (pz * qx - px * qz);
+    let z = (pw * qz - qw * pz) - (px * qy - py * qx);
+    let w = pw * qw + px * qx + py * qy + pz * qz;
     2.0 * (x * x + y * y + z * z).sqrt().atan2(w.abs())
 }
 
@@ -193,6 +194,12 @@ pub mod strategies {
                 [0.0, 0.0, 1e-12],
             ])
         ]
+    }
+
+    /// `vec3()` without the zero vector and the ones shorter than 1e-6 (inputs that
+    /// need a direction).
+    pub fn nonzero_vec3() -> impl Strategy<Value = [f64; 3]> {
+        vec3().prop_filter("non-zero", |v| v.iter().map(|x| x * x).sum::<f64>() > 1e-12)
     }
 
     /// Angles in `[-7, 7]` radians, or one of `EDGE_ANGLES` (0, 1e-12, pi, pi/2,
