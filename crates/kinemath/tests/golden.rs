@@ -135,4 +135,3 @@ fn euler_angles_agree_with_golden() {
         }
     }
 }
-

@@ -166,9 +166,8 @@ pub mod strategies {
     /// Quaternions of norm between about 1e-3 and 6, not normalised; a quarter are
     /// edge-case unit quaternions scaled by 0.5 or 3.
     pub fn any_quat() -> impl Strategy<Value = [f64; 4]> {
-        let random = prop::array::uniform4(-3.0f64..3.0).prop_filter("non-zero", |v| {
-            v.iter().map(|x| x * x).sum::<f64>() > 1e-6
-        });
+        let random = prop::array::uniform4(-3.0f64..3.0)
+            .prop_filter("non-zero", |v| v.iter().map(|x| x * x).sum::<f64>() > 1e-6);
         let edge = (select(edge_unit_quats()), select(vec![0.5, 3.0]))
             .prop_map(|(q, s)| [s * q[0], s * q[1], s * q[2], s * q[3]]);
         prop_oneof![3 => random, 1 => edge]
