@@ -599,11 +599,11 @@ def _both_raise(exc, fk, fs, match=None):
 
 
 BAD_MATRICES = [
-    (np.eye(3), "shape"),
-    (np.ones((4, 3)), "shape"),
-    (np.ones((2, 4, 5)), "shape"),
-    (np.diag([-1.0, 1, 1, 1]), "determinant"),
-    (np.diag([0.0, 1, 1, 1]), "determinant"),
+    (np.eye(3), r"^Expected `matrix` to have shape \(\.\.\., 4, 4\), got \("),
+    (np.ones((4, 3)), r"^Expected `matrix` to have shape \(\.\.\., 4, 4\), got \("),
+    (np.ones((2, 4, 5)), r"^Expected `matrix` to have shape \(\.\.\., 4, 4\), got \("),
+    (np.diag([-1.0, 1, 1, 1]), r"^Non-positive determinant \(left-handed or null coordinate frame\) in rotation matrix 0: "),
+    (np.diag([0.0, 1, 1, 1]), r"^Non-positive determinant \(left-handed or null coordinate frame\) in rotation matrix 0: "),
 ]
 
 
@@ -618,23 +618,32 @@ def test_bad_matrix(m, match):
 def test_bad_last_row(row, normalize):
     m = np.tile(np.eye(4), (3, 1, 1))
     m[1, 3] = row
-    _both_raise(ValueError, lambda: KT(m, normalize=normalize), lambda: ST(m, normalize=normalize), "last row")
+    _both_raise(ValueError, lambda: KT(m, normalize=normalize), lambda: ST(m, normalize=normalize),
+                r"^Expected last row of transformation matrix ")
 
 
 def test_bad_shapes():
-    _both_raise(ValueError, lambda: KT.from_translation([1, 2]), lambda: ST.from_translation([1, 2]), "translation")
-    _both_raise(ValueError, lambda: KT.from_translation(1.0), lambda: ST.from_translation(1.0), "translation")
+    _both_raise(ValueError, lambda: KT.from_translation([1, 2]), lambda: ST.from_translation([1, 2]),
+                r"^Expected `translation` to have shape \(\.\.\., 3\), got \(2,\)\.$")
+    _both_raise(ValueError, lambda: KT.from_translation(1.0), lambda: ST.from_translation(1.0),
+                r"^Expected `translation` to have shape \(\.\.\., 3\), got \(\)\.$")
     _both_raise(ValueError, lambda: KT.from_exp_coords([1, 2, 3, 4, 5]), lambda: ST.from_exp_coords([1, 2, 3, 4, 5]),
-                "exp_coords")
-    _both_raise(ValueError, lambda: KT.from_dual_quat(np.ones(7)), lambda: ST.from_dual_quat(np.ones(7)), "dual_quat")
-    _both_raise(ValueError, lambda: KT.identity().apply([1, 2]), lambda: ST.identity().apply([1, 2]), "shape")
-    _both_raise(ValueError, lambda: KT.identity(3).apply(np.zeros((4, 3))), lambda: ST.identity(3).apply(np.zeros((4, 3))))
+                r"^Expected `exp_coords` to have shape \(\.\.\., 6\), got \(5,\)\.$")
+    _both_raise(ValueError, lambda: KT.from_dual_quat(np.ones(7)), lambda: ST.from_dual_quat(np.ones(7)),
+                r"^Expected `dual_quat` to have shape .*, got \(7,\)\.$")
+    _both_raise(ValueError, lambda: KT.identity().apply([1, 2]), lambda: ST.identity().apply([1, 2]),
+                r"^Expected vector to have shape .*, got \(2,\)\.$")
+    _both_raise(ValueError, lambda: KT.identity(3).apply(np.zeros((4, 3))), lambda: ST.identity(3).apply(np.zeros((4, 3))),
+                r"^operands could not be broadcast together")
     _both_raise(ValueError, lambda: KT.identity(3) * KT.identity(4), lambda: ST.identity(3) * ST.identity(4),
-                "broadcast")
+                r"^Cannot broadcast \(3,\) transforms in first to \(4,\) transforms in second object\.$")
     _both_raise(ValueError, lambda: KT.from_components(np.zeros((3, 3)), KR.identity(4)),
-                lambda: ST.from_components(np.zeros((3, 3)), SR.identity(4)), "broadcast")
+                lambda: ST.from_components(np.zeros((3, 3)), SR.identity(4)), r"^Cannot broadcast ")
     _both_raise(ValueError, lambda: KT.identity(3).mean(weights=[1, -1, 1]),
-                lambda: ST.identity(3).mean(weights=np.array([1, -1, 1])), "non-negative")
+                lambda: ST.identity(3).mean(weights=np.array([1, -1, 1])), r"^`weights` must be non-negative\.$")
+
+
+_NOT_A_ROTATION = r"^Expected `rotation` to be a `Rotation` instance, got <class 'numpy\.ndarray'>\.$"
 
 
 def test_bad_types():
@@ -643,9 +652,9 @@ def test_bad_types():
         _both_raise(TypeError, lambda: k * other, lambda: s * other)
         _both_raise(TypeError, lambda: other * k, lambda: other * s)
     assert k.__mul__(3) is NotImplemented
-    _both_raise(TypeError, lambda: KT.from_rotation(np.eye(3)), lambda: ST.from_rotation(np.eye(3)), "Rotation")
+    _both_raise(TypeError, lambda: KT.from_rotation(np.eye(3)), lambda: ST.from_rotation(np.eye(3)), _NOT_A_ROTATION)
     _both_raise(TypeError, lambda: KT.from_components([1, 2, 3], np.eye(3)),
-                lambda: ST.from_components([1, 2, 3], np.eye(3)), "Rotation")
+                lambda: ST.from_components([1, 2, 3], np.eye(3)), _NOT_A_ROTATION)
     k3, s3 = KT.identity(3), ST.identity(3)
 
     def set_k():
@@ -654,8 +663,8 @@ def test_bad_types():
     def set_s():
         s3[0] = 3
 
-    _both_raise(TypeError, set_k, set_s, "RigidTransform")
-    _both_raise(TypeError, lambda: k[0], lambda: s[0], "subscriptable")
+    _both_raise(TypeError, set_k, set_s, r"^value must be a RigidTransform object$")
+    _both_raise(TypeError, lambda: k[0], lambda: s[0], r"^Single transform is not subscriptable\.$")
 
 
 def test_complex_input_rejected():
