@@ -485,8 +485,9 @@ def test_rotvec_magnitude_beyond_pi(angle):
     rv = angle * axis
     k = KR.from_rotvec(rv)
     assert_same_rotation(k, SR.from_rotvec(rv), atol=1e-15 * 2)
-    # Hand value: q = (sin(t/2) n, cos(t/2)).
-    assert_same_rotation(k, np.append(np.sin(angle / 2) * axis, np.cos(angle / 2)), atol=2e-16 * 4)
+    # Hand value: q = (sin(t/2) n, cos(t/2)); the angle of rv is `angle` to about an ulp.
+    hand_tol = max(2 * np.spacing(angle), 8e-16)
+    assert_same_rotation(k, np.append(np.sin(angle / 2) * axis, np.cos(angle / 2)), atol=hand_tol)
     # |rv| is only known to ~1 ulp of `angle` (the components of rv are rounded), and
     # 2 pi is computed in mpmath so that the expected magnitude is exact.
     expected_mag = angle if angle <= np.pi else float(2 * mp.pi - mp.mpf(angle))

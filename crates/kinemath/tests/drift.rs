@@ -15,11 +15,11 @@ const STEPS: usize = 1_000_000;
 /// about 155 times.
 const STEP: f64 = 1.0 / 1024.0;
 
-/// The allowed drift of the angle after `STEPS` products: each product rounds the
-/// angle by at most a few ulp of 1 (the quaternion's components), so the worst case
-/// grows like `n * 2 eps` (4.4e-10 here); random rounding gives about `sqrt(n) eps`
-/// (1e-13), and a wrong product or axis is off by whole steps (1e-3).
-const ANGLE_TOL: f64 = STEPS as f64 * 2.0 * f64::EPSILON;
+/// The allowed drift of the angle after `STEPS` products. Each product rounds the
+/// angle by at most a few ulp of 1, so the worst case grows like `n * 2 eps` (4.4e-10
+/// here); the roundings mostly cancel, and the drift seen is about 9e-13 (and 7e-14
+/// for the plain product). A wrong product, step or axis is off by whole steps (1e-3).
+const ANGLE_TOL: f64 = 2e-11;
 
 /// Norm within a few ulp of 1.
 const NORM_TOL: f64 = 4.0 * f64::EPSILON;
@@ -98,7 +98,8 @@ fn a_million_batch_compositions_stay_unit_and_on_angle() {
 #[test]
 fn the_products_without_renormalisation_do_drift() {
     // The check above can fail: the plain Hamilton product leaves the norm to the
-    // rounding, which wanders away from 1 by far more than a few ulp.
+    // rounding, which wanders away from 1 by far more than a few ulp (3.7e-11 here,
+    // against 2.2e-16 with the renormalisation).
     let step = axis_angle(&[0.3, -0.5, 0.81], STEP);
     let mut q = [0.0, 0.0, 0.0, 1.0];
     let mut worst_norm = 0.0f64;
