@@ -102,6 +102,18 @@ proptest! {
     }
 
     #[test]
+    fn euler_angles_roundtrip_also_at_gimbal_lock(angles in euler_angles(), k in 0usize..24) {
+        // A quarter of the draws put the middle angle at a lock (+-pi/2, 0, pi), as
+        // exactly as f64 can: the recovered angles then reproduce the rotation up to
+        // that rounding, not only up to the lock threshold GIMBAL_EPS.
+        let s = EulerSeq::parse(SEQS[k]).unwrap();
+        let a = euler::to_quat(&s, &angles);
+        let (back, _locked) = euler::from_quat(&s, &a);
+        let angle = rotation_angle(&euler::to_quat(&s, &back), &a);
+        prop_assert!(angle <= 2e-15, "angle {:e}", angle);
+    }
+
+    #[test]
     fn intrinsic_is_reversed_extrinsic([x, y, z] in euler_angles(), k in 0usize..12) {
         let upper = EulerSeq::parse(SEQS[k]).unwrap();
         let rev: String = SEQS[k].chars().rev().collect::<String>().to_lowercase();
