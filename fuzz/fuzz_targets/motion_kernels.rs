@@ -364,7 +364,7 @@ fuzz_target!(|data: &[u8]| {
             quat_unit_rows(&grot, 4, 1e-14 * (j as f64 + 1.0), "fk rotation");
             let mut lr = vec![0.0; 4 * frames * j];
             let mut lt = vec![0.0; 3 * frames * j];
-            skeleton::inverse_kinematics_local(&parents, &grot, &pos, &mut lr, &mut lt)
+            skeleton::local_from_global(&parents, &pos, &grot, &mut lr, &mut lt)
                 .expect("inverse of fk");
             for (x, y) in rot.chunks_exact(4).zip(lr.chunks_exact(4)) {
                 let d = (x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>().abs() - 1.0).abs();

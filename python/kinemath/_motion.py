@@ -8,8 +8,6 @@ never changes its input.
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 
 from kinemath import _core
@@ -18,15 +16,6 @@ from kinemath._rotation import Rotation, _raw
 from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
 
 __all__ = ["Motion"]
-
-_AXES = "XYZ"
-
-
-def _slerp_frames(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Per-element shortest-path slerp of quaternion arrays ``(..., 4)`` at ``alpha`` (...)."""
-    r0, r1 = _raw(q0), _raw(q1)
-    delta = (r0.inv() * r1).as_rotvec()
-    return (r0 * Rotation.from_rotvec(delta * alpha[..., None]))._quat
 
 
 class Motion:
@@ -62,7 +51,6 @@ class Motion:
         self.skeleton = skeleton
         self.values = v
         self.frame_time = frame_time
-        self._starts = np.cumsum([0] + [len(ch) for ch in skeleton.channels])
 
     # ---------------------------------------------------------------- basics
 
@@ -82,15 +70,6 @@ class Motion:
 
     def __repr__(self) -> str:
         return f"Motion({len(self.skeleton)} joints, {len(self)} frames at {self.fps:g} fps)"
-
-    def _channel_columns(self, joint: int, kind: str):
-        """``(labels, columns)`` of one joint's rotation or position channels."""
-        labels, cols = [], []
-        for k, label in enumerate(self.skeleton.channels[joint]):
-            if label.endswith(kind):
-                labels.append(label[0])
-                cols.append(self._starts[joint] + k)
-        return "".join(labels), cols
 
     def _decode(self):
         """Local rotations ``(F, J, 4)`` and translations ``(F, J, 3)`` from the channel
@@ -139,7 +118,7 @@ class Motion:
         that is not the identity, or fewer than three rotation channels) gets three
         rotation channels in ``default_order`` (the skeleton's most common order).
         """
-        q = np.asarray(local_rotations._quat)
+        q = np.ascontiguousarray(local_rotations._quat)
         t = as_float_array(local_translations, "local_translations")
         f, j = q.shape[0], len(skeleton)
         if q.shape != (f, j, 4) or t.shape != (f, j, 3):
@@ -151,32 +130,14 @@ class Motion:
         if default_order is None:
             full = [o for o in orders if len(o) == 3]
             default_order = max(set(full), key=full.count) if full else "ZXY"
-        identity = np.all(np.abs(np.abs(q[..., 3]) - 1.0) <= 1e-15, axis=0)
+        identity = _core.motion_identity_joints(q)
         for i in range(j):
             if sk.end_site[i]:
                 continue
             if (not orders[i] and not identity[i]) or 0 < len(orders[i]) < 3:
                 pos = tuple(c for c in sk.channels[i] if c.endswith("position"))
                 sk.channels[i] = pos + tuple(a + "rotation" for a in default_order)
-        starts = np.cumsum([0] + [len(ch) for ch in sk.channels])
-        values = np.zeros((f, starts[-1]))
-        by_order = defaultdict(list)
-        for i in range(j):
-            order = sk.rotation_order(i)
-            if order:
-                by_order[order].append(i)
-        for order, joints in by_order.items():
-            angles = _raw(np.ascontiguousarray(q[:, joints])).as_euler(order, degrees=True, suppress_warnings=True)
-            for n, i in enumerate(joints):
-                k = 0
-                for c, label in enumerate(sk.channels[i]):
-                    if label.endswith("rotation"):
-                        values[:, starts[i] + c] = angles[:, n, k]
-                        k += 1
-        for i in range(j):
-            for c, label in enumerate(sk.channels[i]):
-                if label.endswith("position"):
-                    values[:, starts[i] + c] = t[:, i, _AXES.index(label[0])]
+        values = _core.bvh_encode_pose([list(c) for c in sk.channels], q, t)
         return cls(sk, values, frame_time)
 
     @classmethod
@@ -224,14 +185,8 @@ class Motion:
             raise ValueError(f"`fps` must be positive, got {fps}")
         if len(self) < 2:
             return self[:]
-        n = int(np.floor(self.duration * fps + 1e-9)) + 1
-        times = np.arange(n) / fps / self.frame_time  # in source frames
-        i = np.minimum(np.floor(times).astype(np.int64), len(self) - 2)
-        alpha = times - i
         q, t = self._decode()
-        a = np.broadcast_to(alpha[:, None], (n, q.shape[1]))
-        qn = _slerp_frames(q[i], q[i + 1], np.ascontiguousarray(a))
-        tn = t[i] + (t[i + 1] - t[i]) * alpha[:, None, None]
+        qn, tn = _core.motion_resample(q, t, self.frame_time, fps)
         return self._with_local(qn, tn, frame_time=1.0 / fps)
 
     def blend(self, other: Motion, weight) -> Motion:
@@ -240,11 +195,10 @@ class Motion:
             raise ValueError("blend needs a Motion of the same skeleton")
         if len(other) != len(self):
             raise ValueError(f"blend needs the same number of frames, got {len(self)} and {len(other)}")
-        w = np.broadcast_to(as_float_array(weight, "weight"), (len(self),))
+        w = np.ascontiguousarray(np.broadcast_to(as_float_array(weight, "weight"), (len(self),)))
         q0, t0 = self._decode()
         q1, t1 = other._decode()
-        a = np.ascontiguousarray(np.broadcast_to(w[:, None], q0.shape[:2]))
-        return self._with_local(_slerp_frames(q0, q1, a), t0 + (t1 - t0) * w[:, None, None])
+        return self._with_local(*_core.motion_blend(q0, t0, q1, t1, w))
 
     def reorder(self, order: str) -> Motion:
         """The same motion with every joint's rotation channels in Euler ``order``
@@ -262,12 +216,8 @@ class Motion:
         """Lengths scaled by ``factor`` (offsets and position channels), e.g. cm to m."""
         factor = float(factor)
         sk = self.skeleton.copy()
-        sk.offsets = sk.offsets * factor
-        v = self.values.copy()
-        for i, ch in enumerate(sk.channels):
-            for c, label in enumerate(ch):
-                if label.endswith("position"):
-                    v[:, self._starts[i] + c] *= factor
+        is_position = [label.endswith("position") for ch in sk.channels for label in ch]
+        sk.offsets, v = _core.motion_scale(as_float_array(sk.offsets, "offsets"), self.values, is_position, factor)
         return Motion(sk, v, self.frame_time)
 
     def split_facing(self, up: str = "y", joint: int = 0):
@@ -278,7 +228,7 @@ class Motion:
         -------
         facing, rest : Rotation, shape (F,)
         """
-        axis = np.zeros(3)
+        axis = [0.0, 0.0, 0.0]
         axis["xyz".index(up.lower())] = 1.0
         _, rot = self.fk()
         return swing_twist_facing(rot[:, joint], axis)
@@ -294,16 +244,7 @@ class Motion:
             ia, ib = self.skeleton.index(a), self.skeleton.index(b)
             swap[ia], swap[ib] = ib, ia
         q, t = self._decode()
-        qm = q[:, swap].copy()
-        flip = [c for c in range(3) if c != k]
-        qm[..., flip] *= -1.0  # M R M for the reflection M = I - 2 e_k e_k^T
-        tm = t[:, swap].copy()
-        tm[..., k] *= -1.0
-        sk = self.skeleton.copy()
-        # mirrored translations of joints with position channels; offsets of the others
-        has_pos = np.array([any(c.endswith("position") for c in ch) for ch in sk.channels])
-        tm[:, ~has_pos] = sk.offsets[~has_pos]
-        return self._with_local(qm, tm)
+        return self._with_local(*_core.motion_mirror(q, t, swap.tolist(), k))
 
     def retarget(self, target: Skeleton) -> Motion:
         """This motion on another rest pose with the same joint names (e.g. an A-pose
@@ -322,57 +263,41 @@ class Motion:
         j = len(target)
         if len(src) != j:
             raise ValueError("retarget needs skeletons with the same joints")
-        src_rest = _rest_positions(src)
-        tgt_rest = _rest_positions(target)
-        corr = np.zeros((j, 4))
-        corr[:, 3] = 1.0
-        from kinemath.vec import rotation_between
-
-        for i in range(j):
-            children = np.flatnonzero(target.parents == i)
-            if children.size == 0:
-                continue
-            c = children[0]
-            dt = tgt_rest[c] - tgt_rest[i]
-            ds = src_rest[idx[c]] - src_rest[idx[i]]
-            if np.linalg.norm(dt) > 0 and np.linalg.norm(ds) > 0:
-                corr[i] = rotation_between(dt, ds)._quat
         pos, rot = self.fk()
-        g = (rot[:, idx] * _raw(corr)[None, :])._quat  # G_t = G_s * D
-        t = np.broadcast_to(target.offsets, (len(self), j, 3)).copy()
-        roots = target.parents < 0
-        t[:, roots] = pos[:, idx][:, roots]
-        lr, _ = local_from_global(target.parents, np.zeros((len(self), j, 3)), _raw(np.ascontiguousarray(g)))
-        return Motion.from_local(target, lr, t, self.frame_time)
-
-
-def _rest_positions(sk: Skeleton) -> np.ndarray:
-    p = np.zeros((len(sk), 3))
-    for i, par in enumerate(sk.parents):
-        p[i] = sk.offsets[i] + (p[par] if par >= 0 else 0.0)
-    return p
+        lr, lt = _core.motion_retarget(
+            src.parents, as_float_array(src.offsets, "offsets"), target.parents,
+            as_float_array(target.offsets, "offsets"), idx, pos, rot._quat,
+        )
+        return Motion.from_local(target, _raw(lr), lt, self.frame_time)
 
 
 def swing_twist_facing(r: Rotation, axis) -> tuple[Rotation, Rotation]:
-    """Split ``r = twist * rest`` where ``twist`` is about the unit ``axis``.
+    """Split ``r = twist * rest`` where ``twist`` is about ``axis`` (normalised; a
+    zero axis raises ValueError) and ``rest`` has no rotation about it (the swing).
 
-    ``twist`` is the normalised projection of the quaternion onto ``axis``; ``rest``
-    then has no rotation about ``axis``. At ``r`` a rotation by pi perpendicular to
-    the axis, the twist is undetermined and the identity is used.
+    ``twist`` is the normalised projection of the quaternion onto ``axis``. At ``r`` a
+    rotation by pi about an axis perpendicular to ``axis`` the twist is undetermined:
+    it is the identity and ``rest`` is ``r``. Computed in one core kernel
+    (``kinemath::motion::swing_twist``).
+
+    Parameters
+    ----------
+    r : Rotation, any shape
+    axis : array_like, shape (3,)
+
+    Returns
+    -------
+    twist, rest : Rotation, the shape of ``r``
+
+    Examples
+    --------
+    >>> r = Rotation.from_euler("YX", [40, 30], degrees=True)
+    >>> twist, rest = swing_twist_facing(r, [0, 1, 0])
+    >>> twist.as_euler("YXZ", degrees=True).round(12) + 0.0, rest.as_euler("YXZ", degrees=True).round(12) + 0.0
+    (array([40.,  0.,  0.]), array([ 0., 30.,  0.]))
     """
-    q = np.atleast_2d(r._quat)
-    a = np.asarray(axis, dtype=float)
-    a = a / np.linalg.norm(a)
-    proj = q[..., :3] @ a
-    tw = np.zeros_like(q)
-    tw[..., :3] = proj[..., None] * a
-    tw[..., 3] = q[..., 3]
-    n = np.linalg.norm(tw, axis=-1, keepdims=True)
-    degenerate = n[..., 0] < 1e-12
-    tw[degenerate] = [0.0, 0.0, 0.0, 1.0]
-    n[degenerate] = 1.0
-    tw = tw / n
-    if r.single:
-        tw = tw[0]
-    twist = _raw(np.ascontiguousarray(tw))
-    return twist, twist.inv() * r
+    a = as_float_array(axis, "axis")
+    if a.shape != (3,):
+        raise ValueError(f"Expected `axis` to have shape (3,), got {a.shape}.")
+    twist, rest = _core.motion_swing_twist(r._quat, a.tolist())
+    return _raw(twist), _raw(rest)

@@ -22,18 +22,13 @@ from kinemath._rotation import Rotation, _raw
 __all__ = ["Skeleton", "forward_kinematics", "local_from_global"]
 
 
-def _parents(parents, name: str = "parents") -> np.ndarray:
+def _parents(parents) -> np.ndarray:
+    """``parents`` as a contiguous int64 array; its order is checked in the core (by
+    the kernels that take it, or ``_core.skeleton_check_parents``)."""
     p = np.asarray(parents)
     if p.ndim != 1 or (p.size and p.dtype.kind not in "iu"):
-        raise ValueError(f"Expected `{name}` to be a 1-D integer array, got shape {p.shape} and dtype {p.dtype}.")
-    p = np.ascontiguousarray(p, dtype=np.int64)
-    bad = (p < -1) | (p >= np.arange(p.size))
-    if np.any(bad):
-        j = int(np.flatnonzero(bad)[0])
-        raise ValueError(
-            f"`{name}[{j}]` = {p[j]}: parents must be -1 (root) or the index of an earlier joint."
-        )
-    return p
+        raise ValueError(f"Expected `parents` to be a 1-D integer array, got shape {p.shape} and dtype {p.dtype}.")
+    return np.ascontiguousarray(p, dtype=np.int64)
 
 
 def forward_kinematics(parents, offsets, local_rotations: Rotation, local_translations=None):
@@ -68,7 +63,7 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     if q.ndim != 3:
         raise ValueError(f"Expected `local_rotations` to have shape (F, J), got {local_rotations.shape}.")
     lt = None if local_translations is None else as_float_array(local_translations, "local_translations")
-    pos, rot = _core.forward_kinematics(par, off, q, lt)
+    pos, rot = _core.skeleton_forward_kinematics(par, off, q, lt)
     return pos, _raw(rot)
 
 
@@ -97,7 +92,7 @@ def local_from_global(parents, positions, rotations: Rotation):
     par = _parents(parents)
     rotations = _rotation_arg(rotations, "rotations")
     p = as_float_array(positions, "positions")
-    lr, lt = _core.local_from_global(par, rotations._quat, p)
+    lr, lt = _core.skeleton_local_from_global(par, p, rotations._quat)
     return _raw(lr), lt
 
 
@@ -144,6 +139,7 @@ class Skeleton:
     def __post_init__(self):
         self.names = [str(n) for n in self.names]
         self.parents = _parents(self.parents)
+        _core.skeleton_check_parents(self.parents)
         j = self.parents.size
         self.offsets = np.array(as_float_array(self.offsets, "offsets"), copy=True)
         if self.offsets.shape != (j, 3):
@@ -174,6 +170,19 @@ class Skeleton:
             listed = ", ".join(map(str, hits[:-1])) + f" and {hits[-1]}"
             raise ValueError(f"joint name {name!r} is ambiguous: joints {listed} are named so; use an index")
         return hits[0]
+
+    def rest_positions(self) -> np.ndarray:
+        """Joint positions in the rest pose (every rotation the identity): the offsets
+        summed along each chain, shape (J, 3).
+
+        Examples
+        --------
+        >>> Skeleton(["a", "b", "c"], [-1, 0, 1], [[1, 0, 0], [0, 2, 0], [0, 0, 3]]).rest_positions()
+        array([[1., 0., 0.],
+               [1., 2., 0.],
+               [1., 2., 3.]])
+        """
+        return _core.skeleton_rest_positions(self.parents, as_float_array(self.offsets, "offsets"))
 
     def rotation_order(self, joint: int) -> str:
         """The joint's rotation channel order as an intrinsic sequence, e.g. ``"ZXY"``."""

@@ -68,9 +68,7 @@ def guess_units(skeleton) -> str:
     """A guess of a skeleton's length unit from its rest-pose size (BVH files do not
     say): ``"m"`` for a largest extent in [0.3, 3), ``"cm"`` in [30, 300), else
     ``"units"``."""
-    rest = np.zeros((len(skeleton), 3))
-    for j, p in enumerate(skeleton.parents):
-        rest[j] = skeleton.offsets[j] + (rest[p] if p >= 0 else 0.0)
+    rest = skeleton.rest_positions()
     extent = float(np.ptp(rest, axis=0).max()) if len(skeleton) else 0.0
     if 0.3 <= extent < 3.0:
         return "m"

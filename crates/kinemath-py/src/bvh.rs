@@ -1,6 +1,7 @@
 //! Bindings for reading and writing BVH files.
 
-use crate::{leading, new_array, slice, to_py_err, Flag};
+use crate::skeleton::{frames_joints, pair};
+use crate::{leading, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
@@ -178,7 +179,7 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
 }
 
 /// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
-/// values `(F, C)` (see `kinemath::bvh::Bvh::local_pose`), in parallel over frames.
+/// values `(F, C)` (see `kinemath::bvh::decode_pose`), in parallel over frames.
 #[pyfunction]
 fn bvh_local_pose<'py>(
     py: Python<'py>,
@@ -201,7 +202,7 @@ fn bvh_local_pose<'py>(
         )));
     }
     let off = slice(&offsets, "offsets")?;
-    let joints = chans
+    let joints: Vec<Joint> = chans
         .into_iter()
         .enumerate()
         .map(|(k, ch)| Joint {
@@ -213,28 +214,45 @@ fn bvh_local_pose<'py>(
         })
         .collect();
     let f = lead[0];
-    let b = Bvh {
-        joints,
-        frame_time: 1.0,
-        frames: f,
-        motion: slice(&values, "values")?.to_vec(),
-        name_encoding: NameEncoding::Utf8,
-    };
-    let (q, t) = py.detach(|| b.local_pose());
-    let qa = new_array(py, &[f, j, 4]);
-    let ta = new_array(py, &[f, j, 3]);
-    qa.readwrite()
-        .as_slice_mut()
-        .expect("fresh")
-        .copy_from_slice(q.as_flattened());
-    ta.readwrite()
-        .as_slice_mut()
-        .expect("fresh")
-        .copy_from_slice(t.as_flattened());
-    Ok((qa, ta))
+    let v = slice(&values, "values")?;
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| {
+        bvh::decode_pose(&joints, v, q, t)
+    })
+}
+
+/// Channel values `(F, C)` encoding local rotations `(F, J, 4)` and translations
+/// `(F, J, 3)` (the inverse of `bvh_local_pose`; see `kinemath::bvh::encode_pose`).
+#[pyfunction]
+fn bvh_encode_pose<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    rotations: PyReadonlyArrayDyn<'py, f64>,
+    translations: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let j = channels.len();
+    let chans = parse_channels(&channels)?;
+    let c: usize = chans.iter().map(|x| x.len()).sum();
+    let f = frames_joints(&rotations, "rotations", 4, j)?;
+    if frames_joints(&translations, "translations", 3, j)? != f {
+        return Err(PyValueError::new_err(
+            "`translations` must have as many frames as `rotations`",
+        ));
+    }
+    let (q, t) = (
+        slice(&rotations, "rotations")?,
+        slice(&translations, "translations")?,
+    );
+    let values = new_array(py, &[f, c]);
+    {
+        let mut g = values.readwrite();
+        let v = g.as_slice_mut().expect("fresh");
+        run(py, f * j, || bvh::encode_pose(&chans, q, t, v)).map_err(to_py_err)?;
+    }
+    Ok(values)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(bvh_encode_pose, m)?)?;
     m.add_function(wrap_pyfunction!(bvh_local_pose, m)?)?;
     m.add_function(wrap_pyfunction!(bvh_parse, m)?)?;
     m.add_function(wrap_pyfunction!(bvh_write, m)?)?;

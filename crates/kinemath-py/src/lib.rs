@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 mod algebra;
 mod bvh;
+mod clip;
 mod errors;
 mod motion;
 mod rotations;
@@ -205,5 +206,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     motion::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;
+    clip::register(m)?;
     Ok(())
 }

@@ -1,6 +1,8 @@
-//! Bindings for forward kinematics (and, with it, the skeleton helpers).
+//! Bindings of `kinemath::skeleton`: forward kinematics, its inverse, rest poses and
+//! the parent-order check.
 
 use crate::{leading, new_array, py_shape, run, slice, to_py_err};
+use kinemath::Error;
 use numpy::{
     PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
@@ -10,38 +12,79 @@ use pyo3::prelude::*;
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
-fn frames_joints(a: &Arr<'_>, name: &str, width: usize, joints: usize) -> PyResult<usize> {
+/// The frame count `F` of an array that must be `(F, joints, width)`.
+pub(crate) fn frames_joints(
+    a: &Arr<'_>,
+    name: &'static str,
+    width: usize,
+    joints: usize,
+) -> PyResult<usize> {
     let lead = leading(a, name, &[width])?;
     if lead.len() != 2 || lead[1] != joints {
-        return Err(PyValueError::new_err(format!(
-            "Expected `{name}` to have shape (F, {joints}, {width}), got {}.",
-            py_shape(a.shape())
-        )));
+        return Err(to_py_err(Error::Shape {
+            what: name,
+            expected: format!("(F, {joints}, {width})"),
+            got: py_shape(a.shape()),
+        }));
     }
     Ok(lead[0])
+}
+
+/// Checks that `a` is `(joints, 3)`.
+pub(crate) fn joints_by_3(a: &Arr<'_>, name: &'static str, joints: usize) -> PyResult<()> {
+    if leading(a, name, &[3])? != [joints] {
+        return Err(to_py_err(Error::Shape {
+            what: name,
+            expected: format!("({joints}, 3)"),
+            got: py_shape(a.shape()),
+        }));
+    }
+    Ok(())
+}
+
+/// The parents as a slice (the Python layer passes a contiguous int64 array).
+pub(crate) fn parents_slice<'a>(parents: &'a PyReadonlyArray1<'_, i64>) -> PyResult<&'a [i64]> {
+    parents
+        .as_slice()
+        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))
+}
+
+/// Two new arrays of shapes `a` and `b` filled by `kernel` (with the GIL released for
+/// at least `elements` joint-frames, see `run`).
+pub(crate) fn pair<'py, F>(
+    py: Python<'py>,
+    elements: usize,
+    (a, b): (&[usize], &[usize]),
+    kernel: F,
+) -> PyResult<Pair<'py>>
+where
+    F: FnOnce(&mut [f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let (x, y) = (new_array(py, a), new_array(py, b));
+    {
+        let (mut xg, mut yg) = (x.readwrite(), y.readwrite());
+        let (xs, ys) = (
+            xg.as_slice_mut().expect("fresh"),
+            yg.as_slice_mut().expect("fresh"),
+        );
+        run(py, elements, || kernel(xs, ys)).map_err(to_py_err)?;
+    }
+    Ok((x, y))
 }
 
 /// `(positions (F, J, 3), rotations (F, J, 4))` of forward kinematics.
 #[pyfunction]
 #[pyo3(signature = (parents, offsets, local_rotations, local_translations=None))]
-fn forward_kinematics<'py>(
+fn skeleton_forward_kinematics<'py>(
     py: Python<'py>,
     parents: PyReadonlyArray1<'py, i64>,
     offsets: Arr<'py>,
     local_rotations: Arr<'py>,
     local_translations: Option<Arr<'py>>,
 ) -> PyResult<Pair<'py>> {
-    let par = parents
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
+    let par = parents_slice(&parents)?;
     let j = par.len();
-    let off_lead = leading(&offsets, "offsets", &[3])?;
-    if off_lead != [j] {
-        return Err(PyValueError::new_err(format!(
-            "Expected `offsets` to have shape ({j}, 3), got {}.",
-            py_shape(offsets.shape())
-        )));
-    }
+    joints_by_3(&offsets, "offsets", j)?;
     let f = frames_joints(&local_rotations, "local_rotations", 4, j)?;
     if let Some(t) = &local_translations {
         if frames_joints(t, "local_translations", 3, j)? != f {
@@ -58,34 +101,21 @@ fn forward_kinematics<'py>(
         Some(t) => Some(slice(t, "local_translations")?),
         None => None,
     };
-    let pos = new_array(py, &[f, j, 3]);
-    let rot = new_array(py, &[f, j, 4]);
-    {
-        let mut pg = pos.readwrite();
-        let mut rg = rot.readwrite();
-        let (p, r) = (
-            pg.as_slice_mut().expect("fresh"),
-            rg.as_slice_mut().expect("fresh"),
-        );
-        run(py, f * j, || {
-            kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
-        })
-        .map_err(to_py_err)?;
-    }
-    Ok((pos, rot))
+    pair(py, f * j, (&[f, j, 3], &[f, j, 4]), |p, r| {
+        kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
+    })
 }
 
-/// `(local_rotations (F, J, 4), local_translations (F, J, 3))` from global ones.
+/// `(local_rotations (F, J, 4), local_translations (F, J, 3))` from global positions
+/// and rotations (the order forward kinematics returns them).
 #[pyfunction]
-fn local_from_global<'py>(
+fn skeleton_local_from_global<'py>(
     py: Python<'py>,
     parents: PyReadonlyArray1<'py, i64>,
-    rotations: Arr<'py>,
     positions: Arr<'py>,
+    rotations: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
-    let par = parents
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))?;
+    let par = parents_slice(&parents)?;
     let j = par.len();
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     if frames_joints(&positions, "positions", 3, j)? != f {
@@ -93,29 +123,46 @@ fn local_from_global<'py>(
             "`positions` must have as many frames as `rotations`",
         ));
     }
-    let (gr, gp) = (
-        slice(&rotations, "rotations")?,
+    let (gp, gr) = (
         slice(&positions, "positions")?,
+        slice(&rotations, "rotations")?,
     );
-    let lr = new_array(py, &[f, j, 4]);
-    let lt = new_array(py, &[f, j, 3]);
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |r, t| {
+        kinemath::skeleton::local_from_global(par, gp, gr, r, t)
+    })
+}
+
+/// Rest-pose positions `(J, 3)`: every rotation the identity, offsets summed along
+/// each chain.
+#[pyfunction]
+fn skeleton_rest_positions<'py>(
+    py: Python<'py>,
+    parents: PyReadonlyArray1<'py, i64>,
+    offsets: Arr<'py>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let par = parents_slice(&parents)?;
+    let j = par.len();
+    joints_by_3(&offsets, "offsets", j)?;
+    let off = slice(&offsets, "offsets")?;
+    let out = new_array(py, &[j, 3]);
     {
-        let mut rg = lr.readwrite();
-        let mut tg = lt.readwrite();
-        let (r, t) = (
-            rg.as_slice_mut().expect("fresh"),
-            tg.as_slice_mut().expect("fresh"),
-        );
-        run(py, f * j, || {
-            kinemath::skeleton::inverse_kinematics_local(par, gr, gp, r, t)
-        })
-        .map_err(to_py_err)?;
+        let mut g = out.readwrite();
+        let o = g.as_slice_mut().expect("fresh");
+        kinemath::skeleton::rest_positions(par, off, o).map_err(to_py_err)?;
     }
-    Ok((lr, lt))
+    Ok(out)
+}
+
+/// Raises ValueError unless `parents` is in topological order, `-1` for roots.
+#[pyfunction]
+fn skeleton_check_parents(parents: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
+    kinemath::skeleton::check_parents(parents_slice(&parents)?).map_err(to_py_err)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(forward_kinematics, m)?)?;
-    m.add_function(wrap_pyfunction!(local_from_global, m)?)?;
+    m.add_function(wrap_pyfunction!(skeleton_forward_kinematics, m)?)?;
+    m.add_function(wrap_pyfunction!(skeleton_local_from_global, m)?)?;
+    m.add_function(wrap_pyfunction!(skeleton_rest_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(skeleton_check_parents, m)?)?;
     Ok(())
 }

@@ -266,17 +266,12 @@ impl Bvh {
 
     /// Decodes the motion into local joint transforms: for frame `f` and joint `j`,
     /// entry `f * joints.len() + j` of the first vector is the local rotation
-    /// `[x, y, z, w]` and of the second the local translation.
-    ///
-    /// The rotation is `R_c1(a1) R_c2(a2) ...` over the joint's rotation channels in
-    /// channel order (intrinsic, first channel leftmost; angles in degrees), identity
-    /// without rotation channels. The translation is the joint's `offset` with the
-    /// components that have a position channel replaced by that channel's value.
-    /// Runs in parallel over frames for large inputs.
+    /// `[x, y, z, w]` and of the second the local translation ([`decode_pose`]).
     ///
     /// # Panics
     /// If `motion.len() != frames * num_channels()`, or if `frames * joints.len()`
     /// entries cannot be allocated.
+    #[must_use]
     pub fn local_pose(&self) -> (Vec<Quat>, Vec<Vec3>) {
         let nch = self.num_channels();
         assert!(
@@ -285,73 +280,19 @@ impl Bvh {
             self.motion.len(),
             self.frames
         );
-        let nj = self.joints.len();
         let total = self
             .frames
-            .checked_mul(nj)
+            .checked_mul(self.joints.len())
             .expect("Bvh::local_pose: frames * joints overflows usize");
         let mut rotations = vec![quaternion::IDENTITY; total];
         let mut translations = vec![[0.0; 3]; total];
-        if total == 0 {
-            return (rotations, translations);
-        }
-
-        // Per joint: (axis, column) of each rotation channel, and the column of the
-        // position channel of each axis.
-        struct Decoder {
-            rotations: Vec<(usize, usize)>,
-            positions: [Option<usize>; 3],
-        }
-        let mut column = 0;
-        let decoders: Vec<Decoder> = self
-            .joints
-            .iter()
-            .map(|j| {
-                let mut d = Decoder {
-                    rotations: Vec::new(),
-                    positions: [None; 3],
-                };
-                for c in &j.channels {
-                    if c.is_rotation() {
-                        d.rotations.push((c.axis(), column));
-                    } else {
-                        d.positions[c.axis()] = Some(column);
-                    }
-                    column += 1;
-                }
-                d
-            })
-            .collect();
-
-        let decode = |frame: usize, rots: &mut [Quat], trans: &mut [Vec3]| {
-            let row = &self.motion[frame * nch..(frame + 1) * nch];
-            for (((joint, d), r), t) in self.joints.iter().zip(&decoders).zip(rots).zip(trans) {
-                let mut q = quaternion::IDENTITY;
-                for &(axis, col) in &d.rotations {
-                    let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
-                    let mut e = [0.0, 0.0, 0.0, c];
-                    e[axis] = s;
-                    q = quaternion::mul(&q, &e);
-                }
-                *r = q;
-                *t = std::array::from_fn(|axis| {
-                    d.positions[axis].map_or(joint.offset[axis], |col| row[col])
-                });
-            }
-        };
-        if total < PAR_THRESHOLD {
-            rotations
-                .chunks_mut(nj)
-                .zip(translations.chunks_mut(nj))
-                .enumerate()
-                .for_each(|(f, (r, t))| decode(f, r, t));
-        } else {
-            rotations
-                .par_chunks_mut(nj)
-                .zip(translations.par_chunks_mut(nj))
-                .enumerate()
-                .for_each(|(f, (r, t))| decode(f, r, t));
-        }
+        decode_pose(
+            &self.joints,
+            &self.motion,
+            rotations.as_flattened_mut(),
+            translations.as_flattened_mut(),
+        )
+        .expect("lengths checked above");
         (rotations, translations)
     }
 
@@ -458,6 +399,241 @@ impl Bvh {
             _ => NameEncoding::Utf8,
         }
     }
+}
+
+/// Decodes channel values (`F * C`, row-major, the channels of `joints` in order)
+/// into local joint transforms: rotations (`F * J * 4`, `[x, y, z, w]`) and
+/// translations (`F * J * 3`), frame-major.
+///
+/// A joint's rotation is `R_c1(a1) R_c2(a2) ...` over its rotation channels in channel
+/// order (intrinsic, first channel leftmost; angles in degrees), the identity without
+/// rotation channels. Its translation is its `offset` with the components that have a
+/// position channel replaced by that channel's value. Only `channels` and `offset` of
+/// the joints are read. Runs in parallel over frames for large inputs.
+///
+/// # Errors
+/// [`Error::Length`] when `motion` is not a whole number of rows, [`Error::OutputLength`]
+/// for outputs that do not hold its frames.
+pub fn decode_pose(
+    joints: &[Joint],
+    motion: &[f64],
+    rotations: &mut [f64],
+    translations: &mut [f64],
+) -> Result<()> {
+    let nj = joints.len();
+    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
+    if nj == 0 {
+        return Ok(());
+    }
+    let frames = if nch == 0 {
+        rotations.len() / (4 * nj)
+    } else if motion.len() % nch != 0 {
+        return Err(Error::Length {
+            what: "motion",
+            len: motion.len(),
+            width: nch,
+        });
+    } else {
+        motion.len() / nch
+    };
+    for (out, width) in [(&*rotations, 4), (&*translations, 3)] {
+        if out.len() != frames * nj * width {
+            return Err(Error::OutputLength {
+                expected: frames * nj * width,
+                got: out.len(),
+            });
+        }
+    }
+    // Per joint: (axis, column) of each rotation channel, and the column of the
+    // position channel of each axis.
+    struct Decoder {
+        rotations: Vec<(usize, usize)>,
+        positions: [Option<usize>; 3],
+    }
+    let mut column = 0;
+    let decoders: Vec<Decoder> = joints
+        .iter()
+        .map(|j| {
+            let mut d = Decoder {
+                rotations: Vec::new(),
+                positions: [None; 3],
+            };
+            for c in &j.channels {
+                if c.is_rotation() {
+                    d.rotations.push((c.axis(), column));
+                } else {
+                    d.positions[c.axis()] = Some(column);
+                }
+                column += 1;
+            }
+            d
+        })
+        .collect();
+
+    let decode = |frame: usize, rots: &mut [f64], trans: &mut [f64]| {
+        let row = &motion[frame * nch..(frame + 1) * nch];
+        for (((joint, d), r), t) in joints
+            .iter()
+            .zip(&decoders)
+            .zip(rots.chunks_exact_mut(4))
+            .zip(trans.chunks_exact_mut(3))
+        {
+            let mut q = quaternion::IDENTITY;
+            for &(axis, col) in &d.rotations {
+                let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
+                let mut e = [0.0, 0.0, 0.0, c];
+                e[axis] = s;
+                q = quaternion::mul(&q, &e);
+            }
+            r.copy_from_slice(&q);
+            for (axis, t) in t.iter_mut().enumerate() {
+                *t = d.positions[axis].map_or(joint.offset[axis], |col| row[col]);
+            }
+        }
+    };
+    if frames * nj < PAR_THRESHOLD {
+        rotations
+            .chunks_mut(4 * nj)
+            .zip(translations.chunks_mut(3 * nj))
+            .enumerate()
+            .for_each(|(f, (r, t))| decode(f, r, t));
+    } else {
+        rotations
+            .par_chunks_mut(4 * nj)
+            .zip(translations.par_chunks_mut(3 * nj))
+            .enumerate()
+            .for_each(|(f, (r, t))| decode(f, r, t));
+    }
+    Ok(())
+}
+
+/// The inverse of [`Bvh::local_pose`]: channel values (`F * C`, row-major, joints in
+/// order, each joint's channels in order) that decode to the local rotations
+/// (`F * J * 4`, unit) and translations (`F * J * 3`) of a pose, for joints whose
+/// channels are `channels[j]`.
+///
+/// A joint's rotation channels (none or three, about distinct consecutive axes) get
+/// the intrinsic Euler angles in their order, in degrees ([`crate::euler::from_quat`]:
+/// in a gimbal lock the third angle is zero; decoding gives the rotation back to
+/// rounding, up to sign, everywhere); its position channels get the matching
+/// components of the translation. The rotation of a joint without rotation channels
+/// and the translation components without a position channel are not written (they
+/// decode to the identity and the joint's offset). Runs in parallel over frames for
+/// large inputs.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
+/// [`Error::InvalidSequence`] (the message of [`crate::euler::EulerSeq::parse`]) for
+/// three whose consecutive axes repeat, [`Error::Length`] / [`Error::Shape`] for
+/// buffers that do not hold whole frames of the pose.
+pub fn encode_pose(
+    channels: &[Vec<Channel>],
+    rotations: &[f64],
+    translations: &[f64],
+    values: &mut [f64],
+) -> Result<()> {
+    let nj = channels.len();
+    let nch: usize = channels.iter().map(Vec::len).sum();
+    // Per joint: its rotation sequence (if any) with the columns of its three
+    // rotation channels, and (axis, column) of each position channel.
+    struct Encoder {
+        rotation: Option<(crate::euler::EulerSeq, [usize; 3])>,
+        positions: Vec<(usize, usize)>,
+    }
+    let mut column = 0;
+    let mut encoders = Vec::with_capacity(nj);
+    for (j, ch) in channels.iter().enumerate() {
+        let order: String = ch
+            .iter()
+            .filter(|c| c.is_rotation())
+            .map(|c| ['X', 'Y', 'Z'][c.axis()])
+            .collect();
+        let mut cols = Vec::new();
+        let mut positions = Vec::new();
+        for c in ch {
+            if c.is_rotation() {
+                cols.push(column);
+            } else {
+                positions.push((c.axis(), column));
+            }
+            column += 1;
+        }
+        let rotation = match cols.len() {
+            0 => None,
+            3 => Some((
+                crate::euler::EulerSeq::parse(&order)?,
+                [cols[0], cols[1], cols[2]],
+            )),
+            n => {
+                return Err(Error::InvalidArgument(format!(
+                    "joint {j}: {n} rotation channels ({order}); a rotation is encoded in none or three"
+                )))
+            }
+        };
+        encoders.push(Encoder {
+            rotation,
+            positions,
+        });
+    }
+    if nj == 0 {
+        return Ok(());
+    }
+    if rotations.len() % (4 * nj) != 0 {
+        return Err(Error::Length {
+            what: "rotations",
+            len: rotations.len(),
+            width: 4 * nj,
+        });
+    }
+    let frames = rotations.len() / (4 * nj);
+    for (what, buf, width) in [
+        ("translations", translations, 3 * nj),
+        ("values", &*values, nch),
+    ] {
+        if buf.len() != frames * width {
+            return Err(Error::Shape {
+                what,
+                expected: format!("{} numbers", frames * width),
+                got: format!("{} numbers", buf.len()),
+            });
+        }
+    }
+    if nch == 0 {
+        return Ok(());
+    }
+    let degrees = 180.0 / std::f64::consts::PI;
+    let encode = |f: usize, row: &mut [f64]| {
+        for (j, e) in encoders.iter().enumerate() {
+            let k = f * nj + j;
+            if let Some((seq, cols)) = &e.rotation {
+                let q = [
+                    rotations[4 * k],
+                    rotations[4 * k + 1],
+                    rotations[4 * k + 2],
+                    rotations[4 * k + 3],
+                ];
+                let (angles, _) = crate::euler::from_quat(seq, &q);
+                for (&c, a) in cols.iter().zip(angles) {
+                    row[c] = a * degrees;
+                }
+            }
+            for &(axis, c) in &e.positions {
+                row[c] = translations[3 * k + axis];
+            }
+        }
+    };
+    if frames * nj < PAR_THRESHOLD {
+        values
+            .chunks_exact_mut(nch)
+            .enumerate()
+            .for_each(|(f, row)| encode(f, row));
+    } else {
+        values
+            .par_chunks_exact_mut(nch)
+            .enumerate()
+            .for_each(|(f, row)| encode(f, row));
+    }
+    Ok(())
 }
 
 /// The Latin-1 bytes of `s`; characters above U+00FF (which Latin-1 cannot hold)

@@ -31,6 +31,7 @@ pub mod euler;
 pub mod fastmath;
 pub mod interpolation;
 pub mod matrix;
+pub mod motion;
 pub mod quaternion;
 pub mod rigid;
 pub mod rotation;

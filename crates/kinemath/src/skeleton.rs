@@ -18,12 +18,17 @@ use crate::quaternion;
 use crate::Quat;
 use rayon::prelude::*;
 
-/// Checks that `parents` is in topological order with roots marked `-1`.
+/// Checks that `parents` is in topological order with roots marked `-1`: the one
+/// check of a parent list (the Python layer calls it through the bindings too).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] naming the first joint whose parent is neither `-1`
+/// nor the index of an earlier joint.
 pub fn check_parents(parents: &[i64]) -> Result<()> {
     for (j, &p) in parents.iter().enumerate() {
         if p < -1 || p >= j as i64 {
             return Err(Error::InvalidArgument(format!(
-                "parents[{j}] = {p}: parents must be -1 (root) or the index of an earlier joint"
+                "`parents[{j}]` = {p}: parents must be -1 (root) or the index of an earlier joint."
             )));
         }
     }
@@ -33,12 +38,43 @@ pub fn check_parents(parents: &[i64]) -> Result<()> {
 /// Frames per parallel task: frames are independent, joints within one are not.
 const FRAMES_PER_TASK: usize = 64;
 
+/// The shape error of a flat buffer that should hold `expected` numbers.
+fn numbers(what: &'static str, expected: usize, got: usize) -> Error {
+    Error::Shape {
+        what,
+        expected: format!("{expected} numbers"),
+        got: format!("{got} numbers"),
+    }
+}
+
 /// Forward kinematics over `F` frames of a `J`-joint skeleton.
 ///
 /// `local_rotations` is `F * J * 4`; `local_translations` is `F * J * 3`, or `None` to
 /// use `offsets` (`J * 3`) in every frame. Writes global positions (`F * J * 3`) and
 /// global rotations (`F * J * 4`). The result is exactly the chain of products above
-/// (no normalisation other than that of the inputs), in parallel over frames.
+/// ([`quaternion::mul`], no normalisation other than that of the inputs: unit local
+/// rotations give global ones of unit norm to a few ulps per level), in parallel
+/// over frames. NaN in a joint's input propagates to it and its descendants only.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order ([`check_parents`]);
+/// [`Error::Shape`] for buffers of the wrong length (the bindings check numpy shapes
+/// first, so these are a Rust caller's errors); [`Error::Length`] when
+/// `local_rotations` is not a whole number of frames.
+///
+/// # Examples
+/// ```
+/// use kinemath::skeleton::forward_kinematics;
+/// // a root rotated 90 degrees about z, a child one unit along x from it
+/// let h = std::f64::consts::FRAC_PI_4;
+/// let rz90 = [0.0, 0.0, h.sin(), h.cos()];
+/// let local = [rz90, [0.0, 0.0, 0.0, 1.0]].concat();
+/// let (mut pos, mut rot) = (vec![0.0; 6], vec![0.0; 8]);
+/// forward_kinematics(&[-1, 0], &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], &local, None, &mut pos, &mut rot)
+///     .unwrap();
+/// // the child is at (0, 1, 0)
+/// assert!(pos[3].abs() < 1e-15 && (pos[4] - 1.0).abs() < 1e-15 && pos[5].abs() < 1e-15);
+/// ```
 pub fn forward_kinematics(
     parents: &[i64],
     offsets: &[f64],
@@ -50,28 +86,29 @@ pub fn forward_kinematics(
     check_parents(parents)?;
     let j = parents.len();
     if offsets.len() != 3 * j {
-        return Err(Error::InvalidArgument(format!(
-            "offsets: expected {} numbers, got {}",
-            3 * j,
-            offsets.len()
-        )));
+        return Err(numbers("offsets", 3 * j, offsets.len()));
     }
     if j == 0 {
         return Ok(());
     }
     if local_rotations.len() % (4 * j) != 0 {
-        return Err(Error::InvalidArgument(
-            "local rotations: length is not a multiple of 4 * joints".into(),
-        ));
+        return Err(Error::Length {
+            what: "local_rotations",
+            len: local_rotations.len(),
+            width: 4 * j,
+        });
     }
     let f = local_rotations.len() / (4 * j);
-    if local_translations.is_some_and(|t| t.len() != 3 * j * f) {
-        return Err(Error::InvalidArgument(
-            "local translations: expected frames * joints * 3 numbers".into(),
-        ));
+    if let Some(t) = local_translations.filter(|t| t.len() != 3 * j * f) {
+        return Err(numbers("local_translations", 3 * j * f, t.len()));
     }
-    if positions.len() != 3 * j * f || rotations.len() != 4 * j * f {
-        return Err(Error::InvalidArgument("outputs: length mismatch".into()));
+    for (out, width) in [(&*positions, 3), (&*rotations, 4)] {
+        if out.len() != width * j * f {
+            return Err(Error::OutputLength {
+                expected: width * j * f,
+                got: out.len(),
+            });
+        }
     }
     let frame = |k: usize, pos: &mut [f64], rot: &mut [f64]| {
         let lr = &local_rotations[4 * j * k..4 * j * (k + 1)];
@@ -116,13 +153,20 @@ pub fn forward_kinematics(
     Ok(())
 }
 
-/// The inverse of [`forward_kinematics`]: local rotations `R_j = G_parent^-1 G_j` and
-/// local translations `t_j = G_parent^-1 (p_j - p_parent)` (a root's are its global
-/// ones), from global rotations (`F * J * 4`, unit) and positions (`F * J * 3`).
-pub fn inverse_kinematics_local(
+/// The inverse of [`forward_kinematics`]: local rotations `R_j = G_parent* G_j` and
+/// local translations `t_j = G_parent* (p_j - p_parent)` (a root's are its global
+/// ones), from global positions (`F * J * 3`) and rotations (`F * J * 4`, unit: the
+/// conjugate is the inverse), in the argument order of forward kinematics' outputs.
+/// Exact to rounding (one product per joint, no accumulation over the chain).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order; [`Error::Length`] when
+/// `rotations` is not a whole number of frames, [`Error::Shape`] when `positions`
+/// does not match it, [`Error::OutputLength`] for outputs of the wrong length.
+pub fn local_from_global(
     parents: &[i64],
-    rotations: &[f64],
     positions: &[f64],
+    rotations: &[f64],
     local_rotations: &mut [f64],
     local_translations: &mut [f64],
 ) -> Result<()> {
@@ -131,15 +175,24 @@ pub fn inverse_kinematics_local(
     if j == 0 {
         return Ok(());
     }
+    if rotations.len() % (4 * j) != 0 {
+        return Err(Error::Length {
+            what: "rotations",
+            len: rotations.len(),
+            width: 4 * j,
+        });
+    }
     let f = rotations.len() / (4 * j);
-    if rotations.len() != 4 * j * f
-        || positions.len() != 3 * j * f
-        || local_rotations.len() != 4 * j * f
-        || local_translations.len() != 3 * j * f
-    {
-        return Err(Error::InvalidArgument(
-            "global rotations and positions must be frames * joints * 4 and * 3".into(),
-        ));
+    if positions.len() != 3 * j * f {
+        return Err(numbers("positions", 3 * j * f, positions.len()));
+    }
+    for (out, width) in [(&*local_rotations, 4), (&*local_translations, 3)] {
+        if out.len() != width * j * f {
+            return Err(Error::OutputLength {
+                expected: width * j * f,
+                got: out.len(),
+            });
+        }
     }
     let frame = |gr: &[f64], gp: &[f64], lr: &mut [f64], lt: &mut [f64]| {
         for i in 0..j {
@@ -175,6 +228,35 @@ pub fn inverse_kinematics_local(
     Ok(())
 }
 
+/// The rest-pose positions of a skeleton (every local rotation the identity, the
+/// offsets as translations): `p_j = p_parent + offset_j`, a root's `offset_j`, as
+/// `J * 3` numbers to `out`. Forward kinematics of one identity frame, summed
+/// along each chain (one rounding per joint).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order; [`Error::Shape`] for
+/// `offsets` not `J * 3` numbers, [`Error::OutputLength`] for `out`.
+pub fn rest_positions(parents: &[i64], offsets: &[f64], out: &mut [f64]) -> Result<()> {
+    check_parents(parents)?;
+    let j = parents.len();
+    if offsets.len() != 3 * j {
+        return Err(numbers("offsets", 3 * j, offsets.len()));
+    }
+    if out.len() != 3 * j {
+        return Err(Error::OutputLength {
+            expected: 3 * j,
+            got: out.len(),
+        });
+    }
+    for (i, &p) in parents.iter().enumerate() {
+        for c in 0..3 {
+            let base = if p < 0 { 0.0 } else { out[3 * p as usize + c] };
+            out[3 * i + c] = offsets[3 * i + c] + base;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,7 +280,7 @@ mod tests {
         }
         let mut lr = vec![0.0; 12];
         let mut lt = vec![0.0; 9];
-        inverse_kinematics_local(&parents, &rot, &pos, &mut lr, &mut lt).unwrap();
+        local_from_global(&parents, &pos, &rot, &mut lr, &mut lt).unwrap();
         for k in 0..9 {
             assert!((lt[k] - offsets[k]).abs() < 1e-15);
         }
@@ -208,7 +290,30 @@ mod tests {
     }
 
     #[test]
+    fn rest_positions_sum_offsets_along_chains() {
+        // two roots; joint 2 hangs from 1, joint 3 from root 0
+        let parents = [-1, -1, 1, 0];
+        let offsets = [1.0, 2.0, 3.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0];
+        let mut out = vec![0.0; 12];
+        rest_positions(&parents, &offsets, &mut out).unwrap();
+        let want = [1.0, 2.0, 3.0, 0.5, 0.0, 0.0, 0.5, 1.0, 0.0, 1.0, 2.0, 2.0];
+        assert_eq!(out, want);
+        assert_eq!(
+            rest_positions(&parents, &offsets[..9], &mut out),
+            Err(Error::Shape {
+                what: "offsets",
+                expected: "12 numbers".into(),
+                got: "9 numbers".into()
+            })
+        );
+    }
+
+    #[test]
     fn rejects_unordered_parents() {
+        assert_eq!(
+            check_parents(&[-1, 2, 0]).unwrap_err().to_string(),
+            "`parents[1]` = 2: parents must be -1 (root) or the index of an earlier joint."
+        );
         assert!(check_parents(&[-1, 2, 0]).is_err());
         assert!(check_parents(&[0]).is_err());
         assert!(check_parents(&[-1, -1, 1]).is_ok());
