@@ -22,13 +22,20 @@ from kinemath._rotation import Rotation, _raw
 __all__ = ["Skeleton", "forward_kinematics", "local_from_global"]
 
 
-def _parents(parents) -> np.ndarray:
-    """``parents`` as a contiguous int64 array; its order is checked in the core (by
-    the kernels that take it, or ``_core.skeleton_check_parents``)."""
+def _parents_array(parents) -> np.ndarray:
+    """``parents`` as a contiguous int64 array, for the kernels that check its order
+    themselves (``skeleton::check_parents`` in the core)."""
     p = np.asarray(parents)
     if p.ndim != 1 or (p.size and p.dtype.kind not in "iu"):
         raise ValueError(f"Expected `parents` to be a 1-D integer array, got shape {p.shape} and dtype {p.dtype}.")
     return np.ascontiguousarray(p, dtype=np.int64)
+
+
+def _parents(parents) -> np.ndarray:
+    """``parents`` as a contiguous int64 array in topological order (checked in the core)."""
+    p = _parents_array(parents)
+    _core.skeleton_check_parents(p)
+    return p
 
 
 def forward_kinematics(parents, offsets, local_rotations: Rotation, local_translations=None):
@@ -57,7 +64,7 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     array([[[0., 0., 0.],
             [0., 1., 0.]]])
     """
-    par = _parents(parents)
+    par = _parents_array(parents)
     off = as_float_array(offsets, "offsets")
     q = _rotation_arg(local_rotations, "local_rotations")._quat
     if q.ndim != 3:
@@ -89,7 +96,7 @@ def local_from_global(parents, positions, rotations: Rotation):
     local_rotations : Rotation, shape (F, J)
     local_translations : ndarray, shape (F, J, 3)
     """
-    par = _parents(parents)
+    par = _parents_array(parents)
     rotations = _rotation_arg(rotations, "rotations")
     p = as_float_array(positions, "positions")
     lr, lt = _core.skeleton_local_from_global(par, p, rotations._quat)
@@ -139,7 +146,6 @@ class Skeleton:
     def __post_init__(self):
         self.names = [str(n) for n in self.names]
         self.parents = _parents(self.parents)
-        _core.skeleton_check_parents(self.parents)
         j = self.parents.size
         self.offsets = np.array(as_float_array(self.offsets, "offsets"), copy=True)
         if self.offsets.shape != (j, 3):

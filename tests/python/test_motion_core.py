@@ -186,7 +186,9 @@ def test_retarget_matches_numpy_scipy_reference(walk):
     target.offsets = SR.from_rotvec(rng.normal(scale=0.4, size=(len(target), 3))).apply(target.offsets) * 1.3
     out = m.retarget(target)
     local, roots = ref_retarget(m, target)
-    assert_same_rotation(out.local_rotations, local, atol=1e-9)  # through Euler channels in degrees
+    # end sites have no channels, so their local rotation is not kept
+    keep = ~target.end_site
+    assert_same_rotation(out.local_rotations[:, keep], local[:, keep], atol=1e-9)  # via Euler channels
     np.testing.assert_allclose(out.local_translations[:, target.parents < 0], roots, rtol=0, atol=1e-12)
 
 
@@ -220,8 +222,7 @@ def test_blend_kernel_against_scipy_slerp():
 
 def test_resample_kernel_frame_grid():
     # 4 frames 0.1 s apart at 25 fps: frames at 0, 0.04, 0.08, ..., 0.28 s (8 frames)
-    q = axis_angle_quat([0, 0, 1], np.arange(4.0)[:, None, None] * np.ones((1, 2, 1)))[..., 0, :]
-    q = np.ascontiguousarray(np.broadcast_to(q[:, None], (4, 2, 4)))
+    q = np.ascontiguousarray(np.broadcast_to(axis_angle_quat([0, 0, 1], np.arange(4.0))[:, None], (4, 2, 4)))
     t = np.zeros((4, 2, 3))
     t[..., 0] = np.arange(4.0)[:, None]
     qn, tn = _core.motion_resample(q, t, 0.1, 25.0)
