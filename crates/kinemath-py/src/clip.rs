@@ -72,9 +72,9 @@ fn motion_blend<'py>(
         }));
     }
     same_frames(&t1, "t1", f, j)?;
-    let w = weights.as_slice().map_err(|_| {
-        pyo3::exceptions::PyTypeError::new_err("`weights` must be C-contiguous")
-    })?;
+    let w = weights
+        .as_slice()
+        .map_err(|_| pyo3::exceptions::PyTypeError::new_err("`weights` must be C-contiguous"))?;
     if w.len() != f {
         return Err(to_py_err(Error::Shape {
             what: "weights",
@@ -147,7 +147,7 @@ fn motion_scale<'py>(
     factor: f64,
 ) -> PyResult<Pair<'py>> {
     let off_shape = offsets.shape().to_vec();
-    leading(&offsets, "offsets", &[3])?;
+    let joints: usize = leading(&offsets, "offsets", &[3])?.iter().product();
     let lead = leading(&values, "values", &[is_position.len()])?;
     if lead.len() != 1 {
         return Err(to_py_err(Error::Shape {
@@ -157,9 +157,12 @@ fn motion_scale<'py>(
         }));
     }
     let (o, v) = (slice(&offsets, "offsets")?, slice(&values, "values")?);
-    pair(py, lead[0], (&off_shape, values.shape()), |oo, vo| {
-        motion::scale(o, v, &is_position, factor, oo, vo)
-    })
+    pair(
+        py,
+        lead[0] * joints,
+        (&off_shape, values.shape()),
+        |oo, vo| motion::scale(o, v, &is_position, factor, oo, vo),
+    )
 }
 
 /// `(local_rotations (F, J, 4), local_translations (F, J, 3))` of a clip retargeted

@@ -115,6 +115,7 @@ impl Channel {
 
     /// The label as written in BVH files, e.g. `"Zrotation"`; [`Channel::from_label`]
     /// maps it back.
+    #[must_use]
     pub fn label(self) -> &'static str {
         match self {
             Channel::Xposition => "Xposition",
@@ -128,11 +129,13 @@ impl Channel {
 
     /// The channel of a label, ASCII-case-insensitively (`"Xrotation"`,
     /// `"XROTATION"`); `None` for anything else.
+    #[must_use]
     pub fn from_label(label: &str) -> Option<Channel> {
         channel_from_bytes(label.as_bytes())
     }
 
     /// The axis, 0 = x, 1 = y, 2 = z.
+    #[must_use]
     pub fn axis(self) -> usize {
         match self {
             Channel::Xposition | Channel::Xrotation => 0,
@@ -142,6 +145,7 @@ impl Channel {
     }
 
     /// Whether this is a rotation channel.
+    #[must_use]
     pub fn is_rotation(self) -> bool {
         matches!(
             self,
@@ -232,12 +236,14 @@ const MAX_INDENT: usize = 64;
 
 impl Bvh {
     /// The total number of channels (the width of a motion row).
+    #[must_use]
     pub fn num_channels(&self) -> usize {
         self.joints.iter().map(|j| j.channels.len()).sum()
     }
 
     /// The column of each joint's first channel in a motion row (one entry per joint;
     /// joints without channels get the column where their channels would start).
+    #[must_use]
     pub fn channel_offsets(&self) -> Vec<usize> {
         let mut start = 0;
         self.joints
@@ -255,6 +261,7 @@ impl Bvh {
     ///
     /// # Panics
     /// If `joint >= self.joints.len()`.
+    #[must_use]
     pub fn rotation_order(&self, joint: usize) -> String {
         self.joints[joint]
             .channels
@@ -388,6 +395,7 @@ impl Bvh {
     /// Latin-1 bytes of some name are not valid UTF-8 (so that the reader detects
     /// Latin-1 again); [`NameEncoding::Utf8`] otherwise, which keeps every name
     /// intact too.
+    #[must_use]
     pub fn written_name_encoding(&self) -> NameEncoding {
         let latin1_readable = || {
             let names = || self.joints.iter().map(|j| j.name.as_str());
@@ -525,7 +533,8 @@ pub fn decode_pose(
 /// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
 /// [`Error::InvalidSequence`] (the message of [`crate::euler::EulerSeq::parse`]) for
 /// three whose consecutive axes repeat, [`Error::Length`] / [`Error::Shape`] for
-/// buffers that do not hold whole frames of the pose.
+/// inputs that do not hold whole frames of the pose, [`Error::OutputLength`] for
+/// `values`.
 pub fn encode_pose(
     channels: &[Vec<Channel>],
     rotations: &[f64],
@@ -586,18 +595,8 @@ pub fn encode_pose(
         });
     }
     let frames = rotations.len() / (4 * nj);
-    for (what, buf, width) in [
-        ("translations", translations, 3 * nj),
-        ("values", &*values, nch),
-    ] {
-        if buf.len() != frames * width {
-            return Err(Error::Shape {
-                what,
-                expected: format!("{} numbers", frames * width),
-                got: format!("{} numbers", buf.len()),
-            });
-        }
-    }
+    crate::skeleton::check_shape("translations", translations.len(), &[frames, nj, 3])?;
+    crate::skeleton::check_output(values, frames * nch)?;
     if nch == 0 {
         return Ok(());
     }
@@ -651,6 +650,22 @@ fn latin1_bytes(s: &str) -> Vec<u8> {
 /// Parses a BVH file with the default [`ReadOptions`] (a frame-count mismatch is an
 /// error). See the module documentation for the accepted syntax; every error is an
 /// [`Error::Bvh`] with line and column. `parse(write(&b, ..))` reproduces `b`.
+///
+/// # Examples
+/// ```
+/// use kinemath::bvh::{parse, Channel};
+/// let file = b"HIERARCHY\nROOT Hips\n{\n  OFFSET 0 1 0\n  CHANNELS 1 Zrotation\n\
+///              End Site\n  {\n    OFFSET 1 0 0\n  }\n}\nMOTION\nFrames: 2\n\
+///              Frame Time: 0.5\n0\n90\n";
+/// let bvh = parse(file).unwrap();
+/// assert_eq!(bvh.joints.len(), 2); // Hips and its end site "Hips_end"
+/// assert_eq!(bvh.joints[1].name, "Hips_end");
+/// assert_eq!(bvh.joints[0].channels, [Channel::Zrotation]);
+/// assert_eq!((bvh.frames, bvh.frame_time, bvh.motion.as_slice()), (2, 0.5, &[0.0, 90.0][..]));
+/// // a malformed file: the error has the line and column of the offending token
+/// let err = parse(b"HIERARCHY\nROOT Hips\n{\n  OFFSET 0 x 0\n").unwrap_err();
+/// assert!(matches!(err, kinemath::Error::Bvh { line: 4, column: 12, .. }), "{err}");
+/// ```
 pub fn parse(text: &[u8]) -> Result<Bvh> {
     parse_with(text, &ReadOptions::default())
 }
@@ -1385,6 +1400,7 @@ fn read_rows(
 /// is written as a root; joints are written in depth-first pre-order with the motion
 /// columns following them; rows for which `motion` lacks values are left out. Nesting
 /// deeper than 64 levels is written with 64 tabs of indentation.
+#[must_use]
 pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let nj = bvh.joints.len();
     let parent_of = |j: usize| bvh.joints[j].parent.filter(|&p| p < j);
@@ -1496,6 +1512,7 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
 /// [`Bvh::written_name_encoding`] (UTF-8, or Latin-1 byte for byte), everything else
 /// is ASCII. `parse(&write_bytes(&bvh, &WriteOptions::default()))` is identical to
 /// `bvh`, names and [`Bvh::name_encoding`] included, whenever [`Bvh::validate`] passes.
+#[must_use]
 pub fn write_bytes(bvh: &Bvh, opts: &WriteOptions) -> Vec<u8> {
     let text = write(bvh, opts);
     match bvh.written_name_encoding() {

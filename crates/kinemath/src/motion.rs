@@ -8,7 +8,7 @@
 
 use crate::batch::{CHUNK, PAR_THRESHOLD};
 use crate::error::{Error, Result};
-use crate::skeleton::{self, check_parents};
+use crate::skeleton::{self, check_output, check_parents, check_shape};
 use crate::{interpolation, quaternion, vector, Quat, Vec3};
 use rayon::prelude::*;
 
@@ -19,24 +19,6 @@ const FRAMES_PER_TASK: usize = 64;
 #[inline(always)]
 fn get<const N: usize>(buf: &[f64], i: usize) -> [f64; N] {
     std::array::from_fn(|c| buf[N * i + c])
-}
-
-/// A shape error for a flat buffer that should hold `expected` numbers.
-fn numbers(what: &'static str, expected: usize, got: usize) -> Error {
-    Error::Shape {
-        what,
-        expected: format!("{expected} numbers"),
-        got: format!("{got} numbers"),
-    }
-}
-
-/// Checks `buf.len() == expected`.
-fn check_len(what: &'static str, buf: &[f64], expected: usize) -> Result<()> {
-    if buf.len() == expected {
-        Ok(())
-    } else {
-        Err(numbers(what, expected, buf.len()))
-    }
 }
 
 /// The swing-twist decomposition `q = twist * swing` about the unit `axis`: `twist`
@@ -71,7 +53,8 @@ pub fn swing_twist(q: &Quat, axis: &Vec3) -> (Quat, Quat) {
 
 /// [`swing_twist`] of every quaternion of `quats` (`N * 4`) about `axis`, written to
 /// `twist` and `swing` (`N * 4` each), in parallel for large inputs. `axis` is
-/// normalised first; a zero (or non-finite-norm) axis is an error.
+/// normalised first (scale-invariantly); a zero axis is [`Error::ZeroNorm`], a NaN
+/// axis gives NaN results.
 pub fn swing_twist_batch(
     quats: &[f64],
     axis: &Vec3,
@@ -163,7 +146,7 @@ where
 }
 
 /// Checks a pose of `frames` frames of `joints` joints: rotations `F * J * 4` and
-/// translations `F * J * 3`.
+/// translations `F * J * 3` ([`Error::Shape`] naming the buffer).
 fn check_pose(
     names: (&'static str, &'static str),
     q: &[f64],
@@ -171,8 +154,14 @@ fn check_pose(
     frames: usize,
     joints: usize,
 ) -> Result<()> {
-    check_len(names.0, q, 4 * frames * joints)?;
-    check_len(names.1, t, 3 * frames * joints)
+    check_shape(names.0, q.len(), &[frames, joints, 4])?;
+    check_shape(names.1, t.len(), &[frames, joints, 3])
+}
+
+/// Checks the output buffers of a pose kernel ([`Error::OutputLength`]).
+fn check_outputs(q: &[f64], t: &[f64], frames: usize, joints: usize) -> Result<()> {
+    check_output(q, 4 * frames * joints)?;
+    check_output(t, 3 * frames * joints)
 }
 
 /// The per-frame blend `(1 - w_f) pose0 + w_f pose1` of two poses of `F = weights.len()`
@@ -189,12 +178,12 @@ pub fn blend(
     if frames == 0 {
         return check_pose(("q0", "t0"), q0, t0, 0, 0)
             .and_then(|()| check_pose(("q1", "t1"), q1, t1, 0, 0))
-            .and_then(|()| check_pose(("output", "output"), q_out, t_out, 0, 0));
+            .and_then(|()| check_outputs(q_out, t_out, 0, 0));
     }
     let joints = q0.len() / (4 * frames);
     check_pose(("q0", "t0"), q0, t0, frames, joints)?;
     check_pose(("q1", "t1"), q1, t1, frames, joints)?;
-    check_pose(("output", "output"), q_out, t_out, frames, joints)?;
+    check_outputs(q_out, t_out, frames, joints)?;
     per_frame(joints, q_out, t_out, |f, q, t| {
         for i in 0..joints {
             let k = f * joints + i;
@@ -244,9 +233,15 @@ pub fn resample(
         return Ok(());
     }
     let frames = rotations.len() / (4 * joints);
-    check_pose(("rotations", "translations"), rotations, translations, frames, joints)?;
+    check_pose(
+        ("rotations", "translations"),
+        rotations,
+        translations,
+        frames,
+        joints,
+    )?;
     let n = resample_count(frames, frame_time, fps);
-    check_pose(("output", "output"), q_out, t_out, n, joints)?;
+    check_outputs(q_out, t_out, n, joints)?;
     if frames < 2 {
         q_out.copy_from_slice(rotations);
         t_out.copy_from_slice(translations);
@@ -254,7 +249,11 @@ pub fn resample(
     }
     per_frame(joints, q_out, t_out, |k, q, t| {
         // frame 0 is source frame 0 even for a frame time of 0 (one output frame)
-        let s = if k == 0 { 0.0 } else { k as f64 / fps / frame_time };
+        let s = if k == 0 {
+            0.0
+        } else {
+            k as f64 / fps / frame_time
+        };
         let i = (s.floor() as usize).min(frames - 2);
         let w = s - i as f64;
         for j in 0..joints {
@@ -303,8 +302,14 @@ pub fn mirror(
         return Ok(());
     }
     let frames = rotations.len() / (4 * joints);
-    check_pose(("rotations", "translations"), rotations, translations, frames, joints)?;
-    check_pose(("output", "output"), q_out, t_out, frames, joints)?;
+    check_pose(
+        ("rotations", "translations"),
+        rotations,
+        translations,
+        frames,
+        joints,
+    )?;
+    check_outputs(q_out, t_out, frames, joints)?;
     per_frame(joints, q_out, t_out, |f, q, t| {
         for (i, &s) in swap.iter().enumerate() {
             let mut r: Quat = get(rotations, f * joints + s);
@@ -333,11 +338,11 @@ pub fn scale(
     offsets_out: &mut [f64],
     values_out: &mut [f64],
 ) -> Result<()> {
-    check_len("offsets", offsets_out, offsets.len())?;
-    check_len("values", values_out, values.len())?;
+    check_output(offsets_out, offsets.len())?;
+    check_output(values_out, values.len())?;
     let c = is_position.len();
     if c == 0 {
-        check_len("values", values, 0)?;
+        check_shape("values", values.len(), &[0])?;
     } else if values.len() % c != 0 {
         return Err(Error::Length {
             what: "values",
@@ -426,7 +431,7 @@ pub fn retarget_corrections(
             source.parents.len()
         )));
     }
-    check_len("output", out, 4 * j)?;
+    check_output(out, 4 * j)?;
     let mut rest_s = vec![0.0; source.offsets.len()];
     let mut rest_t = vec![0.0; target.offsets.len()];
     skeleton::rest_positions(source.parents, source.offsets, &mut rest_s)?;
@@ -470,8 +475,8 @@ pub fn retarget(
     local_translations: &mut [f64],
 ) -> Result<()> {
     let (js, j) = (source.parents.len(), target.parents.len());
-    check_len("source offsets", source.offsets, 3 * js)?;
-    check_len("target offsets", target.offsets, 3 * j)?;
+    check_shape("source_offsets", source.offsets.len(), &[js, 3])?;
+    check_shape("target_offsets", target.offsets.len(), &[j, 3])?;
     let mut corr = vec![0.0; 4 * j];
     retarget_corrections(source, target, map, &mut corr)?;
     if js == 0 || j == 0 {
@@ -479,13 +484,7 @@ pub fn retarget(
     }
     let frames = rotations.len() / (4 * js);
     check_pose(("rotations", "positions"), rotations, positions, frames, js)?;
-    check_pose(
-        ("local_rotations", "local_translations"),
-        local_rotations,
-        local_translations,
-        frames,
-        j,
-    )?;
+    check_outputs(local_rotations, local_translations, frames, j)?;
     let parents = target.parents;
     let offsets = target.offsets;
     let corr = &corr;
@@ -595,7 +594,9 @@ mod tests {
     #[test]
     fn resample_halves_the_rate() {
         // 3 frames of one joint at 1 s; at 2 fps: 5 frames, the odd ones halfway.
-        let q: Vec<f64> = (0..3).flat_map(|k| rot([1.0, 0.0, 0.0], k as f64)).collect();
+        let q: Vec<f64> = (0..3)
+            .flat_map(|k| rot([1.0, 0.0, 0.0], k as f64))
+            .collect();
         let t: Vec<f64> = (0..3).flat_map(|k| [k as f64, 0.0, 0.0]).collect();
         assert_eq!(resample_count(3, 1.0, 2.0), 5);
         let (mut qo, mut to) = (vec![0.0; 20], vec![0.0; 15]);

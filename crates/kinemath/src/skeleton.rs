@@ -38,12 +38,29 @@ pub fn check_parents(parents: &[i64]) -> Result<()> {
 /// Frames per parallel task: frames are independent, joints within one are not.
 const FRAMES_PER_TASK: usize = 64;
 
-/// The shape error of a flat buffer that should hold `expected` numbers.
-fn numbers(what: &'static str, expected: usize, got: usize) -> Error {
-    Error::Shape {
+/// Checks that a flat buffer of `len` numbers holds an array of `shape`; otherwise
+/// [`Error::Shape`] with the shape as Python prints it and the count received.
+pub(crate) fn check_shape(what: &'static str, len: usize, shape: &[usize]) -> Result<()> {
+    if len == shape.iter().product::<usize>() {
+        return Ok(());
+    }
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    Err(Error::Shape {
         what,
-        expected: format!("{expected} numbers"),
-        got: format!("{got} numbers"),
+        expected: format!("({})", dims.join(", ")),
+        got: format!("{len} numbers"),
+    })
+}
+
+/// Checks that an output buffer holds `expected` numbers ([`Error::OutputLength`]).
+pub(crate) fn check_output(out: &[f64], expected: usize) -> Result<()> {
+    if out.len() == expected {
+        Ok(())
+    } else {
+        Err(Error::OutputLength {
+            expected,
+            got: out.len(),
+        })
     }
 }
 
@@ -85,9 +102,7 @@ pub fn forward_kinematics(
 ) -> Result<()> {
     check_parents(parents)?;
     let j = parents.len();
-    if offsets.len() != 3 * j {
-        return Err(numbers("offsets", 3 * j, offsets.len()));
-    }
+    check_shape("offsets", offsets.len(), &[j, 3])?;
     if j == 0 {
         return Ok(());
     }
@@ -99,17 +114,11 @@ pub fn forward_kinematics(
         });
     }
     let f = local_rotations.len() / (4 * j);
-    if let Some(t) = local_translations.filter(|t| t.len() != 3 * j * f) {
-        return Err(numbers("local_translations", 3 * j * f, t.len()));
+    if let Some(t) = local_translations {
+        check_shape("local_translations", t.len(), &[f, j, 3])?;
     }
-    for (out, width) in [(&*positions, 3), (&*rotations, 4)] {
-        if out.len() != width * j * f {
-            return Err(Error::OutputLength {
-                expected: width * j * f,
-                got: out.len(),
-            });
-        }
-    }
+    check_output(positions, 3 * j * f)?;
+    check_output(rotations, 4 * j * f)?;
     let frame = |k: usize, pos: &mut [f64], rot: &mut [f64]| {
         let lr = &local_rotations[4 * j * k..4 * j * (k + 1)];
         let lt = local_translations.map_or(offsets, |t| &t[3 * j * k..3 * j * (k + 1)]);
@@ -183,17 +192,9 @@ pub fn local_from_global(
         });
     }
     let f = rotations.len() / (4 * j);
-    if positions.len() != 3 * j * f {
-        return Err(numbers("positions", 3 * j * f, positions.len()));
-    }
-    for (out, width) in [(&*local_rotations, 4), (&*local_translations, 3)] {
-        if out.len() != width * j * f {
-            return Err(Error::OutputLength {
-                expected: width * j * f,
-                got: out.len(),
-            });
-        }
-    }
+    check_shape("positions", positions.len(), &[f, j, 3])?;
+    check_output(local_rotations, 4 * j * f)?;
+    check_output(local_translations, 3 * j * f)?;
     let frame = |gr: &[f64], gp: &[f64], lr: &mut [f64], lt: &mut [f64]| {
         for i in 0..j {
             let g: Quat = [gr[4 * i], gr[4 * i + 1], gr[4 * i + 2], gr[4 * i + 3]];
@@ -239,15 +240,8 @@ pub fn local_from_global(
 pub fn rest_positions(parents: &[i64], offsets: &[f64], out: &mut [f64]) -> Result<()> {
     check_parents(parents)?;
     let j = parents.len();
-    if offsets.len() != 3 * j {
-        return Err(numbers("offsets", 3 * j, offsets.len()));
-    }
-    if out.len() != 3 * j {
-        return Err(Error::OutputLength {
-            expected: 3 * j,
-            got: out.len(),
-        });
-    }
+    check_shape("offsets", offsets.len(), &[j, 3])?;
+    check_output(out, 3 * j)?;
     for (i, &p) in parents.iter().enumerate() {
         for c in 0..3 {
             let base = if p < 0 { 0.0 } else { out[3 * p as usize + c] };
@@ -302,7 +296,7 @@ mod tests {
             rest_positions(&parents, &offsets[..9], &mut out),
             Err(Error::Shape {
                 what: "offsets",
-                expected: "12 numbers".into(),
+                expected: "(4, 3)".into(),
                 got: "9 numbers".into()
             })
         );
