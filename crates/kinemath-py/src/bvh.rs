@@ -1,6 +1,6 @@
 //! Bindings for reading and writing BVH files.
 
-use crate::skeleton::{frames_joints, pair};
+use crate::skeleton::{frames_joints, pair, Pair};
 use crate::{leading, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
@@ -186,7 +186,7 @@ fn bvh_local_pose<'py>(
     channels: Vec<Vec<String>>,
     offsets: PyReadonlyArrayDyn<'py, f64>,
     values: PyReadonlyArrayDyn<'py, f64>,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+) -> PyResult<Pair<'py>> {
     let j = channels.len();
     if leading(&offsets, "offsets", &[3])? != [j] {
         return Err(PyValueError::new_err(format!(

@@ -1,15 +1,14 @@
 //! Bindings of `kinemath::motion`: the clip-level kernels behind `Motion`'s editing
 //! methods (swing-twist split, blend, resample, mirror, scale, retarget).
 
-use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice};
+use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{leading, py_shape, slice, to_py_err};
 use kinemath::motion::{self, RestPose};
 use kinemath::Error;
-use numpy::{PyArrayDyn, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
-type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
 /// `(twist, swing)` of quaternions `(..., 4)` about `axis` `(3,)`: `q = twist * swing`
 /// with `twist` about `axis` (see `kinemath::motion::swing_twist`).

@@ -10,7 +10,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
-type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
+/// Two new arrays, as the pose kernels return them.
+pub(crate) type Pair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
 /// The frame count `F` of an array that must be `(F, joints, width)`.
 pub(crate) fn frames_joints(

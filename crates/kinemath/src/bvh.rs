@@ -435,7 +435,7 @@ pub fn decode_pose(
     }
     let frames = if nch == 0 {
         rotations.len() / (4 * nj)
-    } else if motion.len() % nch != 0 {
+    } else if !motion.len().is_multiple_of(nch) {
         return Err(Error::Length {
             what: "motion",
             len: motion.len(),
@@ -587,7 +587,7 @@ pub fn encode_pose(
     if nj == 0 {
         return Ok(());
     }
-    if rotations.len() % (4 * nj) != 0 {
+    if !rotations.len().is_multiple_of(4 * nj) {
         return Err(Error::Length {
             what: "rotations",
             len: rotations.len(),

@@ -61,7 +61,7 @@ pub fn swing_twist_batch(
     twist: &mut [f64],
     swing: &mut [f64],
 ) -> Result<()> {
-    if quats.len() % 4 != 0 {
+    if !quats.len().is_multiple_of(4) {
         return Err(Error::Length {
             what: "quats",
             len: quats.len(),
@@ -314,9 +314,9 @@ pub fn mirror(
         for (i, &s) in swap.iter().enumerate() {
             let mut r: Quat = get(rotations, f * joints + s);
             let mut p: Vec3 = get(translations, f * joints + s);
-            for c in 0..3 {
+            for (c, x) in r[..3].iter_mut().enumerate() {
                 if c != axis {
-                    r[c] = -r[c];
+                    *x = -*x;
                 }
             }
             p[axis] = -p[axis];
@@ -343,7 +343,7 @@ pub fn scale(
     let c = is_position.len();
     if c == 0 {
         check_shape("values", values.len(), &[0])?;
-    } else if values.len() % c != 0 {
+    } else if !values.len().is_multiple_of(c) {
         return Err(Error::Length {
             what: "values",
             len: values.len(),
@@ -375,7 +375,7 @@ pub fn identity_joints(rotations: &[f64], joints: usize) -> Result<Vec<bool>> {
     if joints == 0 {
         return Ok(out);
     }
-    if rotations.len() % (4 * joints) != 0 {
+    if !rotations.len().is_multiple_of(4 * joints) {
         return Err(Error::Length {
             what: "rotations",
             len: rotations.len(),

@@ -106,7 +106,7 @@ pub fn forward_kinematics(
     if j == 0 {
         return Ok(());
     }
-    if local_rotations.len() % (4 * j) != 0 {
+    if !local_rotations.len().is_multiple_of(4 * j) {
         return Err(Error::Length {
             what: "local_rotations",
             len: local_rotations.len(),
@@ -184,7 +184,7 @@ pub fn local_from_global(
     if j == 0 {
         return Ok(());
     }
-    if rotations.len() % (4 * j) != 0 {
+    if !rotations.len().is_multiple_of(4 * j) {
         return Err(Error::Length {
             what: "rotations",
             len: rotations.len(),
