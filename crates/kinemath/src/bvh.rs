@@ -546,7 +546,7 @@ pub fn encode_pose(
     // Per joint: its rotation sequence (if any) with the columns of its three
     // rotation channels, and (axis, column) of each position channel.
     struct Encoder {
-        rotation: Option<(crate::euler::EulerSeq, [usize; 3])>,
+        rotation: Option<(crate::euler::QuatToEuler, [usize; 3])>,
         positions: Vec<(usize, usize)>,
     }
     let mut column = 0;
@@ -570,7 +570,7 @@ pub fn encode_pose(
         let rotation = match cols.len() {
             0 => None,
             3 => Some((
-                crate::euler::EulerSeq::parse(&order)?,
+                crate::euler::QuatToEuler::new(&crate::euler::EulerSeq::parse(&order)?),
                 [cols[0], cols[1], cols[2]],
             )),
             n => {
@@ -604,14 +604,10 @@ pub fn encode_pose(
     let encode = |f: usize, row: &mut [f64]| {
         for (j, e) in encoders.iter().enumerate() {
             let k = f * nj + j;
-            if let Some((seq, cols)) = &e.rotation {
-                let q = [
-                    rotations[4 * k],
-                    rotations[4 * k + 1],
-                    rotations[4 * k + 2],
-                    rotations[4 * k + 3],
-                ];
-                let (angles, _) = crate::euler::from_quat(seq, &q);
+            if let Some((m, cols)) = &e.rotation {
+                let q = &rotations[4 * k..4 * k + 4];
+                // `euler::from_quat` with the sequence's constants computed once
+                let (angles, _) = m.angles(q[3], q[m.i], q[m.j], q[m.k]);
                 for (&c, a) in cols.iter().zip(angles) {
                     row[c] = a * degrees;
                 }
