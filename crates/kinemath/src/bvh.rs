@@ -115,6 +115,7 @@ impl Channel {
 
     /// The label as written in BVH files, e.g. `"Zrotation"`; [`Channel::from_label`]
     /// maps it back.
+    #[must_use]
     pub fn label(self) -> &'static str {
         match self {
             Channel::Xposition => "Xposition",
@@ -128,11 +129,13 @@ impl Channel {
 
     /// The channel of a label, ASCII-case-insensitively (`"Xrotation"`,
     /// `"XROTATION"`); `None` for anything else.
+    #[must_use]
     pub fn from_label(label: &str) -> Option<Channel> {
         channel_from_bytes(label.as_bytes())
     }
 
     /// The axis, 0 = x, 1 = y, 2 = z.
+    #[must_use]
     pub fn axis(self) -> usize {
         match self {
             Channel::Xposition | Channel::Xrotation => 0,
@@ -142,6 +145,7 @@ impl Channel {
     }
 
     /// Whether this is a rotation channel.
+    #[must_use]
     pub fn is_rotation(self) -> bool {
         matches!(
             self,
@@ -232,12 +236,14 @@ const MAX_INDENT: usize = 64;
 
 impl Bvh {
     /// The total number of channels (the width of a motion row).
+    #[must_use]
     pub fn num_channels(&self) -> usize {
         self.joints.iter().map(|j| j.channels.len()).sum()
     }
 
     /// The column of each joint's first channel in a motion row (one entry per joint;
     /// joints without channels get the column where their channels would start).
+    #[must_use]
     pub fn channel_offsets(&self) -> Vec<usize> {
         let mut start = 0;
         self.joints
@@ -255,6 +261,7 @@ impl Bvh {
     ///
     /// # Panics
     /// If `joint >= self.joints.len()`.
+    #[must_use]
     pub fn rotation_order(&self, joint: usize) -> String {
         self.joints[joint]
             .channels
@@ -266,17 +273,12 @@ impl Bvh {
 
     /// Decodes the motion into local joint transforms: for frame `f` and joint `j`,
     /// entry `f * joints.len() + j` of the first vector is the local rotation
-    /// `[x, y, z, w]` and of the second the local translation.
-    ///
-    /// The rotation is `R_c1(a1) R_c2(a2) ...` over the joint's rotation channels in
-    /// channel order (intrinsic, first channel leftmost; angles in degrees), identity
-    /// without rotation channels. The translation is the joint's `offset` with the
-    /// components that have a position channel replaced by that channel's value.
-    /// Runs in parallel over frames for large inputs.
+    /// `[x, y, z, w]` and of the second the local translation ([`decode_pose`]).
     ///
     /// # Panics
     /// If `motion.len() != frames * num_channels()`, or if `frames * joints.len()`
     /// entries cannot be allocated.
+    #[must_use]
     pub fn local_pose(&self) -> (Vec<Quat>, Vec<Vec3>) {
         let nch = self.num_channels();
         assert!(
@@ -285,73 +287,19 @@ impl Bvh {
             self.motion.len(),
             self.frames
         );
-        let nj = self.joints.len();
         let total = self
             .frames
-            .checked_mul(nj)
+            .checked_mul(self.joints.len())
             .expect("Bvh::local_pose: frames * joints overflows usize");
         let mut rotations = vec![quaternion::IDENTITY; total];
         let mut translations = vec![[0.0; 3]; total];
-        if total == 0 {
-            return (rotations, translations);
-        }
-
-        // Per joint: (axis, column) of each rotation channel, and the column of the
-        // position channel of each axis.
-        struct Decoder {
-            rotations: Vec<(usize, usize)>,
-            positions: [Option<usize>; 3],
-        }
-        let mut column = 0;
-        let decoders: Vec<Decoder> = self
-            .joints
-            .iter()
-            .map(|j| {
-                let mut d = Decoder {
-                    rotations: Vec::new(),
-                    positions: [None; 3],
-                };
-                for c in &j.channels {
-                    if c.is_rotation() {
-                        d.rotations.push((c.axis(), column));
-                    } else {
-                        d.positions[c.axis()] = Some(column);
-                    }
-                    column += 1;
-                }
-                d
-            })
-            .collect();
-
-        let decode = |frame: usize, rots: &mut [Quat], trans: &mut [Vec3]| {
-            let row = &self.motion[frame * nch..(frame + 1) * nch];
-            for (((joint, d), r), t) in self.joints.iter().zip(&decoders).zip(rots).zip(trans) {
-                let mut q = quaternion::IDENTITY;
-                for &(axis, col) in &d.rotations {
-                    let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
-                    let mut e = [0.0, 0.0, 0.0, c];
-                    e[axis] = s;
-                    q = quaternion::mul(&q, &e);
-                }
-                *r = q;
-                *t = std::array::from_fn(|axis| {
-                    d.positions[axis].map_or(joint.offset[axis], |col| row[col])
-                });
-            }
-        };
-        if total < PAR_THRESHOLD {
-            rotations
-                .chunks_mut(nj)
-                .zip(translations.chunks_mut(nj))
-                .enumerate()
-                .for_each(|(f, (r, t))| decode(f, r, t));
-        } else {
-            rotations
-                .par_chunks_mut(nj)
-                .zip(translations.par_chunks_mut(nj))
-                .enumerate()
-                .for_each(|(f, (r, t))| decode(f, r, t));
-        }
+        decode_pose(
+            &self.joints,
+            &self.motion,
+            rotations.as_flattened_mut(),
+            translations.as_flattened_mut(),
+        )
+        .expect("lengths checked above");
         (rotations, translations)
     }
 
@@ -447,6 +395,7 @@ impl Bvh {
     /// Latin-1 bytes of some name are not valid UTF-8 (so that the reader detects
     /// Latin-1 again); [`NameEncoding::Utf8`] otherwise, which keeps every name
     /// intact too.
+    #[must_use]
     pub fn written_name_encoding(&self) -> NameEncoding {
         let latin1_readable = || {
             let names = || self.joints.iter().map(|j| j.name.as_str());
@@ -458,6 +407,228 @@ impl Bvh {
             _ => NameEncoding::Utf8,
         }
     }
+}
+
+/// Decodes channel values (`F * C`, row-major, the channels of `joints` in order)
+/// into local joint transforms: rotations (`F * J * 4`, `[x, y, z, w]`) and
+/// translations (`F * J * 3`), frame-major.
+///
+/// A joint's rotation is `R_c1(a1) R_c2(a2) ...` over its rotation channels in channel
+/// order (intrinsic, first channel leftmost; angles in degrees), the identity without
+/// rotation channels. Its translation is its `offset` with the components that have a
+/// position channel replaced by that channel's value. Only `channels` and `offset` of
+/// the joints are read. Runs in parallel over frames for large inputs.
+///
+/// # Errors
+/// [`Error::Length`] when `motion` is not a whole number of rows, [`Error::OutputLength`]
+/// for outputs that do not hold its frames.
+pub fn decode_pose(
+    joints: &[Joint],
+    motion: &[f64],
+    rotations: &mut [f64],
+    translations: &mut [f64],
+) -> Result<()> {
+    let nj = joints.len();
+    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
+    if nj == 0 {
+        return Ok(());
+    }
+    let frames = if nch == 0 {
+        rotations.len() / (4 * nj)
+    } else if !motion.len().is_multiple_of(nch) {
+        return Err(Error::Length {
+            what: "motion",
+            len: motion.len(),
+            width: nch,
+        });
+    } else {
+        motion.len() / nch
+    };
+    for (out, width) in [(&*rotations, 4), (&*translations, 3)] {
+        if out.len() != frames * nj * width {
+            return Err(Error::OutputLength {
+                expected: frames * nj * width,
+                got: out.len(),
+            });
+        }
+    }
+    // Per joint: (axis, column) of each rotation channel, and the column of the
+    // position channel of each axis.
+    struct Decoder {
+        rotations: Vec<(usize, usize)>,
+        positions: [Option<usize>; 3],
+    }
+    let mut column = 0;
+    let decoders: Vec<Decoder> = joints
+        .iter()
+        .map(|j| {
+            let mut d = Decoder {
+                rotations: Vec::new(),
+                positions: [None; 3],
+            };
+            for c in &j.channels {
+                if c.is_rotation() {
+                    d.rotations.push((c.axis(), column));
+                } else {
+                    d.positions[c.axis()] = Some(column);
+                }
+                column += 1;
+            }
+            d
+        })
+        .collect();
+
+    let decode = |frame: usize, rots: &mut [f64], trans: &mut [f64]| {
+        let row = &motion[frame * nch..(frame + 1) * nch];
+        for (((joint, d), r), t) in joints
+            .iter()
+            .zip(&decoders)
+            .zip(rots.chunks_exact_mut(4))
+            .zip(trans.chunks_exact_mut(3))
+        {
+            let mut q = quaternion::IDENTITY;
+            for &(axis, col) in &d.rotations {
+                let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
+                let mut e = [0.0, 0.0, 0.0, c];
+                e[axis] = s;
+                q = quaternion::mul(&q, &e);
+            }
+            r.copy_from_slice(&q);
+            for (axis, t) in t.iter_mut().enumerate() {
+                *t = d.positions[axis].map_or(joint.offset[axis], |col| row[col]);
+            }
+        }
+    };
+    if frames * nj < PAR_THRESHOLD {
+        rotations
+            .chunks_mut(4 * nj)
+            .zip(translations.chunks_mut(3 * nj))
+            .enumerate()
+            .for_each(|(f, (r, t))| decode(f, r, t));
+    } else {
+        rotations
+            .par_chunks_mut(4 * nj)
+            .zip(translations.par_chunks_mut(3 * nj))
+            .enumerate()
+            .for_each(|(f, (r, t))| decode(f, r, t));
+    }
+    Ok(())
+}
+
+/// The inverse of [`Bvh::local_pose`]: channel values (`F * C`, row-major, joints in
+/// order, each joint's channels in order) that decode to the local rotations
+/// (`F * J * 4`, unit) and translations (`F * J * 3`) of a pose, for joints whose
+/// channels are `channels[j]`.
+///
+/// A joint's rotation channels (none or three, about distinct consecutive axes) get
+/// the intrinsic Euler angles in their order, in degrees ([`crate::euler::from_quat`]:
+/// in a gimbal lock the third angle is zero; decoding gives the rotation back to
+/// rounding, up to sign, everywhere); its position channels get the matching
+/// components of the translation. The rotation of a joint without rotation channels
+/// and the translation components without a position channel are not written (they
+/// decode to the identity and the joint's offset). Runs in parallel over frames for
+/// large inputs.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
+/// [`Error::InvalidSequence`] (the message of [`crate::euler::EulerSeq::parse`]) for
+/// three whose consecutive axes repeat, [`Error::Length`] / [`Error::Shape`] for
+/// inputs that do not hold whole frames of the pose, [`Error::OutputLength`] for
+/// `values`.
+pub fn encode_pose(
+    channels: &[Vec<Channel>],
+    rotations: &[f64],
+    translations: &[f64],
+    values: &mut [f64],
+) -> Result<()> {
+    let nj = channels.len();
+    let nch: usize = channels.iter().map(Vec::len).sum();
+    // Per joint: its rotation sequence (if any) with the columns of its three
+    // rotation channels, and (axis, column) of each position channel.
+    struct Encoder {
+        rotation: Option<(crate::euler::QuatToEuler, [usize; 3])>,
+        positions: Vec<(usize, usize)>,
+    }
+    let mut column = 0;
+    let mut encoders = Vec::with_capacity(nj);
+    for (j, ch) in channels.iter().enumerate() {
+        let order: String = ch
+            .iter()
+            .filter(|c| c.is_rotation())
+            .map(|c| ['X', 'Y', 'Z'][c.axis()])
+            .collect();
+        let mut cols = Vec::new();
+        let mut positions = Vec::new();
+        for c in ch {
+            if c.is_rotation() {
+                cols.push(column);
+            } else {
+                positions.push((c.axis(), column));
+            }
+            column += 1;
+        }
+        let rotation = match cols.len() {
+            0 => None,
+            3 => Some((
+                crate::euler::QuatToEuler::new(&crate::euler::EulerSeq::parse(&order)?),
+                [cols[0], cols[1], cols[2]],
+            )),
+            n => {
+                return Err(Error::InvalidArgument(format!(
+                    "joint {j}: {n} rotation channels ({order}); a rotation is encoded in none or three"
+                )))
+            }
+        };
+        encoders.push(Encoder {
+            rotation,
+            positions,
+        });
+    }
+    if nj == 0 {
+        return Ok(());
+    }
+    if !rotations.len().is_multiple_of(4 * nj) {
+        return Err(Error::Length {
+            what: "rotations",
+            len: rotations.len(),
+            width: 4 * nj,
+        });
+    }
+    let frames = rotations.len() / (4 * nj);
+    crate::skeleton::check_shape("translations", translations.len(), &[frames, nj, 3])?;
+    crate::skeleton::check_output(values, frames * nch)?;
+    if nch == 0 {
+        return Ok(());
+    }
+    let degrees = 180.0 / std::f64::consts::PI;
+    let encode = |f: usize, row: &mut [f64]| {
+        for (j, e) in encoders.iter().enumerate() {
+            let k = f * nj + j;
+            if let Some((m, cols)) = &e.rotation {
+                let q = &rotations[4 * k..4 * k + 4];
+                // `euler::from_quat` with the sequence's constants computed once
+                let (angles, _) = m.angles(q[3], q[m.i], q[m.j], q[m.k]);
+                for (&c, a) in cols.iter().zip(angles) {
+                    row[c] = a * degrees;
+                }
+            }
+            for &(axis, c) in &e.positions {
+                row[c] = translations[3 * k + axis];
+            }
+        }
+    };
+    if frames * nj < PAR_THRESHOLD {
+        values
+            .chunks_exact_mut(nch)
+            .enumerate()
+            .for_each(|(f, row)| encode(f, row));
+    } else {
+        values
+            .par_chunks_exact_mut(nch)
+            .enumerate()
+            .for_each(|(f, row)| encode(f, row));
+    }
+    Ok(())
 }
 
 /// The Latin-1 bytes of `s`; characters above U+00FF (which Latin-1 cannot hold)
@@ -475,6 +646,22 @@ fn latin1_bytes(s: &str) -> Vec<u8> {
 /// Parses a BVH file with the default [`ReadOptions`] (a frame-count mismatch is an
 /// error). See the module documentation for the accepted syntax; every error is an
 /// [`Error::Bvh`] with line and column. `parse(write(&b, ..))` reproduces `b`.
+///
+/// # Examples
+/// ```
+/// use kinemath::bvh::{parse, Channel};
+/// let file = b"HIERARCHY\nROOT Hips\n{\n  OFFSET 0 1 0\n  CHANNELS 1 Zrotation\n\
+///              End Site\n  {\n    OFFSET 1 0 0\n  }\n}\nMOTION\nFrames: 2\n\
+///              Frame Time: 0.5\n0\n90\n";
+/// let bvh = parse(file).unwrap();
+/// assert_eq!(bvh.joints.len(), 2); // Hips and its end site "Hips_end"
+/// assert_eq!(bvh.joints[1].name, "Hips_end");
+/// assert_eq!(bvh.joints[0].channels, [Channel::Zrotation]);
+/// assert_eq!((bvh.frames, bvh.frame_time, bvh.motion.as_slice()), (2, 0.5, &[0.0, 90.0][..]));
+/// // a malformed file: the error has the line and column of the offending token
+/// let err = parse(b"HIERARCHY\nROOT Hips\n{\n  OFFSET 0 x 0\n").unwrap_err();
+/// assert!(matches!(err, kinemath::Error::Bvh { line: 4, column: 12, .. }), "{err}");
+/// ```
 pub fn parse(text: &[u8]) -> Result<Bvh> {
     parse_with(text, &ReadOptions::default())
 }
@@ -1209,6 +1396,7 @@ fn read_rows(
 /// is written as a root; joints are written in depth-first pre-order with the motion
 /// columns following them; rows for which `motion` lacks values are left out. Nesting
 /// deeper than 64 levels is written with 64 tabs of indentation.
+#[must_use]
 pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let nj = bvh.joints.len();
     let parent_of = |j: usize| bvh.joints[j].parent.filter(|&p| p < j);
@@ -1320,6 +1508,7 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
 /// [`Bvh::written_name_encoding`] (UTF-8, or Latin-1 byte for byte), everything else
 /// is ASCII. `parse(&write_bytes(&bvh, &WriteOptions::default()))` is identical to
 /// `bvh`, names and [`Bvh::name_encoding`] included, whenever [`Bvh::validate`] passes.
+#[must_use]
 pub fn write_bytes(bvh: &Bvh, opts: &WriteOptions) -> Vec<u8> {
     let text = write(bvh, opts);
     match bvh.written_name_encoding() {
