@@ -5,7 +5,7 @@
 //! bit, round trips).
 #![no_main]
 
-use kinemath::interpolation::{self as interp, RotationSplineTable, SlerpTable};
+use kinemath::interpolation::{self as interp, RotationSplineTable, SlerpTable, SplineOrder};
 use kinemath::{rigid, skeleton};
 use kinemath_fuzz::{assert_unit, in_range, same, units, Layout, Reader};
 use libfuzzer_sys::fuzz_target;
@@ -198,7 +198,8 @@ fuzz_target!(|data: &[u8]| {
                 assert!(!lay.ragged && k >= 2);
                 let w = if order == 0 { 4 } else { 3 };
                 let mut out = vec![0.0; lay.out_len(n, w)];
-                let res = s.eval(&query, order, &mut out);
+                let res = SplineOrder::from_index(order as i64)
+                    .and_then(|o| s.eval(&query, o, &mut out));
                 assert_eq!(
                     res.is_ok(),
                     order < 3 && !lay.bad_out,
@@ -237,7 +238,7 @@ fuzz_target!(|data: &[u8]| {
             let m = a.len() / 7;
             let bad = lay.bad_out as usize;
             let mut o7 = vec![0.0; 7 * m + bad];
-            let ok = rigid::inverse_batch(&a, &mut o7).is_ok();
+            let ok = rigid::inv_batch(&a, &mut o7).is_ok();
             assert_eq!(ok, !lay.malformed(7));
             if !ok {
                 return;
@@ -309,7 +310,7 @@ fuzz_target!(|data: &[u8]| {
             let res = if r.flag() {
                 rigid::sclerp_batch(&a, &b, &t, &mut oi)
             } else {
-                rigid::interpolate_decoupled_batch(&a, &b, &t, &mut oi)
+                rigid::decoupled_lerp_batch(&a, &b, &t, &mut oi)
             };
             if res.is_ok() {
                 assert!(!lay.malformed(7));

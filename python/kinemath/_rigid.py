@@ -13,7 +13,7 @@ import operator
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
+from kinemath._arrays import as_float_array, call, exponent
 from kinemath._batch import Batched
 from kinemath._rotation import EMPTY_MEAN, Rotation, _raw
 
@@ -30,14 +30,6 @@ def _tf(data: np.ndarray) -> RigidTransform:
 def _from_state(tf) -> RigidTransform:
     """Rebuild a transform from its pickled ``(..., 7)`` array (see ``__reduce__``)."""
     return _tf(np.array(tf, dtype=np.float64, copy=True, order="C"))
-
-
-def _tf_of_matrix(m: np.ndarray) -> np.ndarray:
-    """The ``(..., 7)`` storage of homogeneous matrices, rotation block taken as is."""
-    out = np.empty(m.shape[:-2] + (7,))
-    out[..., :4] = _core.matrix_to_quat(np.ascontiguousarray(m[..., :3, :3]), True)
-    out[..., 4:] = m[..., :3, 3]
-    return out
 
 
 def _from_rotation(rotation: Rotation) -> np.ndarray:
@@ -74,7 +66,7 @@ class RigidTransform(Batched):
         if m.ndim < 2 or m.shape[-2:] != (4, 4):
             raise ValueError(f"Expected `matrix` to have shape (..., 4, 4), got {m.shape}.")
         if normalize:
-            self._tf = _core.tf_from_matrix(m, 0.0)
+            self._tf = _core.rigid_from_matrix(m, 0.0)
             return
         # trust the rotation block (no orthogonalisation), still check the last row
         bad = np.any(m[..., 3, :] != [0.0, 0.0, 0.0, 1.0], axis=-1)
@@ -86,7 +78,7 @@ class RigidTransform(Batched):
             self.__class__ = _SharedMatrixTransform
             self._shared = m
         else:
-            self._tf = _tf_of_matrix(m)
+            self._tf = _core.rigid_from_matrix(m, 0.0, False)  # rotation block taken as is
 
     # ------------------------------------------------------------ constructors
 
@@ -135,15 +127,18 @@ class RigidTransform(Batched):
             raise TypeError(f"Expected `rotation` to be a `Rotation` instance, got {type(rotation)}.")
         q = rotation._quat
         try:
-            return _tf(_core.tf_from_components(translation, q))
+            return _tf(_core.rigid_from_components(translation, q))
         except (TypeError, _core.ShapeMismatch):
             pass
         t = as_float_array(translation, "translation")
         if t.ndim == 0 or t.shape[-1] != 3:
             raise ValueError(f"Expected `translation` to have shape (..., 3), got {t.shape}.")
-        t, q = broadcast_pair(t, t.shape[:-1], q, q.shape[:-1], lambda: (
-            f"Cannot broadcast translations of shape {t.shape[:-1]} against rotations of shape {q.shape[:-1]}."))
-        return _tf(_core.tf_from_components(t, q))
+        try:
+            return _tf(_core.rigid_from_components(t, q))
+        except _core.ShapeMismatch:
+            raise ValueError(
+                f"Cannot broadcast translations of shape {t.shape[:-1]} against rotations of shape {q.shape[:-1]}."
+            ) from None
 
     @staticmethod
     def from_exp_coords(exp_coords) -> RigidTransform:
@@ -155,13 +150,13 @@ class RigidTransform(Batched):
         >>> RigidTransform.from_exp_coords([0, 0, 0, 1, 2, 3]).translation
         array([1., 2., 3.])
         """
-        return _tf(call(_core.tf_from_exp_coords, exp_coords, "exp_coords"))
+        return _tf(call(_core.rigid_from_exp_coords, exp_coords, "exp_coords"))
 
     @staticmethod
     def from_dual_quat(dual_quat, *, scalar_first: bool = False) -> RigidTransform:
         """Transforms from unit dual quaternions ``(..., 8)`` ``[real, dual]``, each part
         ``[x, y, z, w]`` (``[w, x, y, z]`` with ``scalar_first``); normalised first."""
-        return _tf(call(_core.tf_from_dual_quat, dual_quat, "dual_quat", scalar_first))
+        return _tf(call(_core.rigid_from_dual_quat, dual_quat, "dual_quat", scalar_first))
 
     @staticmethod
     def identity(num: int | None = None, *, shape=None) -> RigidTransform:
@@ -194,7 +189,7 @@ class RigidTransform(Batched):
 
     def as_matrix(self) -> np.ndarray:
         """Homogeneous matrices ``(..., 4, 4)``."""
-        return _core.tf_to_matrix(self._tf)
+        return _core.rigid_to_matrix(self._tf)
 
     def as_components(self) -> tuple[np.ndarray, Rotation]:
         """``(translation, rotation)``: a new array and a new Rotation (no view of this
@@ -203,7 +198,7 @@ class RigidTransform(Batched):
 
     def as_exp_coords(self) -> np.ndarray:
         """Exponential coordinates ``(..., 6)`` ``[rotvec, v]``."""
-        return _core.tf_to_exp_coords(self._tf)
+        return _core.rigid_to_exp_coords(self._tf)
 
     def as_dual_quat(self, *, scalar_first: bool = False) -> np.ndarray:
         """Unit dual quaternions ``(..., 8)`` ``[real, dual]``; of the pair ``+-(real,
@@ -219,13 +214,13 @@ class RigidTransform(Batched):
         >>> RigidTransform.from_matrix(m).as_dual_quat()[:4].round(6) + 0.0
         array([ 0.707107,  0.      ,  0.      , -0.707107])
         """
-        return _core.tf_to_dual_quat(self._tf, scalar_first)
+        return _core.rigid_to_dual_quat(self._tf, scalar_first)
 
     @property
     def rotation(self) -> Rotation:
         """The rotation parts, a new Rotation of the same shape (quaternion signs as
         scipy's, see :meth:`as_dual_quat`)."""
-        return _raw(_core.tf_rotation_quat(self._tf))
+        return _raw(_core.rigid_rotation(self._tf))
 
     @property
     def translation(self) -> np.ndarray:
@@ -254,19 +249,16 @@ class RigidTransform(Batched):
         """
         tf = self._tf
         try:
-            return _core.tf_apply(tf, vector, inverse)
+            return _core.rigid_apply(tf, vector, inverse)
         except (TypeError, ValueError):
             pass  # not a float64 array, not pairable as is, or invalid: scipy's messages below
         v = as_float_array(vector, "vector")
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
-        lead_t, lead_v = tf.shape[:-1], v.shape[:-1]
         try:
-            np.broadcast_shapes(lead_t, lead_v)
-        except ValueError:
+            return _core.rigid_apply(tf, v, bool(inverse))
+        except _core.ShapeMismatch:
             raise ValueError("operands could not be broadcast together") from None
-        tf, v = broadcast_pair(tf, lead_t, v, lead_v, lambda: "operands could not be broadcast together")
-        return _core.tf_apply(tf, v, bool(inverse))
 
     def __mul__(self, other):
         """``self * other``: apply ``other`` first. ``other`` may be a Rotation."""
@@ -276,12 +268,11 @@ class RigidTransform(Batched):
             return NotImplemented
         a, b = self._tf, other._tf
         try:
-            return _tf(_core.tf_compose(a, b))
+            return _tf(_core.rigid_compose(a, b))
         except _core.ShapeMismatch:
-            pass
-        a, b = broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: (
-            f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."))
-        return _tf(_core.tf_compose(a, b))
+            raise ValueError(
+                f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."
+            ) from None
 
     def __rmul__(self, other):
         """``rotation * transform`` for a Rotation on the left."""
@@ -291,11 +282,11 @@ class RigidTransform(Batched):
 
     def __pow__(self, n, modulus=None) -> RigidTransform:
         """``n``-fold composition; fractional ``n`` follows the screw motion."""
-        return _tf(_core.tf_pow(self._tf, exponent(n, modulus)))
+        return _tf(_core.rigid_pow(self._tf, exponent(n, modulus)))
 
     def inv(self) -> RigidTransform:
         """The inverse transforms ``(R^T, -R^T t)``."""
-        return _tf(_core.tf_inv(self._tf))
+        return _tf(_core.rigid_inv(self._tf))
 
     def mean(self, weights=None, axis=None) -> RigidTransform:
         """Chordal mean of the rotations and (weighted) mean of the translations."""
@@ -353,7 +344,7 @@ class _SharedMatrixTransform(RigidTransform):
 
     @property
     def _tf(self) -> np.ndarray:
-        return _tf_of_matrix(self._shared)
+        return _core.rigid_from_matrix(self._shared, 0.0, False)
 
     @classmethod
     def _wrap(cls, data: np.ndarray) -> RigidTransform:

@@ -19,7 +19,9 @@ from kinemath._rotation import Rotation, _raw
 __all__ = ["Slerp", "RotationSpline", "PiecewiseCubic"]
 
 
-def _keyframes(times, rotations, what: str):
+def _keyframes(times, rotations):
+    """The keyframe arrays ``(N,)`` and ``(N, 4)``, with the checks scipy words its own
+    way; the core checks the counts and the times (finite, strictly increasing)."""
     if not isinstance(rotations, Rotation):
         raise TypeError("`rotations` must be a `Rotation` instance.")
     if rotations.single or len(rotations) <= 1:
@@ -30,12 +32,7 @@ def _keyframes(times, rotations, what: str):
     t = as_float_array(times, "times")
     if t.ndim != 1:
         raise ValueError(f"Expected times to be specified in a 1 dimensional array, got {t.ndim} dimensions.")
-    if t.shape[0] != q.shape[0]:
-        raise ValueError(
-            "Expected number of rotations to be equal to number of timestamps given, "
-            f"got {q.shape[0]} rotations and {t.shape[0]} timestamps."
-        )
-    return t, q  # the core checks that the times are finite and strictly increasing
+    return t, q
 
 
 def _query(times, what: str) -> tuple[np.ndarray, bool]:
@@ -101,7 +98,7 @@ class Slerp:
     """
 
     def __init__(self, times, rotations: Rotation):
-        t, q = _keyframes(times, rotations, "Slerp")
+        t, q = _keyframes(times, rotations)
         self._table = _core.SlerpTable(t, q)
         self._attrs = None
 
@@ -235,7 +232,7 @@ class RotationSpline:
     """
 
     def __init__(self, times, rotations: Rotation):
-        t, q = _keyframes(times, rotations, "RotationSpline")
+        t, q = _keyframes(times, rotations)
         self._table = _core.RotationSplineTable(t, q)
 
     @property
@@ -259,7 +256,7 @@ class RotationSpline:
     def __call__(self, times, order: int = 0):
         """Rotations (``order=0``), angular rates (1) or angular accelerations (2) at
         ``times`` (scalar or 1-D) within the keyframe range."""
-        if order not in (0, 1, 2):
+        if order not in (0, 1, 2):  # scipy accepts any object equal to 0, 1 or 2
             raise ValueError("`order` must be 0, 1 or 2.")
         order = int(order)
         t, single = _query(times, "times")

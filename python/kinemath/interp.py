@@ -55,30 +55,30 @@ def lerp(a, b, t) -> np.ndarray:
     >>> lerp([0, 0, 0], [2, 4, 6], 0.25)
     array([0.5, 1. , 1.5])
     """
-    return _core.lerp(as_float_array(a, "a"), as_float_array(b, "b"), _t(t))
+    return _core.interpolation_lerp(as_float_array(a, "a"), as_float_array(b, "b"), _t(t))
 
 
 def nlerp(a: Rotation, b: Rotation, t, shortest: bool = True) -> Rotation:
     """Normalised quaternion lerp (flips ``b`` to ``a``'s hemisphere if ``shortest``)."""
-    return _raw(_core.nlerp(_rot(a, "a"), _rot(b, "b"), _t(t), shortest))
+    return _raw(_core.interpolation_nlerp(_rot(a, "a"), _rot(b, "b"), _t(t), shortest))
 
 
 def slerp(a: Rotation, b: Rotation, t, shortest: bool = True) -> Rotation:
     """Spherical linear interpolation: constant angular speed, exact endpoints; stable
     for nearly equal and exactly opposite rotations. ``shortest=False`` keeps the
     hemisphere of the quaternions as stored (the long way when they differ)."""
-    return _raw(_core.slerp(_rot(a, "a"), _rot(b, "b"), _t(t), shortest))
+    return _raw(_core.interpolation_slerp(_rot(a, "a"), _rot(b, "b"), _t(t), shortest))
 
 
 def rotvec_lerp(a: Rotation, b: Rotation, t) -> Rotation:
     """Rotations from the lerp of the two rotation vectors (not constant speed)."""
-    return _raw(_core.rotvec_lerp(_rot(a, "a"), _rot(b, "b"), _t(t)))
+    return _raw(_core.interpolation_rotvec_lerp(_rot(a, "a"), _rot(b, "b"), _t(t)))
 
 
 def rotvec_offset(a: Rotation, b: Rotation, t) -> Rotation:
     """``a * exp(t log(a^-1 b))``: the offset rotation interpolated in rotation-vector
     space; equals :func:`slerp`."""
-    return _raw(_core.rotvec_offset(_rot(a, "a"), _rot(b, "b"), _t(t)))
+    return _raw(_core.interpolation_rotvec_offset(_rot(a, "a"), _rot(b, "b"), _t(t)))
 
 
 def matrix_lerp(a, b, t) -> np.ndarray:
@@ -96,7 +96,7 @@ def matrix_lerp(a, b, t) -> np.ndarray:
     """
     ma = a.as_matrix() if isinstance(a, Rotation) else as_float_array(a, "a")
     mb = b.as_matrix() if isinstance(b, Rotation) else as_float_array(b, "b")
-    return _core.matrix_lerp(ma, mb, _t(t))
+    return _core.interpolation_matrix_lerp(ma, mb, _t(t))
 
 
 def _tfs(x, name: str) -> np.ndarray:
@@ -107,12 +107,12 @@ def _tfs(x, name: str) -> np.ndarray:
 
 def sclerp(a: RigidTransform, b: RigidTransform, t) -> RigidTransform:
     """Screw-linear interpolation ``a * (a^-1 b)^t``: constant-speed screw motion."""
-    return _tf(_core.tf_sclerp(_tfs(a, "a"), _tfs(b, "b"), _t(t)))
+    return _tf(_core.rigid_sclerp(_tfs(a, "a"), _tfs(b, "b"), _t(t)))
 
 
 def decoupled_lerp(a: RigidTransform, b: RigidTransform, t) -> RigidTransform:
     """Translation lerp plus rotation slerp, separately."""
-    return _tf(_core.tf_interp_decoupled(_tfs(a, "a"), _tfs(b, "b"), _t(t)))
+    return _tf(_core.rigid_decoupled_lerp(_tfs(a, "a"), _tfs(b, "b"), _t(t)))
 
 
 def angular_speed(rotations: Rotation, dt: float) -> np.ndarray:
@@ -131,4 +131,4 @@ def angular_speed(rotations: Rotation, dt: float) -> np.ndarray:
     dt = real_scalar(dt, "dt")
     if not dt > 0:
         raise ValueError(f"`dt` must be positive, got {dt}")
-    return _core.angular_speed(q, dt)
+    return _core.interpolation_angular_speed(q, dt)

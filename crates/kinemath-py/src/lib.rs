@@ -13,7 +13,8 @@ use pyo3::prelude::*;
 mod algebra;
 mod bvh;
 mod errors;
-mod motion;
+mod interpolation;
+mod rigid;
 mod rotations;
 mod skeleton;
 
@@ -130,33 +131,119 @@ where
     Ok(out)
 }
 
-/// numpy's broadcasting rule for two shapes, or None when they are incompatible.
-fn broadcast_shape(a: &[usize], b: &[usize]) -> Option<Vec<usize>> {
-    let n = a.len().max(b.len());
-    let mut out = vec![0; n];
-    for i in 0..n {
-        let da = if i + a.len() >= n {
-            a[i + a.len() - n]
-        } else {
-            1
-        };
-        let db = if i + b.len() >= n {
-            b[i + b.len() - n]
-        } else {
-            1
-        };
-        out[i] = match (da, db) {
-            (x, y) if x == y => x,
-            (1, y) => y,
-            (x, 1) => x,
-            _ => return None,
-        };
+/// numpy's broadcasting rule for any number of shapes (aligned at the right, each
+/// dimension equal or 1), or None when they are incompatible.
+pub(crate) fn broadcast_shapes(shapes: &[&[usize]]) -> Option<Vec<usize>> {
+    let n = shapes.iter().map(|s| s.len()).max().unwrap_or(0);
+    let mut out = vec![1; n];
+    for s in shapes {
+        for (k, &d) in s.iter().enumerate() {
+            let o = &mut out[n - s.len() + k];
+            if *o == 1 {
+                *o = d;
+            } else if d != 1 && d != *o {
+                return None;
+            }
+        }
     }
     Some(out)
 }
 
-/// Applies a broadcasting binary kernel. Each operand is `(..., *ta)` / `(..., *tb)`;
-/// one of them may hold a single element, otherwise their leading shapes must match.
+/// An operand's elements (`width` numbers each, leading shape `shape`) for the
+/// common leading shape `lead`: the data as it is when the kernels can pair it
+/// directly (it has `lead`'s shape or a single element), otherwise a copy with every
+/// element repeated along the broadcast dimensions (numpy's `broadcast_to`).
+fn broadcast_to<'a>(
+    data: &'a [f64],
+    shape: &[usize],
+    lead: &[usize],
+    width: usize,
+) -> std::borrow::Cow<'a, [f64]> {
+    if shape == lead || shape.iter().product::<usize>() == 1 {
+        return std::borrow::Cow::Borrowed(data);
+    }
+    // Element strides of the operand along `lead`'s dimensions (0 where it broadcasts).
+    let pad = lead.len() - shape.len();
+    let mut strides = vec![0; lead.len()];
+    let mut step = 1;
+    for k in (0..shape.len()).rev() {
+        strides[pad + k] = if shape[k] == 1 { 0 } else { step };
+        step *= shape[k];
+    }
+    let total: usize = lead.iter().product();
+    let mut out = Vec::with_capacity(total * width);
+    let mut index = vec![0; lead.len()];
+    let mut src = 0;
+    for _ in 0..total {
+        out.extend_from_slice(&data[src * width..(src + 1) * width]);
+        // the next multi-index, odometer-style
+        for k in (0..lead.len()).rev() {
+            index[k] += 1;
+            src += strides[k];
+            if index[k] < lead[k] {
+                break;
+            }
+            src -= strides[k] * index[k];
+            index[k] = 0;
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// Applies a broadcasting kernel of `K` operands `(..., *trailing[k])` to give
+/// `(..., *tout)`: the one broadcasting rule of the bindings. The leading shapes
+/// broadcast as in numpy; operands with the common leading shape or a single
+/// element go to the kernel as they are, others are broadcast (copied) first.
+/// Incompatible shapes raise `ShapeMismatch`, naming every operand.
+pub(crate) fn broadcast_call<'py, const K: usize, F>(
+    py: Python<'py>,
+    arrays: [&PyReadonlyArrayDyn<'py, f64>; K],
+    names: [&str; K],
+    trailing: [&[usize]; K],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce([&[f64]; K], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let mut leads: Vec<Vec<usize>> = Vec::with_capacity(K);
+    for k in 0..K {
+        leads.push(leading(arrays[k], names[k], trailing[k])?);
+    }
+    let shapes: Vec<&[usize]> = leads.iter().map(|l| l.as_slice()).collect();
+    let Some(lead) = broadcast_shapes(&shapes) else {
+        let parts: Vec<String> = (0..K)
+            .map(|k| format!("`{}` of leading shape {}", names[k], py_shape(&leads[k])))
+            .collect();
+        return Err(ShapeMismatch::new_err(match parts.as_slice() {
+            [a, b] => format!("Cannot broadcast {a} against {b}."),
+            [init @ .., last] => {
+                format!("Cannot broadcast {} and {last} together.", init.join(", "))
+            }
+            [] => "Cannot broadcast.".to_string(),
+        }));
+    };
+    let mut data = Vec::with_capacity(K);
+    for k in 0..K {
+        let width: usize = trailing[k].iter().product();
+        data.push(broadcast_to(
+            slice(arrays[k], names[k])?,
+            &leads[k],
+            &lead,
+            width,
+        ));
+    }
+    let inputs: [&[f64]; K] = std::array::from_fn(|k| &*data[k]);
+    let out = new_array(py, &with_trailing(&lead, tout));
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        run(py, lead.iter().product(), || kernel(inputs, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// [`broadcast_call`] of a binary kernel: operands `(..., *ta)` and `(..., *tb)`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn binary<'py, F>(
     py: Python<'py>,
@@ -171,29 +258,42 @@ pub(crate) fn binary<'py, F>(
 where
     F: FnOnce(&[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    let la = leading(a, names.0, ta)?;
-    let lb = leading(b, names.1, tb)?;
-    let (na, nb): (usize, usize) = (la.iter().product(), lb.iter().product());
-    let lead = match broadcast_shape(&la, &lb) {
-        Some(s) if la == lb || na == 1 || nb == 1 => s,
-        _ => {
-            return Err(ShapeMismatch::new_err(format!(
-                "Cannot broadcast `{}` of leading shape {} against `{}` of leading shape {}.",
-                names.0,
-                py_shape(&la),
-                names.1,
-                py_shape(&lb)
-            )))
-        }
-    };
-    let (sa, sb) = (slice(a, names.0)?, slice(b, names.1)?);
-    let out = new_array(py, &with_trailing(&lead, tout));
-    {
-        let mut guard = out.readwrite();
-        let o = guard.as_slice_mut().expect("fresh array is contiguous");
-        run(py, lead.iter().product(), || kernel(sa, sb, o)).map_err(to_py_err)?;
-    }
-    Ok(out)
+    broadcast_call(
+        py,
+        [a, b],
+        [names.0, names.1],
+        [ta, tb],
+        tout,
+        |[x, y], o| kernel(x, y, o),
+    )
+}
+
+/// [`broadcast_call`] of a ternary kernel: operands `(..., *ta)`, `(..., *tb)`,
+/// `(..., *tc)`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn ternary<'py, F>(
+    py: Python<'py>,
+    a: &PyReadonlyArrayDyn<'py, f64>,
+    b: &PyReadonlyArrayDyn<'py, f64>,
+    c: &PyReadonlyArrayDyn<'py, f64>,
+    names: (&str, &str, &str),
+    ta: &[usize],
+    tb: &[usize],
+    tc: &[usize],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    broadcast_call(
+        py,
+        [a, b, c],
+        [names.0, names.1, names.2],
+        [ta, tb, tc],
+        tout,
+        |[x, y, z], o| kernel(x, y, z, o),
+    )
 }
 
 #[pymodule]
@@ -202,7 +302,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
     rotations::register(m)?;
     algebra::register(m)?;
-    motion::register(m)?;
+    interpolation::register(m)?;
+    rigid::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;
     Ok(())

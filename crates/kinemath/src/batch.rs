@@ -1,9 +1,14 @@
-//! Batch kernels over flat, contiguous `f64` buffers (`n` quaternions are `4n`
-//! numbers, `n` matrices `9n`, ...). No allocation per element; above
-//! [`PAR_THRESHOLD`] elements the work is split in chunks of [`CHUNK`] elements over
-//! the calling thread and rayon's thread pool. Binary kernels broadcast an operand of
-//! one element against `n`. Every kernel reports the index of the first failing
-//! element.
+//! The machinery of the batch kernels over flat, contiguous `f64` buffers (`n`
+//! quaternions are `4n` numbers, `n` matrices `9n`, ...): the maps, the
+//! instruction-set dispatch and the thread split. The kernels themselves live beside
+//! their per-element functions (`rotation::compose_batch`, `rigid::sclerp_batch`,
+//! ...) and are one call of a map each.
+//!
+//! No allocation per element; above [`PAR_THRESHOLD`] elements the work is split in
+//! chunks of [`CHUNK`] elements over the calling thread and rayon's thread pool
+//! ([`for_pieces`]). The maps of two and three operands ([`map2`], [`map3`]) share
+//! one broadcasting rule: each operand holds one element or the common count `n`.
+//! Every fallible kernel reports the index of the first failing element.
 //!
 //! The generic maps compile their inner loops for the widest instruction set the CPU
 //! has (AVX-512 or AVX2 on x86-64, chosen at run time: [`simd_level`]), and the
@@ -40,13 +45,48 @@ fn elems_mut<const N: usize>(s: &mut [f64]) -> &mut [[f64; N]] {
     s.as_chunks_mut::<N>().0
 }
 
-pub(crate) fn check_len(what: &str, len: usize, width: usize) -> Result<usize> {
+/// The number of `width`-number elements in a buffer of `len` numbers, or
+/// [`Error::Length`] naming `what`.
+pub(crate) fn check_len(what: &'static str, len: usize, width: usize) -> Result<usize> {
     if len % width != 0 {
-        return Err(Error::InvalidArgument(format!(
-            "{what}: length {len} is not a multiple of {width}"
-        )));
+        return Err(Error::Length { what, len, width });
     }
     Ok(len / width)
+}
+
+/// [`Error::OutputLength`] unless the output buffer holds `expected` numbers.
+pub(crate) fn check_out(out: &[f64], expected: usize) -> Result<()> {
+    if out.len() != expected {
+        return Err(Error::OutputLength {
+            expected,
+            got: out.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The common element count of broadcast operands of `counts` elements: each holds
+/// the common count or a single element (numpy broadcasting of one leading
+/// dimension); an operand of zero elements makes the count 0 and broadcasts only
+/// against single elements. [`Error::Broadcast`] otherwise.
+pub(crate) fn broadcast_count(counts: &[usize]) -> Result<usize> {
+    let n = if counts.contains(&0) {
+        0
+    } else {
+        counts.iter().copied().max().unwrap_or(0)
+    };
+    if counts.iter().any(|&k| k != n && k != 1) {
+        return Err(Error::Broadcast {
+            counts: counts.to_vec(),
+        });
+    }
+    Ok(n)
+}
+
+/// A row-major 3x3 matrix from its 9 numbers.
+#[inline(always)]
+pub(crate) fn mat3(m: &[f64; 9]) -> crate::Mat3 {
+    [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]]
 }
 
 // ------------------------------------------------------ instruction-set dispatch
@@ -156,18 +196,39 @@ fn split<const I: usize, const O: usize>(
     run: impl Fn(&[f64], &mut [f64]) -> usize + Sync,
 ) -> Result<usize> {
     let n = check_len("input", input.len(), I)?;
-    if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!(
-            "output: expected {} numbers, got {}",
-            n * O,
-            out.len()
-        )));
+    check_out(out, n * O)?;
+    Ok(for_pieces(out, O, |start, o| {
+        let m = o.len() / O;
+        run(&input[start * I..(start + m) * I], o)
+    })
+    .into_iter()
+    .sum())
+}
+
+/// The thread split: `run(first, piece)` over `out` cut into pieces of [`CHUNK`]
+/// elements of `width` items (`first` is the index of the piece's first element),
+/// as one piece on the calling thread below [`PAR_THRESHOLD`] elements and in
+/// parallel ([`in_parallel`]) above; the results in piece order.
+pub(crate) fn for_pieces<T: Send, R: Send>(
+    out: &mut [T],
+    width: usize,
+    run: impl Fn(usize, &mut [T]) -> R + Sync,
+) -> Vec<R> {
+    if out.len() < width * PAR_THRESHOLD {
+        return vec![run(0, out)];
     }
+    in_parallel(out.chunks_mut(width * CHUNK).enumerate(), |(c, o)| {
+        run(c * CHUNK, o)
+    })
+}
+
+/// [`for_pieces`] without an output: `run(start, end)` over `0..n` cut into ranges
+/// of [`CHUNK`] indices (one range below [`PAR_THRESHOLD`]); the results in order.
+pub(crate) fn for_ranges<R: Send>(n: usize, run: impl Fn(usize, usize) -> R + Sync) -> Vec<R> {
     if n < PAR_THRESHOLD {
-        return Ok(run(input, out));
+        return vec![run(0, n)];
     }
-    let pieces = input.chunks(I * CHUNK).zip(out.chunks_mut(O * CHUNK));
-    Ok(in_parallel(pieces, |(a, b)| run(a, b)).into_iter().sum())
+    in_parallel((0..n).step_by(CHUNK), |a| run(a, (a + CHUNK).min(n)))
 }
 
 /// `run` on every item of `pieces`, in parallel; the results in item order. The
@@ -282,14 +343,9 @@ where
     F: Fn(&[f64; I]) -> Result<[f64; O]> + Sync,
 {
     let n = check_len("input", input.len(), I)?;
-    if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!(
-            "output: expected {} numbers, got {}",
-            n * O,
-            out.len()
-        )));
-    }
-    let run = |base: usize, inp: &[f64], o: &mut [f64]| -> Result<()> {
+    check_out(out, n * O)?;
+    for_pieces(out, O, |base, o| -> Result<()> {
+        let inp = &input[base * I..(base + o.len() / O) * I];
         simd::<UP_TO_AVX2, _>(
             #[inline(always)]
             || {
@@ -302,21 +358,47 @@ where
                 Ok(())
             },
         )
-    };
-    if n < PAR_THRESHOLD {
-        run(0, input, out)
-    } else {
-        let pieces = input
-            .chunks(I * CHUNK)
-            .zip(out.chunks_mut(O * CHUNK))
-            .enumerate();
-        in_parallel(pieces, |(c, (a, b))| run(c * CHUNK, a, b))
-            .into_iter()
-            .collect()
-    }
+    })
+    .into_iter()
+    .collect()
 }
 
-/// `out[i] = f(a[i or 0], b[i or 0])`: each operand holds one element or `n`.
+/// The broadcasting core of [`map2`] and [`map3`]: checks the operands (`(buffer,
+/// width)`, named first, second, third operand in errors) against the rule of
+/// [`broadcast_count`] and the output against `O` numbers per element, then runs
+/// `run(operands, piece)` over pieces of the output ([`for_pieces`]). Each operand
+/// slice given to `run` is either the operand's single element (its whole buffer)
+/// or the elements of the piece; a slice of exactly one element may be either,
+/// which gives the same result.
+fn broadcast<const K: usize, const O: usize>(
+    operands: [(&[f64], usize); K],
+    out: &mut [f64],
+    run: impl Fn([&[f64]; K], &mut [f64]) + Sync,
+) -> Result<()> {
+    const NAMES: [&str; 3] = ["first operand", "second operand", "third operand"];
+    let mut counts = [0; K];
+    for (k, &(x, w)) in operands.iter().enumerate() {
+        counts[k] = check_len(NAMES[k], x.len(), w)?;
+    }
+    let n = broadcast_count(&counts)?;
+    check_out(out, n * O)?;
+    for_pieces(out, O, |start, o| {
+        let m = o.len() / O;
+        let slices = std::array::from_fn(|k| {
+            let (x, w) = operands[k];
+            if counts[k] == 1 {
+                x
+            } else {
+                &x[start * w..(start + m) * w]
+            }
+        });
+        run(slices, o)
+    });
+    Ok(())
+}
+
+/// `out[i] = f(a[i or 0], b[i or 0])`: each operand holds one element or `n`
+/// ([`broadcast_count`]). The loop is compiled up to AVX2 (see [`simd`]).
 pub fn map2<const A: usize, const B: usize, const O: usize, F>(
     a: &[f64],
     b: &[f64],
@@ -326,56 +408,62 @@ pub fn map2<const A: usize, const B: usize, const O: usize, F>(
 where
     F: Fn(&[f64; A], &[f64; B]) -> [f64; O] + Sync,
 {
-    let na = check_len("first operand", a.len(), A)?;
-    let nb = check_len("second operand", b.len(), B)?;
-    let n = if na == 1 { nb } else { na };
-    if !(na == nb || na == 1 || nb == 1) {
-        return Err(Error::InvalidArgument(format!(
-            "cannot broadcast {na} elements against {nb}"
-        )));
-    }
-    if out.len() != n * O {
-        return Err(Error::InvalidArgument(format!(
-            "output: expected {} numbers, got {}",
-            n * O,
-            out.len()
-        )));
-    }
-    // Three loops so that each inner loop is a plain zip without index arithmetic.
-    let run = |start: usize, o: &mut [f64]| {
-        let m = o.len() / O;
+    broadcast::<2, O>([(a, A), (b, B)], out, |[a, b], o| {
+        // Three loops so that each inner loop is a plain zip without index arithmetic.
         simd::<UP_TO_AVX2, _>(
             #[inline(always)]
             || {
                 let o = elems_mut::<O>(o);
-                if na == 1 && nb != 1 {
-                    let x = arr::<A>(&a[..A]);
-                    for (r, y) in o.iter_mut().zip(elems::<B>(&b[start * B..(start + m) * B])) {
+                if a.len() == A && o.len() != 1 {
+                    let x = arr::<A>(a);
+                    for (r, y) in o.iter_mut().zip(elems::<B>(b)) {
                         *r = f(x, y);
                     }
-                } else if nb == 1 && na != 1 {
-                    let y = arr::<B>(&b[..B]);
-                    for (r, x) in o.iter_mut().zip(elems::<A>(&a[start * A..(start + m) * A])) {
+                } else if b.len() == B && o.len() != 1 {
+                    let y = arr::<B>(b);
+                    for (r, x) in o.iter_mut().zip(elems::<A>(a)) {
                         *r = f(x, y);
                     }
                 } else {
-                    let xs = elems::<A>(&a[start * A..(start + m) * A]);
-                    let ys = elems::<B>(&b[start * B..(start + m) * B]);
-                    for ((r, x), y) in o.iter_mut().zip(xs).zip(ys) {
+                    for ((r, x), y) in o.iter_mut().zip(elems::<A>(a)).zip(elems::<B>(b)) {
                         *r = f(x, y);
                     }
                 }
             },
         )
-    };
-    if n < PAR_THRESHOLD {
-        run(0, out);
-    } else {
-        in_parallel(out.chunks_mut(O * CHUNK).enumerate(), |(c, o)| {
-            run(c * CHUNK, o)
-        });
-    }
-    Ok(())
+    })
+}
+
+/// `out[i] = f(a[i or 0], b[i or 0], c[i or 0])`: each operand holds one element or
+/// `n`, as in [`map2`] ([`broadcast_count`]); same thread split, loop compiled up to
+/// AVX2.
+pub fn map3<const A: usize, const B: usize, const C: usize, const O: usize, F>(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
+where
+    F: Fn(&[f64; A], &[f64; B], &[f64; C]) -> [f64; O] + Sync,
+{
+    broadcast::<3, O>([(a, A), (b, B), (c, C)], out, |[a, b, c], o| {
+        simd::<UP_TO_AVX2, _>(
+            #[inline(always)]
+            || {
+                let (xs, ys, zs) = (elems::<A>(a), elems::<B>(b), elems::<C>(c));
+                // Stride 0 for a single element, 1 for one element per output.
+                let (sa, sb, sc) = (
+                    (xs.len() != 1) as usize,
+                    (ys.len() != 1) as usize,
+                    (zs.len() != 1) as usize,
+                );
+                for (k, r) in elems_mut::<O>(o).iter_mut().enumerate() {
+                    *r = f(&xs[k * sa], &ys[k * sb], &zs[k * sc]);
+                }
+            },
+        )
+    })
 }
 
 /// `out[i] = f(input[i])` for a scalar-valued `f`.

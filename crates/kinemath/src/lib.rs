@@ -8,8 +8,11 @@
 //! first. Angles are in radians.
 //!
 //! The per-element functions live in the concept modules ([`vector`], [`matrix`],
-//! [`quaternion`], [`rotvec`], [`euler`]); [`batch`] runs them over flat buffers,
-//! in parallel above [`batch::PAR_THRESHOLD`] elements.
+//! [`quaternion`], [`rotvec`], [`euler`], [`rotation`], [`so3`], [`interpolation`],
+//! [`rigid`]), each with its batch kernels (`op_batch`) over flat buffers beside
+//! it; [`batch`] holds the machinery those kernels share (the broadcasting maps,
+//! the instruction-set dispatch, the thread split above [`batch::PAR_THRESHOLD`]
+//! elements).
 
 /// Checks a precondition of a per-element function (a unit quaternion, a proper
 /// rotation matrix) when the crate is built with the `assert-preconditions` feature;
@@ -36,6 +39,7 @@ pub mod rigid;
 pub mod rotation;
 pub mod rotvec;
 pub mod skeleton;
+pub mod so3;
 pub mod vector;
 
 pub use error::{Error, Result};

@@ -11,14 +11,16 @@
 //! The composition `T1 * T2` applies `T2` first: `(T1 T2) x = T1 (T2 x)`, i.e.
 //! `(q1 q2, t1 + R1 t2)`, matching 4x4 matrix products.
 //!
-//! The module also holds the SO(3) Jacobian coefficients ([`k_cos`], [`k_sin`],
-//! [`k_cot`]) shared with the rotation spline in [`crate::interpolation`].
+//! The SE(3) exponential and logarithm use the SO(3) Jacobians of [`crate::so3`];
+//! [`decoupled_lerp`] uses [`crate::interpolation`] (which does not depend on this
+//! module).
 
-use crate::batch::{map, map2, try_map};
+use crate::batch::{map, map2, map3, try_map};
 use crate::error::{Error, Result};
-use crate::interpolation::{self, map3};
+use crate::interpolation;
 use crate::quaternion::{self, IDENTITY};
-use crate::{fastmath, rotation, rotvec, vector, Mat3, Quat, Vec3};
+use crate::so3::{left_jacobian_apply, left_jacobian_inv_apply};
+use crate::{rotation, rotvec, vector, Quat, Vec3};
 
 /// A row-major 4x4 matrix.
 pub type Mat4 = [[f64; 4]; 4];
@@ -39,6 +41,7 @@ impl Transform {
     };
 
     /// From the 7-number batch layout `[qx, qy, qz, qw, tx, ty, tz]`.
+    #[must_use]
     #[inline(always)]
     pub fn from_array(a: &[f64; 7]) -> Self {
         Transform {
@@ -48,6 +51,7 @@ impl Transform {
     }
 
     /// To the 7-number batch layout; `from_array(&t.to_array()) == t`.
+    #[must_use]
     #[inline(always)]
     pub fn to_array(&self) -> [f64; 7] {
         let (q, t) = (self.rotation, self.translation);
@@ -55,163 +59,25 @@ impl Transform {
     }
 }
 
-// ------------------------------------------------------- SO(3) Jacobian factors
-
-/// Evaluates `sum c[k] x2^k` by Horner's rule.
-#[inline(always)]
-pub(crate) fn poly(c: &[f64], x2: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &ck| acc * x2 + ck)
-}
-
-/// Below this angle the Jacobian factors use their Taylor series; the series are
-/// truncated where the next term is below 1e-18 relative at this angle, and the
-/// closed forms lose at most ~60 ulp to cancellation above it.
-pub(crate) const SERIES_BELOW: f64 = 1.0;
-
-const K_SIN: [f64; 9] = [
-    1.0 / 6.0,
-    -1.0 / 120.0,
-    1.0 / 5040.0,
-    -1.0 / 362880.0,
-    1.0 / 39916800.0,
-    -1.0 / 6227020800.0,
-    1.0 / 1307674368000.0,
-    -1.0 / 355687428096000.0,
-    1.0 / 121645100408832000.0,
-];
-
-// |B_2n| / (2n)! for n = 1..12.
-const K_COT: [f64; 12] = [
-    0.08333333333333333,
-    0.001388888888888889,
-    3.306878306878307e-05,
-    8.267195767195768e-07,
-    2.08767569878681e-08,
-    5.284190138687493e-10,
-    1.3382536530684679e-11,
-    3.3896802963225827e-13,
-    8.586062056277845e-15,
-    2.174868698558062e-16,
-    5.5090028283602295e-18,
-    1.3954464685812522e-19,
-];
-
-/// `(1 - cos x) / x^2`, computed as `sinc(x/2)^2 / 2`: no cancellation at any `x`,
-/// relative error a few ulp; `k_cos(0) = 1/2`.
-#[inline(always)]
-pub fn k_cos(x: f64) -> f64 {
-    let s = quaternion::sinc(0.5 * x);
-    0.5 * s * s
-}
-
-/// `(x - sin x) / x^3`; `k_sin(0) = 1/6`. Taylor series below |x| = 1, closed form
-/// above; relative error below ~1e-14 everywhere.
-#[inline(always)]
-pub fn k_sin(x: f64) -> f64 {
-    if x.abs() < SERIES_BELOW {
-        poly(&K_SIN, x * x)
-    } else {
-        (x - x.sin()) / (x * x * x)
-    }
-}
-
-/// `(1 - (x/2) cot(x/2)) / x^2`; `k_cot(0) = 1/12`, `k_cot(pi) = 1/pi^2`, poles at
-/// `x = +-2 pi`. Bernoulli series below |x| = 1, closed form above; relative error
-/// below ~1e-14 on `(-2 pi, 2 pi)` away from the poles.
-#[inline(always)]
-pub fn k_cot(x: f64) -> f64 {
-    if x.abs() < SERIES_BELOW {
-        poly(&K_COT, x * x)
-    } else {
-        let h = 0.5 * x;
-        (1.0 - h * h.cos() / h.sin()) / (x * x)
-    }
-}
-
-/// `(a k_cos(a), a^2 k_sin(a)) = ((1 - cos a) / a, 1 - sin(a) / a)` for `a >= 0`: the
-/// left Jacobian's factors on the unit axis, bounded for every angle (both `0` at
-/// `a = 0`, the second tends to 1 as `a` grows), so nothing overflows for huge `a`.
-#[inline(always)]
-fn axis_jacobian_factors(a: f64) -> (f64, f64) {
-    let f2 = if a < SERIES_BELOW {
-        a * a * poly(&K_SIN, a * a)
-    } else {
-        1.0 - a.sin() / a
-    };
-    (a * k_cos(a), f2)
-}
-
-/// The unit axis `r / |r|` and the angle `|r|` of a rotation vector; the zero vector
-/// gives the axis `0` (every Jacobian below is the identity there).
-#[inline(always)]
-fn axis_angle(r: &Vec3) -> (Vec3, f64) {
-    let a = vector::norm(r);
-    // a division (not a reciprocal, which overflows for subnormal `a`)
-    let n = if a > 0.0 {
-        [r[0] / a, r[1] / a, r[2] / a]
-    } else {
-        [0.0; 3]
-    };
-    (n, a)
-}
-
-/// `J_l(r) v` with the left Jacobian of SO(3), `J_l(r) = I + k_cos(|r|) [r]x +
-/// k_sin(|r|) [r]x^2` (the matrix `V` of the SE(3) exponential: a screw motion by
-/// exponential coordinates `(r, v)` translates by `J_l(r) v`). `J_l(0) = I`; exact
-/// to rounding at small `|r|`. Evaluated on the unit axis `n = r / |r|` as `v + (1 -
-/// cos a) / a [n]x v + (1 - sin(a) / a) [n]x^2 v` with `v` rescaled by a power of
-/// two, so neither a huge `|r|` nor a huge or subnormal `v` overflows or underflows
-/// an intermediate: the result is finite whenever it is representable.
-#[inline(always)]
-pub fn left_jacobian_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let (n, a) = axis_angle(r);
-    let (k1, k2) = axis_jacobian_factors(a);
-    jacobian_on_axis(&n, k1, k2, v)
-}
-
-/// `v + k1 [n]x v + k2 [n]x^2 v` for a unit (or zero) axis `n`, linear in `v` and
-/// scale-invariant: `v` is rescaled by an exact power of two
-/// ([`fastmath::rescale`]) when its largest component is outside `[2^-500, 2^500]`,
-/// so the cross products neither overflow (`|v|` up to `f64::MAX`) nor lose the
-/// precision of subnormal components; the result is scaled back.
-#[inline(always)]
-fn jacobian_on_axis(n: &Vec3, k1: f64, k2: f64, v: &Vec3) -> Vec3 {
-    let (f, g) = fastmath::rescale(fastmath::max_abs(v));
-    let v = vector::scale(v, f);
-    let c1 = vector::cross(n, &v);
-    let c2 = vector::cross(n, &c1);
-    std::array::from_fn(|k| (v[k] + k1 * c1[k] + k2 * c2[k]) * g)
-}
-
-/// `J_l(r)^-1 v = v - [r]x v / 2 + k_cot(|r|) [r]x^2 v`, the inverse of
-/// [`left_jacobian_apply`] for `|r| < 2 pi` (singular at `2 pi`). Evaluated on the
-/// unit axis as `v - (a / 2) [n]x v + a^2 k_cot(a) [n]x^2 v` (`a^2 k_cot(a) <= 1` for
-/// `a <= pi`), scale-invariant in `v` as [`left_jacobian_apply`].
-#[inline(always)]
-pub fn left_jacobian_inv_apply(r: &Vec3, v: &Vec3) -> Vec3 {
-    let (n, a) = axis_angle(r);
-    jacobian_on_axis(&n, -0.5 * a, a * a * k_cot(a), v)
-}
-
-/// The matrix `I + a [r]x + b [r]x^2` (all SO(3) Jacobians have this form).
-#[inline]
-pub fn jacobian_matrix(r: &Vec3, a: f64, b: f64) -> Mat3 {
-    let s = vector::skew(r);
-    let mut m = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            let s2 = r[i] * r[j] - if i == j { vector::dot(r, r) } else { 0.0 };
-            m[i][j] = if i == j { 1.0 } else { 0.0 } + a * s[i][j] + b * s2;
-        }
-    }
-    m
-}
-
 // ------------------------------------------------------------- per transform
 
 /// `T1 * T2 = (normalize(q1 q2), t1 + R1 t2)`: applies `T2` first, so
 /// `apply(compose(a, b), x) == apply(a, apply(b, x))`. Associative to rounding; the
-/// product quaternion is renormalised so long chains do not drift.
+/// product quaternion is renormalised ([`quaternion::mul_normalized`]) so long
+/// chains do not drift.
+///
+/// # Examples
+///
+/// ```
+/// use kinemath::rigid::{apply, compose, Transform};
+/// let h = std::f64::consts::FRAC_1_SQRT_2;
+/// // a quarter turn about z, then a shift along x
+/// let turn = Transform { rotation: [0.0, 0.0, h, h], translation: [0.0; 3] };
+/// let shift = Transform { rotation: [0.0, 0.0, 0.0, 1.0], translation: [1.0, 0.0, 0.0] };
+/// let p = apply(&compose(&shift, &turn), &[1.0, 0.0, 0.0]);
+/// assert!((p[0] - 1.0).abs() < 1e-15 && (p[1] - 1.0).abs() < 1e-15 && p[2].abs() < 1e-15);
+/// ```
+#[must_use]
 #[inline(always)]
 pub fn compose(a: &Transform, b: &Transform) -> Transform {
     let rt = quaternion::rotate(&a.rotation, &b.translation);
@@ -221,9 +87,10 @@ pub fn compose(a: &Transform, b: &Transform) -> Transform {
     }
 }
 
-/// `T^-1 = (q*, -R^T t)`; `compose(a, inverse(a))` is the identity to rounding.
+/// `T^-1 = (q*, -R^T t)`; `compose(a, inv(a))` is the identity to rounding.
+#[must_use]
 #[inline(always)]
-pub fn inverse(a: &Transform) -> Transform {
+pub fn inv(a: &Transform) -> Transform {
     let t = quaternion::rotate_inverse(&a.rotation, &a.translation);
     Transform {
         rotation: quaternion::conj(&a.rotation),
@@ -232,12 +99,14 @@ pub fn inverse(a: &Transform) -> Transform {
 }
 
 /// `T x = R x + t`.
+#[must_use]
 #[inline(always)]
 pub fn apply(a: &Transform, x: &Vec3) -> Vec3 {
     vector::add(&quaternion::rotate(&a.rotation, x), &a.translation)
 }
 
 /// `T^-1 x = R^T (x - t)`; `apply_inverse(a, apply(a, x)) == x` to rounding.
+#[must_use]
 #[inline(always)]
 pub fn apply_inverse(a: &Transform, x: &Vec3) -> Vec3 {
     quaternion::rotate_inverse(&a.rotation, &vector::sub(x, &a.translation))
@@ -245,6 +114,7 @@ pub fn apply_inverse(a: &Transform, x: &Vec3) -> Vec3 {
 
 /// The homogeneous matrix `[[R, t], [0, 0, 0, 1]]`; `to_matrix(compose(a, b)) ==
 /// to_matrix(a) to_matrix(b)` to rounding.
+#[must_use]
 #[inline(always)]
 pub fn to_matrix(a: &Transform) -> Mat4 {
     let r = quaternion::to_matrix(&a.rotation);
@@ -268,15 +138,17 @@ fn last_row_ok(m: &Mat4, tol: f64) -> bool {
 /// The transform of a homogeneous matrix: `from_matrix(&to_matrix(a), 0.0) == a`
 /// up to the quaternion sign. The last row must be `[0, 0, 0, 1]` within `tol`
 /// (entry-wise absolute; `tol = 0` demands it exactly, as scipy does), else an
-/// error. The rotation block goes through [`rotation::from_matrix`]: `det <= 0` is
+/// error ([`Error::NotRigid`], at index 0: batch kernels set the element's index).
+/// The rotation block goes through [`rotation::from_matrix`]: `det <= 0` is
 /// an error and a non-orthogonal block is replaced by its nearest rotation.
 #[inline]
 pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
     if !last_row_ok(m, tol) {
-        return Err(Error::InvalidArgument(format!(
-            "Expected last row of transformation matrix to be [0, 0, 0, 1] within {tol:e}, got {:?}",
-            m[3]
-        )));
+        return Err(Error::NotRigid {
+            index: 0,
+            tol,
+            last_row: m[3],
+        });
     }
     let r = [
         [m[0][0], m[0][1], m[0][2]],
@@ -290,10 +162,32 @@ pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
     })
 }
 
+/// The transform of a homogeneous matrix whose rotation block is taken as a rotation
+/// as it is (scipy's `RigidTransform(matrix, normalize=False)`): the quaternion of
+/// the block by [`rotation::from_matrix`] with `assume_valid` (no determinant check,
+/// no orthogonalisation; a non-finite entry gives NaN) and the translation column.
+/// The last row is not looked at: the Python layer checks it with scipy's message.
+#[must_use]
+#[inline]
+pub fn from_matrix_unnormalized(m: &Mat4) -> Transform {
+    let r = [
+        [m[0][0], m[0][1], m[0][2]],
+        [m[1][0], m[1][1], m[1][2]],
+        [m[2][0], m[2][1], m[2][2]],
+    ];
+    // `assume_valid` skips every check, so this is never an error.
+    let q = rotation::from_matrix(&r, true).unwrap_or([f64::NAN; 4]);
+    Transform {
+        rotation: q,
+        translation: [m[0][3], m[1][3], m[2][3]],
+    }
+}
+
 /// The SE(3) exponential of exponential coordinates `e = [r, v]` (scipy's
 /// `RigidTransform.from_exp_coords`): rotation `exp([r]x)` (the rotation vector
 /// `r`) and translation `J_l(r) v` ([`left_jacobian_apply`]). At `r = 0` it is the
 /// pure translation by `v`; exact to rounding for tiny `|r|` (series).
+#[must_use]
 #[inline(always)]
 pub fn from_exp_coords(e: &[f64; 6]) -> Transform {
     let r = [e[0], e[1], e[2]];
@@ -308,6 +202,7 @@ pub fn from_exp_coords(e: &[f64; 6]) -> Transform {
 /// below pi (`from_exp_coords(&to_exp_coords(a)) == a` to rounding, also at angle
 /// 0 and tiny angles). At exactly pi the sign of `r` follows
 /// [`rotvec::from_quat`]; the translation part stays finite (`k_cot(pi) = 1/pi^2`).
+#[must_use]
 #[inline(always)]
 pub fn to_exp_coords(a: &Transform) -> [f64; 6] {
     let r = rotvec::from_quat(&a.rotation);
@@ -324,6 +219,7 @@ pub fn to_exp_coords(a: &Transform) -> [f64; 6] {
 /// exactly as [`quaternion::to_matrix`] forms the diagonal, so ties that are exact
 /// in the matrix (angle pi about a diagonal axis, angle pi/2 about a coordinate
 /// axis) are broken as scipy breaks them. Identity: `w > 0`.
+#[must_use]
 #[inline(always)]
 pub fn matrix_sign_quat(q: &Quat) -> Quat {
     let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
@@ -349,6 +245,7 @@ pub fn matrix_sign_quat(q: &Quat) -> Quat {
 /// `[x, y, z, w]`. `from_dual_quat(&to_dual_quat(a)) == a` to rounding. Of the pair
 /// `+-(real, dual)` (the same transform) it returns scipy's: `real` is
 /// [`matrix_sign_quat`] of the stored quaternion.
+#[must_use]
 #[inline(always)]
 pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
     let q = matrix_sign_quat(&a.rotation);
@@ -370,6 +267,7 @@ pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
 /// `normalize_dual_quaternion`): divides both parts by `|real|` (a zero real part
 /// becomes the identity), then removes from `dual` its component along `real`, so
 /// that the result has dual norm `1 + 0 eps`. Idempotent to rounding.
+#[must_use]
 #[inline(always)]
 pub fn normalize_dual_quat(dq: &[f64; 8]) -> [f64; 8] {
     let mut r = [dq[0], dq[1], dq[2], dq[3]];
@@ -389,6 +287,7 @@ pub fn normalize_dual_quat(dq: &[f64; 8]) -> [f64; 8] {
 /// The transform of a dual quaternion `[real, dual]` (scipy's `from_dual_quat`):
 /// after [`normalize_dual_quat`], rotation `real` and translation the vector part
 /// of `2 dual real*`. Any input is accepted (zero real part: identity rotation).
+#[must_use]
 #[inline(always)]
 pub fn from_dual_quat(dq: &[f64; 8]) -> Transform {
     let n = normalize_dual_quat(dq);
@@ -404,9 +303,10 @@ pub fn from_dual_quat(dq: &[f64; 8]) -> Transform {
 }
 
 /// `T^n` as scipy's `RigidTransform.__pow__`: the identity for `n = 0`, `T` for
-/// `n = 1`, [`inverse`] for `n = -1` (all exact), otherwise
+/// `n = 1`, [`inv`] for `n = -1` (all exact), otherwise
 /// `from_exp_coords(n * to_exp_coords(T))` (the screw motion scaled by `n`, taking
 /// the rotation angle in `[0, pi]`).
+#[must_use]
 #[inline]
 pub fn pow(a: &Transform, n: f64) -> Transform {
     if n == 0.0 {
@@ -414,7 +314,7 @@ pub fn pow(a: &Transform, n: f64) -> Transform {
     } else if n == 1.0 {
         *a
     } else if n == -1.0 {
-        inverse(a)
+        inv(a)
     } else {
         let e = to_exp_coords(a);
         from_exp_coords(&e.map(|x| x * n))
@@ -426,6 +326,7 @@ pub fn pow(a: &Transform, n: f64) -> Transform {
 /// quaternion power): constant linear and angular velocity along one screw axis,
 /// shortest rotation. `t = 0` gives `a` and `t = 1` gives `b` exactly. The rotation
 /// part equals `slerp(qa, qb, t)`.
+#[must_use]
 #[inline]
 pub fn sclerp(a: &Transform, b: &Transform, t: f64) -> Transform {
     if t == 0.0 {
@@ -434,7 +335,7 @@ pub fn sclerp(a: &Transform, b: &Transform, t: f64) -> Transform {
     if t == 1.0 {
         return *b;
     }
-    let rel = compose(&inverse(a), b);
+    let rel = compose(&inv(a), b);
     let e = to_exp_coords(&rel);
     compose(a, &from_exp_coords(&e.map(|x| x * t)))
 }
@@ -443,8 +344,9 @@ pub fn sclerp(a: &Transform, b: &Transform, t: f64) -> Transform {
 /// by shortest-path [`interpolation::slerp`], independently. Exact endpoints. The
 /// path of a point is not a screw motion (unlike [`sclerp`]) unless the rotation
 /// axis passes through the origin.
+#[must_use]
 #[inline]
-pub fn interpolate_decoupled(a: &Transform, b: &Transform, t: f64) -> Transform {
+pub fn decoupled_lerp(a: &Transform, b: &Transform, t: f64) -> Transform {
     Transform {
         rotation: interpolation::slerp(&a.rotation, &b.rotation, t, true),
         translation: interpolation::lerp(&a.translation, &b.translation, t),
@@ -479,13 +381,13 @@ pub fn compose_batch(a: &[f64], b: &[f64], out: &mut [f64]) -> Result<()> {
     )
 }
 
-/// [`inverse`] of every transform.
-pub fn inverse_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+/// [`inv`] of every transform.
+pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
     map::<7, 7, _>(
         input,
         out,
         #[inline(always)]
-        |x| inverse(&tf(x)).to_array(),
+        |x| inv(&tf(x)).to_array(),
     )
 }
 
@@ -536,24 +438,16 @@ fn mat4(m: &[f64; 16]) -> Mat4 {
 /// Row-major 4x4 matrices to transforms by [`from_matrix`]; the error names the
 /// index of the first matrix with a bad last row or a non-positive determinant.
 pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()> {
-    match try_map::<16, 7, _>(input, out, |m| {
+    try_map::<16, 7, _>(input, out, |m| {
         from_matrix(&mat4(m), tol).map(|t| t.to_array())
-    }) {
-        Err(Error::InvalidArgument(msg)) if msg.starts_with("Expected last row") => {
-            // Error path only: find the element (the lowest failing one, as try_map's).
-            let (i, m) = input
-                .chunks_exact(16)
-                .enumerate()
-                .map(|(i, c)| (i, mat4(c.try_into().expect("chunk"))))
-                .find(|(_, m)| !last_row_ok(m, tol))
-                .expect("a failing element exists");
-            Err(Error::InvalidArgument(format!(
-                "Expected last row of transformation matrix {i} to be [0, 0, 0, 1] within {tol:e}, got {:?}",
-                m[3]
-            )))
-        }
-        other => other,
-    }
+    })
+}
+
+/// Row-major 4x4 matrices to transforms by [`from_matrix_unnormalized`].
+pub fn from_matrix_unnormalized_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<16, 7, _>(input, out, |m| {
+        from_matrix_unnormalized(&mat4(m)).to_array()
+    })
 }
 
 /// Translations (3 each) and unit quaternions (4 each) to transforms, with
@@ -566,7 +460,7 @@ pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64])
 
 /// The rotation parts of transforms (7 numbers each) as quaternions (4 each) with
 /// scipy's sign ([`matrix_sign_quat`]).
-pub fn rotation_quat_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn rotation_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
     map::<7, 4, _>(input, out, |x| matrix_sign_quat(&[x[0], x[1], x[2], x[3]]))
 }
 
@@ -626,22 +520,18 @@ pub fn sclerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<
     })
 }
 
-/// [`interpolate_decoupled`] with broadcasting as in [`sclerp_batch`].
-pub fn interpolate_decoupled_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+/// [`decoupled_lerp`] with broadcasting as in [`sclerp_batch`].
+pub fn decoupled_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| {
-        interpolate_decoupled(&tf(x), &tf(y), s[0]).to_array()
+        decoupled_lerp(&tf(x), &tf(y), s[0]).to_array()
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::matrix;
+    use crate::support::close;
     use proptest::prelude::*;
-
-    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
-    }
 
     fn same_tf(a: &Transform, b: &Transform, tol: f64) -> bool {
         quaternion::dot(&a.rotation, &b.rotation).abs() >= 1.0 - tol
@@ -674,42 +564,6 @@ mod tests {
     }
 
     #[test]
-    fn series_match_closed_forms_at_switch() {
-        for x in [0.999_999f64, 1.0, 1.000_001] {
-            let (c, s) = (x.cos(), x.sin());
-            assert!(((1.0 - c) / (x * x) - k_cos(x)).abs() < 1e-15);
-            assert!(((x - s) / (x * x * x) - k_sin(x)).abs() < 1e-15);
-            let h = 0.5 * x;
-            assert!(((1.0 - h / h.tan()) / (x * x) - k_cot(x)).abs() < 1e-15);
-        }
-        assert_eq!(k_cos(0.0), 0.5);
-        assert_eq!(k_sin(0.0), 1.0 / 6.0);
-        assert_eq!(k_cot(0.0), 1.0 / 12.0);
-        let pi = std::f64::consts::PI;
-        assert!((k_cot(pi) - 1.0 / (pi * pi)).abs() < 1e-16);
-    }
-
-    #[test]
-    fn jacobian_inverse_pair() {
-        for r in [
-            [0.0, 0.0, 0.0],
-            [1e-9, 2e-9, -1e-9],
-            [0.3, -0.2, 0.5],
-            [2.0, 1.0, -1.5],
-        ] {
-            let v = [0.7, -1.1, 2.3];
-            let back = left_jacobian_inv_apply(&r, &left_jacobian_apply(&r, &v));
-            assert!(close(&back, &v, 1e-14), "{r:?}: {back:?}");
-            let m = jacobian_matrix(&r, k_cos(vector::norm(&r)), k_sin(vector::norm(&r)));
-            assert!(close(
-                &matrix::mul_vec(&m, &v),
-                &left_jacobian_apply(&r, &v),
-                1e-14
-            ));
-        }
-    }
-
-    #[test]
     fn hand_derived_compose_apply_inverse() {
         // Rz(90) with t = (1, 0, 0), then x = (1, 0, 0) -> (0, 1, 0) + (1, 0, 0).
         let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -723,7 +577,7 @@ mod tests {
         assert!(close(&aa.rotation, &[0.0, 0.0, 1.0, 0.0], 1e-15));
         assert!(close(&aa.translation, &[1.0, 1.0, 0.0], 1e-15));
         // a^-1 = (Rz(-90), -R^T t) = (.., (0, 1, 0)).
-        let ai = inverse(&a);
+        let ai = inv(&a);
         assert!(close(&ai.translation, &[0.0, 1.0, 0.0], 1e-15));
         assert!(close(
             &apply_inverse(&a, &[1.0, 1.0, 0.0]),
@@ -749,7 +603,9 @@ mod tests {
         }
         let mut out = vec![0.0; 21];
         match from_matrix_batch(&buf, &mut out, 1e-12) {
-            Err(Error::InvalidArgument(msg)) => assert!(msg.contains("matrix 2 "), "{msg}"),
+            Err(e @ Error::NotRigid { index: 2, .. }) => {
+                assert!(e.to_string().contains("matrix 2 "), "{e}")
+            }
             other => panic!("{other:?}"),
         }
         let mut neg = m;
@@ -846,7 +702,7 @@ mod tests {
         let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
         assert_eq!(pow(&a, 0.0), Transform::IDENTITY);
         assert_eq!(pow(&a, 1.0), a);
-        assert_eq!(pow(&a, -1.0), inverse(&a));
+        assert_eq!(pow(&a, -1.0), inv(&a));
         // scipy: (tf ** 0.5).as_matrix()[:3, 3]
         let h = pow(&a, 0.5);
         assert!(close(
@@ -868,11 +724,11 @@ mod tests {
         assert_eq!(sclerp(&a, &b, 1.0), b);
         let m = sclerp(&a, &b, 0.5);
         // The midpoint m satisfies m = a (a^-1 b)^(1/2), so (a^-1 m)^2 = a^-1 b.
-        let r = compose(&inverse(&a), &m);
-        assert!(same_tf(&compose(&r, &r), &compose(&inverse(&a), &b), 1e-13));
+        let r = compose(&inv(&a), &m);
+        assert!(same_tf(&compose(&r, &r), &compose(&inv(&a), &b), 1e-13));
         let q = interpolation::slerp(&a.rotation, &b.rotation, 0.3, true);
         assert!(quaternion::dot(&sclerp(&a, &b, 0.3).rotation, &q).abs() > 1.0 - 1e-15);
-        let d = interpolate_decoupled(&a, &b, 0.25);
+        let d = decoupled_lerp(&a, &b, 0.25);
         assert!(close(&d.translation, &[0.25, 1.625, 2.5], 1e-15));
     }
 
@@ -891,7 +747,7 @@ mod tests {
         let want = compose(&tf(&one), &tf(tfs[7 * k..7 * k + 7].try_into().unwrap()));
         assert!(close(&out[7 * k..7 * k + 7], &want.to_array(), 0.0));
         let mut inv = vec![0.0; 7 * n];
-        inverse_batch(&tfs, &mut inv).unwrap();
+        inv_batch(&tfs, &mut inv).unwrap();
         let mut id = vec![0.0; 7 * n];
         compose_batch(&tfs, &inv, &mut id).unwrap();
         for c in id.chunks_exact(7).step_by(101) {
@@ -989,9 +845,9 @@ mod tests {
     proptest! {
         #[test]
         fn prop_inverse_is_identity(a in arb_tf()) {
-            let i = compose(&a, &inverse(&a));
+            let i = compose(&a, &inv(&a));
             prop_assert!(same_tf(&i, &Transform::IDENTITY, 1e-13));
-            let j = compose(&inverse(&a), &a);
+            let j = compose(&inv(&a), &a);
             prop_assert!(same_tf(&j, &Transform::IDENTITY, 1e-13));
         }
 

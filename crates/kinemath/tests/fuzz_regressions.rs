@@ -94,7 +94,7 @@ fn lerp_at_zero_gives_a_up_to_the_sign_of_zero() {
 
 /// Slerp between rotations a subnormal angle apart: `w = q - d p` has a subnormal
 /// norm, `1 / |w|` is inf and the re-orthogonalised direction NaN (motion_kernels,
-/// `interpolate_decoupled_batch`; `slerp_batch` and `interp.slerp` alike). The
+/// `decoupled_lerp_batch`; `slerp_batch` and `interp.slerp` alike). The
 /// rotations are equal to rounding, so the result is `p` to rounding: the angle is
 /// about 1e-323, so every component is within 1e-322 of `p`'s.
 #[test]
@@ -145,7 +145,13 @@ fn rotation_spline_with_diverging_rates_is_an_error() {
     let even = [0.0, 1.0, 2.0, 3.0];
     let spline = kinemath::interpolation::RotationSplineTable::new(&even, &quats).unwrap();
     let mut out = [0.0; 16];
-    spline.eval(&even, 0, &mut out).unwrap();
+    spline
+        .eval(
+            &even,
+            kinemath::interpolation::SplineOrder::Rotation,
+            &mut out,
+        )
+        .unwrap();
     for q in out.chunks_exact(4) {
         assert!(unit_norm_error(q) < 1e-15, "{q:?}");
     }

@@ -1,0 +1,371 @@
+//! Bindings of `kinemath::interpolation`: `interpolation_*` functions and the
+//! keyframe tables `SlerpTable`, `RotationSplineTable`.
+//!
+//! Layouts (all float64, C-contiguous, `...` any leading shape): quaternions
+//! `(..., 4)` `[x, y, z, w]`, vectors `(..., 3)`, matrices `(..., 3, 3)`,
+//! interpolation parameters `t` of shape `(...)`. Operands broadcast numpy-style
+//! over their leading shapes ([`crate::broadcast_call`]).
+
+use crate::{leading, new_array, py_shape, run, slice, ternary, to_py_err, unary, Flag};
+use kinemath::interpolation as interp;
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
+type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
+
+/// [`crate::ternary`] for the quaternion interpolations: `p, q (..., 4)`, `t (...)`, out `(..., 4)`.
+fn quat_pair<'py, F>(
+    py: Python<'py>,
+    p: &Arr<'py>,
+    q: &Arr<'py>,
+    t: &Arr<'py>,
+    kernel: F,
+) -> Out<'py>
+where
+    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    ternary(py, p, q, t, ("p", "q", "t"), &[4], &[4], &[], &[4], kernel)
+}
+
+/// The length of a 1-D `times` array, with a clear error otherwise.
+fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
+    match times.shape() {
+        [n] => Ok(*n),
+        s => Err(PyValueError::new_err(format!(
+            "Expected `{name}` to be 1-dimensional, got shape {}.",
+            py_shape(s)
+        ))),
+    }
+}
+
+/// Checks the shapes of keyframes `times (N,)` and `quat (M, 4)`; returns N. The
+/// core checks the rest ([`interp::SlerpTable::new`]: `M == N`, `N >= 2`, the
+/// times) with scipy's messages.
+fn keyframes_len(times: &Arr<'_>, quat: &Arr<'_>) -> PyResult<usize> {
+    let n = times_len(times, "times")?;
+    if leading(quat, "quat", &[4])?.len() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "Expected `quat` to have shape (N, 4), got {}.",
+            py_shape(quat.shape())
+        )));
+    }
+    Ok(n)
+}
+
+/// Marks a private array read-only before handing it to Python.
+fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
+    a.getattr("flags")?.setattr("writeable", false)
+}
+
+// ------------------------------------------------------------- interpolation
+
+/// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
+#[pyfunction]
+fn interpolation_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[3],
+        &[3],
+        &[],
+        &[3],
+        interp::lerp_batch,
+    )
+}
+
+/// Raw 4-vector lerp of quaternions `(..., 4)`.
+#[pyfunction]
+fn interpolation_quat_lerp<'py>(
+    py: Python<'py>,
+    p: Arr<'py>,
+    q: Arr<'py>,
+    t: Arr<'py>,
+) -> Out<'py> {
+    quat_pair(py, &p, &q, &t, interp::quat_lerp_batch)
+}
+
+/// Normalised lerp of unit quaternions.
+#[pyfunction]
+#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+fn interpolation_nlerp<'py>(
+    py: Python<'py>,
+    p: Arr<'py>,
+    q: Arr<'py>,
+    t: Arr<'py>,
+    shortest: Flag,
+) -> Out<'py> {
+    let shortest = shortest.0;
+    quat_pair(py, &p, &q, &t, |a, b, c, o| {
+        interp::nlerp_batch(a, b, c, o, shortest)
+    })
+}
+
+/// Spherical linear interpolation of unit quaternions.
+#[pyfunction]
+#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+fn interpolation_slerp<'py>(
+    py: Python<'py>,
+    p: Arr<'py>,
+    q: Arr<'py>,
+    t: Arr<'py>,
+    shortest: Flag,
+) -> Out<'py> {
+    let shortest = shortest.0;
+    quat_pair(py, &p, &q, &t, |a, b, c, o| {
+        interp::slerp_batch(a, b, c, o, shortest)
+    })
+}
+
+/// Lerp of rotation vectors, mapped back to quaternions.
+#[pyfunction]
+fn interpolation_rotvec_lerp<'py>(
+    py: Python<'py>,
+    p: Arr<'py>,
+    q: Arr<'py>,
+    t: Arr<'py>,
+) -> Out<'py> {
+    quat_pair(py, &p, &q, &t, interp::rotvec_lerp_batch)
+}
+
+/// `p exp(t log(p* q))` (scipy's Slerp construction).
+#[pyfunction]
+fn interpolation_rotvec_offset<'py>(
+    py: Python<'py>,
+    p: Arr<'py>,
+    q: Arr<'py>,
+    t: Arr<'py>,
+) -> Out<'py> {
+    quat_pair(py, &p, &q, &t, interp::rotvec_offset_batch)
+}
+
+/// Entry-wise lerp of matrices `(..., 3, 3)`.
+#[pyfunction]
+fn interpolation_matrix_lerp<'py>(
+    py: Python<'py>,
+    a: Arr<'py>,
+    b: Arr<'py>,
+    t: Arr<'py>,
+) -> Out<'py> {
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[3, 3],
+        &[3, 3],
+        &[],
+        &[3, 3],
+        interp::matrix_lerp_batch,
+    )
+}
+
+/// Angles of `q_i* q_{i+1}` over `dt` for quaternions `(N, 4)`; returns `(N - 1,)`.
+#[pyfunction]
+fn interpolation_angular_speed<'py>(py: Python<'py>, quat: Arr<'py>, dt: f64) -> Out<'py> {
+    let lead = leading(&quat, "quat", &[4])?;
+    if lead.len() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "Expected `quat` to have shape (N, 4), got {}.",
+            py_shape(quat.shape())
+        )));
+    }
+    let q = slice(&quat, "quat")?;
+    let out = new_array(py, &[lead[0].saturating_sub(1)]);
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        run(py, lead[0], || interp::angular_speed(q, dt, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// scipy-`Slerp` evaluation without a table: keyframes `times (N,)`, `quat (N, 4)`,
+/// queries `t (...)`; returns `(..., 4)`.
+#[pyfunction]
+fn interpolation_slerp_keyframes<'py>(
+    py: Python<'py>,
+    times: Arr<'py>,
+    quat: Arr<'py>,
+    t: Arr<'py>,
+) -> Out<'py> {
+    keyframes_len(&times, &quat)?;
+    let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+    unary(py, &t, "times", &[], &[4], |i, o| {
+        interp::slerp_keyframes(ts, qs, i, o)
+    })
+}
+
+/// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
+/// query times `(...)` to give quaternions `(..., 4)`. Holds one read-only numpy
+/// array `table (N, 8)` of keyframe records `[qx, qy, qz, qw, rx, ry, rz, t]`:
+/// `quat = table[:, :4]`, `rotvecs = table[:-1, 4:7]` (scipy's `Slerp.rotvecs`),
+/// `times = table[:, 7]`. The input arrays are not referenced afterwards.
+#[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
+struct PySlerpTable {
+    table: Py<PyArrayDyn<f64>>,
+    bins: Vec<u32>,
+}
+
+#[pymethods]
+impl PySlerpTable {
+    #[new]
+    fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
+        let n = keyframes_len(&times, &quat)?;
+        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let table = new_array(py, &[n, interp::SLERP_RECORD]);
+        let bins = {
+            let mut g = table.readwrite();
+            let o = g.as_slice_mut().expect("fresh array is contiguous");
+            run(py, n, || {
+                interp::slerp_table_build(ts, qs, o)?;
+                Ok(interp::slerp_table_index(o))
+            })
+            .map_err(to_py_err)?
+        };
+        freeze(&table)?;
+        Ok(PySlerpTable {
+            table: table.unbind(),
+            bins,
+        })
+    }
+
+    /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
+    /// keyframe range (an error otherwise).
+    fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
+        let tb = self.table.bind(py).readonly();
+        let rs = slice(&tb, "table")?;
+        unary(py, &times, "times", &[], &[4], |i, o| {
+            interp::slerp_table_eval(rs, &self.bins, i, o)
+        })
+    }
+
+    /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).
+    #[getter]
+    fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        self.table.bind(py).clone()
+    }
+
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.table.bind(py).shape()[0]
+    }
+
+    /// Pickles as `SlerpTable(times, quat)` of the keyframes (new arrays); building
+    /// from them gives the same table, bit for bit.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Out2<'py>, Out2<'py>))> {
+        let py = slf.py();
+        let tb = slf.get().table.bind(py).readonly();
+        let rs = slice(&tb, "table")?;
+        let n = rs.len() / interp::SLERP_RECORD;
+        let (times, quat) = (new_array(py, &[n]), new_array(py, &[n, 4]));
+        {
+            let (mut gt, mut gq) = (times.readwrite(), quat.readwrite());
+            let (ot, oq) = (
+                gt.as_slice_mut().expect("fresh"),
+                gq.as_slice_mut().expect("fresh"),
+            );
+            for (i, rec) in rs.chunks_exact(interp::SLERP_RECORD).enumerate() {
+                ot[i] = rec[7];
+                oq[4 * i..4 * i + 4].copy_from_slice(&rec[..4]);
+            }
+        }
+        Ok((slf.get_type().into_any(), (times, quat)))
+    }
+}
+
+type Out2<'py> = Bound<'py, PyArrayDyn<f64>>;
+
+/// A new float64 array of `shape` holding `data`.
+fn array_from<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> Out2<'py> {
+    let a = new_array(py, shape);
+    a.readwrite()
+        .as_slice_mut()
+        .expect("fresh")
+        .copy_from_slice(data);
+    a
+}
+
+/// scipy's `RotationSpline`: `RotationSplineTable(times (N,), quat (N, 4))`, called
+/// with query times `(...)` and `order` 0, 1 or 2 to give quaternions `(..., 4)`,
+/// angular rates or angular accelerations `(..., 3)`.
+#[pyclass(frozen, module = "kinemath._core", name = "RotationSplineTable")]
+struct PyRotationSplineTable {
+    inner: interp::RotationSplineTable,
+}
+
+#[pymethods]
+impl PyRotationSplineTable {
+    #[new]
+    fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
+        let n = keyframes_len(&times, &quat)?;
+        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let inner = run(py, n, || interp::RotationSplineTable::new(ts, qs)).map_err(to_py_err)?;
+        Ok(PyRotationSplineTable { inner })
+    }
+
+    #[pyo3(signature = (times, order=0))]
+    fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>, order: i64) -> Out<'py> {
+        let order = interp::SplineOrder::from_index(order).map_err(to_py_err)?;
+        let table = &self.inner;
+        unary(py, &times, "times", &[], &[order.width()], |i, o| {
+            table.eval(i, order, o)
+        })
+    }
+
+    /// The keyframe times `(N,)` (a copy).
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let ts = self.inner.times();
+        array_from(py, &[ts.len()], ts)
+    }
+
+    /// The keyframe quaternions `(N, 4)` as given (a copy).
+    #[getter]
+    fn quats<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let qs = self.inner.quats();
+        array_from(py, &[qs.len(), 4], qs.as_flattened())
+    }
+
+    /// The cubic coefficients `(N - 1, 3, 3)`: per segment `[c0, c1, c2]` with the
+    /// rotation vector `((c0 s + c1) s + c2) s` at `s = t - times[i]` (a copy).
+    #[getter]
+    fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        let c = self.inner.coefficients();
+        array_from(py, &[c.len(), 3, 3], c.as_flattened().as_flattened())
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.times().len()
+    }
+
+    /// Pickles as `RotationSplineTable(times, quat)` of the keyframes; the fit is
+    /// deterministic, so the rebuilt table is the same, bit for bit.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (Out2<'py>, Out2<'py>)) {
+        let py = slf.py();
+        let me = slf.get();
+        (slf.get_type().into_any(), (me.times(py), me.quats(py)))
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("SLERP_RECORD", interp::SLERP_RECORD)?;
+    m.add_function(wrap_pyfunction!(interpolation_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_quat_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_nlerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_slerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_rotvec_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_rotvec_offset, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_matrix_lerp, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_angular_speed, m)?)?;
+    m.add_function(wrap_pyfunction!(interpolation_slerp_keyframes, m)?)?;
+    m.add_class::<PySlerpTable>()?;
+    m.add_class::<PyRotationSplineTable>()?;
+    Ok(())
+}

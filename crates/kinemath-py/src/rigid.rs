@@ -1,0 +1,218 @@
+//! Bindings of `kinemath::rigid`: the `rigid_*` functions.
+//!
+//! Layouts (all float64, C-contiguous, `...` any leading shape): rigid transforms
+//! `(..., 7)` `[qx, qy, qz, qw, tx, ty, tz]` (`x -> R x + t`), homogeneous matrices
+//! `(..., 4, 4)`, exponential coordinates `(..., 6)` `[rotvec, v]`, dual quaternions
+//! `(..., 8)` `[real, dual]`, vectors `(..., 3)`, quaternions `(..., 4)`,
+//! interpolation parameters `t` of shape `(...)`. Operands broadcast numpy-style
+//! over their leading shapes ([`crate::broadcast_call`]).
+
+use crate::{binary, ternary, unary, Flag};
+use kinemath::rigid;
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::prelude::*;
+
+type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
+type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
+
+/// `a * b` for transforms `(..., 7)` (applies `b` first).
+#[pyfunction]
+fn rigid_compose<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
+    binary(
+        py,
+        &a,
+        &b,
+        ("a", "b"),
+        &[7],
+        &[7],
+        &[7],
+        rigid::compose_batch,
+    )
+}
+
+/// Inverse transforms `(..., 7)`.
+#[pyfunction]
+fn rigid_inv<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[7], rigid::inv_batch)
+}
+
+/// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
+/// vectors `(..., 3)`.
+#[pyfunction]
+#[pyo3(signature = (tf, vectors, inverse=Flag(false)))]
+fn rigid_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
+    let inverse = inverse.0;
+    binary(
+        py,
+        &tf,
+        &vectors,
+        ("tf", "vectors"),
+        &[7],
+        &[3],
+        &[3],
+        |a, b, o| rigid::apply_batch(a, b, o, inverse),
+    )
+}
+
+/// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
+#[pyfunction]
+fn rigid_to_matrix<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[4, 4], rigid::to_matrix_batch)
+}
+
+/// Homogeneous matrices `(..., 4, 4)` to transforms `(..., 7)`. With `normalize`
+/// the last row must be `[0, 0, 0, 1]` within `tol` and the rotation block is
+/// orthogonalised if needed ([`rigid::from_matrix`]); without, the block is taken
+/// as a rotation as it is and the last row is not looked at
+/// ([`rigid::from_matrix_unnormalized`]).
+#[pyfunction]
+#[pyo3(signature = (matrix, tol=1e-12, normalize=Flag(true)))]
+fn rigid_from_matrix<'py>(
+    py: Python<'py>,
+    matrix: Arr<'py>,
+    tol: f64,
+    normalize: Flag,
+) -> Out<'py> {
+    let normalize = normalize.0;
+    unary(py, &matrix, "matrix", &[4, 4], &[7], |i, o| {
+        if normalize {
+            rigid::from_matrix_batch(i, o, tol)
+        } else {
+            rigid::from_matrix_unnormalized_batch(i, o)
+        }
+    })
+}
+
+/// Translations `(..., 3)` and unit quaternions `(..., 4)` to transforms `(..., 7)`.
+#[pyfunction]
+fn rigid_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py>) -> Out<'py> {
+    binary(
+        py,
+        &translation,
+        &quat,
+        ("translation", "quat"),
+        &[3],
+        &[4],
+        &[7],
+        rigid::from_components_batch,
+    )
+}
+
+/// The rotation parts of transforms `(..., 7)` as quaternions `(..., 4)`, with the
+/// sign scipy's `Rotation.from_matrix` gives ([`rigid::matrix_sign_quat`]).
+#[pyfunction]
+fn rigid_rotation<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[4], rigid::rotation_batch)
+}
+
+/// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
+#[pyfunction]
+fn rigid_to_exp_coords<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[6], rigid::to_exp_coords_batch)
+}
+
+/// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
+#[pyfunction]
+fn rigid_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py> {
+    unary(
+        py,
+        &exp_coords,
+        "exp_coords",
+        &[6],
+        &[7],
+        rigid::from_exp_coords_batch,
+    )
+}
+
+/// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
+#[pyfunction]
+#[pyo3(signature = (tf, scalar_first=Flag(false)))]
+fn rigid_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &tf, "tf", &[7], &[8], |i, o| {
+        rigid::to_dual_quat_batch(i, o, scalar_first)
+    })
+}
+
+/// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
+#[pyfunction]
+#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+fn rigid_from_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &dual_quat, "dual_quat", &[8], &[7], |i, o| {
+        rigid::from_dual_quat_batch(i, o, scalar_first)
+    })
+}
+
+/// Normalised dual quaternions `(..., 8)` (scipy's `normalize_dual_quaternion`).
+#[pyfunction]
+#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+fn rigid_normalize_dual_quat<'py>(
+    py: Python<'py>,
+    dual_quat: Arr<'py>,
+    scalar_first: Flag,
+) -> Out<'py> {
+    let scalar_first = scalar_first.0;
+    unary(py, &dual_quat, "dual_quat", &[8], &[8], |i, o| {
+        rigid::normalize_dual_quat_batch(i, o, scalar_first)
+    })
+}
+
+/// `T^n` for transforms `(..., 7)`.
+#[pyfunction]
+fn rigid_pow<'py>(py: Python<'py>, tf: Arr<'py>, n: f64) -> Out<'py> {
+    unary(py, &tf, "tf", &[7], &[7], |i, o| rigid::pow_batch(i, o, n))
+}
+
+/// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
+#[pyfunction]
+fn rigid_sclerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[7],
+        &[7],
+        &[],
+        &[7],
+        rigid::sclerp_batch,
+    )
+}
+
+/// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
+#[pyfunction]
+fn rigid_decoupled_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    ternary(
+        py,
+        &a,
+        &b,
+        &t,
+        ("a", "b", "t"),
+        &[7],
+        &[7],
+        &[],
+        &[7],
+        rigid::decoupled_lerp_batch,
+    )
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(rigid_compose, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_inv, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_apply, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_from_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_from_components, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_rotation, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_to_exp_coords, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_from_exp_coords, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_to_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_from_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_normalize_dual_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_pow, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_sclerp, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_decoupled_lerp, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,366 @@
+//! The segment search of the keyframe interpolators: knot sequences with prefetch
+//! hints ([`Knots`]), a galloping search ([`partition_from`]), a per-chunk search
+//! state ([`Cursor`]), a bucket index over the knots ([`segment_index`]) and the
+//! query loop with the thread split of [`crate::batch`] ([`for_queries`]).
+
+use crate::batch;
+use crate::error::Result;
+
+/// Keyframe times as the searches see them: a plain slice, or one field of
+/// fixed-size records ([`Strided`]).
+pub(super) trait Knots: Sync {
+    fn count(&self) -> usize;
+    fn at(&self, i: usize) -> f64;
+    /// Prefetches what a query in segment `i` will read (a hint only).
+    fn prefetch(&self, i: usize);
+}
+
+/// A hint to the CPU that the cache line of `x` will be read soon. No effect on
+/// results; a no-op off x86_64.
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `prefetcht0` only moves a cache line closer; it cannot fault, writes
+    // nothing and reads nothing observable. The pointer comes from a reference. SSE
+    // is part of the x86_64 baseline.
+    unsafe {
+        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(
+            (x as *const T).cast::<i8>(),
+        )
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}
+
+impl Knots for [f64] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        prefetch(&self[i]);
+    }
+}
+
+/// Field `offset` of consecutive records of `stride` numbers.
+pub(super) struct Strided<'a> {
+    pub(super) data: &'a [f64],
+    pub(super) stride: usize,
+    pub(super) offset: usize,
+}
+
+impl Knots for Strided<'_> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.data.len() / self.stride
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.data[i * self.stride + self.offset]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        // Records i and i + 1 (a record may also straddle two lines).
+        let a = i * self.stride;
+        let b = ((i + 2) * self.stride).min(self.data.len()) - 1;
+        prefetch(&self.data[a]);
+        prefetch(&self.data[(a + b) / 2]);
+        prefetch(&self.data[b]);
+    }
+}
+
+/// Plain keyframe times with per-keyframe payload arrays (`(data, width)`) that a
+/// query in segment `i` reads at `i` (and `i + 1`), for prefetching.
+pub(super) struct Keyed<'a, const P: usize> {
+    pub(super) times: &'a [f64],
+    pub(super) payload: [(&'a [f64], usize); P],
+}
+
+impl<const P: usize> Knots for Keyed<'_, P> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.times.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.times[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        prefetch(&self.times[i]);
+        for (data, w) in self.payload {
+            let a = i * w;
+            let b = ((i + 2) * w).min(data.len()) - 1;
+            prefetch(&data[a]);
+            prefetch(&data[b]);
+        }
+    }
+}
+
+/// First index `p` in `0..=a.count()` with `!pred(a[p])`, for a predicate that
+/// holds on a prefix of `a`, by galloping from `guess` then bisecting: `O(log d)`
+/// probes for a guess `d` places off.
+#[inline]
+pub(super) fn partition_from<K: Knots + ?Sized>(
+    a: &K,
+    guess: usize,
+    pred: impl Fn(f64) -> bool,
+) -> usize {
+    let n = a.count();
+    let g = guess.min(n - 1);
+    let (mut lo, mut hi);
+    let mut step = 1;
+    if pred(a.at(g)) {
+        lo = g + 1;
+        loop {
+            let h = g + step;
+            if h >= n {
+                hi = n;
+                break;
+            }
+            if !pred(a.at(h)) {
+                hi = h;
+                break;
+            }
+            lo = h + 1;
+            step <<= 1;
+        }
+    } else {
+        hi = g;
+        loop {
+            if step > g {
+                lo = 0;
+                break;
+            }
+            let l = g - step;
+            if pred(a.at(l)) {
+                lo = l + 1;
+                break;
+            }
+            hi = l;
+            step <<= 1;
+        }
+    }
+    // Invariant: pred holds below lo, fails at hi (or hi == n).
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(a.at(mid)) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Search state carried from one query to the next within a chunk of queries:
+/// the last segment and whether the queries have been ascending so far. Ascending
+/// queries start from the last segment and gallop forward (a merge: `O(1)`
+/// amortised for dense queries, `O(log gap)` for sparse ones); once a query
+/// descends, every query starts from the uniform-spacing guess instead (`O(1)` for
+/// evenly spaced keyframes, `O(log n)` at worst), which does not depend on the
+/// previous query, so the memory accesses of successive random queries overlap.
+#[derive(Clone, Copy)]
+pub(super) struct Cursor<'a> {
+    seg: usize,
+    last: f64,
+    ascending: bool,
+    t0: f64,
+    scale: f64,
+    max_seg: usize,
+    bins: &'a [u32],
+    bin_scale: f64,
+}
+
+impl<'a> Cursor<'a> {
+    /// A cursor over `times`; `bins` is a [`segment_index`] of them, or empty to
+    /// guess from uniform spacing.
+    fn new<K: Knots + ?Sized>(times: &K, bins: &'a [u32]) -> Self {
+        let n = times.count();
+        let span = times.at(n - 1) - times.at(0);
+        Cursor {
+            seg: 0,
+            last: f64::NEG_INFINITY,
+            ascending: true,
+            t0: times.at(0),
+            scale: (n - 1) as f64 / span,
+            max_seg: n - 2,
+            bins,
+            bin_scale: bins.len() as f64 / span,
+        }
+    }
+
+    /// Prefetches the bucket of `t` (a hint only; nothing without an index).
+    #[inline(always)]
+    fn prefetch_bucket(&self, t: f64) {
+        if !self.bins.is_empty() {
+            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
+            prefetch(&self.bins[b]);
+        }
+    }
+
+    /// The start segment for `t`: from the bucket index when there is one (at most
+    /// a step or two from the answer whatever the spacing), else the segment `t`
+    /// would be in if the keyframes were evenly spaced. NaN gives 0.
+    #[inline(always)]
+    fn guess(&self, t: f64) -> usize {
+        if self.bins.is_empty() {
+            (((t - self.t0) * self.scale) as usize).min(self.max_seg)
+        } else {
+            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
+            self.bins[b] as usize
+        }
+    }
+
+    #[inline(always)]
+    fn start(&mut self, t: f64) -> usize {
+        self.ascending &= t >= self.last;
+        self.last = t;
+        if self.ascending {
+            self.seg
+        } else {
+            self.guess(t)
+        }
+    }
+
+    /// scipy `Slerp`'s segment of `t` in `[t_0, t_last]`: `searchsorted(times, t) - 1`
+    /// (left side), with `t_0` in segment 0.
+    #[inline(always)]
+    pub(super) fn left<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
+        let g = self.start(t);
+        let i = if times.at(g) < t && t <= times.at(g + 1) {
+            g
+        } else if t <= self.t0 {
+            0
+        } else {
+            partition_from(times, g, |x| x < t) - 1
+        };
+        self.seg = i;
+        i
+    }
+
+    /// scipy `PPoly`'s interval of `t`: `searchsorted(times, t, 'right') - 1` clipped
+    /// to `[0, n - 2]` (the end segments extrapolate; NaN gives 0).
+    #[inline(always)]
+    pub(super) fn right<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
+        let g = self.start(t);
+        let i = if times.at(g) <= t && t < times.at(g + 1) {
+            g
+        } else if !(t > self.t0) {
+            0
+        } else if t >= times.at(self.max_seg + 1) {
+            self.max_seg
+        } else {
+            (partition_from(times, g, |x| x <= t) - 1).min(self.max_seg)
+        };
+        self.seg = i;
+        i
+    }
+}
+
+/// Queries ahead whose data [`for_queries`] prefetches once queries stop ascending.
+const PREFETCH_AHEAD: usize = 8;
+
+/// Runs `f(index, t, cursor)` for every query time, writing `O` numbers each, in
+/// pieces of [`batch::CHUNK`] queries, in parallel above [`batch::PAR_THRESHOLD`]
+/// ([`batch::for_pieces`]); returns the error of the lowest failing index. For non-ascending queries the keyframe data of the query
+/// [`PREFETCH_AHEAD`] places ahead (at its uniform-spacing guess) is prefetched:
+/// random queries are otherwise bound by one memory latency each, as a query's
+/// work is too long for the CPU to overlap the next one's misses by itself.
+pub(super) fn for_queries<const O: usize, K: Knots + ?Sized, F>(
+    times: &K,
+    bins: &[u32],
+    t: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> Result<()>
+where
+    F: Fn(usize, f64, &mut Cursor) -> Result<[f64; O]> + Sync,
+{
+    batch::check_out(out, O * t.len())?;
+    let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
+        let mut cur = Cursor::new(times, bins);
+        for (k, (&x, r)) in ts.iter().zip(o.chunks_exact_mut(O)).enumerate() {
+            if !cur.ascending {
+                // two stages: the bucket of a query far ahead, then (its bucket now
+                // cached) the keyframe data of a nearer one
+                if let Some(&y) = ts.get(k + 2 * PREFETCH_AHEAD) {
+                    cur.prefetch_bucket(y);
+                }
+                if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
+                    times.prefetch(cur.guess(y));
+                }
+            }
+            r.copy_from_slice(&f(start + k, x, &mut cur)?);
+        }
+        Ok(())
+    };
+    batch::for_pieces(out, O, |start, o| {
+        run(start, &t[start..start + o.len() / O], o)
+    })
+    .into_iter()
+    .collect()
+}
+
+pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
+    let n = times.count();
+    if n < 2 || n > u32::MAX as usize {
+        return Vec::new();
+    }
+    let (t0, span) = (times.at(0), times.at(n - 1) - times.at(0));
+    let edge = |b: usize| t0 + span * (b as f64 / n as f64);
+    // Each chunk of buckets finds its first segment by bisection, then merges.
+    let fill = |first: usize, out: &mut [u32]| {
+        let mut seg = (partition_from(times, 0, |x| x <= edge(first)).max(1) - 1).min(n - 2);
+        for (k, o) in out.iter_mut().enumerate() {
+            let e = edge(first + k);
+            while seg < n - 2 && times.at(seg + 1) <= e {
+                seg += 1;
+            }
+            *o = seg as u32;
+        }
+    };
+    let mut bins = vec![0u32; n];
+    batch::for_pieces(&mut bins, 1, fill);
+    bins
+}
+
+/// Evaluates the slerp table of [`slerp_table_build`] (only its length is checked
+/// here), with the bucket index of [`slerp_table_index`] (or an empty one). See
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partition_from_agrees_with_partition_point() {
+        let a: Vec<f64> = (0..50).map(|i| (i / 3) as f64).collect();
+        for g in [0, 1, 7, 25, 49, 60] {
+            for t in [-1.0, 0.0, 0.5, 3.0, 8.0, 16.0, 17.0] {
+                assert_eq!(
+                    partition_from(a.as_slice(), g, |x| x < t),
+                    a.partition_point(|&x| x < t)
+                );
+                assert_eq!(
+                    partition_from(a.as_slice(), g, |x| x <= t),
+                    a.partition_point(|&x| x <= t)
+                );
+                let rec: Vec<f64> = a.iter().flat_map(|&x| [0.0, x, 9.0]).collect();
+                let s = Strided {
+                    data: &rec,
+                    stride: 3,
+                    offset: 1,
+                };
+                assert_eq!(
+                    partition_from(&s, g, |x| x < t),
+                    a.partition_point(|&x| x < t)
+                );
+            }
+        }
+    }
+}
