@@ -13,7 +13,7 @@ import operator
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, call, exponent
+from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
 from kinemath._batch import Batched
 from kinemath._rotation import EMPTY_MEAN, Rotation, _raw
 
@@ -133,12 +133,9 @@ class RigidTransform(Batched):
         t = as_float_array(translation, "translation")
         if t.ndim == 0 or t.shape[-1] != 3:
             raise ValueError(f"Expected `translation` to have shape (..., 3), got {t.shape}.")
-        try:
-            return _tf(_core.rigid_from_components(t, q))
-        except _core.ShapeMismatch:
-            raise ValueError(
-                f"Cannot broadcast translations of shape {t.shape[:-1]} against rotations of shape {q.shape[:-1]}."
-            ) from None
+        t, q = broadcast_pair(t, t.shape[:-1], q, q.shape[:-1], lambda: (
+            f"Cannot broadcast translations of shape {t.shape[:-1]} against rotations of shape {q.shape[:-1]}."))
+        return _tf(_core.rigid_from_components(t, q))
 
     @staticmethod
     def from_exp_coords(exp_coords) -> RigidTransform:
@@ -255,10 +252,9 @@ class RigidTransform(Batched):
         v = as_float_array(vector, "vector")
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
-        try:
-            return _core.rigid_apply(tf, v, bool(inverse))
-        except _core.ShapeMismatch:
-            raise ValueError("operands could not be broadcast together") from None
+        lead_t, lead_v = tf.shape[:-1], v.shape[:-1]
+        tf, v = broadcast_pair(tf, lead_t, v, lead_v, lambda: "operands could not be broadcast together")
+        return _core.rigid_apply(tf, v, bool(inverse))
 
     def __mul__(self, other):
         """``self * other``: apply ``other`` first. ``other`` may be a Rotation."""
@@ -270,9 +266,10 @@ class RigidTransform(Batched):
         try:
             return _tf(_core.rigid_compose(a, b))
         except _core.ShapeMismatch:
-            raise ValueError(
-                f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."
-            ) from None
+            pass
+        a, b = broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: (
+            f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."))
+        return _tf(_core.rigid_compose(a, b))
 
     def __rmul__(self, other):
         """``rotation * transform`` for a Rotation on the left."""

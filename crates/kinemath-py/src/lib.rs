@@ -133,7 +133,7 @@ where
 
 /// numpy's broadcasting rule for any number of shapes (aligned at the right, each
 /// dimension equal or 1), or None when they are incompatible.
-pub(crate) fn broadcast_shapes(shapes: &[&[usize]]) -> Option<Vec<usize>> {
+fn broadcast_shapes(shapes: &[&[usize]]) -> Option<Vec<usize>> {
     let n = shapes.iter().map(|s| s.len()).max().unwrap_or(0);
     let mut out = vec![1; n];
     for s in shapes {
@@ -149,52 +149,12 @@ pub(crate) fn broadcast_shapes(shapes: &[&[usize]]) -> Option<Vec<usize>> {
     Some(out)
 }
 
-/// An operand's elements (`width` numbers each, leading shape `shape`) for the
-/// common leading shape `lead`: the data as it is when the kernels can pair it
-/// directly (it has `lead`'s shape or a single element), otherwise a copy with every
-/// element repeated along the broadcast dimensions (numpy's `broadcast_to`).
-fn broadcast_to<'a>(
-    data: &'a [f64],
-    shape: &[usize],
-    lead: &[usize],
-    width: usize,
-) -> std::borrow::Cow<'a, [f64]> {
-    if shape == lead || shape.iter().product::<usize>() == 1 {
-        return std::borrow::Cow::Borrowed(data);
-    }
-    // Element strides of the operand along `lead`'s dimensions (0 where it broadcasts).
-    let pad = lead.len() - shape.len();
-    let mut strides = vec![0; lead.len()];
-    let mut step = 1;
-    for k in (0..shape.len()).rev() {
-        strides[pad + k] = if shape[k] == 1 { 0 } else { step };
-        step *= shape[k];
-    }
-    let total: usize = lead.iter().product();
-    let mut out = Vec::with_capacity(total * width);
-    let mut index = vec![0; lead.len()];
-    let mut src = 0;
-    for _ in 0..total {
-        out.extend_from_slice(&data[src * width..(src + 1) * width]);
-        // the next multi-index, odometer-style
-        for k in (0..lead.len()).rev() {
-            index[k] += 1;
-            src += strides[k];
-            if index[k] < lead[k] {
-                break;
-            }
-            src -= strides[k] * index[k];
-            index[k] = 0;
-        }
-    }
-    std::borrow::Cow::Owned(out)
-}
-
 /// Applies a broadcasting kernel of `K` operands `(..., *trailing[k])` to give
-/// `(..., *tout)`: the one broadcasting rule of the bindings. The leading shapes
-/// broadcast as in numpy; operands with the common leading shape or a single
-/// element go to the kernel as they are, others are broadcast (copied) first.
-/// Incompatible shapes raise `ShapeMismatch`, naming every operand.
+/// `(..., *tout)`: the one broadcasting rule of the bindings, the pairs the kernels
+/// take without copying. Every operand has the common leading shape or holds a
+/// single element; the result has numpy's broadcast shape of the leading shapes.
+/// Other shapes raise `ShapeMismatch`, naming every operand (the Python layer
+/// catches it where scipy broadcasts further, or words the error its own way).
 pub(crate) fn broadcast_call<'py, const K: usize, F>(
     py: Python<'py>,
     arrays: [&PyReadonlyArrayDyn<'py, f64>; K],
@@ -211,7 +171,13 @@ where
         leads.push(leading(arrays[k], names[k], trailing[k])?);
     }
     let shapes: Vec<&[usize]> = leads.iter().map(|l| l.as_slice()).collect();
-    let Some(lead) = broadcast_shapes(&shapes) else {
+    let many: Vec<&[usize]> = shapes
+        .iter()
+        .copied()
+        .filter(|s| s.iter().product::<usize>() != 1)
+        .collect();
+    let pairable = many.windows(2).all(|w| w[0] == w[1]);
+    let Some(lead) = broadcast_shapes(&shapes).filter(|_| pairable) else {
         let parts: Vec<String> = (0..K)
             .map(|k| format!("`{}` of leading shape {}", names[k], py_shape(&leads[k])))
             .collect();
@@ -223,17 +189,10 @@ where
             [] => "Cannot broadcast.".to_string(),
         }));
     };
-    let mut data = Vec::with_capacity(K);
+    let mut inputs: [&[f64]; K] = [&[]; K];
     for k in 0..K {
-        let width: usize = trailing[k].iter().product();
-        data.push(broadcast_to(
-            slice(arrays[k], names[k])?,
-            &leads[k],
-            &lead,
-            width,
-        ));
+        inputs[k] = slice(arrays[k], names[k])?;
     }
-    let inputs: [&[f64]; K] = std::array::from_fn(|k| &*data[k]);
     let out = new_array(py, &with_trailing(&lead, tout));
     {
         let mut guard = out.readwrite();
