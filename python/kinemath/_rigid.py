@@ -362,13 +362,8 @@ class _SharedMatrixTransform(RigidTransform):
 
     def apply(self, vector, inverse: bool = False) -> np.ndarray:
         m = self._shared
-        r, t = m[..., :3, :3], m[..., :3, 3]
         v = as_float_array(vector, "vector")
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected vector to have shape (..., 3), got {v.shape}.")
-        try:
-            if inverse:
-                return np.einsum("...ji,...j->...i", r, v - t)
-            return np.einsum("...ij,...j->...i", r, v) + t
-        except ValueError:
-            raise ValueError("operands could not be broadcast together") from None
+        m, v = broadcast_pair(m, m.shape[:-2], v, v.shape[:-1], lambda: "operands could not be broadcast together")
+        return _core.rigid_apply_matrix(m, v, bool(inverse))

@@ -54,6 +54,29 @@ fn rigid_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: F
     )
 }
 
+/// `R x + t` (or `R^T (x - t)` with `inverse`) for homogeneous matrices
+/// `(..., 4, 4)` used as they are and vectors `(..., 3)`.
+#[pyfunction]
+#[pyo3(signature = (matrix, vectors, inverse=Flag(false)))]
+fn rigid_apply_matrix<'py>(
+    py: Python<'py>,
+    matrix: Arr<'py>,
+    vectors: Arr<'py>,
+    inverse: Flag,
+) -> Out<'py> {
+    let inverse = inverse.0;
+    binary(
+        py,
+        &matrix,
+        &vectors,
+        ("matrix", "vectors"),
+        &[4, 4],
+        &[3],
+        &[3],
+        |a, b, o| rigid::apply_matrix_batch(a, b, o, inverse),
+    )
+}
+
 /// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
 #[pyfunction]
 fn rigid_to_matrix<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
@@ -202,6 +225,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rigid_compose, m)?)?;
     m.add_function(wrap_pyfunction!(rigid_inv, m)?)?;
     m.add_function(wrap_pyfunction!(rigid_apply, m)?)?;
+    m.add_function(wrap_pyfunction!(rigid_apply_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(rigid_to_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(rigid_from_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(rigid_from_components, m)?)?;

@@ -559,6 +559,43 @@ mod tests {
         assert!(crate::rotation::compose_batch(&[0.0; 8], &[0.0; 12], &mut out).is_err());
     }
 
+    /// The three-operand map broadcasts a single element of any operand, splits over
+    /// threads like the others, and gives exactly the per-element results.
+    #[test]
+    fn map3_broadcasts_and_splits() {
+        let n = PAR_THRESHOLD * 2 + 5;
+        let a = inputs(n, 3, 2.0);
+        let b = inputs(n, 3, 5.0);
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+        let f = |x: &[f64; 3], y: &[f64; 3], s: &[f64; 1]| -> [f64; 3] {
+            std::array::from_fn(|k| x[k] * s[0] - y[k])
+        };
+        let mut out = vec![0.0; 3 * n];
+        map3::<3, 3, 1, 3, _>(&a, &b[..3], &t, &mut out, f).unwrap();
+        for i in (0..n).step_by(101) {
+            let want = f(arr(&a[3 * i..3 * i + 3]), arr(&b[..3]), &[t[i]]);
+            assert!(same_bits(&out[3 * i..3 * i + 3], &want), "{i}");
+        }
+        map3::<3, 3, 1, 3, _>(&a[..3], &b, &t[..1], &mut out, f).unwrap();
+        let want = f(arr(&a[..3]), arr(&b[3 * (n - 1)..]), &[t[0]]);
+        assert!(same_bits(&out[3 * (n - 1)..], &want));
+        // the counts name all three operands; an empty operand broadcasts only against one
+        match map3::<3, 3, 1, 3, _>(&a, &b[..6], &t, &mut out, f) {
+            Err(e @ Error::Broadcast { .. }) => assert_eq!(
+                e.to_string(),
+                format!("cannot broadcast {n}, 2 and {n} elements together")
+            ),
+            other => panic!("{other:?}"),
+        }
+        let mut none: Vec<f64> = Vec::new();
+        map3::<3, 3, 1, 3, _>(&[], &b[..3], &t[..1], &mut none, f).unwrap();
+        assert!(map3::<3, 3, 1, 3, _>(&[], &b[..6], &t[..1], &mut none, f).is_err());
+        assert!(matches!(
+            map3::<3, 3, 1, 3, _>(&a[..3], &b[..3], &t[..1], &mut out, f),
+            Err(Error::OutputLength { expected: 3, .. })
+        ));
+    }
+
     /// Inputs with the special values the kernels must handle alike on every path.
     fn inputs(n: usize, width: usize, scale: f64) -> Vec<f64> {
         let mut x: u64 = 0x243f6a8885a308d3;

@@ -112,6 +112,22 @@ pub fn apply_inverse(a: &Transform, x: &Vec3) -> Vec3 {
     quaternion::rotate_inverse(&a.rotation, &vector::sub(x, &a.translation))
 }
 
+/// `R x + t` (or `R^T (x - t)` with `inverse`) straight from a homogeneous matrix
+/// `[[R, t], [0, 0, 0, 1]]` whose rotation block is used as it is (scipy's
+/// `RigidTransform(matrix, normalize=False, copy=False)` applies the caller's
+/// matrix): no orthogonalisation, the last row not looked at. Equals [`apply`] (or
+/// [`apply_inverse`]) of [`from_matrix`] to rounding when `R` is a rotation.
+#[must_use]
+#[inline(always)]
+pub fn apply_matrix(m: &Mat4, x: &Vec3, inverse: bool) -> Vec3 {
+    if inverse {
+        let d = [x[0] - m[0][3], x[1] - m[1][3], x[2] - m[2][3]];
+        std::array::from_fn(|i| m[0][i] * d[0] + m[1][i] * d[1] + m[2][i] * d[2])
+    } else {
+        std::array::from_fn(|i| m[i][0] * x[0] + m[i][1] * x[1] + m[i][2] * x[2] + m[i][3])
+    }
+}
+
 /// The homogeneous matrix `[[R, t], [0, 0, 0, 1]]`; `to_matrix(compose(a, b)) ==
 /// to_matrix(a) to_matrix(b)` to rounding.
 #[must_use]
@@ -411,6 +427,18 @@ pub fn apply_batch(a: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Resu
             |x, y| apply(&tf(x), y),
         )
     }
+}
+
+/// [`apply_matrix`] of row-major 4x4 matrices (16 numbers each) to vectors (3 each),
+/// with broadcasting of a single matrix or a single vector.
+pub fn apply_matrix_batch(m: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
+    map2::<16, 3, 3, _>(
+        m,
+        v,
+        out,
+        #[inline(always)]
+        move |x, y| apply_matrix(&mat4(x), y, inverse),
+    )
 }
 
 /// Transforms to row-major 4x4 matrices (16 numbers each).
@@ -792,6 +820,33 @@ mod tests {
         sclerp_batch(&tfs, &one, &[0.0], &mut s).unwrap();
         assert_eq!(s, tfs);
         assert!(sclerp_batch(&tfs, &tfs[..14], &[0.5], &mut s).is_err());
+    }
+
+    #[test]
+    fn apply_matrix_matches_apply_and_uses_the_block_as_given() {
+        let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
+        let m = to_matrix(&a);
+        let x = [0.7, -1.1, 2.3];
+        assert!(close(&apply_matrix(&m, &x, false), &apply(&a, &x), 1e-15));
+        assert!(close(
+            &apply_matrix(&m, &x, true),
+            &apply_inverse(&a, &x),
+            1e-15
+        ));
+        // a scaled block is applied as it is: diag(2, 3, 4), t = (1, 0, 0)
+        let mut s = [[0.0; 4]; 4];
+        (s[0][0], s[1][1], s[2][2], s[0][3], s[3][3]) = (2.0, 3.0, 4.0, 1.0, 1.0);
+        assert_eq!(apply_matrix(&s, &[1.0, 1.0, 1.0], false), [3.0, 3.0, 4.0]);
+        assert_eq!(apply_matrix(&s, &[3.0, 1.0, 1.0], true), [4.0, 3.0, 4.0]);
+        let mut out = vec![0.0; 6];
+        apply_matrix_batch(
+            &m.as_flattened().to_vec(),
+            &[x, x].concat(),
+            &mut out,
+            false,
+        )
+        .unwrap();
+        assert_eq!(&out[3..], &apply_matrix(&m, &x, false));
     }
 
     #[test]

@@ -238,15 +238,23 @@ mod tests {
         assert!(rotation_angle(arr::<4>(&out[8..12]), &quat_at(&quats, 2)) < 1e-15);
         assert!(table.eval(&[times[6] + 1e-12], &mut out[..4]).is_err());
         match table.eval(&[0.1, f64::NAN], &mut out[..8]) {
-            Err(Error::InvalidArgument(m)) => {
+            Err(e @ Error::OutOfRange { index: 1, .. }) => {
+                let m = e.to_string();
                 assert!(m.contains("index 1") && m.contains("[0.0, "), "{m}")
             }
             other => panic!("{other:?}"),
         }
-        assert!(SlerpTable::new(&[0.0, 1.0, 1.0], &quats[..12]).is_err());
-        assert!(SlerpTable::new(&[0.0, f64::NAN], &quats[..8]).is_err());
-        assert!(SlerpTable::new(&[0.0], &quats[..4]).is_err());
-        assert!(SlerpTable::new(&[0.0, 1.0], &quats[..12]).is_err());
+        for (ts, n) in [
+            (&[0.0, 1.0, 1.0][..], 3),
+            (&[0.0, f64::NAN], 2),
+            (&[0.0], 1),
+            (&[0.0, 1.0], 3),
+        ] {
+            assert!(matches!(
+                SlerpTable::new(ts, &quats[..4 * n]),
+                Err(Error::Keyframes(_))
+            ));
+        }
     }
 
     #[test]
@@ -301,7 +309,8 @@ mod tests {
         bad[m - 10] = t1 + 1.0;
         bad[m - 5] = f64::NAN;
         match table.eval(&bad, &mut a) {
-            Err(Error::InvalidArgument(msg)) => {
+            Err(e @ Error::OutOfRange { .. }) => {
+                let msg = e.to_string();
                 assert!(msg.contains(&format!("index {}", m - 10)), "{msg}")
             }
             other => panic!("{other:?}"),
