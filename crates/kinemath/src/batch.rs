@@ -48,7 +48,7 @@ fn elems_mut<const N: usize>(s: &mut [f64]) -> &mut [[f64; N]] {
 /// The number of `width`-number elements in a buffer of `len` numbers, or
 /// [`Error::Length`] naming `what`.
 pub(crate) fn check_len(what: &'static str, len: usize, width: usize) -> Result<usize> {
-    if len % width != 0 {
+    if !len.is_multiple_of(width) {
         return Err(Error::Length { what, len, width });
     }
     Ok(len / width)

@@ -266,6 +266,7 @@ pub fn matrix_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Re
 /// increasing (in parallel for long sequences). Returns the keyframe count. The
 /// count checks give scipy's messages; the Python layer checks only what scipy
 /// words differently (fewer than 2 rotations, the shape of `times`).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(b > a)` rejects NaN too, on purpose
 pub(crate) fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
     let n = times.len();
     let nq = check_len("quaternions", quats.len(), 4)?;

@@ -247,6 +247,7 @@ impl<'a> Cursor<'a> {
     /// scipy `PPoly`'s interval of `t`: `searchsorted(times, t, 'right') - 1` clipped
     /// to `[0, n - 2]` (the end segments extrapolate; NaN gives 0).
     #[inline(always)]
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(t > t0)` holds for NaN, on purpose
     pub(super) fn right<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
         let g = self.start(t);
         let i = if times.at(g) <= t && t < times.at(g + 1) {

@@ -73,7 +73,7 @@ pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
 /// here: the records are trusted to be a built table), with the bucket index of
 /// [`slerp_table_index`] (or an empty one). See [`SlerpTable::eval`].
 pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64]) -> Result<()> {
-    if table.len() % SLERP_RECORD != 0 || table.len() < 2 * SLERP_RECORD {
+    if !table.len().is_multiple_of(SLERP_RECORD) || table.len() < 2 * SLERP_RECORD {
         return Err(Error::InvalidArgument(format!(
             "slerp table: {} numbers is not a table of at least 2 records of {SLERP_RECORD}",
             table.len()
