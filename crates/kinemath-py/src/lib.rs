@@ -14,7 +14,8 @@ mod algebra;
 mod bvh;
 mod clip;
 mod errors;
-mod motion;
+mod interpolation;
+mod rigid;
 mod rotations;
 mod skeleton;
 
@@ -131,33 +132,78 @@ where
     Ok(out)
 }
 
-/// numpy's broadcasting rule for two shapes, or None when they are incompatible.
-fn broadcast_shape(a: &[usize], b: &[usize]) -> Option<Vec<usize>> {
-    let n = a.len().max(b.len());
-    let mut out = vec![0; n];
-    for i in 0..n {
-        let da = if i + a.len() >= n {
-            a[i + a.len() - n]
-        } else {
-            1
-        };
-        let db = if i + b.len() >= n {
-            b[i + b.len() - n]
-        } else {
-            1
-        };
-        out[i] = match (da, db) {
-            (x, y) if x == y => x,
-            (1, y) => y,
-            (x, 1) => x,
-            _ => return None,
-        };
+/// numpy's broadcasting rule for any number of shapes (aligned at the right, each
+/// dimension equal or 1), or None when they are incompatible.
+fn broadcast_shapes(shapes: &[&[usize]]) -> Option<Vec<usize>> {
+    let n = shapes.iter().map(|s| s.len()).max().unwrap_or(0);
+    let mut out = vec![1; n];
+    for s in shapes {
+        for (k, &d) in s.iter().enumerate() {
+            let o = &mut out[n - s.len() + k];
+            if *o == 1 {
+                *o = d;
+            } else if d != 1 && d != *o {
+                return None;
+            }
+        }
     }
     Some(out)
 }
 
-/// Applies a broadcasting binary kernel. Each operand is `(..., *ta)` / `(..., *tb)`;
-/// one of them may hold a single element, otherwise their leading shapes must match.
+/// Applies a broadcasting kernel of `K` operands `(..., *trailing[k])` to give
+/// `(..., *tout)`: the one broadcasting rule of the bindings, the pairs the kernels
+/// take without copying. Every operand has the common leading shape or holds a
+/// single element; the result has numpy's broadcast shape of the leading shapes.
+/// Other shapes raise `ShapeMismatch`, naming every operand (the Python layer
+/// catches it where scipy broadcasts further, or words the error its own way).
+pub(crate) fn broadcast_call<'py, const K: usize, F>(
+    py: Python<'py>,
+    arrays: [&PyReadonlyArrayDyn<'py, f64>; K],
+    names: [&str; K],
+    trailing: [&[usize]; K],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce([&[f64]; K], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let mut leads: Vec<Vec<usize>> = Vec::with_capacity(K);
+    for k in 0..K {
+        leads.push(leading(arrays[k], names[k], trailing[k])?);
+    }
+    let shapes: Vec<&[usize]> = leads.iter().map(|l| l.as_slice()).collect();
+    let many: Vec<&[usize]> = shapes
+        .iter()
+        .copied()
+        .filter(|s| s.iter().product::<usize>() != 1)
+        .collect();
+    let pairable = many.windows(2).all(|w| w[0] == w[1]);
+    let Some(lead) = broadcast_shapes(&shapes).filter(|_| pairable) else {
+        let parts: Vec<String> = (0..K)
+            .map(|k| format!("`{}` of leading shape {}", names[k], py_shape(&leads[k])))
+            .collect();
+        return Err(ShapeMismatch::new_err(match parts.as_slice() {
+            [a, b] => format!("Cannot broadcast {a} against {b}."),
+            [init @ .., last] => {
+                format!("Cannot broadcast {} and {last} together.", init.join(", "))
+            }
+            [] => "Cannot broadcast.".to_string(),
+        }));
+    };
+    let mut inputs: [&[f64]; K] = [&[]; K];
+    for k in 0..K {
+        inputs[k] = slice(arrays[k], names[k])?;
+    }
+    let out = new_array(py, &with_trailing(&lead, tout));
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        run(py, lead.iter().product(), || kernel(inputs, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
+}
+
+/// [`broadcast_call`] of a binary kernel: operands `(..., *ta)` and `(..., *tb)`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn binary<'py, F>(
     py: Python<'py>,
@@ -172,29 +218,42 @@ pub(crate) fn binary<'py, F>(
 where
     F: FnOnce(&[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    let la = leading(a, names.0, ta)?;
-    let lb = leading(b, names.1, tb)?;
-    let (na, nb): (usize, usize) = (la.iter().product(), lb.iter().product());
-    let lead = match broadcast_shape(&la, &lb) {
-        Some(s) if la == lb || na == 1 || nb == 1 => s,
-        _ => {
-            return Err(ShapeMismatch::new_err(format!(
-                "Cannot broadcast `{}` of leading shape {} against `{}` of leading shape {}.",
-                names.0,
-                py_shape(&la),
-                names.1,
-                py_shape(&lb)
-            )))
-        }
-    };
-    let (sa, sb) = (slice(a, names.0)?, slice(b, names.1)?);
-    let out = new_array(py, &with_trailing(&lead, tout));
-    {
-        let mut guard = out.readwrite();
-        let o = guard.as_slice_mut().expect("fresh array is contiguous");
-        run(py, lead.iter().product(), || kernel(sa, sb, o)).map_err(to_py_err)?;
-    }
-    Ok(out)
+    broadcast_call(
+        py,
+        [a, b],
+        [names.0, names.1],
+        [ta, tb],
+        tout,
+        |[x, y], o| kernel(x, y, o),
+    )
+}
+
+/// [`broadcast_call`] of a ternary kernel: operands `(..., *ta)`, `(..., *tb)`,
+/// `(..., *tc)`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn ternary<'py, F>(
+    py: Python<'py>,
+    a: &PyReadonlyArrayDyn<'py, f64>,
+    b: &PyReadonlyArrayDyn<'py, f64>,
+    c: &PyReadonlyArrayDyn<'py, f64>,
+    names: (&str, &str, &str),
+    ta: &[usize],
+    tb: &[usize],
+    tc: &[usize],
+    tout: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+{
+    broadcast_call(
+        py,
+        [a, b, c],
+        [names.0, names.1, names.2],
+        [ta, tb, tc],
+        tout,
+        |[x, y, z], o| kernel(x, y, z, o),
+    )
 }
 
 #[pymodule]
@@ -203,7 +262,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
     rotations::register(m)?;
     algebra::register(m)?;
-    motion::register(m)?;
+    interpolation::register(m)?;
+    rigid::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;
     clip::register(m)?;
