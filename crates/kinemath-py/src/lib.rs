@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 
 mod algebra;
 mod bvh;
-mod clip;
+mod motion;
 mod errors;
 mod interpolation;
 mod rigid;
@@ -266,6 +266,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rigid::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;
-    clip::register(m)?;
+    motion::register(m)?;
     Ok(())
 }
