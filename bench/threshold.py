@@ -42,10 +42,10 @@ DEFAULT_SIZES = sorted({256, 1024, 4096, 8192, PAR - 1, PAR, 32768, 65536, 26214
 
 # name -> callable(q, q2) running one kernel on (N, 4) unit quaternions
 KERNELS = {
-    "from_quat (normalize)": lambda q, q2: _core.quat_normalize(q, False),
-    "as_matrix": lambda q, q2: _core.quat_to_matrix(q),
-    "r1 * r2 (compose)": lambda q, q2: _core.compose(q, q2),
-    "as_euler('XYZ')": lambda q, q2: _core.quat_to_euler("XYZ", q, 1.0),
+    "from_quat (normalize)": lambda q, q2: _core.rotation_from_quat(q, False),
+    "as_matrix": lambda q, q2: _core.rotation_to_matrix(q),
+    "r1 * r2 (compose)": lambda q, q2: _core.rotation_compose(q, q2),
+    "as_euler('XYZ')": lambda q, q2: _core.rotation_to_euler("XYZ", q, 1.0),
 }
 
 

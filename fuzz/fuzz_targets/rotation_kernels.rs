@@ -1,13 +1,14 @@
-//! Every rotation kernel of `kinemath::batch` on arbitrary numbers (NaN, infinities,
+//! Every batch kernel of `kinemath::rotation`, `quaternion`, `vector` and `rotvec` on
+//! arbitrary numbers (NaN, infinities,
 //! subnormals, huge values), lengths and flags. Checks: no panic or hang; malformed
 //! lengths are errors; results have the documented properties for finite input
 //! (unit quaternions, angles in their ranges, lengths preserved); the parallel path
 //! gives the serial path's bits.
 #![no_main]
 
-use kinemath::rotation;
 use kinemath::euler::EulerSeq;
 use kinemath::Error;
+use kinemath::{quaternion, rotation, rotvec, vector};
 use kinemath_fuzz::{assert_unit, in_range, same, tile, units, Layout, Reader};
 use libfuzzer_sys::fuzz_target;
 use std::f64::consts::PI;
@@ -81,7 +82,7 @@ fuzz_target!(|data: &[u8]| {
     let op = r.byte();
     let lay = Layout::read(&mut r);
     let n = lay.n;
-    match op % 19 {
+    match op % 24 {
         0 => {
             // from_quat: unit output for finite non-zero input; zero norm is an error.
             let sf = r.flag();
@@ -91,7 +92,7 @@ fuzz_target!(|data: &[u8]| {
                     for (x, u) in q.chunks_exact(4).zip(out.chunks_exact(4)) {
                         assert!(x.iter().any(|&c| c != 0.0), "zero quaternion accepted");
                         if in_range(x, f64::MAX) {
-                            assert_unit(u, 4e-15, "quat_normalize", x);
+                            assert_unit(u, 4e-15, "from_quat", x);
                         }
                     }
                 }
@@ -146,25 +147,25 @@ fuzz_target!(|data: &[u8]| {
             if lay.malformed(9) {
                 assert!(res.is_err());
             } else if res.is_ok() && !assume_valid {
-                check_unit_outputs(&m, 9, &out, 1e100, "matrix_to_quat");
+                check_unit_outputs(&m, 9, &out, 1e100, "from_matrix");
             } else if let Err(e) = res {
-                assert!(
-                    matches!(e, Error::NotRotation { .. } | Error::ZeroNorm { .. }),
-                    "{e:?}"
-                );
+                assert!(matches!(e, Error::NonPositiveDeterminant { .. }), "{e:?}");
             }
         }
         4 => {
             let s = scale(&mut r);
             let v = r.elements(n, 3, lay.ragged);
-            if let Some(out) = run_unary(&lay, &v, 3, 4, &|a, o| rotation::from_rotvec_batch(a, o, s)) {
-                check_unit_outputs(&v, 3, &out, 1e150, "rotvec_to_quat");
+            if let Some(out) =
+                run_unary(&lay, &v, 3, 4, &|a, o| rotation::from_rotvec_batch(a, o, s))
+            {
+                check_unit_outputs(&v, 3, &out, 1e150, "from_rotvec");
             }
         }
         5 => {
             let s = scale(&mut r);
             let q = units(&r.elements(n, 4, lay.ragged));
-            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| rotation::to_rotvec_batch(a, o, s)) {
+            if let Some(out) = run_unary(&lay, &q, 4, 3, &|a, o| rotation::to_rotvec_batch(a, o, s))
+            {
                 for v in out.chunks_exact(3) {
                     let a = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
                     assert!(a <= (PI + 1e-12) * s, "rotvec angle {a} beyond pi");
@@ -174,7 +175,7 @@ fuzz_target!(|data: &[u8]| {
         6 => {
             let p = r.elements(n, 3, lay.ragged);
             if let Some(out) = run_unary(&lay, &p, 3, 4, &|a, o| rotation::from_mrp_batch(a, o)) {
-                check_unit_outputs(&p, 3, &out, 1e100, "mrp_to_quat");
+                check_unit_outputs(&p, 3, &out, 1e100, "from_mrp");
             }
         }
         7 => {
@@ -194,7 +195,7 @@ fuzz_target!(|data: &[u8]| {
             if let Some(out) = run_unary(&lay, &a, sq.len, 4, &|x, o| {
                 rotation::from_euler_batch(&sq, x, o, s)
             }) {
-                check_unit_outputs(&a, sq.len, &out, f64::MAX, "euler_to_quat");
+                check_unit_outputs(&a, sq.len, &out, f64::MAX, "from_euler");
             }
         }
         9 => {
@@ -237,7 +238,7 @@ fuzz_target!(|data: &[u8]| {
             if rotation::from_davenport_batch(&axes, extrinsic, &a, &mut out, s).is_ok() {
                 assert!(!lay.malformed(k));
                 if in_range(axes.as_flattened(), 1e100) {
-                    check_unit_outputs(&a, k, &out, 1e15, "davenport_to_quat");
+                    check_unit_outputs(&a, k, &out, 1e15, "from_davenport");
                 }
             }
             let q = units(&r.elements(n, 4, lay.ragged));
@@ -255,18 +256,18 @@ fuzz_target!(|data: &[u8]| {
                 _ => (n, r.below(9)),
             };
             let p = units(&r.elements(na, 4, lay.ragged));
-            let wb = if op % 19 == 13 { 3 } else { 4 };
+            let wb = if op % 24 == 13 { 3 } else { 4 };
             let b = r.elements(nb, wb, false);
             let b = if wb == 4 { units(&b) } else { b };
             let m = if na == 1 { nb } else { na };
-            let wout = match op % 19 {
+            let wout = match op % 24 {
                 11 => 4,
                 13 => 3,
                 _ => 1,
             };
             let mut out = vec![0.0; lay.out_len(m, wout)];
             let inverse = r.flag();
-            let res = match op % 19 {
+            let res = match op % 24 {
                 11 => rotation::compose_batch(&p, &b, &mut out),
                 13 => rotation::apply_batch(&p, &b, &mut out, inverse),
                 _ => rotation::angle_between_batch(&p, &b, &mut out),
@@ -278,7 +279,7 @@ fuzz_target!(|data: &[u8]| {
                 "{na} against {nb} elements, layout {lay:?}"
             );
             if res.is_ok() {
-                match op % 19 {
+                match op % 24 {
                     11 => {
                         for q in out.chunks_exact(4) {
                             assert_unit(q, 4e-15, "compose", &p);
@@ -321,7 +322,9 @@ fuzz_target!(|data: &[u8]| {
                     );
                 }
             }
-            if let Some(out) = run_unary(&lay, &units(&q), 4, 1, &|a, o| rotation::magnitude_batch(a, o)) {
+            if let Some(out) = run_unary(&lay, &units(&q), 4, 1, &|a, o| {
+                rotation::magnitude_batch(a, o)
+            }) {
                 assert!(
                     out.iter().all(|a| (0.0..=PI).contains(a)),
                     "magnitude outside [0, pi]: {out:?}"
@@ -360,6 +363,84 @@ fuzz_target!(|data: &[u8]| {
                         }
                     }
                 }
+            }
+        }
+        19 => {
+            // The unary general-quaternion kernels: no panic; errors only for malformed
+            // lengths or a zero quaternion (inv, normalize, log).
+            let q = r.elements(n, 4, lay.ragged);
+            let kernels: [(Unary, usize, bool); 6] = [
+                (&|a, o| quaternion::conj_batch(a, o), 4, false),
+                (&|a, o| quaternion::inv_batch(a, o), 4, true),
+                (&|a, o| quaternion::norm_batch(a, o), 1, false),
+                (&|a, o| quaternion::normalize_batch(a, o), 4, true),
+                (&|a, o| quaternion::exp_batch(a, o), 4, false),
+                (&|a, o| quaternion::log_batch(a, o), 4, true),
+            ];
+            let has_zero = q.chunks_exact(4).any(|x| x.iter().all(|&c| c == 0.0));
+            for (kernel, wout, zero_fails) in kernels {
+                let res = run_unary(&lay, &q, 4, wout, kernel);
+                if !lay.malformed(4) {
+                    assert_eq!(res.is_none(), zero_fails && has_zero, "zero quaternion");
+                }
+            }
+        }
+        20 | 21 => {
+            // Binary general-quaternion kernels with broadcasting.
+            let (na, nb) = if r.flag() { (1, n) } else { (n, n) };
+            let p = r.elements(na, 4, lay.ragged);
+            let (wb, wout) = if op % 24 == 20 { (4, 4) } else { (3, 3) };
+            let b = r.elements(nb, wb, false);
+            let m = if na == 1 { nb } else { na };
+            let mut out = vec![0.0; lay.out_len(m, wout)];
+            let res = if op % 24 == 20 {
+                quaternion::mul_batch(&p, &b, &mut out)
+            } else {
+                quaternion::rotate_batch(&p, &b, &mut out)
+            };
+            let zero = p.chunks_exact(4).any(|x| x.iter().all(|&c| c == 0.0));
+            if !lay.malformed(4) && !(op % 24 == 21 && zero) {
+                assert!(res.is_ok(), "{res:?}");
+            }
+            let t = r.f64s(na);
+            let mut out = vec![0.0; lay.out_len(na, 4)];
+            let res = quaternion::pow_batch(&p, &t, &mut out);
+            if !lay.malformed(4) && !zero {
+                assert!(res.is_ok(), "{res:?}");
+            }
+        }
+        22 => {
+            // vector kernels: vee inverts skew; rotation_between gives unit quaternions
+            let v = r.elements(n, 3, lay.ragged);
+            if let Some(m) = run_unary(&lay, &v, 3, 9, &|a, o| vector::skew_batch(a, o)) {
+                let mut back = vec![0.0; v.len()];
+                vector::vee_batch(&m, &mut back).expect("vee of skew");
+                assert!(
+                    back.iter()
+                        .zip(&v)
+                        .all(|(x, y)| x == y || !(y.abs() <= f64::MAX / 2.0)),
+                    "vee(skew(v)) != v"
+                );
+            }
+            let b = r.elements(n, 3, false);
+            let mut out = vec![0.0; lay.out_len(n, 4)];
+            if vector::rotation_between_batch(&v, &b, &mut out).is_ok() {
+                let pairs = v.chunks_exact(3).zip(b.chunks_exact(3));
+                for ((x, y), q) in pairs.zip(out.chunks_exact(4)) {
+                    if in_range(x, 1e300) && in_range(y, 1e300) {
+                        assert_unit(q, 4e-15, "rotation_between", x);
+                    }
+                }
+            }
+        }
+        23 => {
+            let k = r.elements(n, 4, lay.ragged);
+            let v = r.elements(n, 3, false);
+            let mut out = vec![0.0; lay.out_len(n, 3)];
+            let res = rotvec::rodrigues_batch(&k, &v, &mut out);
+            let zero = k.chunks_exact(4).any(|x| x[..3].iter().all(|&c| c == 0.0));
+            if !lay.malformed(4) && !zero {
+                assert!(res.is_ok(), "{res:?}");
             }
         }
         _ => {

@@ -35,7 +35,7 @@ def _from_state(tf) -> RigidTransform:
 def _tf_of_matrix(m: np.ndarray) -> np.ndarray:
     """The ``(..., 7)`` storage of homogeneous matrices, rotation block taken as is."""
     out = np.empty(m.shape[:-2] + (7,))
-    out[..., :4] = _core.matrix_to_quat(np.ascontiguousarray(m[..., :3, :3]), True)
+    out[..., :4] = _core.rotation_from_matrix(np.ascontiguousarray(m[..., :3, :3]), True)
     out[..., 4:] = m[..., :3, 3]
     return out
 

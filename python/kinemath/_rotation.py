@@ -1,12 +1,16 @@
 """``kinemath.Rotation``: a drop-in replacement for scipy's ``Rotation``.
 
 A rotation holds unit quaternions ``[x, y, z, w]`` in a C-contiguous float64 array
-``_quat`` of shape ``(4,)`` (a single rotation) or ``(*shape, 4)``. Every method is
-one call into the Rust core; this module only validates arguments and shapes.
+``_quat`` of shape ``(4,)`` (a single rotation) or ``(*shape, 4)``. Every computation
+is a call into the Rust core (``kinemath._core.rotation_*``); this module only
+validates arguments and shapes and arranges arrays (the identity's
+``[0, 0, 0, 1]``, concatenation, indexing, the ``scalar_first`` component order, the
+axes of a mean, one kernel call per distinct set of Davenport axes).
 """
 
 from __future__ import annotations
 
+import math
 import operator
 import warnings
 
@@ -148,7 +152,7 @@ class Rotation(Batched):
         if q.ndim == 0 or q.shape[-1] != 4:
             raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
         if normalize:
-            q = _core.quat_normalize(q, scalar_first)
+            q = _core.rotation_from_quat(q, scalar_first)
         elif scalar_first:
             q = np.ascontiguousarray(q[..., [1, 2, 3, 0]])
         elif copy and q is quat:
@@ -178,7 +182,7 @@ class Rotation(Batched):
         >>> Rotation.from_quat([0, 0, 1, 1]).as_quat().round(6)
         array([0.      , 0.      , 0.707107, 0.707107])
         """
-        return _raw(call(_core.quat_normalize, quat, "quat", scalar_first))
+        return _raw(call(_core.rotation_from_quat, quat, "quat", scalar_first))
 
     @staticmethod
     def from_matrix(matrix, *, assume_valid: bool = False) -> Rotation:
@@ -193,7 +197,7 @@ class Rotation(Batched):
         >>> Rotation.from_matrix([[0, -1, 0], [1, 0, 0], [0, 0, 1]]).as_rotvec().round(6)
         array([0.      , 0.      , 1.570796])
         """
-        return _raw(call(_core.matrix_to_quat, matrix, "matrix", assume_valid))
+        return _raw(call(_core.rotation_from_matrix, matrix, "matrix", assume_valid))
 
     @staticmethod
     def from_rotvec(rotvec, degrees: bool = False) -> Rotation:
@@ -206,7 +210,7 @@ class Rotation(Batched):
         >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_quat().round(6)
         array([0.      , 0.      , 0.707107, 0.707107])
         """
-        return _raw(call(_core.rotvec_to_quat, rotvec, "rotvec", _DEG if degrees else 1.0))
+        return _raw(call(_core.rotation_from_rotvec, rotvec, "rotvec", _DEG if degrees else 1.0))
 
     @staticmethod
     def from_mrp(mrp) -> Rotation:
@@ -217,7 +221,7 @@ class Rotation(Batched):
         >>> Rotation.from_mrp([0, 0, 1]).magnitude().round(6)
         np.float64(3.141593)
         """
-        return _raw(call(_core.mrp_to_quat, mrp, "mrp"))
+        return _raw(call(_core.rotation_from_mrp, mrp, "mrp"))
 
     @staticmethod
     def from_euler(seq: str, angles, degrees: bool = False) -> Rotation:
@@ -240,9 +244,9 @@ class Rotation(Batched):
             raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
         scale = _DEG if degrees else 1.0
         try:
-            return _raw(_core.euler_to_quat(seq, angles, scale))
+            return _raw(_core.rotation_from_euler(seq, angles, scale))
         except TypeError:
-            return _raw(_core.euler_to_quat(seq, as_float_array(angles, "angles"), scale))
+            return _raw(_core.rotation_from_euler(seq, as_float_array(angles, "angles"), scale))
 
     @staticmethod
     def from_davenport(axes, order: str, angles, degrees: bool = False) -> Rotation:
@@ -271,8 +275,8 @@ class Rotation(Batched):
         if not (a.ndim == 0 and k == 1) and (a.ndim == 0 or a.shape[-1] != k):
             raise ValueError(f"Expected `angles` to match number of axes, got {a.shape} angles and {ax.shape} axes.")
         if ax.ndim == 2:
-            return _raw(_core.davenport_to_quat(ax, extrinsic, a, scale))
-        return _raw(_per_axes_set(ax, a, lambda s, x: _core.davenport_to_quat(s, extrinsic, x, scale), 4))
+            return _raw(_core.rotation_from_davenport(ax, extrinsic, a, scale))
+        return _raw(_per_axes_set(ax, a, lambda s, x: _core.rotation_from_davenport(s, extrinsic, x, scale), 4))
 
     @staticmethod
     def identity(num: int | None = None, *, shape=None) -> Rotation:
@@ -322,7 +326,7 @@ class Rotation(Batched):
         elif not isinstance(rng, (np.random.Generator, np.random.RandomState)):
             # seeds (ints, sequences of ints, SeedSequence); TypeError for anything else
             rng = np.random.default_rng(rng)
-        return _raw(_core.quat_normalize(np.ascontiguousarray(rng.normal(size=size)), False))
+        return _raw(_core.rotation_from_quat(np.ascontiguousarray(rng.normal(size=size)), False))
 
     @staticmethod
     def concatenate(rotations) -> Rotation:
@@ -391,7 +395,7 @@ class Rotation(Batched):
                     "Expected `weights` to have number of values equal to number of input vectors, "
                     f"got {w.shape[0]} values and 1 vectors."
                 )
-        q, rssd, sens, unique = _core.align_vectors(a2, b2, w, bool(return_sensitivity))
+        q, rssd, sens, unique = _core.rotation_align_vectors(a2, b2, w, bool(return_sensitivity))
         if not unique:
             warnings.warn(
                 "Optimal rotation is not uniquely or poorly defined for the given sets of vectors.",
@@ -429,7 +433,7 @@ class Rotation(Batched):
         """
         if not canonical and not scalar_first:
             return self._quat.copy()
-        return _core.quat_export(self._quat, canonical, scalar_first)
+        return _core.rotation_to_quat(self._quat, canonical, scalar_first)
 
     def as_matrix(self) -> np.ndarray:
         """The rotation matrices, shape ``(..., 3, 3)`` (act on column vectors).
@@ -441,7 +445,7 @@ class Rotation(Batched):
                [ 1.,  0.,  0.],
                [ 0.,  0.,  1.]])
         """
-        return _core.quat_to_matrix(self._quat)
+        return _core.rotation_to_matrix(self._quat)
 
     def as_rotvec(self, degrees: bool = False) -> np.ndarray:
         """Rotation vectors (angle in ``[0, pi]`` times unit axis), shape ``(..., 3)``.
@@ -453,7 +457,7 @@ class Rotation(Batched):
         >>> Rotation.from_euler("x", 90, degrees=True).as_rotvec(degrees=True).round(6)
         array([90.,  0.,  0.])
         """
-        return _core.quat_to_rotvec(self._quat, _RAD if degrees else 1.0)
+        return _core.rotation_to_rotvec(self._quat, _RAD if degrees else 1.0)
 
     def as_mrp(self) -> np.ndarray:
         """Modified Rodrigues parameters with ``|p| <= 1``, shape ``(..., 3)``.
@@ -463,7 +467,7 @@ class Rotation(Batched):
         >>> Rotation.from_rotvec([np.pi, 0, 0]).as_mrp().round(6)
         array([1., 0., 0.])
         """
-        return _core.quat_to_mrp(self._quat)
+        return _core.rotation_to_mrp(self._quat)
 
     def as_euler(self, seq: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
         """Euler angles in a 3-axis sequence, shape ``(..., 3)``.
@@ -481,9 +485,7 @@ class Rotation(Batched):
         """
         if not isinstance(seq, str):
             raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
-        if len(seq) != 3:
-            raise ValueError(f"Expected 3 axes, got {seq}.")
-        angles, locked = _core.quat_to_euler(seq, self._quat, _RAD if degrees else 1.0)
+        angles, locked = _core.rotation_to_euler(seq, self._quat, _RAD if degrees else 1.0)
         if locked and not suppress_warnings:
             warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
         return angles
@@ -509,12 +511,12 @@ class Rotation(Batched):
             raise ValueError("Axes must be vectors of length 3.")
         scale = _RAD if degrees else 1.0
         if ax.ndim == 2:
-            angles, locked = _core.quat_to_davenport(ax, extrinsic, self._quat, scale)
+            angles, locked = _core.rotation_to_davenport(ax, extrinsic, self._quat, scale)
         else:
             locks = []
 
             def run(s, q):
-                out, n = _core.quat_to_davenport(s, extrinsic, q, scale)
+                out, n = _core.rotation_to_davenport(s, extrinsic, q, scale)
                 locks.append(n)
                 return out
 
@@ -538,7 +540,7 @@ class Rotation(Batched):
         """
         q = self._quat
         try:
-            return _core.apply(q, vectors, inverse)
+            return _core.rotation_apply(q, vectors, inverse)
         except (TypeError, ValueError):  # converted and checked below, with scipy's messages
             pass
         v = as_float_array(vectors, "vectors")
@@ -548,7 +550,7 @@ class Rotation(Batched):
             q, q.shape[:-1], v, v.shape[:-1],
             lambda: f"Cannot broadcast {q.shape[:-1]} rotations to {v.shape[:-1]} vectors.",
         )
-        return _core.apply(q, v, bool(inverse))
+        return _core.rotation_apply(q, v, bool(inverse))
 
     def __mul__(self, other):
         """Composition ``self * other``: apply ``other`` first, then ``self``."""
@@ -556,14 +558,14 @@ class Rotation(Batched):
             return NotImplemented
         p, q = self._quat, other._quat
         try:
-            return _raw(_core.compose(p, q))
+            return _raw(_core.rotation_compose(p, q))
         except _core.ShapeMismatch:
             pass
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
             lambda: f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",
         )
-        return _raw(_core.compose(p, q))
+        return _raw(_core.rotation_compose(p, q))
 
     def __pow__(self, n, modulus=None) -> Rotation:
         """``n``-fold composition; fractional ``n`` interpolates along the geodesic.
@@ -573,7 +575,7 @@ class Rotation(Batched):
         >>> (Rotation.from_rotvec([0, 0, 1.0]) ** 0.5).as_rotvec()
         array([0. , 0. , 0.5])
         """
-        return _raw(_core.power(self._quat, exponent(n, modulus)))
+        return _raw(_core.rotation_pow(self._quat, exponent(n, modulus)))
 
     def inv(self) -> Rotation:
         """The inverse rotations: ``r * r.inv()`` is the identity.
@@ -584,7 +586,7 @@ class Rotation(Batched):
         >>> (r * r.inv()).magnitude().round(12)
         np.float64(0.0)
         """
-        return _raw(_core.inv(self._quat))
+        return _raw(_core.rotation_inv(self._quat))
 
     def magnitude(self):
         """Rotation angles in ``[0, pi]`` radians; a float for a single rotation.
@@ -594,7 +596,7 @@ class Rotation(Batched):
         >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
         np.float64(3.0)
         """
-        m = _core.magnitude(self._quat)
+        m = _core.rotation_magnitude(self._quat)
         return m[()] if m.ndim == 0 else m
 
     def approx_equal(self, other: Rotation, atol: float | None = None, degrees: bool = False) -> np.ndarray:
@@ -619,7 +621,7 @@ class Rotation(Batched):
             lambda: "Expected broadcastable shapes in both rotations, got "
             f"{self._quat.shape[:-1]} rotations in first and {other._quat.shape[:-1]} rotations in second object.",
         )
-        return _core.angle_between(p, q) < atol
+        return _core.rotation_angle_between(p, q) < atol
 
     def mean(self, weights=None, axis=None) -> Rotation:
         """The weighted chordal mean (Markley's quaternion average) over ``axis``.
@@ -650,9 +652,8 @@ class Rotation(Batched):
         kept_shape = tuple(q.shape[i] for i in keep)
         moved = np.ascontiguousarray(np.transpose(q, order + (nd,)))
         k = int(np.prod([q.shape[i] for i in axis], dtype=np.int64))
-        if k == 0:  # every group empty, e.g. shape (2, 0) over all axes
-            raise ValueError(EMPTY_MEAN)
-        groups = moved.reshape(-1, k, 4)
+        # k == 0 (every group empty, e.g. shape (2, 0) over all axes) raises in the core
+        groups = moved.reshape(math.prod(kept_shape), k, 4)
         w = None
         if weights is not None:
             w = as_float_array(weights, "weights")
@@ -666,7 +667,7 @@ class Rotation(Batched):
                     f"for {q.shape[:-1]} rotations."
                 ) from None
             w = np.ascontiguousarray(np.transpose(w, order)).reshape(-1, k)
-        out = _core.mean(groups, w)
+        out = _core.rotation_mean(groups, w)
         return _raw(out.reshape(kept_shape + (4,)))
 
     def reduce(self, left: Rotation | None = None, right: Rotation | None = None, return_indices: bool = False):
@@ -681,7 +682,7 @@ class Rotation(Batched):
         empty = np.zeros((0, 4))
         lq = np.ascontiguousarray(left._quat.reshape(-1, 4)) if left is not None else empty
         rq = np.ascontiguousarray(right._quat.reshape(-1, 4)) if right is not None else empty
-        reduced, li, ri = _core.reduce(self._quat, lq, rq)
+        reduced, li, ri = _core.rotation_reduce(self._quat, lq, rq)
         rot = _raw(reduced)
         if return_indices:
             return rot, (li if left is not None else None), (ri if right is not None else None)

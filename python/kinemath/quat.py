@@ -50,7 +50,7 @@ def mul(p, q, *, scalar_first: bool = False) -> np.ndarray:
     array([2., 4., 6., 8.])
     """
     a, b = _pair(_q(p, "p", scalar_first), _q(q, "q", scalar_first), ("p", "q"))
-    return _out(_core.qmul(a, b), scalar_first)
+    return _out(_core.quaternion_mul(a, b), scalar_first)
 
 
 def conj(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -61,7 +61,7 @@ def conj(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> conj([1, 2, 3, 4])
     array([-1., -2., -3.,  4.])
     """
-    return _out(_core.qconj(_q(q, "q", scalar_first)), scalar_first)
+    return _out(_core.quaternion_conj(_q(q, "q", scalar_first)), scalar_first)
 
 
 def inv(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -72,7 +72,7 @@ def inv(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> inv([0, 0, 0, 2])
     array([-0. , -0. , -0. ,  0.5])
     """
-    return _out(_core.qinv(_q(q, "q", scalar_first)), scalar_first)
+    return _out(_core.quaternion_inv(_q(q, "q", scalar_first)), scalar_first)
 
 
 def norm(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -83,7 +83,7 @@ def norm(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> norm([1, 2, 2, 4])
     array(5.)
     """
-    return _core.qnorm(_q(q, "q", scalar_first))
+    return _core.quaternion_norm(_q(q, "q", scalar_first))
 
 
 def normalize(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -94,7 +94,7 @@ def normalize(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> normalize([0, 0, 0, -3])
     array([ 0.,  0.,  0., -1.])
     """
-    return _out(_core.qnormalize(_q(q, "q", scalar_first)), scalar_first)
+    return _out(_core.quaternion_normalize(_q(q, "q", scalar_first)), scalar_first)
 
 
 def dot(p, q, *, scalar_first: bool = False) -> np.ndarray:
@@ -106,7 +106,7 @@ def dot(p, q, *, scalar_first: bool = False) -> np.ndarray:
     array(0.)
     """
     a, b = _pair(_q(p, "p", scalar_first), _q(q, "q", scalar_first), ("p", "q"))
-    return _core.qdot(a, b)
+    return _core.quaternion_dot(a, b)
 
 
 def exp(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -117,7 +117,7 @@ def exp(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> exp([0, 0, np.pi / 2, 0]).round(12)
     array([0., 0., 1., 0.])
     """
-    return _out(_core.qexp(_q(q, "q", scalar_first)), scalar_first)
+    return _out(_core.quaternion_exp(_q(q, "q", scalar_first)), scalar_first)
 
 
 def log(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -130,7 +130,7 @@ def log(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> log([0, 0, 1, 0]).round(6)
     array([0.      , 0.      , 1.570796, 0.      ])
     """
-    return _out(_core.qlog(_q(q, "q", scalar_first)), scalar_first)
+    return _out(_core.quaternion_log(_q(q, "q", scalar_first)), scalar_first)
 
 
 def pow(q, t, *, scalar_first: bool = False) -> np.ndarray:
@@ -144,7 +144,7 @@ def pow(q, t, *, scalar_first: bool = False) -> np.ndarray:
     a = _q(q, "q", scalar_first)
     tt = as_float_array(t, "t")[..., None]
     a, tt = _pair(a, tt, ("q", "t"))
-    return _out(_core.qpow(a, np.asarray(tt[..., 0], order="C")), scalar_first)
+    return _out(_core.quaternion_pow(a, np.asarray(tt[..., 0], order="C")), scalar_first)
 
 
 def rotate(q, v, *, scalar_first: bool = False) -> np.ndarray:
@@ -160,4 +160,4 @@ def rotate(q, v, *, scalar_first: bool = False) -> np.ndarray:
     if b.ndim == 0 or b.shape[-1] != 3:
         raise ValueError(f"Expected `v` to have shape (..., 3), got {b.shape}.")
     a, b = _pair(a, b, ("q", "v"))
-    return _core.qrotate(a, b)
+    return _core.quaternion_rotate(a, b)

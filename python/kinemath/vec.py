@@ -14,12 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, as_vectors, broadcast_pair
+from kinemath._arrays import as_float_array, as_vectors, broadcast_pair, call
 from kinemath._rotation import Rotation, _raw
 
 __all__ = ["skew", "vee", "rotation_between", "rodrigues"]
-
-
 
 def skew(a) -> np.ndarray:
     """The skew-symmetric matrices ``[a]x`` with ``[a]x @ b == cross(a, b)``, shape ``(..., 3, 3)``.
@@ -31,13 +29,7 @@ def skew(a) -> np.ndarray:
            [ 3.,  0., -1.],
            [-2.,  1.,  0.]])
     """
-    v = as_vectors(a, "a")
-    m = np.zeros(v.shape + (3,))
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    m[..., 0, 1], m[..., 0, 2] = -z, y
-    m[..., 1, 0], m[..., 1, 2] = z, -x
-    m[..., 2, 0], m[..., 2, 1] = -y, x
-    return m
+    return call(_core.vector_skew, a, "a")
 
 
 def vee(m) -> np.ndarray:
@@ -49,21 +41,18 @@ def vee(m) -> np.ndarray:
     >>> vee(skew([1, 2, 3]))
     array([1., 2., 3.])
     """
-    x = as_float_array(m, "m")
-    if x.ndim < 2 or x.shape[-2:] != (3, 3):
-        raise ValueError(f"Expected `m` to have shape (..., 3, 3), got {x.shape}.")
-    return 0.5 * np.stack(
-        [x[..., 2, 1] - x[..., 1, 2], x[..., 0, 2] - x[..., 2, 0], x[..., 1, 0] - x[..., 0, 1]], axis=-1
-    )
+    return call(_core.vector_vee, m, "m")
 
 
 def rotation_between(a, b) -> Rotation:
     """The minimal rotation taking direction ``a`` to direction ``b``.
 
     ``r.apply(a / |a|) == b / |b|``, about the axis ``a x b`` by the angle between
-    them; exact for tiny angles (half-way vector). Antiparallel vectors give a
-    rotation by pi about an axis perpendicular to ``a``; zero vectors raise
-    ValueError.
+    them. With unit ``a``, ``b``, the part of ``b`` perpendicular to ``a``,
+    ``d = b - (a . b) a``, gives the axis ``a x d / |a x d|`` and the angle
+    ``atan2(|d|, a . b)``, accurate at every angle, tiny ones included.
+    Antiparallel vectors give a rotation by pi about an axis perpendicular to ``a``;
+    zero vectors raise ValueError.
 
     Examples
     --------
@@ -73,7 +62,7 @@ def rotation_between(a, b) -> Rotation:
     x, y = as_vectors(a, "a"), as_vectors(b, "b")
     x, y = broadcast_pair(x, x.shape[:-1], y, y.shape[:-1],
                           lambda: f"Cannot broadcast `a` of shape {x.shape} against `b` of shape {y.shape}.")
-    return _raw(_core.rotation_between(x, y))
+    return _raw(_core.vector_rotation_between(x, y))
 
 
 def rodrigues(axis, angle, v) -> np.ndarray:
@@ -99,4 +88,4 @@ def rodrigues(axis, angle, v) -> np.ndarray:
     w = as_vectors(v, "v")
     kt, w = broadcast_pair(kt, kt.shape[:-1], w, w.shape[:-1],
                            lambda: f"Cannot broadcast `axis` of shape {k.shape} against `v` of shape {w.shape}.")
-    return _core.rodrigues(kt, w)
+    return _core.rotvec_rodrigues(kt, w)

@@ -10,12 +10,14 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethod
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-mod algebra;
 mod bvh;
 mod errors;
 mod motion;
-mod rotations;
+mod quaternion;
+mod rotation;
+mod rotvec;
 mod skeleton;
+mod vector;
 
 pub(crate) use errors::{to_py_err, ShapeMismatch};
 
@@ -200,8 +202,10 @@ where
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
-    rotations::register(m)?;
-    algebra::register(m)?;
+    rotation::register(m)?;
+    quaternion::register(m)?;
+    vector::register(m)?;
+    rotvec::register(m)?;
     motion::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;

@@ -5,6 +5,12 @@
 /// symmetric matrix `a`. Cyclic Jacobi sweeps until the off-diagonal part is below
 /// rounding; accurate to a few ulps of `|a|` for every eigenvalue. NaN input gives
 /// NaN output after a bounded number of sweeps (never loops forever).
+#[must_use]
+#[allow(
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "Jacobi rotations address rows and columns p, q by index; `!(off > ..)` stops on NaN"
+)]
 pub fn symmetric<const N: usize>(a: &[[f64; N]; N]) -> ([f64; N], [[f64; N]; N]) {
     let mut m = *a;
     let mut v = [[0.0; N]; N];
@@ -77,6 +83,7 @@ pub fn symmetric<const N: usize>(a: &[[f64; N]; N]) -> ([f64; N], [[f64; N]; N])
 }
 
 /// The largest eigenvalue of a symmetric matrix and its unit eigenvector.
+#[must_use]
 pub fn largest_symmetric<const N: usize>(a: &[[f64; N]; N]) -> (f64, [f64; N]) {
     let (vals, vecs) = symmetric(a);
     (vals[N - 1], vecs[N - 1])
@@ -90,6 +97,7 @@ pub fn largest_symmetric<const N: usize>(a: &[[f64; N]; N]) -> (f64, [f64; N]) {
 /// basis. Unlike an eigen-decomposition of `a^T a`, small singular values keep their
 /// relative accuracy (no squaring), and singular vectors are accurate for matrices
 /// whose columns differ greatly in size (heavily weighted vector pairs).
+#[must_use]
 pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
     let col = |m: &[[f64; 3]; 3], j: usize| [m[0][j], m[1][j], m[2][j]];
     let dot = |x: &[f64; 3], y: &[f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];

@@ -64,6 +64,50 @@ impl EulerSeq {
             intrinsic: upper,
         })
     }
+
+    /// Parses a sequence of exactly three axes (the angles are to be computed from a
+    /// rotation): any other number of characters is an error, checked before the
+    /// letters (scipy's message and order), then as [`EulerSeq::parse`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use kinemath::euler::{self, EulerSeq};
+    /// let seq = EulerSeq::parse_three("XYZ").unwrap();
+    /// let q = euler::to_quat(&seq, &[0.1, 0.2, 0.3]);
+    /// let (angles, locked) = euler::from_quat(&seq, &q);
+    /// assert!(!locked && (angles[2] - 0.3).abs() < 1e-15);
+    /// assert_eq!(
+    ///     EulerSeq::parse_three("XY").unwrap_err().to_string(),
+    ///     "Expected 3 axes, got XY."
+    /// );
+    /// ```
+    pub fn parse_three(seq: &str) -> Result<EulerSeq> {
+        if seq.chars().count() != 3 {
+            return Err(three_axes_expected(seq));
+        }
+        EulerSeq::parse(seq)
+    }
+}
+
+/// The error of a sequence that is not three axes long.
+pub(crate) fn three_axes_expected(seq: impl std::fmt::Display) -> Error {
+    Error::InvalidSequence(format!("Expected 3 axes, got {seq}."))
+}
+
+/// The sequence as it is written: `"XYZ"` (intrinsic) or `"zxz"` (extrinsic).
+impl std::fmt::Display for EulerSeq {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let letters = if self.intrinsic {
+            ['X', 'Y', 'Z']
+        } else {
+            ['x', 'y', 'z']
+        };
+        for &a in &self.axes[..self.len] {
+            write!(f, "{}", letters[a])?;
+        }
+        Ok(())
+    }
 }
 
 #[inline(always)]
@@ -80,6 +124,7 @@ fn elementary<F: Flavour>(axis: usize, angle: f64) -> Quat {
 /// The unit quaternion of Euler angles `angles[..seq.len]` in sequence `seq`. The
 /// half-angle sines and cosines are [`fastmath::sin_cos`]'s (libm's for angles
 /// beyond `2 SIN_COS_MAX`, 16384 radians).
+#[must_use]
 #[inline(always)]
 pub fn to_quat(seq: &EulerSeq, angles: &[f64]) -> Quat {
     let (axes, intrinsic) = (&seq.axes, seq.intrinsic);
@@ -171,6 +216,7 @@ pub struct QuatToEuler {
 
 impl QuatToEuler {
     /// The constants of the 3-axis sequence `seq`.
+    #[must_use]
     pub fn new(seq: &EulerSeq) -> QuatToEuler {
         debug_assert_eq!(seq.len, 3);
         let extrinsic = !seq.intrinsic;
@@ -195,6 +241,7 @@ impl QuatToEuler {
     }
 
     /// [`from_quat`] from the components `w = q[3]`, `qi = q[i]`, `qj = q[j]`, `qk = q[k]`.
+    #[must_use]
     #[inline(always)]
     pub fn angles(&self, w: f64, qi: f64, qj: f64, qk: f64) -> ([f64; 3], bool) {
         let (sign, sym) = (self.sign, self.symmetric);
@@ -211,17 +258,20 @@ impl QuatToEuler {
 /// to zero and the first carries the whole rotation about the outer axes, so
 /// `to_quat(seq, angles)` reproduces `q` (up to sign) exactly at an exact lock and to
 /// within [`GIMBAL_EPS`] inside the tolerance band.
+#[must_use]
 #[inline(always)]
 pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
     let m = QuatToEuler::new(seq);
     m.angles(q[3], q[m.i], q[m.j], q[m.k])
 }
 
-/// Checks Davenport axes: unit length after normalising (zero is an error) and
-/// consecutive axes orthogonal within 1e-7.
+/// Checks Davenport axes: 1 to 3 of them, normalised (a zero axis is an error) and
+/// consecutive axes orthogonal within 1e-7. `kinemath.Rotation` checks the count of
+/// `axes` itself (scipy checks it before the angles' shape, which the Python layer
+/// checks too); here it guards the Rust API.
 pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
     if axes.is_empty() || axes.len() > 3 {
-        return Err(Error::InvalidArgument(format!(
+        return Err(Error::InvalidSequence(format!(
             "Expected up to 3 axes, got {}",
             axes.len()
         )));
@@ -235,7 +285,7 @@ pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
     }
     for w in out.windows(2) {
         if vector::dot(&w[0], &w[1]).abs() > 1e-7 {
-            return Err(Error::InvalidArgument(
+            return Err(Error::InvalidSequence(
                 "Consecutive axes must be orthogonal.".into(),
             ));
         }
@@ -246,6 +296,7 @@ pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
 /// The rotation of Davenport angles about unit, consecutively orthogonal `axes`
 /// (checked by [`check_davenport_axes`]): intrinsic `R_1 R_2 R_3`, extrinsic
 /// `R_3 R_2 R_1`, each `R_i` by `angles[i]` about `axes[i]`.
+#[must_use]
 pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64]) -> Quat {
     let mut q = quaternion::IDENTITY;
     for (axis, &angle) in axes.iter().zip(angles) {
@@ -263,6 +314,7 @@ pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64]) -> Quat
 /// whether a gimbal lock was detected. The middle angle lies in `[-lambda, pi - lambda]`
 /// where `lambda` is the angle between the first and third axis; for the 12 Euler
 /// sequences this reproduces [`from_quat`].
+#[must_use]
 pub fn quat_to_davenport(q: &Quat, axes: &[Vec3; 3], extrinsic: bool) -> ([f64; 3], bool) {
     let (mut n1, mut n2, mut n3) = (axes[0], axes[1], axes[2]);
     if !extrinsic {
@@ -299,22 +351,28 @@ pub fn quat_to_davenport(q: &Quat, axes: &[Vec3; 3], extrinsic: bool) -> ([f64; 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::support::same_rotation;
 
     pub const ALL: [&str; 24] = [
         "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz",
         "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
     ];
 
-    fn same_rotation(p: &Quat, q: &Quat, tol: f64) -> bool {
-        quaternion::dot(p, q).abs() >= 1.0 - tol
-    }
-
     #[test]
     fn parse_rejects_bad_sequences() {
         for bad in ["", "XYZX", "XyZ", "XXY", "abc", "XYY"] {
             assert!(EulerSeq::parse(bad).is_err(), "{bad}");
         }
-        assert_eq!(EulerSeq::parse("zyx").unwrap().intrinsic, false);
+        assert!(!EulerSeq::parse("zyx").unwrap().intrinsic);
+        for s in ALL {
+            assert_eq!(EulerSeq::parse_three(s).unwrap().to_string(), s);
+        }
+        for bad in ["", "XY", "XYZX", "xy"] {
+            assert_eq!(
+                EulerSeq::parse_three(bad).unwrap_err().to_string(),
+                format!("Expected 3 axes, got {bad}.")
+            );
+        }
     }
 
     #[test]

@@ -22,6 +22,7 @@
 use std::f64::consts::FRAC_2_PI;
 
 /// `if c { a } else { b }` with both computed: a select, which vectorizes.
+#[must_use]
 #[inline(always)]
 pub(crate) fn select(c: bool, a: f64, b: f64) -> f64 {
     if c {
@@ -66,8 +67,9 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 /// Arguments `t = min/max` above this are reduced with `atan(t) = pi/4 + atan((t-1)/(t+1))`;
 /// then the reduced result is at least `atan(9/16) > 1/2`, and `t - 1` is exact.
 const ATAN_SPLIT: f64 = 9.0 / 16.0;
-/// pi/4 to 50 bits (`k * PI4_HI` is exact for `k <= 4`) and the rest.
-const PI4_HI: f64 = 0.7853981633974483; // 0x1.921fb54442d18p-1
+/// pi/4 rounded to a double (`0x1.921fb54442d18p-1`, whose last three bits are zero,
+/// so `k * PI4_HI` is exact for `k <= 4`) and the rest of pi/4.
+const PI4_HI: f64 = std::f64::consts::FRAC_PI_4;
 const PI4_LO: f64 = 3.061616997868383e-17; // 0x1.1a62633145c07p-55
 /// `atan(t) = t + t s P(s)`, `s = t^2`, `t <= 9/16`: relative error <= 2^-57.8.
 const ATAN_P: [f64; 13] = [
@@ -97,6 +99,7 @@ const ATAN_P: [f64; 13] = [
 /// `t = min/max` counts double. Method: `t` (one division), for `t > 9/16` reduced
 /// with `atan(t) = pi/4 + atan((t-1)/(t+1))`, a degree-27 odd minimax polynomial, and
 /// the octant constant `k pi/4` added in double-length arithmetic.
+#[must_use]
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
@@ -183,6 +186,7 @@ const COS_C: [f64; 6] = [
 /// Method: `x = k pi/2 + r` with `r` in double-length arithmetic (three-part pi/2),
 /// minimax polynomials for `|r| <= pi/4`, and the quadrant `k mod 4` applied by
 /// swapping and sign flips.
+#[must_use]
 #[inline(always)]
 pub fn sin_cos_or_nan(x: f64) -> (f64, f64) {
     let kr = x * FRAC_2_PI + ROUND_MAGIC;
@@ -213,6 +217,7 @@ pub fn sin_cos_or_nan(x: f64) -> (f64, f64) {
 /// `(sin x, cos x)` for every `x`: [`sin_cos_or_nan`] for `|x| <= SIN_COS_MAX`
 /// (bit-identical results), libm beyond. This one branches, so it suits scalar code
 /// and the fallback of the batch kernels, not their vectorized loops.
+#[must_use]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= SIN_COS_MAX {
@@ -233,6 +238,7 @@ const TWO_M500: f64 = 3.054936363499605e-151;
 
 /// The largest `|a_i|`, branch-free (NaN components may or may not be ignored; the
 /// callers propagate NaN through their arithmetic anyway).
+#[must_use]
 #[inline(always)]
 pub fn max_abs<const N: usize>(a: &[f64; N]) -> f64 {
     let mut m = a[0].abs();
@@ -249,6 +255,7 @@ pub fn max_abs<const N: usize>(a: &[f64; N]) -> f64 {
 /// vector by `f` is exact, and the squares and products of the scaled components
 /// neither overflow nor lose precision to underflow; results linear in the vector
 /// are scaled back by `1 / f`. Branch-free.
+#[must_use]
 #[inline(always)]
 pub fn rescale(m: f64) -> (f64, f64) {
     let (big, small) = (m > TWO_500, m < TWO_M500);
@@ -265,6 +272,7 @@ pub fn rescale(m: f64) -> (f64, f64) {
 /// rounded norm). In `[2^-500, 2^500]` no scaling happens: it is the square root of
 /// the sum of squares. An infinite component gives infinity, else NaN propagates (as
 /// `hypot`). Branch-free.
+#[must_use]
 #[inline(always)]
 pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
     let (f, g) = rescale(max_abs(a));
@@ -279,6 +287,7 @@ pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
 }
 
 /// [`norm`] of a 3-vector.
+#[must_use]
 #[inline(always)]
 pub fn norm3(a: &[f64; 3]) -> f64 {
     norm(a)
@@ -287,6 +296,7 @@ pub fn norm3(a: &[f64; 3]) -> f64 {
 /// [`norm3`] for the zero vector and where the sum of squares is in `(1e-300, 1e300)`
 /// (then it is its square root, with no scaling), NaN for every other input: shorter
 /// and cheaper, for the fast flavour of [`Flavour`].
+#[must_use]
 #[inline(always)]
 pub fn norm3_or_nan(a: &[f64; 3]) -> f64 {
     let s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
@@ -338,6 +348,7 @@ impl Flavour for Full {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::support::XorShift;
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
     /// Distance in ulps between two doubles of the same sign (the number of doubles
@@ -360,38 +371,37 @@ mod tests {
         (ord(a) as i128 - ord(b) as i128).unsigned_abs() as u64
     }
 
-    /// splitmix64
-    struct Rng(u64);
-    impl Rng {
+    /// What the tests here draw besides [`XorShift`]'s uniform numbers.
+    trait Draws {
+        fn next(&mut self) -> u64;
+        fn sign(&mut self) -> f64;
+        /// log-uniform magnitude in [2^lo, 2^hi], random sign
+        fn log_uniform(&mut self, lo: f64, hi: f64) -> f64;
+    }
+
+    impl Draws for XorShift {
         fn next(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9e3779b97f4a7c15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-            z ^ (z >> 31)
-        }
-        /// uniform in [0, 1)
-        fn unit(&mut self) -> f64 {
-            (self.next() >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn uniform(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * self.unit()
+            self.next_u64()
         }
         fn sign(&mut self) -> f64 {
-            if self.next() & 1 == 0 {
+            if self.next_u64() & 1 == 0 {
                 1.0
             } else {
                 -1.0
             }
         }
-        /// log-uniform magnitude in [2^lo, 2^hi], random sign
         fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
             self.sign() * self.uniform(lo, hi).exp2()
         }
     }
 
+    /// A generator with a well-mixed start for the small seed `k`.
+    fn seeded(k: u64) -> XorShift {
+        XorShift(k.wrapping_mul(0x9e3779b97f4a7c15))
+    }
+
     fn atan2_points() -> Vec<(f64, f64)> {
-        let mut rng = Rng(1);
+        let mut rng = seeded(1);
         let mut p = Vec::new();
         for _ in 0..200_000 {
             p.push((rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)));
@@ -509,7 +519,7 @@ mod tests {
     }
 
     fn sin_cos_points() -> Vec<f64> {
-        let mut rng = Rng(2);
+        let mut rng = seeded(2);
         let mut p = Vec::new();
         for _ in 0..300_000 {
             p.push(rng.uniform(-SIN_COS_MAX, SIN_COS_MAX));
@@ -593,7 +603,7 @@ mod tests {
 
     #[test]
     fn norm3_is_the_sum_of_squares_or_hypot() {
-        let mut rng = Rng(3);
+        let mut rng = seeded(3);
         for _ in 0..100_000 {
             let a = [
                 rng.log_uniform(-20.0, 20.0),
@@ -606,7 +616,7 @@ mod tests {
         for _ in 0..100_000 {
             let e = if rng.next() & 1 == 0 { -1074.0 } else { 1023.0 };
             let a = [
-                rng.log_uniform(e - 60.0, e).max(-f64::MAX).min(f64::MAX),
+                rng.log_uniform(e - 60.0, e).clamp(-f64::MAX, f64::MAX),
                 rng.log_uniform(-1074.0, 1023.0),
                 0.0,
             ];
@@ -674,13 +684,13 @@ mod tests {
             }
         };
         let mut s = String::new();
-        let mut rng = Rng(4);
+        let mut rng = seeded(4);
         for (i, (y, x)) in atan2_points().into_iter().enumerate() {
             if i % 20 == 0 || x.abs() > 1e300 || y.abs() < 1e-300 {
                 writeln!(s, "atan2 {} {} {}", hex(y), hex(x), hex(atan2(y, x))).unwrap();
             }
         }
-        let mut band = Rng(5);
+        let mut band = seeded(5);
         for _ in 0..40_000 {
             // the worst region: t = min/max just above 1/2, results just below 1/2
             let t = 0.5 + 0.0625 * band.unit();
@@ -689,7 +699,7 @@ mod tests {
             writeln!(s, "atan2 {} {} {}", hex(y), hex(x), hex(atan2(y, x))).unwrap();
         }
         for (i, x) in sin_cos_points().into_iter().enumerate() {
-            if i % 20 == 0 || rng.next() % 8 == 0 {
+            if i % 20 == 0 || rng.next().is_multiple_of(8) {
                 let (sn, cs) = sin_cos_or_nan(x);
                 writeln!(s, "sin {} 0x0p+0 {}", hex(x), hex(sn)).unwrap();
                 writeln!(s, "cos {} 0x0p+0 {}", hex(x), hex(cs)).unwrap();

@@ -10,6 +10,7 @@ use crate::{Mat3, Quat, Vec3};
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// `A B`.
+#[must_use]
 #[inline]
 pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
     let mut c = [[0.0; 3]; 3];
@@ -22,6 +23,7 @@ pub fn mul(a: &Mat3, b: &Mat3) -> Mat3 {
 }
 
 /// `M v`.
+#[must_use]
 #[inline(always)]
 pub fn mul_vec(m: &Mat3, v: &Vec3) -> Vec3 {
     [
@@ -32,6 +34,7 @@ pub fn mul_vec(m: &Mat3, v: &Vec3) -> Vec3 {
 }
 
 /// `M^T`.
+#[must_use]
 #[inline]
 pub fn transpose(m: &Mat3) -> Mat3 {
     [
@@ -42,6 +45,7 @@ pub fn transpose(m: &Mat3) -> Mat3 {
 }
 
 /// `det M` by cofactor expansion along the first row.
+#[must_use]
 #[inline]
 pub fn determinant(m: &Mat3) -> f64 {
     m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
@@ -51,6 +55,7 @@ pub fn determinant(m: &Mat3) -> f64 {
 
 /// The largest `|m_ij|`, or `None` when an entry is NaN or infinite. One branch-free
 /// pass (`x * 0` is NaN exactly for non-finite `x`).
+#[must_use]
 #[inline(always)]
 pub fn max_abs_finite(m: &Mat3) -> Option<f64> {
     let (mut big, mut poison) = (0.0f64, 0.0f64);
@@ -68,6 +73,7 @@ pub fn max_abs_finite(m: &Mat3) -> Option<f64> {
 /// neither the rotation nearest to `M` nor the sign of `det M`, while `det` and
 /// `M^T M` of the result can no longer overflow or underflow. The zero matrix is
 /// returned as it is.
+#[must_use]
 #[inline(always)]
 pub fn rescaled(m: &Mat3, big: f64) -> Mat3 {
     const LO: f64 = 7.888609052210118e-31; // 2^-100
@@ -83,10 +89,14 @@ pub fn rescaled(m: &Mat3, big: f64) -> Mat3 {
 
 /// `M^-1` by the adjugate, with `M M^-1 = I`. A singular matrix (det exactly 0)
 /// is an error; for rotations use [`transpose`], which is exact.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "entry (i, j) reads the cofactor rows and columns by index"
+)]
 pub fn inverse(m: &Mat3) -> Result<Mat3> {
     let d = determinant(m);
     if d == 0.0 {
-        return Err(Error::InvalidArgument("matrix is singular".into()));
+        return Err(Error::Singular { what: "matrix" });
     }
     let inv_d = 1.0 / d;
     let mut r = [[0.0; 3]; 3];
@@ -101,6 +111,12 @@ pub fn inverse(m: &Mat3) -> Result<Mat3> {
 }
 
 /// True when `M^T M = I` entry-wise within `tol` and `det M > 0`: a proper rotation.
+#[must_use]
+#[allow(
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "entry-wise against the identity; `!(d <= tol)` also rejects NaN"
+)]
 pub fn is_rotation(m: &Mat3, tol: f64) -> bool {
     let g = mul(&transpose(m), m);
     for i in 0..3 {
@@ -117,6 +133,12 @@ pub fn is_rotation(m: &Mat3, tol: f64) -> bool {
 /// True when the Gram matrix `M M^T` is the identity to `|g - e| <= 1e-12 + 1e-5 |e|`
 /// entry-wise (numpy's `isclose` with `atol = 1e-12`): such a matrix is converted
 /// directly, any other one is first projected onto the nearest rotation.
+#[must_use]
+#[allow(
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "entry-wise against the identity; `!(d <= tol)` also rejects NaN"
+)]
 pub fn is_orthogonal(m: &Mat3) -> bool {
     let g = mul(m, &transpose(m));
     for i in 0..3 {
@@ -134,6 +156,7 @@ pub fn is_orthogonal(m: &Mat3) -> bool {
 /// (`argmax_R tr(R^T M)`, the orthogonal Procrustes solution `U V^T`), computed
 /// by Horn's method: the eigenvector of the largest eigenvalue of the symmetric 4x4
 /// matrix built from `M`. For `det M > 0` this equals the polar factor of `M`.
+#[must_use]
 pub fn nearest_rotation(m: &Mat3) -> Quat {
     // Horn's K for maximizing tr(R^T M): with S = M (R acts on the right side).
     let (sxx, sxy, sxz) = (m[0][0], m[0][1], m[0][2]);
@@ -151,18 +174,21 @@ pub fn nearest_rotation(m: &Mat3) -> Quat {
 }
 
 /// The elementary rotation about x by `angle` (right-handed, active).
+#[must_use]
 pub fn rot_x(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
 }
 
 /// The elementary rotation about y by `angle` (right-handed, active).
+#[must_use]
 pub fn rot_y(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
 }
 
 /// The elementary rotation about z by `angle` (right-handed, active).
+#[must_use]
 pub fn rot_z(angle: f64) -> Mat3 {
     let (s, c) = angle.sin_cos();
     [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]

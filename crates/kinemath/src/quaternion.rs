@@ -4,7 +4,13 @@
 //! (`add`, `mul`, `exp`, `log`, `pow`, ...). Functions that interpret a quaternion as
 //! a rotation (`rotate`, `to_matrix`) assume a unit quaternion; `q` and `-q` are the
 //! same rotation (the double cover) and [`canonical`] picks one of the pair.
+//!
+//! Each operation of `kinemath.quat` has its batch kernel here beside it
+//! (`mul_batch`, `conj_batch`, ...): flat buffers of `[x, y, z, w]` quaternions, run
+//! by the maps of [`crate::batch`]; binary kernels broadcast an operand of one
+//! element against `n`.
 
+use crate::batch::{check_len, map, map2, map_scalar, try_map};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::vector;
@@ -19,18 +25,21 @@ fn vec_part(q: &Quat) -> Vec3 {
 }
 
 /// `p + q`.
+#[must_use]
 #[inline]
 pub fn add(p: &Quat, q: &Quat) -> Quat {
     [p[0] + q[0], p[1] + q[1], p[2] + q[2], p[3] + q[3]]
 }
 
 /// `p - q`.
+#[must_use]
 #[inline]
 pub fn sub(p: &Quat, q: &Quat) -> Quat {
     [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3]]
 }
 
 /// `s * q`.
+#[must_use]
 #[inline]
 pub fn scale(q: &Quat, s: f64) -> Quat {
     [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
@@ -38,6 +47,16 @@ pub fn scale(q: &Quat, s: f64) -> Quat {
 
 /// The Hamilton product `p q`: `(pw qw - pv.qv, pw qv + qw pv + pv x qv)`.
 /// As rotations, `p q` applies `q` first, then `p`. Associative, not commutative.
+///
+/// # Examples
+///
+/// ```
+/// use kinemath::quaternion::mul;
+/// let (i, j) = ([1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]);
+/// assert_eq!(mul(&i, &j), [0.0, 0.0, 1.0, 0.0]); // i j = k
+/// assert_eq!(mul(&j, &i), [0.0, 0.0, -1.0, 0.0]); // j i = -k
+/// ```
+#[must_use]
 #[inline(always)]
 pub fn mul(p: &Quat, q: &Quat) -> Quat {
     let (px, py, pz, pw) = (p[0], p[1], p[2], p[3]);
@@ -61,6 +80,7 @@ pub fn mul_normalized(p: &Quat, q: &Quat) -> Quat {
 }
 
 /// The conjugate `q* = (-v, w)`; satisfies `q q* = |q|^2`.
+#[must_use]
 #[inline(always)]
 pub fn conj(q: &Quat) -> Quat {
     [-q[0], -q[1], -q[2], q[3]]
@@ -68,12 +88,14 @@ pub fn conj(q: &Quat) -> Quat {
 
 /// The 4-vector dot product `p . q`; `|p . q|` is the cosine of half the angle between
 /// two unit rotations.
+#[must_use]
 #[inline(always)]
 pub fn dot(p: &Quat, q: &Quat) -> f64 {
     p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3]
 }
 
 /// `|q|^2`.
+#[must_use]
 #[inline(always)]
 pub fn norm_squared(q: &Quat) -> f64 {
     dot(q, q)
@@ -81,6 +103,7 @@ pub fn norm_squared(q: &Quat) -> f64 {
 
 /// `|q|`, scale-invariant ([`fastmath::norm`]): neither overflows nor underflows
 /// for any finite `q` (within 1 ulp of the correctly rounded norm).
+#[must_use]
 #[inline(always)]
 pub fn norm(q: &Quat) -> f64 {
     fastmath::norm(q)
@@ -101,6 +124,7 @@ pub fn normalize(q: &Quat) -> Result<Quat> {
 
 /// [`normalize`] without the error, branch-free (vectorizes): `(q / |q|, q == 0)`;
 /// the zero quaternion gives NaN.
+#[must_use]
 #[inline(always)]
 pub fn normalize_flagged(q: &Quat) -> (Quat, bool) {
     let (f, _) = fastmath::rescale(fastmath::max_abs(q));
@@ -113,7 +137,7 @@ pub fn normalize_flagged(q: &Quat) -> (Quat, bool) {
 /// Zero has no inverse and is an error.
 /// Computed as `(q/|q|)* / |q|` (scale-invariant: no squared norm that could
 /// underflow or overflow).
-pub fn reciprocal(q: &Quat) -> Result<Quat> {
+pub fn inv(q: &Quat) -> Result<Quat> {
     let u = normalize(q)?;
     let c = conj(&u);
     let n = norm(q);
@@ -121,6 +145,7 @@ pub fn reciprocal(q: &Quat) -> Result<Quat> {
 }
 
 /// `sin(x) / x`, exact to rounding near 0 by its Taylor series.
+#[must_use]
 #[inline]
 pub(crate) fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-4 {
@@ -134,6 +159,7 @@ pub(crate) fn sinc(x: f64) -> f64 {
 /// The quaternion exponential `exp(q) = e^w (cos|v|, sin|v| v/|v|)`.
 /// For a pure quaternion `(theta/2 * n, 0)` it is the rotation by `theta` about `n`.
 /// Exact near `v = 0` (series for `sin|v| / |v|`).
+#[must_use]
 pub fn exp(q: &Quat) -> Quat {
     let v = vec_part(q);
     let a = vector::norm(&v);
@@ -166,8 +192,9 @@ pub fn log(q: &Quat) -> Result<Quat> {
     Ok([v[0] * s, v[1] * s, v[2] * s, n.ln()])
 }
 
-/// `q^t = exp(t log q)` for real `t`; `q^0 = 1`, `q^1 = q`, `q^-1 = reciprocal(q)`.
-/// For unit `q` this is the rotation about the same axis by `t` times the angle.
+/// `q^t = exp(t log q)` for real `t`; `q^0 = 1`, `q^1 = q`, `q^-1 = inv(q)` (to
+/// rounding). For unit `q` this is the rotation about the same axis by `t` times the
+/// angle. `pow(0, t)` is an error ([`log`]).
 pub fn pow(q: &Quat, t: f64) -> Result<Quat> {
     let l = log(q)?;
     Ok(exp(&scale(&l, t)))
@@ -181,22 +208,64 @@ pub fn pow(q: &Quat, t: f64) -> Result<Quat> {
 /// exact power of two ([`fastmath::rescale`]) when its largest component is outside
 /// `[2^-500, 2^500]`, so the sums cannot overflow (`|v|` up to `f64::MAX` is fine) and
 /// subnormal components keep their relative precision. Branch-free.
+///
+/// # Panics
+///
+/// With the feature `assert-preconditions`, if `|q|^2` is not within `1e-6` of 1
+/// (NaN passes). Without it a non-unit `q` rotates by `q / |q|`, as [`to_matrix`].
+#[must_use]
 #[inline(always)]
 pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
+    precondition_unit(q);
+    rotate_by_matrix(&to_matrix(q), v)
+}
+
+/// `R(q)^T v`, the inverse rotation of `v` by unit `q`: the transpose of
+/// [`to_matrix`]`(q)` applied to `v`. No conjugate is formed; the result is
+/// bit-identical to `rotate(conj(q), v)`, whose matrix is exactly that transpose.
+/// Same precision and scale invariance as [`rotate`].
+///
+/// # Panics
+///
+/// With the feature `assert-preconditions`, if `|q|^2` is not within `1e-6` of 1
+/// (NaN passes).
+#[must_use]
+#[inline(always)]
+pub fn rotate_inverse(q: &Quat, v: &Vec3) -> Vec3 {
+    precondition_unit(q);
+    let m = to_matrix(q);
+    let mt = [
+        [m[0][0], m[1][0], m[2][0]],
+        [m[0][1], m[1][1], m[2][1]],
+        [m[0][2], m[1][2], m[2][2]],
+    ];
+    rotate_by_matrix(&mt, v)
+}
+
+/// `m v` for a matrix with entries bounded by 1, `v` first rescaled by an exact power
+/// of two (and the result scaled back) so that the sums neither overflow nor lose the
+/// precision of subnormal components.
+#[inline(always)]
+fn rotate_by_matrix(m: &Mat3, v: &Vec3) -> Vec3 {
     let (f, g) = fastmath::rescale(fastmath::max_abs(v));
     let v = vector::scale(v, f);
-    let m = to_matrix(q);
     let r = |i: usize| (m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]) * g;
     [r(0), r(1), r(2)]
 }
 
-/// `R(q)^T v`, the inverse rotation of `v` by unit `q`, without forming `q*`'s copy.
+/// The unit-quaternion precondition of the functions that read `q` as a rotation
+/// (checked only with the feature `assert-preconditions`).
 #[inline(always)]
-pub fn rotate_inverse(q: &Quat, v: &Vec3) -> Vec3 {
-    rotate(&conj(q), v)
+fn precondition_unit(q: &Quat) {
+    let _ = q;
+    crate::precondition!(
+        !((norm_squared(q) - 1.0).abs() > 1e-6),
+        "expected a unit quaternion, got {q:?}"
+    );
 }
 
 /// The sandwich product `q (v, 0) q*` for a general quaternion: `|q|^2 R(q/|q|) v`.
+#[must_use]
 pub fn sandwich(q: &Quat, v: &Vec3) -> Vec3 {
     let p = mul(&mul(q, &[v[0], v[1], v[2], 0.0]), &conj(q));
     [p[0], p[1], p[2]]
@@ -204,6 +273,7 @@ pub fn sandwich(q: &Quat, v: &Vec3) -> Vec3 {
 
 /// One of the pair `{q, -q}` chosen uniquely: `w > 0`, or on ties at zero the first
 /// non-zero of `x`, `y`, `z` positive (scipy's rule). Branch-free (vectorizes).
+#[must_use]
 #[inline(always)]
 pub fn canonical(q: &Quat) -> Quat {
     // `a < 0 | (a == 0 & rest)` is "if a != 0 { a < 0 } else { rest }", NaN included.
@@ -220,8 +290,15 @@ pub fn canonical(q: &Quat) -> Quat {
 /// error of a stored unit quaternion whose norm is 1 only to rounding (about 1.6 ulp
 /// in the angle metric instead of 2 to 3). For `|q|` far from 1 the squares may
 /// overflow or underflow; rotations are stored normalised.
+///
+/// # Panics
+///
+/// With the feature `assert-preconditions`, if `|q|^2` is zero (the matrix would be
+/// NaN; NaN and infinite components pass and give NaN).
+#[must_use]
 #[inline(always)]
 pub fn to_matrix(q: &Quat) -> Mat3 {
+    crate::precondition!(norm_squared(q) != 0.0, "expected a non-zero quaternion");
     let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
     let (x2, y2, z2, w2) = (x * x, y * y, z * z, w * w);
     let s = 1.0 / (x2 + y2 + z2 + w2);
@@ -240,6 +317,7 @@ pub fn to_matrix(q: &Quat) -> Mat3 {
 /// `to_matrix(from_matrix(m)) == m` to rounding for every rotation, including
 /// angle pi. A non-orthonormal input gives the quaternion of a nearby matrix; use
 /// [`crate::matrix::nearest_rotation`] first for the exact nearest rotation.
+#[must_use]
 #[inline(always)]
 pub fn from_matrix(m: &Mat3) -> Quat {
     let tr = m[0][0] + m[1][1] + m[2][2];
@@ -275,13 +353,109 @@ pub fn from_matrix(m: &Mat3) -> Quat {
     normalize_flagged(&q).0
 }
 
+// ------------------------------------------- batch kernels of `kinemath.quat`
+
+/// `out[i] = mul(p[i], q[i])` (broadcasting): the Hamilton products.
+#[allow(clippy::redundant_closure)] // the `#[inline(always)]` closure keeps the loop vectorised
+pub fn mul_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<4, 4, 4, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| mul(a, b),
+    )
+}
+
+/// `out[i] = dot(p[i], q[i])` (broadcasting), one number each.
+pub fn dot_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
+    map2::<4, 4, 1, _>(
+        p,
+        q,
+        out,
+        #[inline(always)]
+        |a, b| [dot(a, b)],
+    )
+}
+
+/// The conjugates [`conj`].
+#[allow(clippy::redundant_closure)] // as in `mul_batch`
+pub fn conj_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| conj(q),
+    )
+}
+
+/// The inverses [`inv`]; the first zero quaternion is an error at its index.
+pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    try_map::<4, 4, _>(input, out, inv)
+}
+
+/// The norms [`norm`], one number each.
+#[allow(clippy::redundant_closure)] // as in `mul_batch`
+pub fn norm_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map_scalar::<4, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| norm(q),
+    )
+}
+
+/// The unit quaternions [`normalize`]; the first zero quaternion is an error at its
+/// index.
+pub fn normalize_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    try_map::<4, 4, _>(input, out, normalize)
+}
+
+/// The exponentials [`exp`].
+pub fn exp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    map::<4, 4, _>(input, out, exp)
+}
+
+/// The logarithms [`log`]; the first zero quaternion is an error at its index.
+pub fn log_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
+    try_map::<4, 4, _>(input, out, log)
+}
+
+/// The index of the first zero quaternion (all four components `== 0`) of a flat
+/// buffer, as an error.
+fn find_zero(q: &[f64]) -> Result<()> {
+    match q.chunks_exact(4).position(|c| c.iter().all(|&x| x == 0.0)) {
+        Some(i) => Err(Error::ZeroNormQuaternion { index: i }),
+        None => Ok(()),
+    }
+}
+
+/// `out[i] = pow(q[i], t[i])` (broadcasting; `t` holds one number per element). A
+/// zero quaternion is an error at its index (found by a scan before the loop, which
+/// then has no error path).
+pub fn pow_batch(q: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
+    check_len("q", q.len(), 4)?;
+    find_zero(q)?;
+    map2::<4, 1, 4, _>(q, t, out, |x, t| pow(x, t[0]).unwrap_or([f64::NAN; 4]))
+}
+
+/// `out[i]` = the vector part of `q v q^-1` (broadcasting): `v[i]` rotated by
+/// `q[i] / |q[i]|`, computed as the sandwich `q (v, 0) q*` ([`sandwich`]) divided by
+/// `|q|^2`, so `q` need not be unit. A zero quaternion is an error at its index.
+pub fn rotate_batch(q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+    check_len("q", q.len(), 4)?;
+    find_zero(q)?;
+    map2::<4, 3, 3, _>(q, v, out, |x, v| {
+        let n2 = norm_squared(x);
+        let s = sandwich(x, v);
+        [s[0] / n2, s[1] / n2, s[2] / n2]
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-        a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
-    }
+    use crate::support::{close, same_rotation};
 
     #[test]
     fn hamilton_units() {
@@ -304,11 +478,11 @@ mod tests {
     }
 
     #[test]
-    fn reciprocal_is_inverse() {
+    fn inv_is_inverse() {
         let q = [0.3, -1.1, 0.7, 2.0];
-        let r = mul(&q, &reciprocal(&q).unwrap());
+        let r = mul(&q, &inv(&q).unwrap());
         assert!(close(&r, &IDENTITY, 1e-15));
-        assert!(reciprocal(&[0.0; 4]).is_err());
+        assert!(inv(&[0.0; 4]).is_err());
     }
 
     #[test]
@@ -317,6 +491,7 @@ mod tests {
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let q = [s, s, 0.0, 0.0];
         let back = from_matrix(&to_matrix(&q));
+        assert!(same_rotation(&back, &q, 1e-15), "{back:?}");
         let c = canonical(&back);
         assert!(close(&c, &q, 1e-15), "{c:?}");
     }
@@ -340,7 +515,7 @@ mod tests {
         assert!(close(
             &mul(
                 &[1e-200, 0.0, 0.0, 1e-200],
-                &reciprocal(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()
+                &inv(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()
             ),
             &IDENTITY,
             1e-15
@@ -348,9 +523,47 @@ mod tests {
     }
 
     #[test]
+    fn rotate_inverse_is_rotate_by_conjugate_bitwise() {
+        let q = normalize(&[0.1, -0.7, 0.3, 0.6]).unwrap();
+        for v in [
+            [1.0, -2.0, 0.5],
+            [5e-324, 0.0, 1e-310],
+            [f64::MAX, 1.0, -1.0],
+        ] {
+            let a = rotate_inverse(&q, &v);
+            let b = rotate(&conj(&q), &v);
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{v:?}");
+        }
+    }
+
+    #[test]
+    fn batch_kernels_report_zero_index() {
+        let q = [0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let mut out = [0.0; 8];
+        assert_eq!(
+            inv_batch(&q, &mut out),
+            Err(Error::ZeroNormQuaternion { index: 1 })
+        );
+        let mut out3 = [0.0; 6];
+        assert_eq!(
+            rotate_batch(&q, &[1.0, 0.0, 0.0], &mut out3),
+            Err(Error::ZeroNormQuaternion { index: 1 })
+        );
+        assert_eq!(
+            pow_batch(&q, &[2.0], &mut out),
+            Err(Error::ZeroNormQuaternion { index: 1 })
+        );
+        // q = 2 (rotation by pi/2 about z, scaled): rotates by q/|q|
+        let mut r = [0.0; 3];
+        rotate_batch(&[0.0, 0.0, 2.0, 2.0], &[1.0, 0.0, 0.0], &mut r).unwrap();
+        assert!(close(&r, &[0.0, 1.0, 0.0], 1e-15), "{r:?}");
+    }
+
+    #[test]
     fn pow_half_is_sqrt() {
         let q = normalize(&[0.1, 0.2, 0.3, 0.9]).unwrap();
         let h = pow(&q, 0.5).unwrap();
         assert!(close(&mul(&h, &h), &q, 1e-15));
+        assert!(same_rotation(&mul(&h, &h), &q, 1e-15));
     }
 }

@@ -16,6 +16,9 @@ use crate::vector;
 use crate::{Mat3, Quat, Vec3};
 use rayon::prelude::*;
 
+mod groups;
+pub use groups::{group, Group};
+
 /// The unit quaternion of a rotation matrix. Unless `assume_valid`, a matrix with
 /// `det <= 0` is an error and a matrix that is not orthogonal (see
 /// [`matrix::is_orthogonal`]) is replaced by its nearest rotation
@@ -23,6 +26,22 @@ use rayon::prelude::*;
 /// Scale-invariant: `s M` gives the rotation of `M` for every `s > 0`, subnormal and
 /// huge entries included (see [`matrix::rescaled`]). A NaN or infinite entry gives
 /// NaN.
+///
+/// # Examples
+///
+/// ```
+/// use kinemath::rotation::from_matrix;
+/// // the rotation by pi/2 about z, and twice that matrix: the same rotation
+/// let m = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+/// let q = from_matrix(&m, false).unwrap();
+/// let h = std::f64::consts::FRAC_1_SQRT_2;
+/// assert!((q[2] - h).abs() < 1e-15 && (q[3] - h).abs() < 1e-15);
+/// let q2 = from_matrix(&m.map(|r| r.map(|x| 2.0 * x)), false).unwrap();
+/// assert!(q.iter().zip(&q2).all(|(a, b)| (a - b).abs() < 1e-15));
+/// // a reflection is not a rotation
+/// let mirror = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+/// assert!(from_matrix(&mirror, false).is_err());
+/// ```
 #[inline(always)]
 pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
     let Some(big) = matrix::max_abs_finite(m) else {
@@ -47,6 +66,7 @@ pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
 
 /// The rotation angle in `[0, pi]` of a unit quaternion: `2 atan2(|v|, |w|)`, accurate
 /// at 0 and at pi alike (no `acos`). Branch-free ([`fastmath`]).
+#[must_use]
 #[inline(always)]
 pub fn magnitude(q: &Quat) -> f64 {
     magnitude_in::<Full>(q)
@@ -54,6 +74,7 @@ pub fn magnitude(q: &Quat) -> f64 {
 
 /// [`magnitude`] in either [`Flavour`] (the batch kernel runs [`fastmath::Fast`] and
 /// redoes its NaN results with [`Full`]).
+#[must_use]
 #[inline(always)]
 pub fn magnitude_in<F: Flavour>(q: &Quat) -> f64 {
     2.0 * fastmath::atan2(F::norm3(&[q[0], q[1], q[2]]), q[3].abs())
@@ -61,6 +82,7 @@ pub fn magnitude_in<F: Flavour>(q: &Quat) -> f64 {
 
 /// The rotation `q^n`: `n` times the (shortest) rotation vector of `q`. Exactly the
 /// identity for `n = 0`, `q` for `n = 1` and its inverse for `n = -1`.
+#[must_use]
 #[inline]
 pub fn pow(q: &Quat, n: f64) -> Quat {
     if n == 0.0 {
@@ -78,19 +100,21 @@ pub fn pow(q: &Quat, n: f64) -> Quat {
 /// buffer: the eigenvector of the largest eigenvalue of `sum_i w_i q_i q_i^T`
 /// (Markley et al., 2007). Invariant under `q_i -> -q_i`. Returns NaN when the
 /// input contains NaN; an empty set is an error.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "the lower triangle mirrors the upper one by index"
+)]
 pub fn mean(quats: &[f64], weights: Option<&[f64]>) -> Result<Quat> {
     let n = quats.len() / 4;
     if n == 0 {
-        return Err(Error::InvalidArgument(
-            "Mean of an empty rotation set is undefined.".into(),
-        ));
+        return Err(empty_mean());
     }
     let mut k = [[0.0; 4]; 4];
     for (i, q) in quats.chunks_exact(4).enumerate() {
         let w = weights.map_or(1.0, |w| w[i]);
-        for r in 0..4 {
-            for c in r..4 {
-                k[r][c] += w * q[r] * q[c];
+        for (r, row) in k.iter_mut().enumerate() {
+            for (c, kc) in row.iter_mut().enumerate().skip(r) {
+                *kc += w * q[r] * q[c];
             }
         }
     }
@@ -104,6 +128,11 @@ pub fn mean(quats: &[f64], weights: Option<&[f64]>) -> Result<Quat> {
     }
     let (_, v) = eigen::largest_symmetric(&k);
     Ok(v)
+}
+
+/// The error of a mean over no rotations (scipy's message).
+fn empty_mean() -> Error {
+    Error::InvalidArgument("Mean of an empty rotation set is undefined.".into())
 }
 
 /// The solution of Wahba's problem: the rotation `C` minimising
@@ -222,6 +251,8 @@ pub fn align_vectors(
     } else {
         None
     };
+    // (NaN singular values count as unique: no warning for NaN input)
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     let unique = !(sv[1] + sv[2] < 1e-16 * sv[0]);
     Ok(Alignment {
         rotation: q,
@@ -308,6 +339,7 @@ fn residual(a: &[Vec3], b: &[Vec3], weights: &[f64], q: &Quat) -> f64 {
 /// Reduces `p` by the symmetry sets `left` and `right`: the product `l p r` of
 /// smallest rotation angle (largest `|w|`) over all `l`, `r`, with their indices.
 /// An empty set stands for the identity alone.
+#[must_use]
 #[inline]
 pub fn reduce(p: &Quat, left: &[Quat], right: &[Quat]) -> (Quat, usize, usize) {
     let id = [IDENTITY];
@@ -440,13 +472,25 @@ pub fn to_rotvec_batch(input: &[f64], out: &mut [f64], scale: f64) -> Result<()>
 }
 
 /// Modified Rodrigues parameters to quaternions.
+#[allow(clippy::redundant_closure)] // see `compose_batch`
 pub fn from_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<3, 4, _>(input, out, |p| rotvec::mrp_to_quat(p))
+    map::<3, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        |p| rotvec::mrp_to_quat(p),
+    )
 }
 
 /// Quaternions to modified Rodrigues parameters (`|p| <= 1`).
+#[allow(clippy::redundant_closure)] // see `compose_batch`
 pub fn to_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 3, _>(input, out, |q| rotvec::quat_to_mrp(q))
+    map::<4, 3, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| rotvec::quat_to_mrp(q),
+    )
 }
 
 /// Euler angles (`seq.len` per rotation, times `scale`) to quaternions.
@@ -476,13 +520,11 @@ pub fn from_euler_batch(seq: &EulerSeq, angles: &[f64], out: &mut [f64], scale: 
 }
 
 /// Quaternions to Euler angles of a 3-axis `seq` (times `scale`); returns how many
-/// rotations were at a gimbal lock.
+/// rotations were at a gimbal lock. A `seq` of fewer axes is an error (the message of
+/// [`EulerSeq::parse_three`], which callers parsing user input use).
 pub fn to_euler_batch(seq: &EulerSeq, input: &[f64], out: &mut [f64], scale: f64) -> Result<usize> {
     if seq.len != 3 {
-        return Err(Error::InvalidSequence(format!(
-            "Expected 3 axes, got {}.",
-            seq.len
-        )));
+        return Err(euler::three_axes_expected(seq));
     }
     let m = euler::QuatToEuler::new(seq);
     // One loop per axis permutation, so that the components are picked with constant
@@ -523,7 +565,10 @@ pub fn from_davenport_batch(
     let k = axes.len();
     let n = check_len("angles", angles.len(), k)?;
     if out.len() != 4 * n {
-        return Err(Error::InvalidArgument("output length mismatch".into()));
+        return Err(Error::OutputLength {
+            expected: 4 * n,
+            got: out.len(),
+        });
     }
     for (a, o) in angles.chunks_exact(k).zip(out.chunks_exact_mut(4)) {
         let scaled: Vec<f64> = a.iter().map(|x| x * scale).collect();
@@ -542,7 +587,7 @@ pub fn to_davenport_batch(
 ) -> Result<usize> {
     let axes = euler::check_davenport_axes(axes)?;
     if axes.len() != 3 {
-        return Err(Error::InvalidArgument(format!(
+        return Err(Error::InvalidSequence(format!(
             "Expected 3 axes, got {}.",
             axes.len()
         )));
@@ -562,6 +607,9 @@ pub fn to_davenport_batch(
 // ------------------------------------------------------------------ operations
 
 /// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
+// The `#[inline(always)]` closures here and below keep the element functions inlined
+// into the vectorised loops (see `apply_batch`).
+#[allow(clippy::redundant_closure)]
 pub fn compose_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
     map2::<4, 4, 4, _>(
         p,
@@ -573,8 +621,14 @@ pub fn compose_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
 }
 
 /// The inverse rotations (conjugates of unit quaternions).
+#[allow(clippy::redundant_closure)]
 pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 4, _>(input, out, |q| quaternion::conj(q))
+    map::<4, 4, _>(
+        input,
+        out,
+        #[inline(always)]
+        |q| quaternion::conj(q),
+    )
 }
 
 /// Rotates vectors by unit quaternions (or by their inverses), with broadcasting.
@@ -638,13 +692,21 @@ pub fn angle_between_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> 
 /// entry per quaternion), in parallel over groups.
 pub fn mean_batch(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f64]) -> Result<()> {
     if k == 0 {
-        return Err(Error::InvalidArgument(
-            "Mean of an empty rotation set is undefined.".into(),
-        ));
+        return Err(empty_mean());
     }
     let groups = check_len("quaternions", quats.len(), 4 * k)?;
-    if out.len() != 4 * groups || weights.is_some_and(|w| w.len() != groups * k) {
-        return Err(Error::InvalidArgument("mean: length mismatch".into()));
+    if out.len() != 4 * groups {
+        return Err(Error::OutputLength {
+            expected: 4 * groups,
+            got: out.len(),
+        });
+    }
+    if let Some(w) = weights.filter(|w| w.len() != groups * k) {
+        return Err(Error::Length {
+            what: "weights",
+            len: w.len(),
+            width: groups * k,
+        });
     }
     let results: Vec<Result<Quat>> = (0..groups)
         .into_par_iter()
@@ -674,7 +736,10 @@ pub fn reduce_batch(
 ) -> Result<()> {
     let n = check_len("quaternions", input.len(), 4)?;
     if out.len() != 4 * n || li.len() != n || ri.len() != n {
-        return Err(Error::InvalidArgument("reduce: length mismatch".into()));
+        return Err(Error::OutputLength {
+            expected: 4 * n,
+            got: out.len().min(4 * li.len()).min(4 * ri.len()),
+        });
     }
     for (i, q) in input.chunks_exact(4).enumerate() {
         let (r, l, rr) = reduce(arr::<4>(q), left, right);

@@ -1,6 +1,8 @@
 //! Rotation vectors (axis times angle), axis-angle pairs, modified Rodrigues
-//! parameters, and Rodrigues' rotation formula.
+//! parameters, and Rodrigues' rotation formula (with its batch kernel
+//! `rodrigues_batch`, `kinemath.vec.rodrigues`).
 
+use crate::batch::{check_len, map2};
 use crate::error::{Error, Result};
 use crate::fastmath::{self, Flavour, Full};
 use crate::quaternion;
@@ -16,6 +18,7 @@ const SMALL_ANGLE: f64 = 1e-3;
 /// pi wrap naturally (the quaternion then has `w < 0`). The half-angle sine and
 /// cosine are [`fastmath::sin_cos`]'s (libm's for angles beyond `2 SIN_COS_MAX`,
 /// 16384 radians).
+#[must_use]
 #[inline(always)]
 pub fn to_quat(r: &Vec3) -> Quat {
     to_quat_in::<Full>(r)
@@ -23,6 +26,7 @@ pub fn to_quat(r: &Vec3) -> Quat {
 
 /// [`to_quat`] in either [`Flavour`]: the batch kernel runs [`fastmath::Fast`] (fully
 /// branch-free) and redoes its NaN results with [`Full`] (which is [`to_quat`]).
+#[must_use]
 #[inline(always)]
 pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
     let angle = F::norm3(r);
@@ -43,6 +47,7 @@ pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
 /// angle pi (where `w = 0` and the axis is the unit vector part). Above the series
 /// range the result is `(v / |v|) angle` (no sine; independent of `|q|`), within
 /// about 3 ulp of pi. Branch-free.
+#[must_use]
 #[inline(always)]
 pub fn from_quat(q: &Quat) -> Vec3 {
     from_quat_in::<Full>(q)
@@ -50,6 +55,7 @@ pub fn from_quat(q: &Quat) -> Vec3 {
 
 /// [`from_quat`] in either [`Flavour`] (the batch kernel runs [`fastmath::Fast`] and
 /// redoes its NaN results with [`Full`]).
+#[must_use]
 #[inline(always)]
 pub fn from_quat_in<F: Flavour>(q: &Quat) -> Vec3 {
     let q = quaternion::canonical(q);
@@ -85,6 +91,7 @@ pub fn axis_angle_to_quat(axis: &Vec3, angle: f64) -> Result<Quat> {
 
 /// Axis and angle in `[0, pi]` of the unit quaternion `q`. At angle 0 the axis is not
 /// determined and `[1, 0, 0]` is returned.
+#[must_use]
 pub fn quat_to_axis_angle(q: &Quat) -> (Vec3, f64) {
     let q = quaternion::canonical(q);
     let v = [q[0], q[1], q[2]];
@@ -98,6 +105,7 @@ pub fn quat_to_axis_angle(q: &Quat) -> (Vec3, f64) {
 
 /// The unit quaternion of the modified Rodrigues parameters `p = n tan(angle/4)`:
 /// `((2p, 1 - |p|^2) / (1 + |p|^2))`.
+#[must_use]
 #[inline]
 pub fn mrp_to_quat(p: &Vec3) -> Quat {
     let p2 = vector::dot(p, p);
@@ -112,6 +120,7 @@ pub fn mrp_to_quat(p: &Vec3) -> Quat {
 
 /// The modified Rodrigues parameters of `q`, on the shadow-set branch with
 /// `|p| <= 1` (angle <= pi): `sign(w) v / (1 + |w|)`.
+#[must_use]
 #[inline]
 pub fn quat_to_mrp(q: &Quat) -> Vec3 {
     let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
@@ -136,9 +145,30 @@ pub fn rodrigues(axis: &Vec3, angle: f64, v: &Vec3) -> Result<Vec3> {
     ])
 }
 
+/// `out[i] = rodrigues(axis_i, angle_i, v[i])` with broadcasting, the axis and
+/// angle packed as `[kx, ky, kz, angle]` (4 numbers per element). The first zero axis
+/// is an error at its index (found by a scan before the loop, which then has no error
+/// path).
+pub fn rodrigues_batch(axis_angle: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
+    check_len("axis", axis_angle.len(), 4)?;
+    if let Some(i) = axis_angle
+        .chunks_exact(4)
+        .position(|c| c[..3].iter().all(|&x| x == 0.0))
+    {
+        return Err(Error::ZeroNorm {
+            what: "axis",
+            index: i,
+        });
+    }
+    map2::<4, 3, 3, _>(axis_angle, v, out, |k, v| {
+        rodrigues(&[k[0], k[1], k[2]], k[3], v).unwrap_or([f64::NAN; 3])
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::support::close;
 
     #[test]
     fn tiny_angle_roundtrip_is_exact() {
@@ -165,8 +195,19 @@ mod tests {
         let a = 2.1;
         let r1 = rodrigues(&axis, a, &v).unwrap();
         let r2 = quaternion::rotate(&axis_angle_to_quat(&axis, a).unwrap(), &v);
-        for i in 0..3 {
-            assert!((r1[i] - r2[i]).abs() < 1e-14);
-        }
+        assert!(close(&r1, &r2, 1e-15), "{r1:?} vs {r2:?}");
+        let mut out = [0.0; 6];
+        let packed = [axis[0], axis[1], axis[2], a];
+        rodrigues_batch(&packed, &[v, [0.0; 3]].concat(), &mut out).unwrap();
+        assert_eq!(&out[..3], &r1[..]);
+        let zero = [0.0, 0.0, 0.0, 1.0];
+        let e = rodrigues_batch(&[packed, zero].concat(), &v, &mut out).unwrap_err();
+        assert_eq!(
+            e,
+            Error::ZeroNorm {
+                what: "axis",
+                index: 1
+            }
+        );
     }
 }

@@ -50,7 +50,7 @@ proptest! {
 
     #[test]
     fn reciprocal_inverts(a in any_quat()) {
-        prop_assert!(close(&q::mul(&a, &q::reciprocal(&a).unwrap()), &q::IDENTITY, 1e-14));
+        prop_assert!(close(&q::mul(&a, &q::inv(&a).unwrap()), &q::IDENTITY, 1e-14));
     }
 
     #[test]

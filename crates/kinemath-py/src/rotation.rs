@@ -1,4 +1,5 @@
-//! Bindings of the rotation kernels used by `kinemath.Rotation`.
+//! Bindings of the rotation kernels used by `kinemath.Rotation`: `rotation_op` runs
+//! `kinemath::rotation::op_batch` (or `rotation::op`).
 
 use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
 use kinemath::euler::EulerSeq;
@@ -15,7 +16,7 @@ type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
 #[pyfunction]
-fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
+fn rotation_from_quat<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
     let scalar_first = scalar_first.0;
     unary(py, &quat, "quat", &[4], &[4], |i, o| {
         rotation::from_quat_batch(i, o, scalar_first)
@@ -23,7 +24,7 @@ fn quat_normalize<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> O
 }
 
 #[pyfunction]
-fn quat_export<'py>(
+fn rotation_to_quat<'py>(
     py: Python<'py>,
     quat: Arr<'py>,
     canonical: Flag,
@@ -37,12 +38,12 @@ fn quat_export<'py>(
 }
 
 #[pyfunction]
-fn quat_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+fn rotation_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[3, 3], rotation::to_matrix_batch)
 }
 
 #[pyfunction]
-fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
+fn rotation_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
     let assume_valid = assume_valid.0;
     unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| {
         rotation::from_matrix_batch(i, o, assume_valid)
@@ -50,31 +51,27 @@ fn matrix_to_quat<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) ->
 }
 
 #[pyfunction]
-fn rotvec_to_quat<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
+fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
     unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| {
         rotation::from_rotvec_batch(i, o, scale)
     })
 }
 
 #[pyfunction]
-fn quat_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
+fn rotation_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[3], |i, o| {
         rotation::to_rotvec_batch(i, o, scale)
     })
 }
 
 #[pyfunction]
-fn mrp_to_quat<'py>(py: Python<'py>, mrp: Arr<'py>) -> Out<'py> {
+fn rotation_from_mrp<'py>(py: Python<'py>, mrp: Arr<'py>) -> Out<'py> {
     unary(py, &mrp, "mrp", &[3], &[4], rotation::from_mrp_batch)
 }
 
 #[pyfunction]
-fn quat_to_mrp<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+fn rotation_to_mrp<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[3], rotation::to_mrp_batch)
-}
-
-fn parse_seq(seq: &str) -> PyResult<EulerSeq> {
-    EulerSeq::parse(seq).map_err(to_py_err)
 }
 
 /// A 0-d angle array stands for one angle when the sequence has one axis.
@@ -105,14 +102,14 @@ where
     }
     let out = unary(py, &angles, "angles", &[k], &[4], kernel)?;
     if single {
-        return Ok(out.reshape(vec![4])?);
+        return out.reshape(vec![4]);
     }
     Ok(out)
 }
 
 #[pyfunction]
-fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
-    let s = parse_seq(seq)?;
+fn rotation_from_euler<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
+    let s = EulerSeq::parse(seq).map_err(to_py_err)?;
     angles_to_quat(py, angles, s.len, |i, o| {
         rotation::from_euler_batch(&s, i, o, scale)
     })
@@ -120,18 +117,13 @@ fn euler_to_quat<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) 
 
 /// Returns `(angles, number of rotations at a gimbal lock)`.
 #[pyfunction]
-fn quat_to_euler<'py>(
+fn rotation_to_euler<'py>(
     py: Python<'py>,
     seq: &str,
     quat: Arr<'py>,
     scale: f64,
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
-    let s = parse_seq(seq)?;
-    if s.len != 3 {
-        return Err(PyValueError::new_err(format!(
-            "Expected 3 axes, got {seq}."
-        )));
-    }
+    let s = EulerSeq::parse_three(seq).map_err(to_py_err)?;
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
         locked = rotation::to_euler_batch(&s, i, o, scale)?;
@@ -151,7 +143,7 @@ fn rows<const N: usize>(a: &Arr<'_>, name: &str) -> PyResult<Vec<[f64; N]>> {
 }
 
 #[pyfunction]
-fn davenport_to_quat<'py>(
+fn rotation_from_davenport<'py>(
     py: Python<'py>,
     axes: Arr<'py>,
     extrinsic: Flag,
@@ -167,7 +159,7 @@ fn davenport_to_quat<'py>(
 }
 
 #[pyfunction]
-fn quat_to_davenport<'py>(
+fn rotation_to_davenport<'py>(
     py: Python<'py>,
     axes: Arr<'py>,
     extrinsic: Flag,
@@ -185,7 +177,7 @@ fn quat_to_davenport<'py>(
 }
 
 #[pyfunction]
-fn compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+fn rotation_compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
     binary(
         py,
         &p,
@@ -199,12 +191,17 @@ fn compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
 }
 
 #[pyfunction]
-fn inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+fn rotation_inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[4], rotation::inv_batch)
 }
 
 #[pyfunction]
-fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
+fn rotation_apply<'py>(
+    py: Python<'py>,
+    quat: Arr<'py>,
+    vectors: Arr<'py>,
+    inverse: Flag,
+) -> Out<'py> {
     let inverse = inverse.0;
     binary(
         py,
@@ -219,19 +216,19 @@ fn apply<'py>(py: Python<'py>, quat: Arr<'py>, vectors: Arr<'py>, inverse: Flag)
 }
 
 #[pyfunction]
-fn magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
+fn rotation_magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[], rotation::magnitude_batch)
 }
 
 #[pyfunction]
-fn power<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
+fn rotation_pow<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[4], |i, o| {
         rotation::pow_batch(i, o, n)
     })
 }
 
 #[pyfunction]
-fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+fn rotation_angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
     binary(
         py,
         &p,
@@ -247,7 +244,7 @@ fn angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
 #[pyfunction]
 #[pyo3(signature = (quat, weights=None))]
-fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
+fn rotation_mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
     let lead = leading(&quat, "quat", &[4])?;
     if lead.len() != 2 {
         return Err(PyValueError::new_err(
@@ -269,14 +266,14 @@ fn mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<
     {
         let mut guard = out.readwrite();
         let o = guard.as_slice_mut().expect("fresh array");
-        run(py, q.len(), || rotation::mean_batch(q, w, k, o)).map_err(to_py_err)?;
+        run(py, g * k, || rotation::mean_batch(q, w, k, o)).map_err(to_py_err)?;
     }
     Ok(out)
 }
 
 #[pyfunction]
 #[allow(clippy::type_complexity)]
-fn reduce<'py>(
+fn rotation_reduce<'py>(
     py: Python<'py>,
     quat: Arr<'py>,
     left: Arr<'py>,
@@ -302,10 +299,7 @@ fn reduce<'py>(
             lg.as_slice_mut().unwrap(),
             rg.as_slice_mut().unwrap(),
         );
-        run(py, n * l.len() * r.len(), || {
-            rotation::reduce_batch(q, &l, &r, o, lo, ro)
-        })
-        .map_err(to_py_err)?;
+        run(py, n, || rotation::reduce_batch(q, &l, &r, o, lo, ro)).map_err(to_py_err)?;
     }
     Ok((out, li, ri))
 }
@@ -313,7 +307,7 @@ fn reduce<'py>(
 /// Wahba's problem for `(N, 3)` vectors; returns `(quat, rssd, sensitivity or None)`.
 #[pyfunction]
 #[allow(clippy::type_complexity)]
-fn align_vectors<'py>(
+fn rotation_align_vectors<'py>(
     py: Python<'py>,
     a: Arr<'py>,
     b: Arr<'py>,
@@ -351,27 +345,54 @@ fn align_vectors<'py>(
     Ok((q, res.rssd, sens, res.unique))
 }
 
+/// The elements of the finite rotation group `symbol` (`"I"`, `"O"`, `"T"`, `"D"` or
+/// `"C"`) of `order` (dihedral and cyclic) about coordinate `axis` (0, 1, 2), as
+/// `(n, 4)` quaternions.
+#[pyfunction]
+fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize) -> Out<'py> {
+    let kind = match symbol {
+        "I" => rotation::Group::Icosahedral,
+        "O" => rotation::Group::Octahedral,
+        "T" => rotation::Group::Tetrahedral,
+        "D" => rotation::Group::Dihedral,
+        "C" => rotation::Group::Cyclic,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "unknown rotation group {symbol:?}"
+            )))
+        }
+    };
+    let g = rotation::group(kind, order, axis).map_err(to_py_err)?;
+    let out = new_array(py, &[g.len(), 4]);
+    out.readwrite()
+        .as_slice_mut()
+        .expect("fresh array is contiguous")
+        .copy_from_slice(g.as_flattened());
+    Ok(out)
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(quat_normalize, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_export, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_to_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(matrix_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rotvec_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_to_rotvec, m)?)?;
-    m.add_function(wrap_pyfunction!(mrp_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_to_mrp, m)?)?;
-    m.add_function(wrap_pyfunction!(euler_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_to_euler, m)?)?;
-    m.add_function(wrap_pyfunction!(davenport_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(quat_to_davenport, m)?)?;
-    m.add_function(wrap_pyfunction!(compose, m)?)?;
-    m.add_function(wrap_pyfunction!(inv, m)?)?;
-    m.add_function(wrap_pyfunction!(apply, m)?)?;
-    m.add_function(wrap_pyfunction!(magnitude, m)?)?;
-    m.add_function(wrap_pyfunction!(power, m)?)?;
-    m.add_function(wrap_pyfunction!(angle_between, m)?)?;
-    m.add_function(wrap_pyfunction!(mean, m)?)?;
-    m.add_function(wrap_pyfunction!(reduce, m)?)?;
-    m.add_function(wrap_pyfunction!(align_vectors, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_rotvec, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_rotvec, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_mrp, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_mrp, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_euler, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_from_davenport, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_to_davenport, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_compose, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_inv, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_apply, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_magnitude, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_pow, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_angle_between, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_mean, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_reduce, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_align_vectors, m)?)?;
+    m.add_function(wrap_pyfunction!(rotation_group, m)?)?;
     Ok(())
 }
