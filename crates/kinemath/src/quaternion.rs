@@ -259,7 +259,10 @@ fn rotate_by_matrix(m: &Mat3, v: &Vec3) -> Vec3 {
 fn precondition_unit(q: &Quat) {
     let _ = q;
     crate::precondition!(
-        !((norm_squared(q) - 1.0).abs() > 1e-6),
+        {
+            let d = (norm_squared(q) - 1.0).abs();
+            d.is_nan() || d <= 1e-6
+        },
         "expected a unit quaternion, got {q:?}"
     );
 }
