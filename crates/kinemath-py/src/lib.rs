@@ -10,14 +10,16 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethod
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-mod algebra;
 mod bvh;
-mod motion;
 mod errors;
 mod interpolation;
+mod motion;
+mod quaternion;
 mod rigid;
-mod rotations;
+mod rotation;
+mod rotvec;
 mod skeleton;
+mod vector;
 
 pub(crate) use errors::{to_py_err, ShapeMismatch};
 
@@ -260,12 +262,14 @@ where
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add("PAR_THRESHOLD", kinemath::batch::PAR_THRESHOLD)?;
-    rotations::register(m)?;
-    algebra::register(m)?;
+    rotation::register(m)?;
+    quaternion::register(m)?;
+    vector::register(m)?;
+    rotvec::register(m)?;
     interpolation::register(m)?;
     rigid::register(m)?;
+    motion::register(m)?;
     skeleton::register(m)?;
     bvh::register(m)?;
-    motion::register(m)?;
     Ok(())
 }
