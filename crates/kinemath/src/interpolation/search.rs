@@ -331,9 +331,6 @@ pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
     bins
 }
 
-/// Evaluates the slerp table of [`slerp_table_build`] (only its length is checked
-/// here), with the bucket index of [`slerp_table_index`] (or an empty one). See
-
 #[cfg(test)]
 mod tests {
     use super::*;

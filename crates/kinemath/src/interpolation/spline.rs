@@ -498,9 +498,9 @@ mod tests {
             );
         }
         // Rate and acceleration continuous at interior knots; the rotation too.
-        for i in 1..times.len() - 1 {
+        for (i, &ti) in times.iter().enumerate().take(times.len() - 1).skip(1) {
             let h = 1e-7;
-            let t = [times[i] - h, times[i] + h];
+            let t = [ti - h, ti + h];
             let mut q = vec![0.0; 8];
             let mut w = vec![0.0; 6];
             let mut a = vec![0.0; 6];
