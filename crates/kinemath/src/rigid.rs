@@ -839,13 +839,7 @@ mod tests {
         assert_eq!(apply_matrix(&s, &[1.0, 1.0, 1.0], false), [3.0, 3.0, 4.0]);
         assert_eq!(apply_matrix(&s, &[3.0, 1.0, 1.0], true), [4.0, 3.0, 4.0]);
         let mut out = vec![0.0; 6];
-        apply_matrix_batch(
-            m.as_flattened(),
-            &[x, x].concat(),
-            &mut out,
-            false,
-        )
-        .unwrap();
+        apply_matrix_batch(m.as_flattened(), &[x, x].concat(), &mut out, false).unwrap();
         assert_eq!(&out[3..], &apply_matrix(&m, &x, false));
     }
 
