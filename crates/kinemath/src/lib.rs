@@ -29,6 +29,7 @@ pub mod eigen;
 pub mod error;
 pub mod euler;
 pub mod fastmath;
+pub mod ik;
 pub mod interpolation;
 pub mod matrix;
 pub mod quaternion;
