@@ -22,10 +22,10 @@ from kinemath._rotation import Rotation
 from kinemath._slerp import RotationSpline, Slerp
 from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
 from kinemath.bvh import parse_bvh, read_bvh, sample_bvh, sample_bvh_names, write_bvh
-from kinemath import frames, interp, quat, vec  # noqa: E402  (after the classes they use)
+from kinemath import frames, ik, interp, quat, vec  # noqa: E402  (after the classes they use)
 
 __all__ = [
-    "Rotation", "RigidTransform", "Slerp", "RotationSpline", "BvhError", "quat", "vec", "interp", "frames", "Motion", "Skeleton", "forward_kinematics", "local_from_global",
+    "Rotation", "RigidTransform", "Slerp", "RotationSpline", "BvhError", "quat", "vec", "interp", "frames", "ik", "Motion", "Skeleton", "forward_kinematics", "local_from_global",
     "read_bvh", "parse_bvh", "write_bvh", "sample_bvh", "sample_bvh_names",
 ]
 __version__ = "0.1.0"

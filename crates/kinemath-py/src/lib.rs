@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 mod algebra;
 mod bvh;
 mod errors;
+mod ik;
 mod motion;
 mod rotations;
 mod skeleton;
@@ -204,6 +205,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     algebra::register(m)?;
     motion::register(m)?;
     skeleton::register(m)?;
+    ik::register(m)?;
     bvh::register(m)?;
     Ok(())
 }

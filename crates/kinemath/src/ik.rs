@@ -134,6 +134,8 @@ pub struct Problem {
     /// Per effector, the dofs on its path from the fixed side, in order (FABRIK).
     paths: Vec<Vec<usize>>,
     tree_root: Vec<usize>,
+    /// The root of the fixed joint's tree, when some moving joint swings it.
+    moving_root: Option<usize>,
 }
 
 fn unit_axis(axis: &Vec3, joint: usize) -> Result<Vec3> {
@@ -345,7 +347,11 @@ impl Problem {
                 moves[d * ne + e] = moved_by(dof.joint, dof.reversed, e);
             }
         }
+        let moving_root = fixed
+            .filter(|_| dofs.iter().any(|d| d.reversed && d.parent.is_some()))
+            .map(|f| tree_root[f]);
         Ok(Problem {
+            moving_root,
             parents: parents.to_vec(),
             fixed,
             effectors: effectors.to_vec(),
@@ -599,6 +605,8 @@ struct Workspace {
     p: Vec<Vec3>,
     /// The fixed joint's global frame in the input pose.
     anchor: Option<(Quat, Vec3)>,
+    /// Scratch: the proposed local rotation per dof during a DLS step.
+    pending: Vec<Quat>,
 }
 
 #[inline]
@@ -772,6 +780,7 @@ impl Workspace {
             g: vec![quaternion::IDENTITY; n],
             p: vec![[0.0; 3]; n],
             anchor: None,
+            pending: vec![quaternion::IDENTITY; p.dofs.len()],
         };
         ws.fk(p);
         ws.anchor = p.fixed.map(|f| (ws.g[f], ws.p[f]));
@@ -785,8 +794,7 @@ impl Workspace {
             let j = d.joint;
             rotations[4 * j..4 * j + 4].copy_from_slice(&self.l[j]);
         }
-        if let Some(f) = p.fixed {
-            let r = p.tree_root[f];
+        if let Some(r) = p.moving_root {
             rotations[4 * r..4 * r + 4].copy_from_slice(&self.l[r]);
             translations[3 * r..3 * r + 3].copy_from_slice(&self.t[r]);
         }
@@ -813,10 +821,9 @@ impl Workspace {
     /// Moves the fixed joint's tree rigidly (through its root) so that the fixed joint
     /// has its input frame again: removes rounding drift, and places a warm start.
     fn reanchor(&mut self, p: &Problem) {
-        let (Some(f), Some((g0, p0))) = (p.fixed, self.anchor) else {
+        let (Some(f), Some(r), Some((g0, p0))) = (p.fixed, p.moving_root, self.anchor) else {
             return;
         };
-        let r = p.tree_root[f];
         // T = G_f0 G_f^-1 as a rigid motion: x -> p0 + W (x - p_f).
         let w = quaternion::mul_normalized(&g0, &quaternion::conj(&self.g[f]));
         let pf = self.p[f];
@@ -898,9 +905,53 @@ impl Workspace {
     /// `1/2 sum` of the weighted squared errors (position, and the rotation vector of
     /// the orientation error): DLS's cost.
     fn cost(&self, p: &Problem, targets: &Targets) -> f64 {
-        let mut r = Vec::new();
-        self.residual(p, targets, &mut r);
-        0.5 * r.iter().map(|x| x * x).sum::<f64>()
+        let mut sum = 0.0;
+        for (e, eff) in p.effectors.iter().enumerate() {
+            let j = eff.joint;
+            let d = sub(&targets.positions[e], &self.p[j]);
+            sum += eff.position_weight * vector::dot(&d, &d);
+            if let Some(q) = targets.orientations[e] {
+                let v = rotvec::from_quat(&quaternion::mul(&q, &quaternion::conj(&self.g[j])));
+                sum += eff.orientation_weight * vector::dot(&v, &v);
+            }
+        }
+        0.5 * sum
+    }
+
+    /// `L_j <- L_j exp(delta_j)` for every moving joint (`delta` along the hinge axis
+    /// for a hinge), projected on the limits. The joints that move their subtree are
+    /// set together; those on the path to the fixed joint one at a time, since each
+    /// swings the root.
+    fn apply_step(&mut self, p: &Problem, step: &[f64]) {
+        let mut c0 = 0;
+        let mut reversed = false;
+        for (d, dof) in p.dofs.iter().enumerate() {
+            let delta: Vec3 = match dof.limit {
+                Some(Limit::Hinge { axis, .. }) => vector::scale(&axis, step[c0]),
+                _ => [step[c0], step[c0 + 1], step[c0 + 2]],
+            };
+            c0 += p.width(d);
+            let q = quaternion::mul_normalized(&self.l[dof.joint], &rotvec::to_quat(&delta));
+            if dof.reversed {
+                reversed = true;
+                // kept for the second pass
+                self.pending[d] = q;
+            } else {
+                self.l[dof.joint] = match &dof.limit {
+                    Some(limit) => apply_limit(&q, limit),
+                    None => q,
+                };
+            }
+        }
+        self.fk(p);
+        if reversed {
+            for (d, dof) in p.dofs.iter().enumerate() {
+                if dof.reversed {
+                    let q = self.pending[d];
+                    self.set_local(p, d, q);
+                }
+            }
+        }
     }
 
     fn converged(&self, p: &Problem, targets: &Targets, options: &Options) -> bool {
@@ -1139,9 +1190,18 @@ impl Workspace {
             let pivot = self.p[dof.joint];
             let sign = if dof.reversed { -1.0 } else { 1.0 };
             // World angular velocity per column: sign * G_j u.
-            let axes: Vec<Vec3> = match dof.limit {
-                Some(Limit::Hinge { axis, .. }) => vec![matrix::mul_vec(&m, &axis)],
-                _ => (0..3).map(|k| [m[0][k], m[1][k], m[2][k]]).collect(),
+            let columns = [
+                [m[0][0], m[1][0], m[2][0]],
+                [m[0][1], m[1][1], m[2][1]],
+                [m[0][2], m[1][2], m[2][2]],
+            ];
+            let hinge: [Vec3; 1];
+            let axes: &[Vec3] = match dof.limit {
+                Some(Limit::Hinge { axis, .. }) => {
+                    hinge = [matrix::mul_vec(&m, &axis)];
+                    &hinge
+                }
+                _ => &columns,
             };
             for (e, eff) in p.effectors.iter().enumerate() {
                 if !p.moves[d * ne + e] {
@@ -1186,7 +1246,6 @@ impl Workspace {
         let mut mu = -1.0;
         let mut nu = 2.0;
         let mut fresh = true;
-        let saved_l = |ws: &Workspace| -> Vec<Quat> { ws.l.clone() };
         for it in 1..=options.max_iterations {
             if fresh {
                 self.jacobian_into(p, true, &mut jac, cols, Some(targets));
@@ -1216,19 +1275,9 @@ impl Workspace {
             if step_norm < 1e-15 {
                 return it;
             }
-            let before_l = saved_l(self);
+            let before_l = self.l.clone();
             let before_t = self.t.clone();
-            let mut c0 = 0;
-            for d in 0..p.dofs.len() {
-                let j = p.dofs[d].joint;
-                let delta: Vec3 = match p.dofs[d].limit {
-                    Some(Limit::Hinge { axis, .. }) => vector::scale(&axis, step[c0]),
-                    _ => [step[c0], step[c0 + 1], step[c0 + 2]],
-                };
-                c0 += p.width(d);
-                let q = quaternion::mul_normalized(&self.l[j], &rotvec::to_quat(&delta));
-                self.set_local(p, d, q);
-            }
+            self.apply_step(p, &step);
             let new_cost = self.cost(p, targets);
             // Gain ratio against the model's predicted decrease 1/2 step.(mu step + g).
             let predicted: f64 = 0.5

@@ -1,0 +1,268 @@
+"""Inverse kinematics (kinemath.ik): every solver on a chain, a branching skeleton and
+the bundled walk clip, checked with an independent forward kinematics written here
+on scipy's Rotation."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation as SR
+
+import kinemath as km
+from kinemath import Rotation, ik
+
+METHODS = ["dls", "ccd", "fabrik"]
+# Position tolerance each solver is asked for, and held to.
+TOL = {"dls": 1e-9, "ccd": 1e-5, "fabrik": 1e-5}
+
+
+def scipy_fk(parents, quats, translations):
+    """Global positions (F, J, 3) and quaternions (F, J, 4) by scipy."""
+    q = np.asarray(quats, dtype=float).reshape(-1, len(parents), 4)
+    t = np.asarray(translations, dtype=float).reshape(-1, len(parents), 3)
+    f, n = q.shape[:2]
+    pos = np.zeros((f, n, 3))
+    glob = [None] * n
+    for j, p in enumerate(parents):
+        local = SR.from_quat(q[:, j])
+        if p < 0:
+            glob[j] = local
+            pos[:, j] = t[:, j]
+        else:
+            glob[j] = glob[p] * local
+            pos[:, j] = pos[:, p] + glob[p].apply(t[:, j])
+    return pos, np.stack([g.as_quat() for g in glob], axis=1)
+
+
+def bone_lengths(parents, pos):
+    return np.stack([np.linalg.norm(pos[..., j, :] - pos[..., p, :], axis=-1) for j, p in enumerate(parents) if p >= 0], -1)
+
+
+def angle(q1, q2):
+    d = np.abs(np.sum(np.asarray(q1) * np.asarray(q2), axis=-1)).clip(0, 1)
+    return 2 * np.arccos(d)
+
+
+ARM = ([-1, 0, 1, 2], np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]], float))
+# A small body: root, leg (hip, knee, foot), spine, arm (shoulder, elbow, hand).
+BODY = (
+    [-1, 0, 1, 2, 0, 4, 5, 6],
+    np.array(
+        [[0.0, 1.0, 0.0], [0.1, -0.05, 0.0], [0.0, -0.45, 0.0], [0.0, -0.45, 0.05], [0.0, 0.3, 0.0], [0.2, 0.25, 0.0],
+         [0.3, 0.0, 0.0], [0.25, 0.0, 0.0]]
+    ),
+)
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return km.read_bvh(km.sample_bvh("GAMES-105_lab1_walk60.bvh"))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_chain_reaches_target(method):
+    parents, off = ARM
+    target = np.array([1.2, 1.9, 0.4])
+    rot, tr, rep = ik.solve(parents, Rotation.identity(4), off, [3], target[None], method=method, tolerance=TOL[method])
+    assert rep.converged
+    pos, _ = scipy_fk(parents, rot.as_quat(), tr)
+    assert np.linalg.norm(pos[0, 3] - target) <= TOL[method]
+    assert rep.position_error[0] <= TOL[method]
+    np.testing.assert_allclose(bone_lengths(parents, pos), 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(tr, off)  # no fixed joint: the root stays
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_branching_body_with_fixed_foot_moves_the_root(method):
+    parents, off = BODY
+    target = np.array([0.5, 1.35, 0.35])
+    rot, tr, rep = ik.solve(
+        parents, Rotation.identity(8), off, [7], target[None], fixed=3, method=method, tolerance=TOL[method]
+    )
+    assert rep.converged, rep
+    p0, g0 = scipy_fk(parents, np.tile([0, 0, 0, 1.0], (8, 1)), off)
+    pos, glob = scipy_fk(parents, rot.as_quat(), tr)
+    assert np.linalg.norm(pos[0, 7] - target) <= TOL[method]
+    assert np.abs(pos[0, 3] - p0[0, 3]).max() < 1e-12  # the foot stays
+    assert angle(glob[0, 3], g0[0, 3]) < 1e-7
+    assert np.abs(tr[0] - off[0]).max() > 1e-3  # the root moved
+    np.testing.assert_allclose(bone_lengths(parents, pos), bone_lengths(parents, p0), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_unreachable_target_reports_the_miss(method):
+    parents, off = ARM
+    rot, tr, rep = ik.solve(parents, Rotation.identity(4), off, [3], [[0.0, 5.0, 0.0]], method=method)
+    assert not rep.converged
+    assert rep.position_error[0] == pytest.approx(2.0, abs=1e-4)  # stretched: 5 - 3
+    assert np.all(np.isfinite(rot.as_quat()))
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_target_on_a_pivot_and_zero_length_bone(method):
+    parents = [-1, 0, 1]
+    off = np.array([[0, 0, 0], [0, 0, 0], [1, 0, 0]], float)  # bone 1 has zero length
+    rot, tr, rep = ik.solve(parents, Rotation.identity(3), off, [2], [[0.0, 0.0, 0.0]], method=method)
+    assert np.all(np.isfinite(rot.as_quat()))
+    assert rep.position_error[0] == pytest.approx(1.0, abs=1e-12)
+    assert not rep.converged
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_limits_are_respected(method):
+    parents, off = ARM
+    limits = {0: ik.Hinge([0, 0, 1], -30, 30, degrees=True), 1: ik.Cone([1, 0, 0], 20, (-5, 5), degrees=True)}
+    rot, tr, rep = ik.solve(parents, Rotation.identity(4), off, [3], [[-1.0, 1.5, 0.5]], method=method, limits=limits)
+    q = rot.as_quat()
+    # joint 0: about z only, within 30 degrees
+    assert abs(q[0, 0]) < 1e-12 and abs(q[0, 1]) < 1e-12
+    assert SR.from_quat(q[0]).magnitude() <= np.radians(30) + 1e-12
+    # joint 1: twist about x within 5 degrees, swing within 20
+    w, x = q[1, 3], q[1, 0]
+    twist = SR.from_quat(np.array([x, 0, 0, w]) / np.hypot(x, w))
+    swing = SR.from_quat(q[1]) * twist.inv()
+    assert twist.magnitude() <= np.radians(5) + 1e-12
+    assert swing.magnitude() <= np.radians(20) + 1e-12
+    assert not rep.converged  # the target is out of the limited reach
+
+
+@pytest.mark.parametrize("method", ["dls", "ccd"])
+def test_orientation_target(method):
+    parents, off = ARM
+    known = SR.from_rotvec([[0.1, 0.2, 0.3], [0.0, -0.4, 0.2], [0.3, 0.1, -0.2], [0, 0, 0]])
+    pos, glob = scipy_fk(parents, known.as_quat(), off)
+    target_rot = Rotation.from_quat(glob[0, 3:4])
+    rot, tr, rep = ik.solve(
+        parents, Rotation.identity(4), off, [3], pos[0, 3:4], target_orientations=target_rot,
+        method=method, tolerance=1e-8, angle_tolerance=1e-8, max_iterations=2000,
+    )
+    assert rep.converged, rep
+    p2, g2 = scipy_fk(parents, rot.as_quat(), tr)
+    assert np.linalg.norm(p2[0, 3] - pos[0, 3]) <= 1e-8
+    assert angle(g2[0, 3], glob[0, 3]) <= 1e-7
+
+
+def _walk_arrays(m):
+    sk = m.skeleton
+    return np.asarray(sk.parents), m.local_rotations, m.local_translations
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_walk_lab_case_fixed_root(walk, method):
+    """The lab's first case: the root fixed, the left arm chain reaches a point."""
+    parents, lr, lt = _walk_arrays(walk)
+    sk = walk.skeleton
+    f0 = 0
+    chain = [sk.index(n) for n in ("lShoulder", "lElbow", "lWrist")]
+    wrist_end = sk.index("lWrist_end")
+    p0, _ = scipy_fk(parents, lr[f0].as_quat(), lt[f0])
+    target = p0[0, chain[0]] + np.array([0.25, -0.2, 0.3])
+    rot, tr, rep = ik.solve(
+        parents, lr[f0], lt[f0], [wrist_end], target[None], movable=chain, fixed=sk.index("RootJoint"),
+        method=method, tolerance=TOL[method],
+    )
+    assert rep.converged, rep
+    pos, _ = scipy_fk(parents, rot.as_quat(), tr)
+    assert np.linalg.norm(pos[0, wrist_end] - target) <= TOL[method]
+    others = np.setdiff1d(np.arange(len(parents)), chain)
+    np.testing.assert_array_equal(rot.as_quat()[others], lr[f0].as_quat()[others])
+    np.testing.assert_array_equal(tr, lt[f0])
+    np.testing.assert_allclose(bone_lengths(parents, pos), bone_lengths(parents, p0), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_walk_lab_case_fixed_toe_runs_through_the_root(walk, method):
+    """The lab's second case: the left toe's end fixed, the chain from it through the
+    root to the left wrist; the root moves."""
+    parents, lr, lt = _walk_arrays(walk)
+    sk = walk.skeleton
+    toe, wrist = sk.index("lToeJoint_end"), sk.index("lWrist_end")
+    path = [sk.index(n) for n in ("lToeJoint", "lAnkle", "lKnee", "lHip", "pelvis_lowerback", "lowerback_torso",
+                                  "lTorso_Clavicle", "lShoulder", "lElbow", "lWrist")]
+    p0, g0 = scipy_fk(parents, lr[0].as_quat(), lt[0])
+    target = p0[0, wrist] + np.array([0.1, 0.15, -0.2])
+    rot, tr, rep = ik.solve(
+        parents, lr[0], lt[0], [wrist], target[None], movable=path, fixed=toe, method=method,
+        tolerance=TOL[method], max_iterations=2000,
+    )
+    assert rep.converged, rep
+    pos, glob = scipy_fk(parents, rot.as_quat(), tr)
+    assert np.linalg.norm(pos[0, wrist] - target) <= TOL[method]
+    assert np.abs(pos[0, toe] - p0[0, toe]).max() < 1e-12
+    assert np.abs(tr[0] - lt[0, 0]).max() > 1e-4  # the root moved
+    np.testing.assert_allclose(bone_lengths(parents, pos), bone_lengths(parents, p0), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_walk_every_frame_from_the_shoulder(walk, method):
+    """The lab's third case: IK on every frame, the left arm from the shoulder towards a
+    target that moves with the root."""
+    parents, lr, lt = _walk_arrays(walk)
+    sk = walk.skeleton
+    wrist = sk.index("lWrist_end")
+    chain = [sk.index(n) for n in ("lShoulder", "lElbow", "lWrist")]
+    p0, _ = scipy_fk(parents, lr.as_quat(), lt)
+    targets = p0[:, sk.index("RootJoint")] + np.array([0.3, 0.45, 0.25])
+    rot, tr, rep = ik.solve(
+        parents, lr, lt, [wrist], targets[:, None], movable=chain, method=method, tolerance=TOL[method],
+        from_previous=True,
+    )
+    assert rot.shape == lr.shape and tr.shape == lt.shape
+    pos, _ = scipy_fk(parents, rot.as_quat(), tr)
+    miss = np.linalg.norm(pos[:, wrist] - targets, axis=-1)
+    np.testing.assert_allclose(miss, rep.position_error[:, 0], rtol=1e-6, atol=1e-12)
+    # reachable frames are met; every frame reports honestly
+    assert np.all(miss[rep.converged] <= TOL[method])
+    assert rep.converged.mean() > 0.9
+
+
+def test_batch_equals_single_frames():
+    parents, off = ARM
+    targets = np.array([[1.5, 0.5, 0.2], [0.3, 1.8, -0.4], [-1.0, 1.0, 1.0]])
+    rot, tr, rep = ik.solve(parents, Rotation.identity(4), off, [3], targets[:, None], tolerance=1e-12)
+    for f in range(3):
+        r1, t1, rep1 = ik.solve(parents, Rotation.identity(4), off, [3], targets[f, None], tolerance=1e-12)
+        np.testing.assert_array_equal(r1.as_quat(), rot.as_quat()[f])
+        assert rep1.iterations == rep.iterations[f]
+
+
+def test_inputs_are_not_mutated():
+    parents, off = ARM
+    r = Rotation.identity(4)
+    q0 = r.as_quat().copy()
+    off0 = off.copy()
+    t = np.array([[1.2, 1.9, 0.4]])
+    ik.solve(parents, r, off, [3], t)
+    np.testing.assert_array_equal(r.as_quat(), q0)
+    np.testing.assert_array_equal(off, off0)
+    np.testing.assert_array_equal(t, [[1.2, 1.9, 0.4]])
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(method="newton"), r"`method` must be one of \('ccd', 'fabrik', 'dls'\), got 'newton'"),
+        (dict(effectors=[9]), r"`effectors` holds joint indices outside \[0, 4\): \[9\]"),
+        (dict(effectors=[]), r"`effectors` must name at least one joint"),
+        (dict(target_positions=[[1, 2]]), r"Expected `target_positions` to have shape \(1, 3\) or \(F, 1, 3\), got \(1, 2\)"),
+        (dict(target_positions=[[np.nan, 0, 0]]), r"IK targets must be finite \(target_positions\)"),
+        (dict(fixed=7), r"`fixed` = 7: not a joint index in \[0, 4\)"),
+        (dict(movable=[True, False]), r"Expected `movable` as a boolean mask to have shape \(4,\), got \(2,\)"),
+        (dict(weights=[-1.0]), r"effector 0: weights must be finite and non-negative, got -1 and 0"),
+        (dict(local_translations=np.zeros((3, 3))), r"Expected `local_translations` to have shape \(4, 3\) or \(F, 4, 3\), got \(3, 3\)"),
+    ],
+)
+def test_bad_arguments(kwargs, message):
+    parents, off = ARM
+    args = dict(parents=parents, local_rotations=Rotation.identity(4), local_translations=off, effectors=[3],
+                target_positions=[[1.0, 1.0, 0.0]])
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        ik.solve(**args)
+
+
+def test_limit_arguments_are_checked():
+    with pytest.raises(ValueError, match=r"`axis` must be a finite non-zero vector, got \[0.0, 0.0, 0.0\]"):
+        ik.Hinge([0, 0, 0])
+    with pytest.raises(ValueError, match=r"Hinge range must satisfy -pi <= min <= max <= pi"):
+        ik.Hinge([1, 0, 0], 1.0, -1.0)
+    with pytest.raises(TypeError, match=r"`limits\[0\]` must be a kinemath.ik.Hinge or Cone, got tuple"):
+        ik.solve(ARM[0], Rotation.identity(4), ARM[1], [3], [[1.0, 1.0, 0.0]], limits={0: (0, 1)})
