@@ -722,7 +722,7 @@ fn solve_damped(a: &[f64], mu: f64, g: &[f64], n: usize) -> Option<Vec<f64>> {
         for k in 0..j {
             d -= c[j * n + k] * c[j * n + k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return None;
         }
         let d = d.sqrt();
