@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 mod bvh;
 mod errors;
+mod ik;
 mod interpolation;
 mod motion;
 mod quaternion;
@@ -270,6 +271,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     rigid::register(m)?;
     motion::register(m)?;
     skeleton::register(m)?;
+    ik::register(m)?;
     bvh::register(m)?;
     Ok(())
 }

@@ -236,8 +236,9 @@ pub(crate) fn for_ranges<R: Send>(n: usize, run: impl Fn(usize, usize) -> R + Sy
 /// iterator would park it (it is usually not a pool thread) and leave its CPU idle,
 /// while the scheduler may have woken the pool's threads on one CPU together (seen
 /// after a few milliseconds of single-threaded work: the kernels then ran at the speed
-/// of one core).
-fn in_parallel<P: Send, R: Send>(
+/// of one core). Kernels whose elements are expensive (an IK solve per frame) call
+/// it with their own piece size; the others go through [`for_pieces`].
+pub(crate) fn in_parallel<P: Send, R: Send>(
     pieces: impl Iterator<Item = P> + Send,
     run: impl Fn(P) -> R + Sync,
 ) -> Vec<R> {
