@@ -3,7 +3,7 @@
 //! layer reorders for `scalar_first`.
 
 use crate::{binary, unary};
-use kinemath::quaternion as q;
+use kinemath::quaternion as kq;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 
@@ -11,55 +11,55 @@ type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
 #[pyfunction]
-fn quaternion_mul<'py>(py: Python<'py>, p: Arr<'py>, r: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[4], q::mul_batch)
+fn quaternion_mul<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[4], kq::mul_batch)
 }
 
 #[pyfunction]
-fn quaternion_dot<'py>(py: Python<'py>, p: Arr<'py>, r: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &r, ("p", "q"), &[4], &[4], &[], q::dot_batch)
+fn quaternion_dot<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
+    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[], kq::dot_batch)
 }
 
 #[pyfunction]
-fn quaternion_conj<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], q::conj_batch)
+fn quaternion_conj<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[4], kq::conj_batch)
 }
 
 #[pyfunction]
-fn quaternion_inv<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], q::inv_batch)
+fn quaternion_inv<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[4], kq::inv_batch)
 }
 
 #[pyfunction]
-fn quaternion_norm<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[], q::norm_batch)
+fn quaternion_norm<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[], kq::norm_batch)
 }
 
 #[pyfunction]
-fn quaternion_normalize<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], q::normalize_batch)
+fn quaternion_normalize<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[4], kq::normalize_batch)
 }
 
 #[pyfunction]
-fn quaternion_exp<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], q::exp_batch)
+fn quaternion_exp<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[4], kq::exp_batch)
 }
 
 #[pyfunction]
-fn quaternion_log<'py>(py: Python<'py>, x: Arr<'py>) -> Out<'py> {
-    unary(py, &x, "q", &[4], &[4], q::log_batch)
+fn quaternion_log<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
+    unary(py, &q, "q", &[4], &[4], kq::log_batch)
 }
 
 /// `q^t`; `t` is shaped like the leading shape of `q` (or a single number).
 #[pyfunction]
-fn quaternion_pow<'py>(py: Python<'py>, x: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    binary(py, &x, &t, ("q", "t"), &[4], &[], &[4], q::pow_batch)
+fn quaternion_pow<'py>(py: Python<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+    binary(py, &q, &t, ("q", "t"), &[4], &[], &[4], kq::pow_batch)
 }
 
 /// `q v q^-1`: the rotation of `v` by `q / |q|` (zero quaternions are an error).
 #[pyfunction]
-fn quaternion_rotate<'py>(py: Python<'py>, x: Arr<'py>, v: Arr<'py>) -> Out<'py> {
-    binary(py, &x, &v, ("q", "v"), &[4], &[3], &[3], q::rotate_batch)
+fn quaternion_rotate<'py>(py: Python<'py>, q: Arr<'py>, v: Arr<'py>) -> Out<'py> {
+    binary(py, &q, &v, ("q", "v"), &[4], &[3], &[3], kq::rotate_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
