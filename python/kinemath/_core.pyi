@@ -8,9 +8,36 @@ from typing import TypeAlias, final
 
 import numpy as np
 from numpy.typing import NDArray
-from typing_extensions import disjoint_base
 
 _F64: TypeAlias = NDArray[np.float64]
+
+# The extension's names, grouped by the prefix of their core module (ARCHITECTURE.md).
+__all__ = [
+    "BvhError", "PAR_THRESHOLD", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
+    "SlerpTable", "bvh_encode_pose", "bvh_local_pose", "bvh_parse", "bvh_write",
+    "ik_solve", "interpolation_angular_speed", "interpolation_lerp",
+    "interpolation_matrix_lerp", "interpolation_nlerp", "interpolation_quat_lerp",
+    "interpolation_rotvec_lerp", "interpolation_rotvec_offset", "interpolation_slerp",
+    "interpolation_slerp_keyframes", "motion_blend", "motion_identity_joints",
+    "motion_mirror", "motion_resample", "motion_retarget", "motion_scale",
+    "motion_swing_twist", "quaternion_conj", "quaternion_dot", "quaternion_exp",
+    "quaternion_inv", "quaternion_log", "quaternion_mul", "quaternion_norm",
+    "quaternion_normalize", "quaternion_pow", "quaternion_rotate", "rigid_apply",
+    "rigid_apply_matrix", "rigid_compose", "rigid_decoupled_lerp",
+    "rigid_from_components", "rigid_from_dual_quat", "rigid_from_exp_coords",
+    "rigid_from_matrix", "rigid_inv", "rigid_normalize_dual_quat", "rigid_pow",
+    "rigid_rotation", "rigid_sclerp", "rigid_to_dual_quat", "rigid_to_exp_coords",
+    "rigid_to_matrix", "rotation_align_vectors", "rotation_angle_between",
+    "rotation_apply", "rotation_compose", "rotation_from_davenport",
+    "rotation_from_euler", "rotation_from_matrix", "rotation_from_mrp",
+    "rotation_from_quat", "rotation_from_rotvec", "rotation_group", "rotation_inv",
+    "rotation_magnitude", "rotation_mean", "rotation_pow", "rotation_reduce",
+    "rotation_to_davenport", "rotation_to_euler", "rotation_to_matrix",
+    "rotation_to_mrp", "rotation_to_quat", "rotation_to_rotvec", "rotvec_rodrigues",
+    "skeleton_check_parents", "skeleton_forward_kinematics",
+    "skeleton_local_from_global", "skeleton_rest_positions", "vector_rotation_between",
+    "vector_skew", "vector_vee",
+]
 
 PAR_THRESHOLD: int
 
@@ -76,7 +103,6 @@ def interpolation_slerp_keyframes(times: _F64, quat: _F64, t: _F64) -> _F64: ...
 SLERP_RECORD: int
 
 @final
-@disjoint_base
 class SlerpTable:
     """Keyframe records ``(N, 8)``: ``[qx, qy, qz, qw, rx, ry, rz, t]``; pickles as its keyframes."""
     def __new__(cls, times: _F64, quat: _F64) -> SlerpTable: ...
@@ -87,7 +113,6 @@ class SlerpTable:
     def table(self) -> _F64: ...
 
 @final
-@disjoint_base
 class RotationSplineTable:
     def __new__(cls, times: _F64, quat: _F64) -> RotationSplineTable: ...
     def __call__(self, times: _F64, order: int = 0) -> _F64: ...
