@@ -40,19 +40,11 @@ fn bvh_parse<'py>(
     accept_frame_count_mismatch: Flag,
 ) -> PyResult<Parsed<'py>> {
     let accept_frame_count_mismatch = accept_frame_count_mismatch.0;
-    let opts = ReadOptions {
-        accept_frame_count_mismatch,
-    };
-    let b = py
-        .detach(|| bvh::parse_with(data, &opts))
-        .map_err(to_py_err)?;
+    let opts = ReadOptions { accept_frame_count_mismatch };
+    let b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
     let j = b.joints.len();
     let names = b.joints.iter().map(|jt| jt.name.clone()).collect();
-    let parents = b
-        .joints
-        .iter()
-        .map(|jt| jt.parent.map_or(-1, |p| p as i64))
-        .collect();
+    let parents = b.joints.iter().map(|jt| jt.parent.map_or(-1, |p| p as i64)).collect();
     let offsets = new_array(py, &[j, 3]);
     {
         let mut g = offsets.readwrite();
@@ -61,29 +53,13 @@ fn bvh_parse<'py>(
             o[3 * k..3 * k + 3].copy_from_slice(&jt.offset);
         }
     }
-    let channels = b
-        .joints
-        .iter()
-        .map(|jt| jt.channels.iter().map(|c| c.label()).collect())
-        .collect();
+    let channels =
+        b.joints.iter().map(|jt| jt.channels.iter().map(|c| c.label()).collect()).collect();
     let end_site = b.joints.iter().map(|jt| jt.is_end_site).collect();
     let c = b.num_channels();
     let values = new_array(py, &[b.frames, c]);
-    values
-        .readwrite()
-        .as_slice_mut()
-        .expect("fresh")
-        .copy_from_slice(&b.motion);
-    Ok((
-        names,
-        parents,
-        offsets,
-        channels,
-        end_site,
-        b.frame_time,
-        values,
-        codec(b.name_encoding),
-    ))
+    values.readwrite().as_slice_mut().expect("fresh").copy_from_slice(&b.motion);
+    Ok((names, parents, offsets, channels, end_site, b.frame_time, values, codec(b.name_encoding)))
 }
 
 /// Writes a BVH file's bytes; the inverse of `bvh_parse` (`decimals=None` round-trips
@@ -120,9 +96,7 @@ fn bvh_write<'py>(
         ));
     }
     if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!(
-            "Expected `offsets` to have shape ({j}, 3)"
-        )));
+        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
     }
     let off = slice(&offsets, "offsets")?;
     let mut joints = Vec::with_capacity(j);
@@ -139,15 +113,9 @@ fn bvh_write<'py>(
             is_end_site: end_site[k],
         });
     }
-    let lead = leading(
-        &values,
-        "values",
-        &[joints.iter().map(|jt| jt.channels.len()).sum()],
-    )?;
+    let lead = leading(&values, "values", &[joints.iter().map(|jt| jt.channels.len()).sum()])?;
     if lead.len() != 1 {
-        return Err(PyValueError::new_err(
-            "Expected `values` to have shape (F, C)",
-        ));
+        return Err(PyValueError::new_err("Expected `values` to have shape (F, C)"));
     }
     let mut b = Bvh {
         joints,
@@ -189,17 +157,13 @@ fn bvh_local_pose<'py>(
 ) -> PyResult<Pair<'py>> {
     let j = channels.len();
     if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!(
-            "Expected `offsets` to have shape ({j}, 3)"
-        )));
+        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
     }
     let chans = parse_channels(&channels)?;
     let c: usize = chans.iter().map(|x| x.len()).sum();
     let lead = leading(&values, "values", &[c])?;
     if lead.len() != 1 {
-        return Err(PyValueError::new_err(format!(
-            "Expected `values` to have shape (F, {c})"
-        )));
+        return Err(PyValueError::new_err(format!("Expected `values` to have shape (F, {c})")));
     }
     let off = slice(&offsets, "offsets")?;
     let joints: Vec<Joint> = chans
@@ -215,9 +179,7 @@ fn bvh_local_pose<'py>(
         .collect();
     let f = lead[0];
     let v = slice(&values, "values")?;
-    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| {
-        bvh::decode_pose(&joints, v, q, t)
-    })
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
 }
 
 /// Channel values `(F, C)` encoding local rotations `(F, J, 4)` and translations
@@ -238,10 +200,7 @@ fn bvh_encode_pose<'py>(
             "`translations` must have as many frames as `rotations`",
         ));
     }
-    let (q, t) = (
-        slice(&rotations, "rotations")?,
-        slice(&translations, "translations")?,
-    );
+    let (q, t) = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
     let values = new_array(py, &[f, c]);
     {
         let mut g = values.readwrite();

@@ -8,21 +8,14 @@ use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = Bound<'py, PyArrayDyn<f64>>;
-type Solution<'py> = (
-    Out<'py>,
-    Out<'py>,
-    Out<'py>,
-    Out<'py>,
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray1<bool>>,
-);
+type Solution<'py> =
+    (Out<'py>, Out<'py>, Out<'py>, Out<'py>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<bool>>);
 
 fn contiguous<'a, T: numpy::Element>(
     a: &'a PyReadonlyArray1<'_, T>,
     name: &str,
 ) -> PyResult<&'a [T]> {
-    a.as_slice()
-        .map_err(|_| PyValueError::new_err(format!("`{name}` must be contiguous")))
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("`{name}` must be contiguous")))
 }
 
 /// Limits as rows of 7 numbers: `[kind, ax, ay, az, a, b, c]` with kind 0 (none),
@@ -33,17 +26,8 @@ fn limits_from(rows: &[f64]) -> PyResult<Vec<Option<Limit>>> {
             let axis = [r[1], r[2], r[3]];
             match r[0] as i64 {
                 0 => Ok(None),
-                1 => Ok(Some(Limit::Hinge {
-                    axis,
-                    min: r[4],
-                    max: r[5],
-                })),
-                2 => Ok(Some(Limit::Cone {
-                    axis,
-                    swing: r[4],
-                    twist_min: r[5],
-                    twist_max: r[6],
-                })),
+                1 => Ok(Some(Limit::Hinge { axis, min: r[4], max: r[5] })),
+                2 => Ok(Some(Limit::Cone { axis, swing: r[4], twist_min: r[5], twist_max: r[6] })),
                 k => Err(PyValueError::new_err(format!("unknown limit kind {k}"))),
             }
         })
@@ -105,13 +89,7 @@ fn ik_solve<'py>(
     let fixed = usize::try_from(fixed).ok();
     let problem = Problem::new(par, contiguous(&movable, "movable")?, fixed, &effs, &lims)
         .map_err(to_py_err)?;
-    let options = Options {
-        method,
-        tolerance,
-        angle_tolerance,
-        max_iterations,
-        from_previous,
-    };
+    let options = Options { method, tolerance, angle_tolerance, max_iterations, from_previous };
     let (n, ne) = (par.len(), effs.len());
     let lr = slice(&local_rotations, "local_rotations")?;
     let frames = if n == 0 { 0 } else { lr.len() / (4 * n) };
@@ -127,10 +105,7 @@ fn ik_solve<'py>(
     let reports = {
         let mut rg = rot.readwrite();
         let mut tg = tr.readwrite();
-        let (r, t) = (
-            rg.as_slice_mut().expect("fresh"),
-            tg.as_slice_mut().expect("fresh"),
-        );
+        let (r, t) = (rg.as_slice_mut().expect("fresh"), tg.as_slice_mut().expect("fresh"));
         let lt = slice(&local_translations, "local_translations")?;
         if r.len() != lr.len() || t.len() != lt.len() {
             return Err(PyValueError::new_err(format!(
@@ -146,10 +121,7 @@ fn ik_solve<'py>(
     {
         let mut pg = pos_err.readwrite();
         let mut ag = ang_err.readwrite();
-        let (p, a) = (
-            pg.as_slice_mut().expect("fresh"),
-            ag.as_slice_mut().expect("fresh"),
-        );
+        let (p, a) = (pg.as_slice_mut().expect("fresh"), ag.as_slice_mut().expect("fresh"));
         for (f, rep) in reports.iter().enumerate() {
             p[f * ne..(f + 1) * ne].copy_from_slice(&rep.position_error);
             a[f * ne..(f + 1) * ne].copy_from_slice(&rep.angle_error);

@@ -26,7 +26,7 @@ fn quat_pair<'py, F>(
 where
     F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    ternary(py, p, q, t, ("p", "q", "t"), &[4], &[4], &[], &[4], kernel)
+    ternary(py, (p, "p", &[4]), (q, "q", &[4]), (t, "t", &[]), &[4], kernel)
 }
 
 /// The length of a 1-D `times` array, with a clear error otherwise.
@@ -64,84 +64,57 @@ fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
 /// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
 #[pyfunction]
 fn interpolation_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &a,
-        &b,
-        &t,
-        ("a", "b", "t"),
-        &[3],
-        &[3],
-        &[],
-        &[3],
-        interp::lerp_batch,
-    )
+    ternary(py, (&a, "a", &[3]), (&b, "b", &[3]), (&t, "t", &[]), &[3], interp::lerp_batch)
 }
 
-/// Raw 4-vector lerp of quaternions `(..., 4)`.
-#[pyfunction]
-fn interpolation_quat_lerp<'py>(
-    py: Python<'py>,
-    p: Arr<'py>,
-    q: Arr<'py>,
-    t: Arr<'py>,
-) -> Out<'py> {
-    quat_pair(py, &p, &q, &t, interp::quat_lerp_batch)
+/// Binds a kernel of two quaternion operands `(..., 4)` and times `(...)`, with a
+/// `shortest` flag (default true) when the kernel takes one.
+macro_rules! quat_pair_fn {
+    ($(#[$doc:meta])* $name:ident, $kernel:path) => {
+        $(#[$doc])*
+        #[pyfunction]
+        fn $name<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
+            quat_pair(py, &p, &q, &t, $kernel)
+        }
+    };
+    ($(#[$doc:meta])* $name:ident, $kernel:path, shortest) => {
+        $(#[$doc])*
+        #[pyfunction]
+        #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+        fn $name<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
+            let shortest = shortest.0;
+            quat_pair(py, &p, &q, &t, |a, b, c, o| $kernel(a, b, c, o, shortest))
+        }
+    };
 }
 
-/// Normalised lerp of unit quaternions.
-#[pyfunction]
-#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
-fn interpolation_nlerp<'py>(
-    py: Python<'py>,
-    p: Arr<'py>,
-    q: Arr<'py>,
-    t: Arr<'py>,
-    shortest: Flag,
-) -> Out<'py> {
-    let shortest = shortest.0;
-    quat_pair(py, &p, &q, &t, |a, b, c, o| {
-        interp::nlerp_batch(a, b, c, o, shortest)
-    })
-}
-
-/// Spherical linear interpolation of unit quaternions.
-#[pyfunction]
-#[pyo3(signature = (p, q, t, shortest=Flag(true)))]
-fn interpolation_slerp<'py>(
-    py: Python<'py>,
-    p: Arr<'py>,
-    q: Arr<'py>,
-    t: Arr<'py>,
-    shortest: Flag,
-) -> Out<'py> {
-    let shortest = shortest.0;
-    quat_pair(py, &p, &q, &t, |a, b, c, o| {
-        interp::slerp_batch(a, b, c, o, shortest)
-    })
-}
-
-/// Lerp of rotation vectors, mapped back to quaternions.
-#[pyfunction]
-fn interpolation_rotvec_lerp<'py>(
-    py: Python<'py>,
-    p: Arr<'py>,
-    q: Arr<'py>,
-    t: Arr<'py>,
-) -> Out<'py> {
-    quat_pair(py, &p, &q, &t, interp::rotvec_lerp_batch)
-}
-
-/// `p exp(t log(p* q))` (scipy's Slerp construction).
-#[pyfunction]
-fn interpolation_rotvec_offset<'py>(
-    py: Python<'py>,
-    p: Arr<'py>,
-    q: Arr<'py>,
-    t: Arr<'py>,
-) -> Out<'py> {
-    quat_pair(py, &p, &q, &t, interp::rotvec_offset_batch)
-}
+quat_pair_fn!(
+    /// Raw 4-vector lerp of quaternions `(..., 4)`.
+    interpolation_quat_lerp,
+    interp::quat_lerp_batch
+);
+quat_pair_fn!(
+    /// Normalised lerp of unit quaternions.
+    interpolation_nlerp,
+    interp::nlerp_batch,
+    shortest
+);
+quat_pair_fn!(
+    /// Spherical linear interpolation of unit quaternions.
+    interpolation_slerp,
+    interp::slerp_batch,
+    shortest
+);
+quat_pair_fn!(
+    /// Lerp of rotation vectors, mapped back to quaternions.
+    interpolation_rotvec_lerp,
+    interp::rotvec_lerp_batch
+);
+quat_pair_fn!(
+    /// `p exp(t log(p* q))` (scipy's Slerp construction).
+    interpolation_rotvec_offset,
+    interp::rotvec_offset_batch
+);
 
 /// Entry-wise lerp of matrices `(..., 3, 3)`.
 #[pyfunction]
@@ -153,13 +126,9 @@ fn interpolation_matrix_lerp<'py>(
 ) -> Out<'py> {
     ternary(
         py,
-        &a,
-        &b,
-        &t,
-        ("a", "b", "t"),
-        &[3, 3],
-        &[3, 3],
-        &[],
+        (&a, "a", &[3, 3]),
+        (&b, "b", &[3, 3]),
+        (&t, "t", &[]),
         &[3, 3],
         interp::matrix_lerp_batch,
     )
@@ -196,9 +165,7 @@ fn interpolation_slerp_keyframes<'py>(
 ) -> Out<'py> {
     keyframes_len(&times, &quat)?;
     let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
-    unary(py, &t, "times", &[], &[4], |i, o| {
-        interp::slerp_keyframes(ts, qs, i, o)
-    })
+    unary(py, &t, "times", &[], &[4], |i, o| interp::slerp_keyframes(ts, qs, i, o))
 }
 
 /// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
@@ -229,10 +196,7 @@ impl PySlerpTable {
             .map_err(to_py_err)?
         };
         freeze(&table)?;
-        Ok(PySlerpTable {
-            table: table.unbind(),
-            bins,
-        })
+        Ok(PySlerpTable { table: table.unbind(), bins })
     }
 
     /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
@@ -240,9 +204,7 @@ impl PySlerpTable {
     fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
         let tb = self.table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
-        unary(py, &times, "times", &[], &[4], |i, o| {
-            interp::slerp_table_eval(rs, &self.bins, i, o)
-        })
+        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(rs, &self.bins, i, o))
     }
 
     /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).
@@ -267,10 +229,7 @@ impl PySlerpTable {
         let (times, quat) = (new_array(py, &[n]), new_array(py, &[n, 4]));
         {
             let (mut gt, mut gq) = (times.readwrite(), quat.readwrite());
-            let (ot, oq) = (
-                gt.as_slice_mut().expect("fresh"),
-                gq.as_slice_mut().expect("fresh"),
-            );
+            let (ot, oq) = (gt.as_slice_mut().expect("fresh"), gq.as_slice_mut().expect("fresh"));
             for (i, rec) in rs.chunks_exact(interp::SLERP_RECORD).enumerate() {
                 ot[i] = rec[7];
                 oq[4 * i..4 * i + 4].copy_from_slice(&rec[..4]);
@@ -285,10 +244,7 @@ type Out2<'py> = Bound<'py, PyArrayDyn<f64>>;
 /// A new float64 array of `shape` holding `data`.
 fn array_from<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> Out2<'py> {
     let a = new_array(py, shape);
-    a.readwrite()
-        .as_slice_mut()
-        .expect("fresh")
-        .copy_from_slice(data);
+    a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(data);
     a
 }
 
@@ -314,9 +270,7 @@ impl PyRotationSplineTable {
     fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>, order: i64) -> Out<'py> {
         let order = interp::SplineOrder::from_index(order).map_err(to_py_err)?;
         let table = &self.inner;
-        unary(py, &times, "times", &[], &[order.width()], |i, o| {
-            table.eval(i, order, o)
-        })
+        unary(py, &times, "times", &[], &[order.width()], |i, o| table.eval(i, order, o))
     }
 
     /// The keyframe times `(N,)` (a copy).

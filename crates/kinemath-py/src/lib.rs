@@ -55,13 +55,7 @@ pub(crate) fn py_shape(s: &[usize]) -> String {
     match s {
         [] => "()".into(),
         [a] => format!("({a},)"),
-        _ => format!(
-            "({})",
-            s.iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
+        _ => format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
     }
 }
 
@@ -89,12 +83,9 @@ pub(crate) fn leading(
 pub(crate) fn slice<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>, name: &str) -> PyResult<&'a [f64]> {
     // `as_slice` also accepts Fortran order, whose memory the kernels would misread.
     if !a.is_c_contiguous() {
-        return Err(PyTypeError::new_err(format!(
-            "`{name}` must be C-contiguous"
-        )));
+        return Err(PyTypeError::new_err(format!("`{name}` must be C-contiguous")));
     }
-    a.as_slice()
-        .map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
+    a.as_slice().map_err(|_| PyTypeError::new_err(format!("`{name}` must be C-contiguous")))
 }
 
 /// A new uninitialised float64 array of `shape` and a mutable slice of its data.
@@ -175,11 +166,8 @@ where
         leads.push(leading(arrays[k], names[k], trailing[k])?);
     }
     let shapes: Vec<&[usize]> = leads.iter().map(|l| l.as_slice()).collect();
-    let many: Vec<&[usize]> = shapes
-        .iter()
-        .copied()
-        .filter(|s| s.iter().product::<usize>() != 1)
-        .collect();
+    let many: Vec<&[usize]> =
+        shapes.iter().copied().filter(|s| s.iter().product::<usize>() != 1).collect();
     let pairable = many.windows(2).all(|w| w[0] == w[1]);
     let Some(lead) = broadcast_shapes(&shapes).filter(|_| pairable) else {
         let parts: Vec<String> = (0..K)
@@ -206,57 +194,39 @@ where
     Ok(out)
 }
 
-/// [`broadcast_call`] of a binary kernel: operands `(..., *ta)` and `(..., *tb)`.
-#[allow(clippy::too_many_arguments)]
+/// One operand of [`binary`] / [`ternary`]: the array, its name in messages and its
+/// trailing shape (`(..., *trailing)`).
+pub(crate) type Operand<'a, 'py> = (&'a PyReadonlyArrayDyn<'py, f64>, &'a str, &'a [usize]);
+
+/// [`broadcast_call`] of a binary kernel.
 pub(crate) fn binary<'py, F>(
     py: Python<'py>,
-    a: &PyReadonlyArrayDyn<'py, f64>,
-    b: &PyReadonlyArrayDyn<'py, f64>,
-    names: (&str, &str),
-    ta: &[usize],
-    tb: &[usize],
+    (a, na, ta): Operand<'_, 'py>,
+    (b, nb, tb): Operand<'_, 'py>,
     tout: &[usize],
     kernel: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
     F: FnOnce(&[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    broadcast_call(
-        py,
-        [a, b],
-        [names.0, names.1],
-        [ta, tb],
-        tout,
-        |[x, y], o| kernel(x, y, o),
-    )
+    broadcast_call(py, [a, b], [na, nb], [ta, tb], tout, |[x, y], o| kernel(x, y, o))
 }
 
-/// [`broadcast_call`] of a ternary kernel: operands `(..., *ta)`, `(..., *tb)`,
-/// `(..., *tc)`.
-#[allow(clippy::too_many_arguments)]
+/// [`broadcast_call`] of a ternary kernel.
 pub(crate) fn ternary<'py, F>(
     py: Python<'py>,
-    a: &PyReadonlyArrayDyn<'py, f64>,
-    b: &PyReadonlyArrayDyn<'py, f64>,
-    c: &PyReadonlyArrayDyn<'py, f64>,
-    names: (&str, &str, &str),
-    ta: &[usize],
-    tb: &[usize],
-    tc: &[usize],
+    (a, na, ta): Operand<'_, 'py>,
+    (b, nb, tb): Operand<'_, 'py>,
+    (c, nc, tc): Operand<'_, 'py>,
     tout: &[usize],
     kernel: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
     F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    broadcast_call(
-        py,
-        [a, b, c],
-        [names.0, names.1, names.2],
-        [ta, tb, tc],
-        tout,
-        |[x, y, z], o| kernel(x, y, z, o),
-    )
+    broadcast_call(py, [a, b, c], [na, nb, nc], [ta, tb, tc], tout, |[x, y, z], o| {
+        kernel(x, y, z, o)
+    })
 }
 
 #[pymodule]

@@ -19,9 +19,7 @@ fn motion_swing_twist<'py>(py: Python<'py>, quat: Arr<'py>, axis: [f64; 3]) -> P
     let mut shape = lead.clone();
     shape.push(4);
     let n = lead.iter().product();
-    pair(py, n, (&shape, &shape), |t, s| {
-        motion::swing_twist_batch(q, &axis, t, s)
-    })
+    pair(py, n, (&shape, &shape), |t, s| motion::swing_twist_batch(q, &axis, t, s))
 }
 
 /// Checks that `t` is `(frames, joints, 3)` like the rotations `(frames, joints, 4)`.
@@ -81,13 +79,8 @@ fn motion_blend<'py>(
             got: format!("({},)", w.len()),
         }));
     }
-    let (a, b) = (
-        (slice(&q0, "q0")?, slice(&t0, "t0")?),
-        (slice(&q1, "q1")?, slice(&t1, "t1")?),
-    );
-    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| {
-        motion::blend(a, b, w, q, t)
-    })
+    let (a, b) = ((slice(&q0, "q0")?, slice(&t0, "t0")?), (slice(&q1, "q1")?, slice(&t1, "t1")?));
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| motion::blend(a, b, w, q, t))
 }
 
 /// A pose `(F, J, 4)`, `(F, J, 3)` of frames `frame_time` apart resampled at `fps`
@@ -103,10 +96,7 @@ fn motion_resample<'py>(
     let j = joints_of(&rotations, "rotations")?;
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     same_frames(&translations, "translations", f, j)?;
-    let pose = (
-        slice(&rotations, "rotations")?,
-        slice(&translations, "translations")?,
-    );
+    let pose = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
     let n = motion::resample_count(f, frame_time, fps);
     pair(py, n * j, (&[n, j, 4], &[n, j, 3]), |q, t| {
         motion::resample(pose, j, frame_time, fps, q, t)
@@ -126,13 +116,8 @@ fn motion_mirror<'py>(
     let j = swap.len();
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     same_frames(&translations, "translations", f, j)?;
-    let pose = (
-        slice(&rotations, "rotations")?,
-        slice(&translations, "translations")?,
-    );
-    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| {
-        motion::mirror(pose, &swap, axis, q, t)
-    })
+    let pose = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| motion::mirror(pose, &swap, axis, q, t))
 }
 
 /// `(offsets * factor, values)` with the columns `c` of `values` `(F, C)` where
@@ -156,12 +141,9 @@ fn motion_scale<'py>(
         }));
     }
     let (o, v) = (slice(&offsets, "offsets")?, slice(&values, "values")?);
-    pair(
-        py,
-        lead[0] * joints,
-        (&off_shape, values.shape()),
-        |oo, vo| motion::scale(o, v, &is_position, factor, oo, vo),
-    )
+    pair(py, lead[0] * joints, (&off_shape, values.shape()), |oo, vo| {
+        motion::scale(o, v, &is_position, factor, oo, vo)
+    })
 }
 
 /// `(local_rotations (F, J, 4), local_translations (F, J, 3))` of a clip retargeted
@@ -180,27 +162,15 @@ fn motion_retarget<'py>(
     positions: Arr<'py>,
     rotations: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
-    let (sp, tp) = (
-        parents_slice(&source_parents)?,
-        parents_slice(&target_parents)?,
-    );
+    let (sp, tp) = (parents_slice(&source_parents)?, parents_slice(&target_parents)?);
     let (js, j) = (sp.len(), tp.len());
     joints_by_3(&source_offsets, "source_offsets", js)?;
     joints_by_3(&target_offsets, "target_offsets", j)?;
     let f = frames_joints(&rotations, "rotations", 4, js)?;
     same_frames(&positions, "positions", f, js)?;
-    let source = RestPose {
-        parents: sp,
-        offsets: slice(&source_offsets, "source_offsets")?,
-    };
-    let target = RestPose {
-        parents: tp,
-        offsets: slice(&target_offsets, "target_offsets")?,
-    };
-    let pose = (
-        slice(&positions, "positions")?,
-        slice(&rotations, "rotations")?,
-    );
+    let source = RestPose { parents: sp, offsets: slice(&source_offsets, "source_offsets")? };
+    let target = RestPose { parents: tp, offsets: slice(&target_offsets, "target_offsets")? };
+    let pose = (slice(&positions, "positions")?, slice(&rotations, "rotations")?);
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |lr, lt| {
         motion::retarget(source, target, &map, pose, lr, lt)
     })

@@ -12,12 +12,12 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
 #[pyfunction]
 fn quaternion_mul<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[4], kq::mul_batch)
+    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[4], kq::mul_batch)
 }
 
 #[pyfunction]
 fn quaternion_dot<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, &p, &q, ("p", "q"), &[4], &[4], &[], kq::dot_batch)
+    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[], kq::dot_batch)
 }
 
 #[pyfunction]
@@ -53,13 +53,13 @@ fn quaternion_log<'py>(py: Python<'py>, q: Arr<'py>) -> Out<'py> {
 /// `q^t`; `t` is shaped like the leading shape of `q` (or a single number).
 #[pyfunction]
 fn quaternion_pow<'py>(py: Python<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    binary(py, &q, &t, ("q", "t"), &[4], &[], &[4], kq::pow_batch)
+    binary(py, (&q, "q", &[4]), (&t, "t", &[]), &[4], kq::pow_batch)
 }
 
 /// `q v q^-1`: the rotation of `v` by `q / |q|` (zero quaternions are an error).
 #[pyfunction]
 fn quaternion_rotate<'py>(py: Python<'py>, q: Arr<'py>, v: Arr<'py>) -> Out<'py> {
-    binary(py, &q, &v, ("q", "v"), &[4], &[3], &[3], kq::rotate_batch)
+    binary(py, (&q, "q", &[4]), (&v, "v", &[3]), &[3], kq::rotate_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -18,16 +18,7 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 /// `a * b` for transforms `(..., 7)` (applies `b` first).
 #[pyfunction]
 fn rigid_compose<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        &a,
-        &b,
-        ("a", "b"),
-        &[7],
-        &[7],
-        &[7],
-        rigid::compose_batch,
-    )
+    binary(py, (&a, "a", &[7]), (&b, "b", &[7]), &[7], rigid::compose_batch)
 }
 
 /// Inverse transforms `(..., 7)`.
@@ -42,16 +33,9 @@ fn rigid_inv<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
 #[pyo3(signature = (tf, vectors, inverse=Flag(false)))]
 fn rigid_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
     let inverse = inverse.0;
-    binary(
-        py,
-        &tf,
-        &vectors,
-        ("tf", "vectors"),
-        &[7],
-        &[3],
-        &[3],
-        |a, b, o| rigid::apply_batch(a, b, o, inverse),
-    )
+    binary(py, (&tf, "tf", &[7]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
+        rigid::apply_batch(a, b, o, inverse)
+    })
 }
 
 /// `R x + t` (or `R^T (x - t)` with `inverse`) for homogeneous matrices
@@ -65,16 +49,9 @@ fn rigid_apply_matrix<'py>(
     inverse: Flag,
 ) -> Out<'py> {
     let inverse = inverse.0;
-    binary(
-        py,
-        &matrix,
-        &vectors,
-        ("matrix", "vectors"),
-        &[4, 4],
-        &[3],
-        &[3],
-        |a, b, o| rigid::apply_matrix_batch(a, b, o, inverse),
-    )
+    binary(py, (&matrix, "matrix", &[4, 4]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
+        rigid::apply_matrix_batch(a, b, o, inverse)
+    })
 }
 
 /// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
@@ -111,11 +88,8 @@ fn rigid_from_matrix<'py>(
 fn rigid_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py>) -> Out<'py> {
     binary(
         py,
-        &translation,
-        &quat,
-        ("translation", "quat"),
-        &[3],
-        &[4],
+        (&translation, "translation", &[3]),
+        (&quat, "quat", &[4]),
         &[7],
         rigid::from_components_batch,
     )
@@ -137,14 +111,7 @@ fn rigid_to_exp_coords<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
 /// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
 #[pyfunction]
 fn rigid_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py> {
-    unary(
-        py,
-        &exp_coords,
-        "exp_coords",
-        &[6],
-        &[7],
-        rigid::from_exp_coords_batch,
-    )
+    unary(py, &exp_coords, "exp_coords", &[6], &[7], rigid::from_exp_coords_batch)
 }
 
 /// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
@@ -152,9 +119,7 @@ fn rigid_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py>
 #[pyo3(signature = (tf, scalar_first=Flag(false)))]
 fn rigid_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: Flag) -> Out<'py> {
     let scalar_first = scalar_first.0;
-    unary(py, &tf, "tf", &[7], &[8], |i, o| {
-        rigid::to_dual_quat_batch(i, o, scalar_first)
-    })
+    unary(py, &tf, "tf", &[7], &[8], |i, o| rigid::to_dual_quat_batch(i, o, scalar_first))
 }
 
 /// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
@@ -190,35 +155,13 @@ fn rigid_pow<'py>(py: Python<'py>, tf: Arr<'py>, n: f64) -> Out<'py> {
 /// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
 #[pyfunction]
 fn rigid_sclerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &a,
-        &b,
-        &t,
-        ("a", "b", "t"),
-        &[7],
-        &[7],
-        &[],
-        &[7],
-        rigid::sclerp_batch,
-    )
+    ternary(py, (&a, "a", &[7]), (&b, "b", &[7]), (&t, "t", &[]), &[7], rigid::sclerp_batch)
 }
 
 /// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
 #[pyfunction]
 fn rigid_decoupled_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(
-        py,
-        &a,
-        &b,
-        &t,
-        ("a", "b", "t"),
-        &[7],
-        &[7],
-        &[],
-        &[7],
-        rigid::decoupled_lerp_batch,
-    )
+    ternary(py, (&a, "a", &[7]), (&b, "b", &[7]), (&t, "t", &[]), &[7], rigid::decoupled_lerp_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -18,9 +18,7 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 #[pyfunction]
 fn rotation_from_quat<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
     let scalar_first = scalar_first.0;
-    unary(py, &quat, "quat", &[4], &[4], |i, o| {
-        rotation::from_quat_batch(i, o, scalar_first)
-    })
+    unary(py, &quat, "quat", &[4], &[4], |i, o| rotation::from_quat_batch(i, o, scalar_first))
 }
 
 #[pyfunction]
@@ -52,16 +50,12 @@ fn rotation_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Fl
 
 #[pyfunction]
 fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| {
-        rotation::from_rotvec_batch(i, o, scale)
-    })
+    unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| rotation::from_rotvec_batch(i, o, scale))
 }
 
 #[pyfunction]
 fn rotation_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        rotation::to_rotvec_batch(i, o, scale)
-    })
+    unary(py, &quat, "quat", &[4], &[3], |i, o| rotation::to_rotvec_batch(i, o, scale))
 }
 
 #[pyfunction]
@@ -110,9 +104,7 @@ where
 #[pyfunction]
 fn rotation_from_euler<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
     let s = EulerSeq::parse(seq).map_err(to_py_err)?;
-    angles_to_quat(py, angles, s.len, |i, o| {
-        rotation::from_euler_batch(&s, i, o, scale)
-    })
+    angles_to_quat(py, angles, s.len, |i, o| rotation::from_euler_batch(&s, i, o, scale))
 }
 
 /// Returns `(angles, number of rotations at a gimbal lock)`.
@@ -136,10 +128,7 @@ fn rotation_to_euler<'py>(
 /// axes, symmetry groups and vector sets).
 fn rows<const N: usize>(a: &Arr<'_>, name: &str) -> PyResult<Vec<[f64; N]>> {
     leading(a, name, &[N])?;
-    Ok(slice(a, name)?
-        .chunks_exact(N)
-        .map(|c| std::array::from_fn(|i| c[i]))
-        .collect())
+    Ok(slice(a, name)?.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
 #[pyfunction]
@@ -178,16 +167,7 @@ fn rotation_to_davenport<'py>(
 
 #[pyfunction]
 fn rotation_compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        &p,
-        &q,
-        ("p", "q"),
-        &[4],
-        &[4],
-        &[4],
-        rotation::compose_batch,
-    )
+    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[4], rotation::compose_batch)
 }
 
 #[pyfunction]
@@ -203,16 +183,9 @@ fn rotation_apply<'py>(
     inverse: Flag,
 ) -> Out<'py> {
     let inverse = inverse.0;
-    binary(
-        py,
-        &quat,
-        &vectors,
-        ("quat", "vectors"),
-        &[4],
-        &[3],
-        &[3],
-        |a, b, o| rotation::apply_batch(a, b, o, inverse),
-    )
+    binary(py, (&quat, "quat", &[4]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
+        rotation::apply_batch(a, b, o, inverse)
+    })
 }
 
 #[pyfunction]
@@ -222,23 +195,12 @@ fn rotation_magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
 
 #[pyfunction]
 fn rotation_pow<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], |i, o| {
-        rotation::pow_batch(i, o, n)
-    })
+    unary(py, &quat, "quat", &[4], &[4], |i, o| rotation::pow_batch(i, o, n))
 }
 
 #[pyfunction]
 fn rotation_angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        &p,
-        &q,
-        ("p", "q"),
-        &[4],
-        &[4],
-        &[],
-        rotation::angle_between_batch,
-    )
+    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[], rotation::angle_between_batch)
 }
 
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
@@ -247,9 +209,7 @@ fn rotation_angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out
 fn rotation_mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
     let lead = leading(&quat, "quat", &[4])?;
     if lead.len() != 2 {
-        return Err(PyValueError::new_err(
-            "mean expects quaternions of shape (G, K, 4)",
-        ));
+        return Err(PyValueError::new_err("mean expects quaternions of shape (G, K, 4)"));
     }
     let (g, k) = (lead[0], lead[1]);
     let q = slice(&quat, "quat")?;
@@ -258,9 +218,7 @@ fn rotation_mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>
         None => None,
     };
     if w.is_some_and(|w| w.len() != g * k) {
-        return Err(PyValueError::new_err(
-            "`weights` must have one value per rotation",
-        ));
+        return Err(PyValueError::new_err("`weights` must have one value per rotation"));
     }
     let out = new_array(py, &[g, 4]);
     {
@@ -278,11 +236,7 @@ fn rotation_reduce<'py>(
     quat: Arr<'py>,
     left: Arr<'py>,
     right: Arr<'py>,
-) -> PyResult<(
-    Bound<'py, PyArrayDyn<f64>>,
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray1<i64>>,
-)> {
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i64>>)> {
     let lead = leading(&quat, "quat", &[4])?;
     let n: usize = lead.iter().product();
     let (l, r): (Vec<Quat>, Vec<Quat>) = (rows(&left, "left")?, rows(&right, "right")?);
@@ -294,11 +248,8 @@ fn rotation_reduce<'py>(
         let mut og = out.readwrite();
         let mut lg = li.readwrite();
         let mut rg = ri.readwrite();
-        let (o, lo, ro) = (
-            og.as_slice_mut().unwrap(),
-            lg.as_slice_mut().unwrap(),
-            rg.as_slice_mut().unwrap(),
-        );
+        let (o, lo, ro) =
+            (og.as_slice_mut().unwrap(), lg.as_slice_mut().unwrap(), rg.as_slice_mut().unwrap());
         run(py, n, || rotation::reduce_batch(q, &l, &r, o, lo, ro)).map_err(to_py_err)?;
     }
     Ok((out, li, ri))
@@ -313,33 +264,20 @@ fn rotation_align_vectors<'py>(
     b: Arr<'py>,
     weights: Arr<'py>,
     return_sensitivity: Flag,
-) -> PyResult<(
-    Bound<'py, PyArrayDyn<f64>>,
-    f64,
-    Option<Bound<'py, PyArrayDyn<f64>>>,
-    bool,
-)> {
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, f64, Option<Bound<'py, PyArrayDyn<f64>>>, bool)> {
     let return_sensitivity = return_sensitivity.0;
     let (va, vb): (Vec<Vec3>, Vec<Vec3>) = (rows(&a, "a")?, rows(&b, "b")?);
     let w = slice(&weights, "weights")?;
     if va.len() != vb.len() || w.len() != va.len() {
-        return Err(PyValueError::new_err(
-            "`a`, `b` and `weights` must have the same length",
-        ));
+        return Err(PyValueError::new_err("`a`, `b` and `weights` must have the same length"));
     }
     let res =
         kinemath::rotation::align_vectors(&va, &vb, w, return_sensitivity).map_err(to_py_err)?;
     let q = new_array(py, &[4]);
-    q.readwrite()
-        .as_slice_mut()
-        .unwrap()
-        .copy_from_slice(&res.rotation);
+    q.readwrite().as_slice_mut().unwrap().copy_from_slice(&res.rotation);
     let sens = res.sensitivity.map(|s| {
         let arr = new_array(py, &[3, 3]);
-        arr.readwrite()
-            .as_slice_mut()
-            .unwrap()
-            .copy_from_slice(&s.concat());
+        arr.readwrite().as_slice_mut().unwrap().copy_from_slice(&s.concat());
         arr
     });
     Ok((q, res.rssd, sens, res.unique))
@@ -356,11 +294,7 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
         "T" => rotation::Group::Tetrahedral,
         "D" => rotation::Group::Dihedral,
         "C" => rotation::Group::Cyclic,
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "unknown rotation group {symbol:?}"
-            )))
-        }
+        _ => return Err(PyValueError::new_err(format!("unknown rotation group {symbol:?}"))),
     };
     let g = rotation::group(kind, order, axis).map_err(to_py_err)?;
     let out = new_array(py, &[g.len(), 4]);

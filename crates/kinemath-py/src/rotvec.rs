@@ -13,16 +13,7 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 /// packed as `(..., 4)` (`[kx, ky, kz, angle]`).
 #[pyfunction]
 fn rotvec_rodrigues<'py>(py: Python<'py>, axis_angle: Arr<'py>, v: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        &axis_angle,
-        &v,
-        ("axis", "v"),
-        &[4],
-        &[3],
-        &[3],
-        rotvec::rodrigues_batch,
-    )
+    binary(py, (&axis_angle, "axis", &[4]), (&v, "v", &[3]), &[3], rotvec::rodrigues_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

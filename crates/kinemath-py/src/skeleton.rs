@@ -45,9 +45,7 @@ pub(crate) fn joints_by_3(a: &Arr<'_>, name: &'static str, joints: usize) -> PyR
 
 /// The parents as a slice (the Python layer passes a contiguous int64 array).
 pub(crate) fn parents_slice<'a>(parents: &'a PyReadonlyArray1<'_, i64>) -> PyResult<&'a [i64]> {
-    parents
-        .as_slice()
-        .map_err(|_| PyValueError::new_err("`parents` must be contiguous"))
+    parents.as_slice().map_err(|_| PyValueError::new_err("`parents` must be contiguous"))
 }
 
 /// Two new arrays of shapes `a` and `b` filled by `kernel` (with the GIL released for
@@ -64,10 +62,7 @@ where
     let (x, y) = (new_array(py, a), new_array(py, b));
     {
         let (mut xg, mut yg) = (x.readwrite(), y.readwrite());
-        let (xs, ys) = (
-            xg.as_slice_mut().expect("fresh"),
-            yg.as_slice_mut().expect("fresh"),
-        );
+        let (xs, ys) = (xg.as_slice_mut().expect("fresh"), yg.as_slice_mut().expect("fresh"));
         run(py, elements, || kernel(xs, ys)).map_err(to_py_err)?;
     }
     Ok((x, y))
@@ -94,10 +89,7 @@ fn skeleton_forward_kinematics<'py>(
             ));
         }
     }
-    let (off, lr) = (
-        slice(&offsets, "offsets")?,
-        slice(&local_rotations, "local_rotations")?,
-    );
+    let (off, lr) = (slice(&offsets, "offsets")?, slice(&local_rotations, "local_rotations")?);
     let lt = match &local_translations {
         Some(t) => Some(slice(t, "local_translations")?),
         None => None,
@@ -120,14 +112,9 @@ fn skeleton_local_from_global<'py>(
     let j = par.len();
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     if frames_joints(&positions, "positions", 3, j)? != f {
-        return Err(PyValueError::new_err(
-            "`positions` must have as many frames as `rotations`",
-        ));
+        return Err(PyValueError::new_err("`positions` must have as many frames as `rotations`"));
     }
-    let (gp, gr) = (
-        slice(&positions, "positions")?,
-        slice(&rotations, "rotations")?,
-    );
+    let (gp, gr) = (slice(&positions, "positions")?, slice(&rotations, "rotations")?);
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |r, t| {
         kinemath::skeleton::local_from_global(par, gp, gr, r, t)
     })

@@ -24,16 +24,7 @@ fn vector_vee<'py>(py: Python<'py>, m: Arr<'py>) -> Out<'py> {
 /// Minimal rotations taking `a` to `b` (broadcasting), as quaternions.
 #[pyfunction]
 fn vector_rotation_between<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        &a,
-        &b,
-        ("a", "b"),
-        &[3],
-        &[3],
-        &[4],
-        vector::rotation_between_batch,
-    )
+    binary(py, (&a, "a", &[3]), (&b, "b", &[3]), &[4], vector::rotation_between_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -76,14 +76,8 @@ fn mutate(rng: &mut XorShift, seed: &[u8]) -> Vec<u8> {
 }
 
 fn main() {
-    let seconds: u64 = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(60);
-    let dir = format!(
-        "{}/../../python/kinemath/data/bvh",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let seconds: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(60);
+    let dir = format!("{}/../../python/kinemath/data/bvh", env!("CARGO_MANIFEST_DIR"));
     let mut seeds = Vec::new();
     for entry in std::fs::read_dir(&dir).expect("sample directory") {
         let path = entry.expect("entry").path();

@@ -57,10 +57,7 @@ pub(crate) fn check_len(what: &'static str, len: usize, width: usize) -> Result<
 /// [`Error::OutputLength`] unless the output buffer holds `expected` numbers.
 pub(crate) fn check_out(out: &[f64], expected: usize) -> Result<()> {
     if out.len() != expected {
-        return Err(Error::OutputLength {
-            expected,
-            got: out.len(),
-        });
+        return Err(Error::OutputLength { expected, got: out.len() });
     }
     Ok(())
 }
@@ -70,15 +67,9 @@ pub(crate) fn check_out(out: &[f64], expected: usize) -> Result<()> {
 /// dimension); an operand of zero elements makes the count 0 and broadcasts only
 /// against single elements. [`Error::Broadcast`] otherwise.
 pub(crate) fn broadcast_count(counts: &[usize]) -> Result<usize> {
-    let n = if counts.contains(&0) {
-        0
-    } else {
-        counts.iter().copied().max().unwrap_or(0)
-    };
+    let n = if counts.contains(&0) { 0 } else { counts.iter().copied().max().unwrap_or(0) };
     if counts.iter().any(|&k| k != n && k != 1) {
-        return Err(Error::Broadcast {
-            counts: counts.to_vec(),
-        });
+        return Err(Error::Broadcast { counts: counts.to_vec() });
     }
     Ok(n)
 }
@@ -217,9 +208,7 @@ pub(crate) fn for_pieces<T: Send, R: Send>(
     if out.len() < width * PAR_THRESHOLD {
         return vec![run(0, out)];
     }
-    in_parallel(out.chunks_mut(width * CHUNK).enumerate(), |(c, o)| {
-        run(c * CHUNK, o)
-    })
+    in_parallel(out.chunks_mut(width * CHUNK).enumerate(), |(c, o)| run(c * CHUNK, o))
 }
 
 /// [`for_pieces`] without an output: `run(start, end)` over `0..n` cut into ranges
@@ -253,10 +242,7 @@ pub(crate) fn in_parallel<P: Send, R: Send>(
                 None => break,
             }
         }
-        results
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .append(&mut mine);
+        results.lock().unwrap_or_else(|e| e.into_inner()).append(&mut mine);
     };
     rayon::in_place_scope(|s| {
         for _ in 1..rayon::current_num_threads() {
@@ -454,11 +440,8 @@ where
             || {
                 let (xs, ys, zs) = (elems::<A>(a), elems::<B>(b), elems::<C>(c));
                 // Stride 0 for a single element, 1 for one element per output.
-                let (sa, sb, sc) = (
-                    (xs.len() != 1) as usize,
-                    (ys.len() != 1) as usize,
-                    (zs.len() != 1) as usize,
-                );
+                let (sa, sb, sc) =
+                    ((xs.len() != 1) as usize, (ys.len() != 1) as usize, (zs.len() != 1) as usize);
                 for (k, r) in elems_mut::<O>(o).iter_mut().enumerate() {
                     *r = f(&xs[k * sa], &ys[k * sb], &zs[k * sc]);
                 }
@@ -526,9 +509,8 @@ mod tests {
     #[test]
     fn parallel_and_serial_agree() {
         let n = PAR_THRESHOLD * 3 + 17;
-        let q: Vec<f64> = (0..4 * n)
-            .map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0 + 1e-3)
-            .collect();
+        let q: Vec<f64> =
+            (0..4 * n).map(|i| ((i * 7919) % 1000) as f64 / 500.0 - 1.0 + 1e-3).collect();
         let mut a = vec![0.0; 4 * n];
         crate::rotation::from_quat_batch(&q, &mut a, false).unwrap();
         for (i, c) in q.chunks_exact(4).enumerate().step_by(997) {
@@ -608,18 +590,7 @@ mod tests {
                 ((x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * scale
             })
             .collect();
-        let specials = [
-            0.0,
-            -0.0,
-            f64::NAN,
-            1e-300,
-            -1e-170,
-            1e5,
-            -3e4,
-            f64::INFINITY,
-            1.0,
-            -1.0,
-        ];
+        let specials = [0.0, -0.0, f64::NAN, 1e-300, -1e-170, 1e5, -3e4, f64::INFINITY, 1.0, -1.0];
         for (i, &sv) in specials.iter().enumerate() {
             for k in 0..width {
                 v[(37 * i + 5) * width + k] = if k == 0 { sv } else { 0.0 };
@@ -630,9 +601,7 @@ mod tests {
     }
 
     fn same_bits(a: &[f64], b: &[f64]) -> bool {
-        a.iter()
-            .zip(b)
-            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
     /// Every instruction-set path gives the same bits, including the fallback of
@@ -642,9 +611,7 @@ mod tests {
         let n = 4_093;
         let q = inputs(n, 4, 1.0);
         let r = inputs(n, 3, 4.0);
-        let seqs = [
-            "XYZ", "zyx", "ZYZ", "xyx", "YXZ", "xzy", "zxz", "Y", "xy", "ZX",
-        ];
+        let seqs = ["XYZ", "zyx", "ZYZ", "xyx", "YXZ", "xzy", "zxz", "Y", "xy", "ZX"];
         let run = || {
             let mut res: Vec<Vec<f64>> = Vec::new();
             let mut out = vec![0.0; 4 * n];
@@ -670,10 +637,7 @@ mod tests {
         };
         let best = detect_simd();
         let mut results = Vec::new();
-        for level in [Simd::Baseline, Simd::Avx2, Simd::Avx512]
-            .into_iter()
-            .filter(|&l| l <= best)
-        {
+        for level in [Simd::Baseline, Simd::Avx2, Simd::Avx512].into_iter().filter(|&l| l <= best) {
             SIMD.store(level as u8, Ordering::Relaxed);
             results.push((level, run()));
         }
@@ -681,10 +645,7 @@ mod tests {
         let (_, base) = &results[0];
         for (level, res) in &results[1..] {
             for (k, (a, b)) in base.iter().zip(res).enumerate() {
-                assert!(
-                    same_bits(a, b),
-                    "{level:?} differs from the baseline in result {k}"
-                );
+                assert!(same_bits(a, b), "{level:?} differs from the baseline in result {k}");
             }
         }
     }
@@ -718,10 +679,7 @@ mod tests {
             let seq = EulerSeq::parse(s).unwrap();
             crate::rotation::to_euler_batch(&seq, &q, &mut out[..3 * n], 1.0).unwrap();
             for (i, (a, b)) in q.chunks_exact(4).zip(out.chunks_exact(3)).enumerate() {
-                assert!(
-                    same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0),
-                    "{s} {i}"
-                );
+                assert!(same_bits(b, &euler::from_quat(&seq, arr::<4>(a)).0), "{s} {i}");
             }
             crate::rotation::from_euler_batch(&seq, &r, &mut out, 1.0).unwrap();
             for (i, (a, b)) in r.chunks_exact(3).zip(out.chunks_exact(4)).enumerate() {

@@ -147,17 +147,12 @@ impl Channel {
     /// Whether this is a rotation channel.
     #[must_use]
     pub fn is_rotation(self) -> bool {
-        matches!(
-            self,
-            Channel::Xrotation | Channel::Yrotation | Channel::Zrotation
-        )
+        matches!(self, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation)
     }
 }
 
 fn channel_from_bytes(label: &[u8]) -> Option<Channel> {
-    Channel::ALL
-        .into_iter()
-        .find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
+    Channel::ALL.into_iter().find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
 }
 
 /// One joint of the hierarchy (or one `End Site`).
@@ -338,9 +333,7 @@ impl Bvh {
                         path.pop();
                     }
                     if path.is_empty() {
-                        return bad(format!(
-                            "joint {i}: joints are not in depth-first pre-order"
-                        ));
+                        return bad(format!("joint {i}: joints are not in depth-first pre-order"));
                     }
                     has_child[p] = true;
                 }
@@ -375,17 +368,12 @@ impl Bvh {
             return bad(format!("non-finite motion value at index {k}"));
         }
         if !(self.frame_time.is_finite() && self.frame_time >= 0.0) {
-            return bad(format!(
-                "frame time {} is not finite and non-negative",
-                self.frame_time
-            ));
+            return bad(format!("frame time {} is not finite and non-negative", self.frame_time));
         }
         if self.name_encoding != self.written_name_encoding() {
-            return bad(
-                "name_encoding is Latin1, but some name has a character above U+00FF or \
+            return bad("name_encoding is Latin1, but some name has a character above U+00FF or \
                  the Latin-1 bytes of all names are valid UTF-8 (which reads back as UTF-8)"
-                    .into(),
-            );
+                .into());
         }
         Ok(())
     }
@@ -436,20 +424,13 @@ pub fn decode_pose(
     let frames = if nch == 0 {
         rotations.len() / (4 * nj)
     } else if !motion.len().is_multiple_of(nch) {
-        return Err(Error::Length {
-            what: "motion",
-            len: motion.len(),
-            width: nch,
-        });
+        return Err(Error::Length { what: "motion", len: motion.len(), width: nch });
     } else {
         motion.len() / nch
     };
     for (out, width) in [(&*rotations, 4), (&*translations, 3)] {
         if out.len() != frames * nj * width {
-            return Err(Error::OutputLength {
-                expected: frames * nj * width,
-                got: out.len(),
-            });
+            return Err(Error::OutputLength { expected: frames * nj * width, got: out.len() });
         }
     }
     // Per joint: (axis, column) of each rotation channel, and the column of the
@@ -462,10 +443,7 @@ pub fn decode_pose(
     let decoders: Vec<Decoder> = joints
         .iter()
         .map(|j| {
-            let mut d = Decoder {
-                rotations: Vec::new(),
-                positions: [None; 3],
-            };
+            let mut d = Decoder { rotations: Vec::new(), positions: [None; 3] };
             for c in &j.channels {
                 if c.is_rotation() {
                     d.rotations.push((c.axis(), column));
@@ -552,11 +530,8 @@ pub fn encode_pose(
     let mut column = 0;
     let mut encoders = Vec::with_capacity(nj);
     for (j, ch) in channels.iter().enumerate() {
-        let order: String = ch
-            .iter()
-            .filter(|c| c.is_rotation())
-            .map(|c| ['X', 'Y', 'Z'][c.axis()])
-            .collect();
+        let order: String =
+            ch.iter().filter(|c| c.is_rotation()).map(|c| ['X', 'Y', 'Z'][c.axis()]).collect();
         let mut cols = Vec::new();
         let mut positions = Vec::new();
         for c in ch {
@@ -579,20 +554,13 @@ pub fn encode_pose(
                 )))
             }
         };
-        encoders.push(Encoder {
-            rotation,
-            positions,
-        });
+        encoders.push(Encoder { rotation, positions });
     }
     if nj == 0 {
         return Ok(());
     }
     if !rotations.len().is_multiple_of(4 * nj) {
-        return Err(Error::Length {
-            what: "rotations",
-            len: rotations.len(),
-            width: 4 * nj,
-        });
+        return Err(Error::Length { what: "rotations", len: rotations.len(), width: 4 * nj });
     }
     let frames = rotations.len() / (4 * nj);
     crate::skeleton::check_shape("translations", translations.len(), &[frames, nj, 3])?;
@@ -618,15 +586,9 @@ pub fn encode_pose(
         }
     };
     if frames * nj < PAR_THRESHOLD {
-        values
-            .chunks_exact_mut(nch)
-            .enumerate()
-            .for_each(|(f, row)| encode(f, row));
+        values.chunks_exact_mut(nch).enumerate().for_each(|(f, row)| encode(f, row));
     } else {
-        values
-            .par_chunks_exact_mut(nch)
-            .enumerate()
-            .for_each(|(f, row)| encode(f, row));
+        values.par_chunks_exact_mut(nch).enumerate().for_each(|(f, row)| encode(f, row));
     }
     Ok(())
 }
@@ -634,9 +596,7 @@ pub fn encode_pose(
 /// The Latin-1 bytes of `s`; characters above U+00FF (which Latin-1 cannot hold)
 /// become `?`.
 fn latin1_bytes(s: &str) -> Vec<u8> {
-    s.chars()
-        .map(|c| u8::try_from(u32::from(c)).unwrap_or(b'?'))
-        .collect()
+    s.chars().map(|c| u8::try_from(u32::from(c)).unwrap_or(b'?')).collect()
 }
 
 // ---------------------------------------------------------------------------------
@@ -675,13 +635,7 @@ pub fn parse_with(text: &[u8], opts: &ReadOptions) -> Result<Bvh> {
     let nch = raw.iter().map(|j| j.channels.len()).sum();
     let (frames, motion) = read_rows(text, p.pos, nch, declared, count_at, opts)?;
     let (joints, name_encoding) = decode_names(raw);
-    Ok(Bvh {
-        joints,
-        frame_time,
-        frames,
-        motion,
-        name_encoding,
-    })
+    Ok(Bvh { joints, frame_time, frames, motion, name_encoding })
 }
 
 #[inline(always)]
@@ -729,15 +683,8 @@ struct RawJoint<'a> {
 /// file is valid UTF-8, else Latin-1 for all of them. Plain end sites are then named
 /// by [`EndSiteNamer`] in file order.
 fn decode_names(raw: Vec<RawJoint>) -> (Vec<Joint>, NameEncoding) {
-    let utf8 = raw
-        .iter()
-        .filter_map(|j| j.name)
-        .all(|n| std::str::from_utf8(n).is_ok());
-    let encoding = if utf8 {
-        NameEncoding::Utf8
-    } else {
-        NameEncoding::Latin1
-    };
+    let utf8 = raw.iter().filter_map(|j| j.name).all(|n| std::str::from_utf8(n).is_ok());
+    let encoding = if utf8 { NameEncoding::Utf8 } else { NameEncoding::Latin1 };
     let decode = |n: &[u8]| match encoding {
         NameEncoding::Utf8 => String::from_utf8_lossy(n).into_owned(),
         NameEncoding::Latin1 => n.iter().map(|&b| char::from(b)).collect(),
@@ -755,10 +702,7 @@ fn decode_names(raw: Vec<RawJoint>) -> (Vec<Joint>, NameEncoding) {
     let plain: Vec<usize> = (0..raw.len()).filter(|&i| raw[i].name.is_none()).collect();
     if !plain.is_empty() {
         let mut namer = EndSiteNamer::new(
-            raw.iter()
-                .zip(&joints)
-                .filter(|(r, _)| r.name.is_some())
-                .map(|(_, j)| j.name.as_str()),
+            raw.iter().zip(&joints).filter(|(r, _)| r.name.is_some()).map(|(_, j)| j.name.as_str()),
         );
         for i in plain {
             // A plain end site always has a parent (it is read inside a joint block).
@@ -782,10 +726,7 @@ struct EndSiteNamer {
 
 impl EndSiteNamer {
     fn new<'n>(taken: impl Iterator<Item = &'n str>) -> Self {
-        EndSiteNamer {
-            taken: taken.map(str::to_owned).collect(),
-            next_suffix: HashMap::new(),
-        }
+        EndSiteNamer { taken: taken.map(str::to_owned).collect(), next_suffix: HashMap::new() }
     }
 
     fn name(&mut self, parent: &str) -> String {
@@ -807,10 +748,7 @@ impl EndSiteNamer {
 /// Whether `name` has the form of a generated end-site name under `parent`:
 /// `<parent>_end` or `<parent>_end_<k>` with `k >= 2` written without leading zeros.
 fn looks_generated(name: &str, parent: &str) -> bool {
-    let Some(rest) = name
-        .strip_prefix(parent)
-        .and_then(|r| r.strip_prefix("_end"))
-    else {
+    let Some(rest) = name.strip_prefix(parent).and_then(|r| r.strip_prefix("_end")) else {
         return false;
     };
     if rest.is_empty() {
@@ -842,10 +780,7 @@ fn plain_end_sites(bvh: &Bvh, order: &[usize], as_end_site: &[bool]) -> Vec<bool
             return plain;
         }
         let mut namer = EndSiteNamer::new(
-            order
-                .iter()
-                .filter(|&&j| !plain[j])
-                .map(|&j| joints[j].name.as_str()),
+            order.iter().filter(|&&j| !plain[j]).map(|&j| joints[j].name.as_str()),
         );
         let mut mismatch = false;
         for &j in order {
@@ -872,11 +807,7 @@ fn parse_f64(token: &[u8]) -> Option<f64> {
 fn locate(text: &[u8], pos: usize) -> (usize, usize) {
     let pos = pos.min(text.len());
     let mut line = 1;
-    let mut line_start = if text.starts_with(BOM) {
-        BOM.len().min(pos)
-    } else {
-        0
-    };
+    let mut line_start = if text.starts_with(BOM) { BOM.len().min(pos) } else { 0 };
     let mut i = 0;
     while i < pos {
         match text[i] {
@@ -896,21 +827,13 @@ fn locate(text: &[u8], pos: usize) -> (usize, usize) {
         i += 1;
     }
     // Count characters, not bytes: skip UTF-8 continuation bytes.
-    let column = text[line_start..pos]
-        .iter()
-        .filter(|&&b| b & 0xC0 != 0x80)
-        .count()
-        + 1;
+    let column = text[line_start..pos].iter().filter(|&&b| b & 0xC0 != 0x80).count() + 1;
     (line, column)
 }
 
 fn error_at(text: &[u8], pos: usize, message: String) -> Error {
     let (line, column) = locate(text, pos);
-    Error::Bvh {
-        line,
-        column,
-        message,
-    }
+    Error::Bvh { line, column, message }
 }
 
 /// A token for error messages: lossily decoded, shortened if long.
@@ -942,10 +865,8 @@ impl Token<'_> {
     fn strip_prefix(&self, prefix: &str) -> Option<Self> {
         let n = prefix.len();
         let head = self.text.get(..n)?;
-        (self.text.len() > n && head.eq_ignore_ascii_case(prefix.as_bytes())).then(|| Token {
-            text: &self.text[n..],
-            start: self.start + n,
-        })
+        (self.text.len() > n && head.eq_ignore_ascii_case(prefix.as_bytes()))
+            .then(|| Token { text: &self.text[n..], start: self.start + n })
     }
 }
 
@@ -979,10 +900,7 @@ impl<'a> Lexer<'a> {
                 i += 1;
             }
         }
-        Some(Token {
-            text: &t[start..i],
-            start,
-        })
+        Some(Token { text: &t[start..i], start })
     }
 
     /// A name: from the next non-blank character (on a later line too when
@@ -1005,10 +923,7 @@ impl<'a> Lexer<'a> {
         }
         (end > start).then(|| {
             self.pos = end;
-            Token {
-                text: &t[start..end],
-                start,
-            }
+            Token { text: &t[start..end], start }
         })
     }
 
@@ -1032,10 +947,7 @@ impl<'a> Lexer<'a> {
     }
 
     fn unexpected(&self, t: Token, expected: &str) -> Error {
-        self.error(
-            t.start,
-            format!("expected {expected}, found `{}`", show(t.text)),
-        )
+        self.error(t.start, format!("expected {expected}, found `{}`", show(t.text)))
     }
 
     /// Consumes a token that must be `keyword`.
@@ -1055,11 +967,7 @@ impl<'a> Lexer<'a> {
     }
 
     fn vec3(&mut self, after: &str) -> Result<Vec3> {
-        Ok([
-            self.number(after)?,
-            self.number(after)?,
-            self.number(after)?,
-        ])
+        Ok([self.number(after)?, self.number(after)?, self.number(after)?])
     }
 
     /// `HIERARCHY`, the `ROOT` blocks and `MOTION`.
@@ -1069,11 +977,7 @@ impl<'a> Lexer<'a> {
         // Joints whose block is open, innermost last.
         let mut open: Vec<usize> = Vec::new();
         loop {
-            let expected = if joints.is_empty() {
-                "`ROOT`"
-            } else {
-                "`ROOT` or `MOTION`"
-            };
+            let expected = if joints.is_empty() { "`ROOT`" } else { "`ROOT` or `MOTION`" };
             let t = self.next_or(|| expected.into())?;
             if t.is("MOTION") && !joints.is_empty() {
                 return Ok(joints);
@@ -1148,10 +1052,8 @@ impl<'a> Lexer<'a> {
             let expected = format!("`OFFSET` in joint `{name}`");
             return Err(match self.peek() {
                 Some(t) => self.unexpected(t, &expected),
-                None => self.error(
-                    self.text.len(),
-                    format!("unexpected end of file: expected {expected}"),
-                ),
+                None => self
+                    .error(self.text.len(), format!("unexpected end of file: expected {expected}")),
             });
         };
         joints.push(RawJoint {
@@ -1228,18 +1130,13 @@ impl<'a> Lexer<'a> {
         let n = if t.is("Frames:") {
             self.next_or(|| "a frame count after `Frames:`".into())?
         } else {
-            t.strip_prefix("Frames:")
-                .ok_or_else(|| self.unexpected(t, "`Frames:`"))?
+            t.strip_prefix("Frames:").ok_or_else(|| self.unexpected(t, "`Frames:`"))?
         };
-        match std::str::from_utf8(n.text)
-            .ok()
-            .and_then(|s| s.parse::<usize>().ok())
-        {
+        match std::str::from_utf8(n.text).ok().and_then(|s| s.parse::<usize>().ok()) {
             Some(count) => Ok((count, n.start)),
-            None if n.text.iter().all(u8::is_ascii_digit) => Err(self.error(
-                n.start,
-                format!("frame count `{}` is too large", show(n.text)),
-            )),
+            None if n.text.iter().all(u8::is_ascii_digit) => {
+                Err(self.error(n.start, format!("frame count `{}` is too large", show(n.text))))
+            }
             None => Err(self.unexpected(n, "a non-negative integer frame count after `Frames:`")),
         }
     }
@@ -1251,8 +1148,7 @@ impl<'a> Lexer<'a> {
         let v = if t.is("Time:") {
             self.next_or(|| "a number after `Frame Time:`".into())?
         } else {
-            t.strip_prefix("Time:")
-                .ok_or_else(|| self.unexpected(t, "`Time:` after `Frame`"))?
+            t.strip_prefix("Time:").ok_or_else(|| self.unexpected(t, "`Time:` after `Frame`"))?
         };
         parse_f64(v.text)
             .filter(|&x| x >= 0.0)
@@ -1331,11 +1227,7 @@ fn read_rows(
                 error_at(
                     text,
                     token_start,
-                    format!(
-                        "expected a number in frame row {}, found `{}`",
-                        rows + 1,
-                        show(token)
-                    ),
+                    format!("expected a number in frame row {}, found `{}`", rows + 1, show(token)),
                 )
             })?;
             values.push(v);
@@ -1580,16 +1472,11 @@ mod tests {
 
     #[test]
     fn parse_f64_rejects_non_finite() {
-        for t in [
-            "nan", "NaN", "inf", "-inf", "infinity", "1e400", "", "1..2", "0x10", "1,5",
-        ] {
+        for t in ["nan", "NaN", "inf", "-inf", "infinity", "1e400", "", "1..2", "0x10", "1,5"] {
             assert_eq!(parse_f64(t.as_bytes()), None, "{t}");
         }
         assert_eq!(parse_f64(b"+1E-05"), Some(1e-5));
-        assert_eq!(
-            parse_f64(b"-0").map(f64::to_bits),
-            Some((-0.0f64).to_bits())
-        );
+        assert_eq!(parse_f64(b"-0").map(f64::to_bits), Some((-0.0f64).to_bits()));
         assert_eq!(parse_f64(b".5"), Some(0.5));
     }
 

@@ -66,11 +66,7 @@ pub fn symmetric<const N: usize>(a: &[[f64; N]; N]) -> ([f64; N], [[f64; N]; N])
     for (i, x) in idx.iter_mut().enumerate() {
         *x = i;
     }
-    idx.sort_by(|&i, &j| {
-        m[i][i]
-            .partial_cmp(&m[j][j])
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    idx.sort_by(|&i, &j| m[i][i].partial_cmp(&m[j][j]).unwrap_or(std::cmp::Ordering::Equal));
     let mut vals = [0.0; N];
     let mut vecs = [[0.0; N]; N];
     for (r, &i) in idx.iter().enumerate() {
@@ -132,11 +128,7 @@ pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
     }
     let norms = [0, 1, 2].map(|j| crate::fastmath::norm(&col(&w, j)));
     let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| {
-        norms[j]
-            .partial_cmp(&norms[i])
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    order.sort_by(|&i, &j| norms[j].partial_cmp(&norms[i]).unwrap_or(std::cmp::Ordering::Equal));
     let mut u = [[0.0; 3]; 3];
     let mut vs = [[0.0; 3]; 3];
     let mut sv = [0.0; 3];
@@ -181,11 +173,8 @@ mod tests {
     #[test]
     fn svd3_reconstructs_graded_matrix() {
         // columns of very different sizes: U diag(s) V^T == a to rounding of each column
-        let a = [
-            [1e10 * 0.99999999995, 0.0, 0.0],
-            [1e10 * 1e-5, 1.0, 0.0],
-            [1e10 * 1e-5, 0.0, 0.0],
-        ];
+        let a =
+            [[1e10 * 0.99999999995, 0.0, 0.0], [1e10 * 1e-5, 1.0, 0.0], [1e10 * 1e-5, 0.0, 0.0]];
         let (u, s, v) = svd3(&a);
         for r in 0..3 {
             for c in 0..3 {

@@ -13,17 +13,9 @@ use std::fmt;
 pub enum Error {
     /// A buffer or array argument of the wrong size. `what` names the argument,
     /// `expected` and `got` are shapes or lengths as Python prints them.
-    Shape {
-        what: &'static str,
-        expected: String,
-        got: String,
-    },
+    Shape { what: &'static str, expected: String, got: String },
     /// A flat buffer whose length is not a whole number of elements of `width` numbers.
-    Length {
-        what: &'static str,
-        len: usize,
-        width: usize,
-    },
+    Length { what: &'static str, len: usize, width: usize },
     /// An output buffer of the wrong length (a caller's bug, never a user's input).
     OutputLength { expected: usize, got: usize },
     /// Batched operands whose element counts cannot be paired: each must be the
@@ -36,11 +28,7 @@ pub enum Error {
     /// A matrix that is not a proper rotation: det <= 0 (a reflection or a null frame).
     NonPositiveDeterminant { index: usize, det: f64 },
     /// A 4x4 matrix whose last row is not `[0, 0, 0, 1]` within the tolerance.
-    NotRigid {
-        index: usize,
-        tol: f64,
-        last_row: [f64; 4],
-    },
+    NotRigid { index: usize, tol: f64, last_row: [f64; 4] },
     /// A matrix that cannot be inverted.
     Singular { what: &'static str },
     /// A malformed Euler / Davenport axis specification.
@@ -49,22 +37,13 @@ pub enum Error {
     /// strictly increasing, or times and rotations of different counts.
     Keyframes(String),
     /// An interpolation time outside the keyframe range.
-    OutOfRange {
-        index: usize,
-        t: f64,
-        lo: f64,
-        hi: f64,
-    },
+    OutOfRange { index: usize, t: f64, lo: f64, hi: f64 },
     /// An iterative solve that did not converge (the rotation-spline rate system).
     NotConverged(String),
     /// Any other argument outside its domain, with the message to show.
     InvalidArgument(String),
     /// A malformed BVH file: 1-based line and column, and what was expected.
-    Bvh {
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    Bvh { line: usize, column: usize, message: String },
 }
 
 impl Error {
@@ -78,11 +57,7 @@ impl Error {
             Error::NonPositiveDeterminant { det, .. } => {
                 Error::NonPositiveDeterminant { index, det }
             }
-            Error::NotRigid { tol, last_row, .. } => Error::NotRigid {
-                index,
-                tol,
-                last_row,
-            },
+            Error::NotRigid { tol, last_row, .. } => Error::NotRigid { index, tol, last_row },
             other => other,
         }
     }

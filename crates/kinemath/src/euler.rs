@@ -58,11 +58,7 @@ impl EulerSeq {
                 _ => 2,
             };
         }
-        Ok(EulerSeq {
-            axes,
-            len: chars.len(),
-            intrinsic: upper,
-        })
+        Ok(EulerSeq { axes, len: chars.len(), intrinsic: upper })
     }
 
     /// Parses a sequence of exactly three axes (the angles are to be computed from a
@@ -98,11 +94,7 @@ pub(crate) fn three_axes_expected(seq: impl std::fmt::Display) -> Error {
 /// The sequence as it is written: `"XYZ"` (intrinsic) or `"zxz"` (extrinsic).
 impl std::fmt::Display for EulerSeq {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let letters = if self.intrinsic {
-            ['X', 'Y', 'Z']
-        } else {
-            ['x', 'y', 'z']
-        };
+        let letters = if self.intrinsic { ['X', 'Y', 'Z'] } else { ['x', 'y', 'z'] };
         for &a in &self.axes[..self.len] {
             write!(f, "{}", letters[a])?;
         }
@@ -113,12 +105,7 @@ impl std::fmt::Display for EulerSeq {
 #[inline(always)]
 fn elementary<F: Flavour>(axis: usize, angle: f64) -> Quat {
     let (s, c) = F::sin_cos(0.5 * angle);
-    [
-        select(axis == 0, s, 0.0),
-        select(axis == 1, s, 0.0),
-        select(axis == 2, s, 0.0),
-        c,
-    ]
+    [select(axis == 0, s, 0.0), select(axis == 1, s, 0.0), select(axis == 2, s, 0.0), c]
 }
 
 /// The unit quaternion of Euler angles `angles[..seq.len]` in sequence `seq`. The
@@ -147,11 +134,7 @@ pub fn to_quat_in<F: Flavour, const N: usize>(
     let mut q = elementary::<F>(axes[0], angles[0]);
     for i in 1..N {
         let e = elementary::<F>(axes[i], angles[i]);
-        q = if intrinsic {
-            quaternion::mul(&q, &e)
-        } else {
-            quaternion::mul(&e, &q)
-        };
+        q = if intrinsic { quaternion::mul(&q, &e) } else { quaternion::mul(&e, &q) };
     }
     q
 }
@@ -181,11 +164,7 @@ fn angles_from_abcd(
     // In a lock all of the rotation about the (coincident) outer axes goes into the
     // first angle (index 0) and the third is zero; else the first angle of the
     // sequence is half_sum - half_diff and the third half_sum + half_diff.
-    let lock0 = select(
-        case1,
-        2.0 * half_sum,
-        2.0 * half_diff * select(extrinsic, -1.0, 1.0),
-    );
+    let lock0 = select(case1, 2.0 * half_sum, 2.0 * half_diff * select(extrinsic, -1.0, 1.0));
     let (diff, sum) = (half_sum - half_diff, half_sum + half_diff);
     let angles0 = select(locked, lock0, select(extrinsic, diff, sum));
     let angles2 = select(locked, 0.0, select(extrinsic, sum, diff));
@@ -230,14 +209,7 @@ impl QuatToEuler {
         }
         let sign =
             ((i as i64 - j as i64) * (j as i64 - k as i64) * (k as i64 - i as i64) / 2) as f64;
-        QuatToEuler {
-            i,
-            j,
-            k,
-            sign,
-            symmetric,
-            extrinsic,
-        }
+        QuatToEuler { i, j, k, sign, symmetric, extrinsic }
     }
 
     /// [`from_quat`] from the components `w = q[3]`, `qi = q[i]`, `qj = q[j]`, `qk = q[k]`.
@@ -271,23 +243,17 @@ pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
 /// checks too); here it guards the Rust API.
 pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
     if axes.is_empty() || axes.len() > 3 {
-        return Err(Error::InvalidSequence(format!(
-            "Expected up to 3 axes, got {}",
-            axes.len()
-        )));
+        return Err(Error::InvalidSequence(format!("Expected up to 3 axes, got {}", axes.len())));
     }
     let mut out = Vec::with_capacity(axes.len());
     for a in axes {
-        out.push(vector::normalize(a).map_err(|_| Error::ZeroNorm {
-            what: "axis",
-            index: out.len(),
-        })?);
+        out.push(
+            vector::normalize(a).map_err(|_| Error::ZeroNorm { what: "axis", index: out.len() })?,
+        );
     }
     for w in out.windows(2) {
         if vector::dot(&w[0], &w[1]).abs() > 1e-7 {
-            return Err(Error::InvalidSequence(
-                "Consecutive axes must be orthogonal.".into(),
-            ));
+            return Err(Error::InvalidSequence("Consecutive axes must be orthogonal.".into()));
         }
     }
     Ok(out)
@@ -301,11 +267,7 @@ pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64]) -> Quat
     let mut q = quaternion::IDENTITY;
     for (axis, &angle) in axes.iter().zip(angles) {
         let qi = rotvec::to_quat(&vector::scale(axis, angle));
-        q = if extrinsic {
-            quaternion::mul(&qi, &q)
-        } else {
-            quaternion::mul(&q, &qi)
-        };
+        q = if extrinsic { quaternion::mul(&qi, &q) } else { quaternion::mul(&q, &qi) };
     }
     q
 }
@@ -397,11 +359,7 @@ mod tests {
     fn gimbal_lock_reproduces_rotation() {
         for s in ALL {
             let seq = EulerSeq::parse(s).unwrap();
-            let mid = if seq.axes[0] == seq.axes[2] {
-                0.0
-            } else {
-                PI / 2.0
-            };
+            let mid = if seq.axes[0] == seq.axes[2] { 0.0 } else { PI / 2.0 };
             for m in [mid, -mid, PI] {
                 if seq.axes[0] != seq.axes[2] && m == PI {
                     continue;
@@ -410,10 +368,7 @@ mod tests {
                 let (back, locked) = from_quat(&seq, &q);
                 assert!(locked, "{s} {m}");
                 assert_eq!(back[2], 0.0);
-                assert!(
-                    same_rotation(&to_quat(&seq, &back), &q, 1e-14),
-                    "{s}: {back:?}"
-                );
+                assert!(same_rotation(&to_quat(&seq, &back), &q, 1e-14), "{s}: {back:?}");
             }
         }
     }

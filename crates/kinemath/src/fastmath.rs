@@ -109,11 +109,7 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     // from the subnormal range so that the split test below is not rounded. Exact
     // except that halving may round a subnormal mn, by at most one ulp of the (then
     // subnormal) result.
-    let f = select(
-        mx > 1.0,
-        0.5,
-        select(mx < 1e-290, 4.149515568880993e180, 1.0),
-    ); // 2^600
+    let f = select(mx > 1.0, 0.5, select(mx < 1e-290, 4.149515568880993e180, 1.0)); // 2^600
     let (mn, mx) = (mn * f, mx * f);
     // Both zero (0/0) and both infinite (inf/inf) are the limits t = 0 and t = 1,
     // that is u = 0 unreduced and reduced.
@@ -407,10 +403,7 @@ mod tests {
             p.push((rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)));
         }
         for _ in 0..200_000 {
-            p.push((
-                rng.log_uniform(-1070.0, 1023.0),
-                rng.log_uniform(-1070.0, 1023.0),
-            ));
+            p.push((rng.log_uniform(-1070.0, 1023.0), rng.log_uniform(-1070.0, 1023.0)));
         }
         for _ in 0..200_000 {
             // nearby magnitudes: all octants, both sides of the reduction split
@@ -430,10 +423,7 @@ mod tests {
             // near the axes (tiny angles, near pi/2 and pi) and huge / tiny pairs
             p.push((rng.log_uniform(-60.0, 0.0), rng.sign()));
             p.push((rng.sign(), rng.log_uniform(-60.0, 0.0)));
-            p.push((
-                rng.log_uniform(1000.0, 1023.9),
-                rng.log_uniform(1000.0, 1023.9),
-            ));
+            p.push((rng.log_uniform(1000.0, 1023.9), rng.log_uniform(1000.0, 1023.9)));
         }
         p
     }
@@ -447,10 +437,7 @@ mod tests {
                 worst = (d, y, x);
             }
         }
-        eprintln!(
-            "atan2: max {} ulp from libm at ({:e}, {:e})",
-            worst.0, worst.1, worst.2
-        );
+        eprintln!("atan2: max {} ulp from libm at ({:e}, {:e})", worst.0, worst.1, worst.2);
         assert!(worst.0 <= 2, "{worst:?}");
     }
 
@@ -497,11 +484,7 @@ mod tests {
                 want.to_bits(),
                 "atan2({y:e}, {x:e}) = {got:e}, want {want:e}"
             );
-            assert_eq!(
-                got.to_bits(),
-                y.atan2(x).to_bits(),
-                "atan2({y:e}, {x:e}) vs libm"
-            );
+            assert_eq!(got.to_bits(), y.atan2(x).to_bits(), "atan2({y:e}, {x:e}) vs libm");
         }
         for (y, x) in [
             (f64::NAN, 1.0),
@@ -580,22 +563,12 @@ mod tests {
         assert_eq!(sin_cos_or_nan(FRAC_PI_2), FRAC_PI_2.sin_cos());
         assert_eq!(sin_cos_or_nan(PI), PI.sin_cos());
         assert_eq!(sin_cos_or_nan(-PI), (-PI).sin_cos());
-        for x in [
-            SIN_COS_MAX.next_up(),
-            -1e4,
-            1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ] {
+        for x in [SIN_COS_MAX.next_up(), -1e4, 1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
             let (s, c) = sin_cos_or_nan(x);
             assert!(s.is_nan() && c.is_nan(), "{x}");
             let (ls, lc) = x.sin_cos();
             let (fs, fc) = sin_cos(x);
-            assert!(
-                ulps(fs, ls) == 0 && ulps(fc, lc) == 0,
-                "{x}: falls back to libm"
-            );
+            assert!(ulps(fs, ls) == 0 && ulps(fc, lc) == 0, "{x}: falls back to libm");
         }
         let (s, c) = sin_cos_or_nan(SIN_COS_MAX);
         assert!(s.is_finite() && c.is_finite());

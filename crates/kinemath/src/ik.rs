@@ -53,12 +53,7 @@ pub enum Limit {
     Hinge { axis: Vec3, min: f64, max: f64 },
     /// `L = swing * twist`: the twist about `axis` within `[twist_min, twist_max]`, the
     /// swing (a rotation about an axis perpendicular to `axis`) at most `swing` radians.
-    Cone {
-        axis: Vec3,
-        swing: f64,
-        twist_min: f64,
-        twist_max: f64,
-    },
+    Cone { axis: Vec3, swing: f64, twist_min: f64, twist_max: f64 },
 }
 
 /// An end effector: a joint and the weights of its position and orientation errors.
@@ -139,10 +134,7 @@ pub struct Problem {
 }
 
 fn unit_axis(axis: &Vec3, joint: usize) -> Result<Vec3> {
-    vector::normalize(axis).map_err(|_| Error::ZeroNorm {
-        what: "limit axis",
-        index: joint,
-    })
+    vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "limit axis", index: joint })
 }
 
 impl Problem {
@@ -172,9 +164,7 @@ impl Problem {
             });
         }
         if effectors.is_empty() {
-            return Err(Error::InvalidArgument(
-                "IK needs at least one end effector".into(),
-            ));
+            return Err(Error::InvalidArgument("IK needs at least one end effector".into()));
         }
         for (i, e) in effectors.iter().enumerate() {
             if e.joint >= n {
@@ -209,18 +199,9 @@ impl Problem {
                             "joint {j}: hinge range must satisfy -pi <= min <= max <= pi, got [{min}, {max}]"
                         )));
                     }
-                    Some(Limit::Hinge {
-                        axis: unit_axis(&axis, j)?,
-                        min,
-                        max,
-                    })
+                    Some(Limit::Hinge { axis: unit_axis(&axis, j)?, min, max })
                 }
-                Some(Limit::Cone {
-                    axis,
-                    swing,
-                    twist_min,
-                    twist_max,
-                }) => {
+                Some(Limit::Cone { axis, swing, twist_min, twist_max }) => {
                     let pi = std::f64::consts::PI;
                     if !(swing >= 0.0
                         && twist_min <= twist_max
@@ -231,12 +212,7 @@ impl Problem {
                             "joint {j}: cone limit needs swing >= 0 and -pi <= twist_min <= twist_max <= pi, got swing {swing}, twist [{twist_min}, {twist_max}]"
                         )));
                     }
-                    Some(Limit::Cone {
-                        axis: unit_axis(&axis, j)?,
-                        swing,
-                        twist_min,
-                        twist_max,
-                    })
+                    Some(Limit::Cone { axis: unit_axis(&axis, j)?, swing, twist_min, twist_max })
                 }
             };
         }
@@ -320,22 +296,14 @@ impl Problem {
                 }
             }
             let mut path = Vec::new();
-            let order = up
-                .iter()
-                .map(|&j| (j, true))
-                .chain(down.iter().rev().map(|&j| (j, false)));
+            let order = up.iter().map(|&j| (j, true)).chain(down.iter().rev().map(|&j| (j, false)));
             for (j, reversed) in order {
                 if !movable[j] || !moved_by(j, reversed, ei) {
                     continue;
                 }
                 if dof_of[j] == usize::MAX {
                     dof_of[j] = dofs.len();
-                    dofs.push(Dof {
-                        joint: j,
-                        parent: parent(j),
-                        reversed,
-                        limit: lims[j],
-                    });
+                    dofs.push(Dof { joint: j, parent: parent(j), reversed, limit: lims[j] });
                 }
                 path.push(dof_of[j]);
             }
@@ -394,19 +362,10 @@ impl Problem {
                 got: format!("{} numbers", translations.len()),
             });
         }
-        if let Some(i) = rotations
-            .iter()
-            .chain(translations.iter())
-            .position(|x| !x.is_finite())
-        {
+        if let Some(i) = rotations.iter().chain(translations.iter()).position(|x| !x.is_finite()) {
             return Err(Error::InvalidArgument(format!(
                 "IK needs a finite pose; found {} at position {i} of the pose",
-                rotations
-                    .iter()
-                    .chain(translations.iter())
-                    .nth(i)
-                    .copied()
-                    .unwrap_or(f64::NAN)
+                rotations.iter().chain(translations.iter()).nth(i).copied().unwrap_or(f64::NAN)
             )));
         }
         Ok(())
@@ -467,12 +426,14 @@ impl Problem {
         target_orientations: Option<&[f64]>,
     ) -> Result<Report> {
         self.check_pose(rotations, translations, 1)?;
-        self.check_targets(target_positions, target_orientations, 1)?;
-        let mut ws = Workspace::new(self, rotations, translations);
-        let targets = Targets::new(self, target_positions, target_orientations);
-        let report = ws.solve(self, options, &targets);
-        ws.write(self, rotations, translations);
-        Ok(report)
+        let mut reports = self.solve_batch(
+            options,
+            rotations,
+            translations,
+            target_positions,
+            target_orientations,
+        )?;
+        Ok(reports.remove(0))
     }
 
     /// [`Problem::solve`] for `F` frames: `rotations` `F * J * 4`, `translations`
@@ -537,10 +498,7 @@ impl Problem {
                 .enumerate();
             batch::in_parallel(pieces, |(c, ((r, t), rep))| run(c * per_task, r, t, rep));
         }
-        Ok(reports
-            .into_iter()
-            .map(|r| r.expect("every frame solved"))
-            .collect())
+        Ok(reports.into_iter().map(|r| r.expect("every frame solved")).collect())
     }
 
     /// The Jacobian of the effectors' positions (3 rows each) and, with
@@ -590,10 +548,7 @@ impl Targets {
                 quaternion::normalize(&q).ok()
             })
             .collect();
-        Targets {
-            positions,
-            orientations,
-        }
+        Targets { positions, orientations }
     }
 }
 
@@ -625,10 +580,7 @@ fn angle_between(p: &Quat, q: &Quat) -> f64 {
 /// `swing = q twist*` (the same angle as that function's swing, which is applied first).
 fn swing_twist(q: &Quat, axis: &Vec3) -> (Quat, Quat) {
     let (twist, _) = motion::swing_twist(q, axis);
-    (
-        quaternion::mul_normalized(q, &quaternion::conj(&twist)),
-        twist,
-    )
+    (quaternion::mul_normalized(q, &quaternion::conj(&twist)), twist)
 }
 
 /// The signed angle in `(-pi, pi]` of a rotation `q` about the unit `axis`, for `q`
@@ -650,12 +602,7 @@ fn apply_limit(q: &Quat, limit: &Limit) -> Quat {
             let (_, twist) = swing_twist(q, &axis);
             about(&axis, angle_about(&twist, &axis).clamp(min, max))
         }
-        Limit::Cone {
-            axis,
-            swing,
-            twist_min,
-            twist_max,
-        } => {
+        Limit::Cone { axis, swing, twist_min, twist_max } => {
             let (sw, tw) = swing_twist(q, &axis);
             let tw = about(&axis, angle_about(&tw, &axis).clamp(twist_min, twist_max));
             let v = [sw[0], sw[1], sw[2]];
@@ -761,13 +708,7 @@ impl Workspace {
             })
             .collect();
         let t = (0..n)
-            .map(|j| {
-                [
-                    translations[3 * j],
-                    translations[3 * j + 1],
-                    translations[3 * j + 2],
-                ]
-            })
+            .map(|j| [translations[3 * j], translations[3 * j + 1], translations[3 * j + 2]])
             .collect();
         let mut ws = Workspace {
             l,
@@ -865,16 +806,10 @@ impl Workspace {
     /// Turns what dof `d` moves by the world rotation `w` about its pivot.
     fn turn(&mut self, p: &Problem, d: usize, w: &Quat) {
         let dof = &p.dofs[d];
-        let gpar_inv = dof
-            .parent
-            .map_or(quaternion::IDENTITY, |k| quaternion::conj(&self.g[k]));
+        let gpar_inv = dof.parent.map_or(quaternion::IDENTITY, |k| quaternion::conj(&self.g[k]));
         let gj = self.g[dof.joint];
         // Normal: G_j' = W G_j. Reversed: the parent side turns by W, G_j stays.
-        let wd = if dof.reversed {
-            quaternion::conj(w)
-        } else {
-            *w
-        };
+        let wd = if dof.reversed { quaternion::conj(w) } else { *w };
         let q = quaternion::mul_normalized(&quaternion::mul(&gpar_inv, &wd), &gj);
         self.set_local(p, d, q);
     }
@@ -965,12 +900,7 @@ impl Workspace {
         let (pos, ang) = self.errors(p, targets);
         let converged = pos.iter().all(|&e| e <= options.tolerance)
             && ang.iter().all(|&a| a <= options.angle_tolerance);
-        Report {
-            position_error: pos,
-            angle_error: ang,
-            iterations,
-            converged,
-        }
+        Report { position_error: pos, angle_error: ang, iterations, converged }
     }
 
     fn solve(&mut self, p: &Problem, options: &Options, targets: &Targets) -> Report {
@@ -1091,18 +1021,12 @@ impl Workspace {
                 x.extend(path.iter().map(|&d| self.p[p.dofs[d].joint]));
                 x.push(self.p[eff.joint]);
                 let m = x.len() - 1;
-                let len: Vec<f64> = (0..m)
-                    .map(|k| vector::norm(&sub(&x[k + 1], &x[k])))
-                    .collect();
+                let len: Vec<f64> = (0..m).map(|k| vector::norm(&sub(&x[k + 1], &x[k]))).collect();
                 let base = x[0];
                 let toward = |from: &Vec3, to: &Vec3, l: f64, fallback: &Vec3| -> Vec3 {
                     let d = sub(to, from);
                     let n = vector::norm(&d);
-                    let u = if n > 0.0 {
-                        vector::scale(&d, 1.0 / n)
-                    } else {
-                        *fallback
-                    };
+                    let u = if n > 0.0 { vector::scale(&d, 1.0 / n) } else { *fallback };
                     vector::add(from, &vector::scale(&u, l))
                 };
                 // Backward from the target, forward from the base.
@@ -1248,9 +1172,7 @@ impl Workspace {
                 for i in 0..cols {
                     g[i] = (0..rows).map(|k| jac[k * cols + i] * r[k]).sum();
                     for j in 0..=i {
-                        let s: f64 = (0..rows)
-                            .map(|k| jac[k * cols + i] * jac[k * cols + j])
-                            .sum();
+                        let s: f64 = (0..rows).map(|k| jac[k * cols + i] * jac[k * cols + j]).sum();
                         a[i * cols + j] = s;
                         a[j * cols + i] = s;
                     }
@@ -1275,12 +1197,8 @@ impl Workspace {
             self.apply_step(p, &step);
             let new_cost = self.cost(p, targets);
             // Gain ratio against the model's predicted decrease 1/2 step.(mu step + g).
-            let predicted: f64 = 0.5
-                * step
-                    .iter()
-                    .zip(&g)
-                    .map(|(s, gi)| s * (mu * s + gi))
-                    .sum::<f64>();
+            let predicted: f64 =
+                0.5 * step.iter().zip(&g).map(|(s, gi)| s * (mu * s + gi)).sum::<f64>();
             let rho = (cost - new_cost) / predicted;
             if new_cost.is_finite() && rho > 0.0 {
                 let small_gain = cost - new_cost <= 1e-15 * cost.max(1e-300);
@@ -1313,10 +1231,7 @@ mod tests {
 
     /// A planar arm of three unit bones along x from the origin, plus a hand.
     fn arm() -> (Vec<i64>, Vec<f64>) {
-        (
-            vec![-1, 0, 1, 2],
-            vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-        )
+        (vec![-1, 0, 1, 2], vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0])
     }
 
     fn identity_pose(n: usize) -> Vec<f64> {
@@ -1333,49 +1248,25 @@ mod tests {
     }
 
     fn dist(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt()
+        a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
     }
 
     fn effector(joint: usize) -> Effector {
-        Effector {
-            joint,
-            position_weight: 1.0,
-            orientation_weight: 0.0,
-        }
+        Effector { joint, position_weight: 1.0, orientation_weight: 0.0 }
     }
 
     #[test]
     fn every_method_reaches_a_reachable_target() {
         let (parents, offsets) = arm();
-        let problem = Problem::new(
-            &parents,
-            &[true, true, true, false],
-            None,
-            &[effector(3)],
-            &[],
-        )
-        .unwrap();
+        let problem =
+            Problem::new(&parents, &[true, true, true, false], None, &[effector(3)], &[]).unwrap();
         let target = [1.2, 1.9, 0.4];
-        for (method, tol) in [
-            (Method::Dls, 1e-10),
-            (Method::Ccd, 1e-6),
-            (Method::Fabrik, 1e-6),
-        ] {
+        for (method, tol) in [(Method::Dls, 1e-10), (Method::Ccd, 1e-6), (Method::Fabrik, 1e-6)] {
             let mut rot = identity_pose(4);
             let mut tr = offsets.clone();
-            let opts = Options {
-                method,
-                tolerance: tol,
-                max_iterations: 500,
-                ..Options::default()
-            };
-            let rep = problem
-                .solve(&opts, &mut rot, &mut tr, &target, None)
-                .unwrap();
+            let opts =
+                Options { method, tolerance: tol, max_iterations: 500, ..Options::default() };
+            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
             let (p, _) = fk(&parents, &rot, &tr);
             assert!(rep.converged, "{method:?}: {rep:?}");
             assert!(dist(&p[9..12], &target) <= tol, "{method:?}");
@@ -1391,32 +1282,17 @@ mod tests {
     #[test]
     fn unreachable_target_reports_the_miss() {
         let (parents, offsets) = arm();
-        let problem = Problem::new(
-            &parents,
-            &[true, true, true, false],
-            None,
-            &[effector(3)],
-            &[],
-        )
-        .unwrap();
+        let problem =
+            Problem::new(&parents, &[true, true, true, false], None, &[effector(3)], &[]).unwrap();
         let target = [0.0, 5.0, 0.0];
         for method in [Method::Dls, Method::Ccd, Method::Fabrik] {
             let mut rot = identity_pose(4);
             let mut tr = offsets.clone();
-            let opts = Options {
-                method,
-                max_iterations: 200,
-                ..Options::default()
-            };
-            let rep = problem
-                .solve(&opts, &mut rot, &mut tr, &target, None)
-                .unwrap();
+            let opts = Options { method, max_iterations: 200, ..Options::default() };
+            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
             assert!(!rep.converged);
             // stretched straight at it: the miss is 5 - 3
-            assert!(
-                (rep.position_error[0] - 2.0).abs() < 1e-4,
-                "{method:?}: {rep:?}"
-            );
+            assert!((rep.position_error[0] - 2.0).abs() < 1e-4, "{method:?}: {rep:?}");
             assert!(rot.iter().all(|x| x.is_finite()));
         }
     }
@@ -1430,18 +1306,10 @@ mod tests {
         for method in [Method::Dls, Method::Ccd, Method::Fabrik] {
             let mut rot = identity_pose(3);
             let mut tr = offsets.clone();
-            let opts = Options {
-                method,
-                ..Options::default()
-            };
-            let rep = problem
-                .solve(&opts, &mut rot, &mut tr, &[0.0, 0.0, 0.0], None)
-                .unwrap();
+            let opts = Options { method, ..Options::default() };
+            let rep = problem.solve(&opts, &mut rot, &mut tr, &[0.0, 0.0, 0.0], None).unwrap();
             assert!(rot.iter().all(|x| x.is_finite()), "{method:?}");
-            assert!(
-                (rep.position_error[0] - 1.0).abs() < 1e-12,
-                "{method:?}: {rep:?}"
-            );
+            assert!((rep.position_error[0] - 1.0).abs() < 1e-12, "{method:?}: {rep:?}");
         }
     }
 
@@ -1464,22 +1332,12 @@ mod tests {
                 q.to_vec()
             })
             .collect();
-        let effectors = [
-            Effector {
-                joint: 6,
-                position_weight: 1.0,
-                orientation_weight: 1.0,
-            },
-            effector(5),
-        ];
+        let effectors =
+            [Effector { joint: 6, position_weight: 1.0, orientation_weight: 1.0 }, effector(5)];
         let limits = vec![
             None,
             None,
-            Some(Limit::Hinge {
-                axis: [1.0, 0.0, 0.0],
-                min: -3.0,
-                max: 3.0,
-            }),
+            Some(Limit::Hinge { axis: [1.0, 0.0, 0.0], min: -3.0, max: 3.0 }),
             None,
             None,
             None,
@@ -1500,10 +1358,7 @@ mod tests {
             let (gf, pf) = foot(&p, &g);
             let w = quaternion::mul(&gf0, &quaternion::conj(&gf));
             let place = |x: &[f64]| {
-                vector::add(
-                    &pf0,
-                    &quaternion::rotate(&w, &sub(&[x[0], x[1], x[2]], &pf)),
-                )
+                vector::add(&pf0, &quaternion::rotate(&w, &sub(&[x[0], x[1], x[2]], &pf)))
             };
             let mut out = Vec::new();
             for e in [6, 5] {
@@ -1576,30 +1431,18 @@ mod tests {
             let mut rot = identity_pose(7);
             let mut tr = offsets.clone();
             let (p0, g0) = fk(&parents, &rot, &tr);
-            let opts = Options {
-                method,
-                tolerance: 1e-7,
-                max_iterations: 1000,
-                ..Options::default()
-            };
-            let rep = problem
-                .solve(&opts, &mut rot, &mut tr, &target, None)
-                .unwrap();
+            let opts =
+                Options { method, tolerance: 1e-7, max_iterations: 1000, ..Options::default() };
+            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
             assert!(rep.converged, "{method:?}: {rep:?}");
             let (p, g) = fk(&parents, &rot, &tr);
             assert!(dist(&p[9..12], &p0[9..12]) < 1e-12, "{method:?} foot moved");
             assert!(
-                angle_between(
-                    &g[12..16].try_into().unwrap(),
-                    &g0[12..16].try_into().unwrap()
-                ) < 1e-12
+                angle_between(&g[12..16].try_into().unwrap(), &g0[12..16].try_into().unwrap())
+                    < 1e-12
             );
             assert!(dist(&p[18..21], &target) <= 1e-7, "{method:?}");
-            assert_ne!(
-                tr[0..3],
-                offsets[0..3],
-                "{method:?}: the root should have moved"
-            );
+            assert_ne!(tr[0..3], offsets[0..3], "{method:?}: the root should have moved");
             for j in 1..7 {
                 let k = parents[j] as usize;
                 let want = dist(&offsets[3 * j..3 * j + 3], &[0.0; 3]);
@@ -1613,11 +1456,7 @@ mod tests {
     fn limits_are_respected() {
         let (parents, offsets) = arm();
         let limits = vec![
-            Some(Limit::Hinge {
-                axis: [0.0, 0.0, 1.0],
-                min: -0.5,
-                max: 0.5,
-            }),
+            Some(Limit::Hinge { axis: [0.0, 0.0, 1.0], min: -0.5, max: 0.5 }),
             Some(Limit::Cone {
                 axis: [1.0, 0.0, 0.0],
                 swing: 0.3,
@@ -1627,64 +1466,36 @@ mod tests {
             None,
             None,
         ];
-        let problem = Problem::new(
-            &parents,
-            &[true, true, true, false],
-            None,
-            &[effector(3)],
-            &limits,
-        )
-        .unwrap();
+        let problem =
+            Problem::new(&parents, &[true, true, true, false], None, &[effector(3)], &limits)
+                .unwrap();
         for method in [Method::Dls, Method::Ccd, Method::Fabrik] {
             let mut rot = identity_pose(4);
             let mut tr = offsets.clone();
-            let opts = Options {
-                method,
-                ..Options::default()
-            };
-            problem
-                .solve(&opts, &mut rot, &mut tr, &[-1.0, 1.5, 0.5], None)
-                .unwrap();
+            let opts = Options { method, ..Options::default() };
+            problem.solve(&opts, &mut rot, &mut tr, &[-1.0, 1.5, 0.5], None).unwrap();
             let q0: Quat = rot[0..4].try_into().unwrap();
             // about z only, within the range
-            assert!(
-                q0[0].abs() < 1e-12 && q0[1].abs() < 1e-12,
-                "{method:?} {q0:?}"
-            );
+            assert!(q0[0].abs() < 1e-12 && q0[1].abs() < 1e-12, "{method:?} {q0:?}");
             assert!(angle_about(&q0, &[0.0, 0.0, 1.0]).abs() <= 0.5 + 1e-12);
             let q1: Quat = rot[4..8].try_into().unwrap();
             let (sw, tw) = swing_twist(&q1, &[1.0, 0.0, 0.0]);
-            assert!(
-                angle_about(&tw, &[1.0, 0.0, 0.0]).abs() <= 0.1 + 1e-12,
-                "{method:?}"
-            );
-            assert!(
-                angle_between(&quaternion::IDENTITY, &sw) <= 0.3 + 1e-12,
-                "{method:?}"
-            );
+            assert!(angle_about(&tw, &[1.0, 0.0, 0.0]).abs() <= 0.1 + 1e-12, "{method:?}");
+            assert!(angle_between(&quaternion::IDENTITY, &sw) <= 0.3 + 1e-12, "{method:?}");
         }
     }
 
     #[test]
     fn orientation_targets_are_met() {
         let (parents, offsets) = arm();
-        let eff = Effector {
-            joint: 3,
-            position_weight: 1.0,
-            orientation_weight: 1.0,
-        };
+        let eff = Effector { joint: 3, position_weight: 1.0, orientation_weight: 1.0 };
         let problem =
             Problem::new(&parents, &[true, true, true, false], None, &[eff], &[]).unwrap();
         // a pose the arm can take: FK of known rotations
-        let known: Vec<f64> = [
-            [0.1, 0.2, 0.3],
-            [0.0, -0.4, 0.2],
-            [0.3, 0.1, -0.2],
-            [0.0; 3],
-        ]
-        .iter()
-        .flat_map(|r| rotvec::to_quat(r).to_vec())
-        .collect();
+        let known: Vec<f64> = [[0.1, 0.2, 0.3], [0.0, -0.4, 0.2], [0.3, 0.1, -0.2], [0.0; 3]]
+            .iter()
+            .flat_map(|r| rotvec::to_quat(r).to_vec())
+            .collect();
         let (p, g) = fk(&parents, &known, &offsets);
         let (tp, to) = (&p[9..12], &g[8..12]); // the hand's frame is its parent's
         for method in [Method::Dls, Method::Ccd] {
@@ -1697,9 +1508,7 @@ mod tests {
                 max_iterations: 2000,
                 ..Options::default()
             };
-            let rep = problem
-                .solve(&opts, &mut rot, &mut tr, tp, Some(to))
-                .unwrap();
+            let rep = problem.solve(&opts, &mut rot, &mut tr, tp, Some(to)).unwrap();
             assert!(rep.converged, "{method:?} {rep:?}");
         }
     }
@@ -1707,14 +1516,8 @@ mod tests {
     #[test]
     fn batch_matches_single_frames_and_warm_start_converges() {
         let (parents, offsets) = arm();
-        let problem = Problem::new(
-            &parents,
-            &[true, true, true, false],
-            None,
-            &[effector(3)],
-            &[],
-        )
-        .unwrap();
+        let problem =
+            Problem::new(&parents, &[true, true, true, false], None, &[effector(3)], &[]).unwrap();
         let frames = 300;
         let targets: Vec<f64> = (0..frames)
             .flat_map(|f| {
@@ -1731,16 +1534,10 @@ mod tests {
             };
             let mut rot: Vec<f64> = (0..frames).flat_map(|_| identity_pose(4)).collect();
             let mut tr: Vec<f64> = (0..frames).flat_map(|_| offsets.clone()).collect();
-            let reps = problem
-                .solve_batch(&opts, &mut rot, &mut tr, &targets, None)
-                .unwrap();
+            let reps = problem.solve_batch(&opts, &mut rot, &mut tr, &targets, None).unwrap();
             assert!(reps.iter().all(|r| r.converged));
             for f in (0..frames).step_by(37) {
-                let (p, _) = fk(
-                    &parents,
-                    &rot[16 * f..16 * f + 16],
-                    &tr[12 * f..12 * f + 12],
-                );
+                let (p, _) = fk(&parents, &rot[16 * f..16 * f + 16], &tr[12 * f..12 * f + 12]);
                 assert!(dist(&p[9..12], &targets[3 * f..3 * f + 3]) <= 1e-10);
             }
         }
@@ -1753,27 +1550,15 @@ mod tests {
         assert!(Problem::new(&parents, &[true; 4], None, &[], &[]).is_err());
         assert!(Problem::new(&parents, &[true; 4], None, &[effector(7)], &[]).is_err());
         assert!(Problem::new(&parents, &[true; 4], Some(9), &[effector(3)], &[]).is_err());
-        let zero_axis = vec![
-            Some(Limit::Hinge {
-                axis: [0.0; 3],
-                min: 0.0,
-                max: 1.0,
-            }),
-            None,
-            None,
-            None,
-        ];
+        let zero_axis =
+            vec![Some(Limit::Hinge { axis: [0.0; 3], min: 0.0, max: 1.0 }), None, None, None];
         assert!(Problem::new(&parents, &[true; 4], None, &[effector(3)], &zero_axis).is_err());
         let problem = Problem::new(&parents, &[true; 4], None, &[effector(3)], &[]).unwrap();
         let mut rot = identity_pose(4);
         let mut tr = offsets.clone();
         let opts = Options::default();
-        assert!(problem
-            .solve(&opts, &mut rot, &mut tr, &[f64::NAN, 0.0, 0.0], None)
-            .is_err());
-        assert!(problem
-            .solve(&opts, &mut rot, &mut tr, &[0.0, 0.0], None)
-            .is_err());
+        assert!(problem.solve(&opts, &mut rot, &mut tr, &[f64::NAN, 0.0, 0.0], None).is_err());
+        assert!(problem.solve(&opts, &mut rot, &mut tr, &[0.0, 0.0], None).is_err());
         assert!(problem
             .solve(&opts, &mut rot, &mut tr, &[0.0, 0.0, 1.0], Some(&[0.0; 4]))
             .is_err());

@@ -37,11 +37,7 @@ pub fn mul_vec(m: &Mat3, v: &Vec3) -> Vec3 {
 #[must_use]
 #[inline]
 pub fn transpose(m: &Mat3) -> Mat3 {
-    [
-        [m[0][0], m[1][0], m[2][0]],
-        [m[0][1], m[1][1], m[2][1]],
-        [m[0][2], m[1][2], m[2][2]],
-    ]
+    [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]]
 }
 
 /// `det M` by cofactor expansion along the first row.
@@ -227,9 +223,6 @@ mod tests {
             }
         }
         assert!(is_rotation(&back, 1e-12));
-        assert!(!is_rotation(
-            &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
-            1e-9
-        ));
+        assert!(!is_rotation(&[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], 1e-9));
     }
 }

@@ -62,30 +62,16 @@ pub fn swing_twist_batch(
     swing: &mut [f64],
 ) -> Result<()> {
     if !quats.len().is_multiple_of(4) {
-        return Err(Error::Length {
-            what: "quats",
-            len: quats.len(),
-            width: 4,
-        });
+        return Err(Error::Length { what: "quats", len: quats.len(), width: 4 });
     }
     for out in [&*twist, &*swing] {
         if out.len() != quats.len() {
-            return Err(Error::OutputLength {
-                expected: quats.len(),
-                got: out.len(),
-            });
+            return Err(Error::OutputLength { expected: quats.len(), got: out.len() });
         }
     }
-    let a = vector::normalize(axis).map_err(|_| Error::ZeroNorm {
-        what: "axis",
-        index: 0,
-    })?;
+    let a = vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "axis", index: 0 })?;
     let run = |q: &[f64], t: &mut [f64], s: &mut [f64]| {
-        for ((q, t), s) in q
-            .chunks_exact(4)
-            .zip(t.chunks_exact_mut(4))
-            .zip(s.chunks_exact_mut(4))
-        {
+        for ((q, t), s) in q.chunks_exact(4).zip(t.chunks_exact_mut(4)).zip(s.chunks_exact_mut(4)) {
             let (tw, sw) = swing_twist(&[q[0], q[1], q[2], q[3]], &a);
             t.copy_from_slice(&tw);
             s.copy_from_slice(&sw);
@@ -126,10 +112,8 @@ where
     }
     let frames = q_out.len() / (4 * joints);
     let run = |first: usize, q: &mut [f64], t: &mut [f64]| {
-        for (n, (q, t)) in q
-            .chunks_exact_mut(4 * joints)
-            .zip(t.chunks_exact_mut(3 * joints))
-            .enumerate()
+        for (n, (q, t)) in
+            q.chunks_exact_mut(4 * joints).zip(t.chunks_exact_mut(3 * joints)).enumerate()
         {
             frame(first + n, q, t);
         }
@@ -187,13 +171,8 @@ pub fn blend(
     per_frame(joints, q_out, t_out, |f, q, t| {
         for i in 0..joints {
             let k = f * joints + i;
-            let (r, p) = interpolate_joint(
-                &get(q0, k),
-                &get(t0, k),
-                &get(q1, k),
-                &get(t1, k),
-                weights[f],
-            );
+            let (r, p) =
+                interpolate_joint(&get(q0, k), &get(t0, k), &get(q1, k), &get(t1, k), weights[f]);
             q[4 * i..4 * i + 4].copy_from_slice(&r);
             t[3 * i..3 * i + 3].copy_from_slice(&p);
         }
@@ -233,13 +212,7 @@ pub fn resample(
         return Ok(());
     }
     let frames = rotations.len() / (4 * joints);
-    check_pose(
-        ("rotations", "translations"),
-        rotations,
-        translations,
-        frames,
-        joints,
-    )?;
+    check_pose(("rotations", "translations"), rotations, translations, frames, joints)?;
     let n = resample_count(frames, frame_time, fps);
     check_outputs(q_out, t_out, n, joints)?;
     if frames < 2 {
@@ -249,11 +222,7 @@ pub fn resample(
     }
     per_frame(joints, q_out, t_out, |k, q, t| {
         // frame 0 is source frame 0 even for a frame time of 0 (one output frame)
-        let s = if k == 0 {
-            0.0
-        } else {
-            k as f64 / fps / frame_time
-        };
+        let s = if k == 0 { 0.0 } else { k as f64 / fps / frame_time };
         let i = (s.floor() as usize).min(frames - 2);
         let w = s - i as f64;
         for j in 0..joints {
@@ -287,9 +256,7 @@ pub fn mirror(
     t_out: &mut [f64],
 ) -> Result<()> {
     if axis > 2 {
-        return Err(Error::InvalidArgument(format!(
-            "mirror axis must be 0, 1 or 2, got {axis}"
-        )));
+        return Err(Error::InvalidArgument(format!("mirror axis must be 0, 1 or 2, got {axis}")));
     }
     let joints = swap.len();
     if let Some(i) = swap.iter().position(|&s| s >= joints) {
@@ -302,13 +269,7 @@ pub fn mirror(
         return Ok(());
     }
     let frames = rotations.len() / (4 * joints);
-    check_pose(
-        ("rotations", "translations"),
-        rotations,
-        translations,
-        frames,
-        joints,
-    )?;
+    check_pose(("rotations", "translations"), rotations, translations, frames, joints)?;
     check_outputs(q_out, t_out, frames, joints)?;
     per_frame(joints, q_out, t_out, |f, q, t| {
         for (i, &s) in swap.iter().enumerate() {
@@ -344,11 +305,7 @@ pub fn scale(
     if c == 0 {
         check_shape("values", values.len(), &[0])?;
     } else if !values.len().is_multiple_of(c) {
-        return Err(Error::Length {
-            what: "values",
-            len: values.len(),
-            width: c,
-        });
+        return Err(Error::Length { what: "values", len: values.len(), width: c });
     }
     for (o, &x) in offsets_out.iter_mut().zip(offsets) {
         *o = x * factor;
@@ -376,11 +333,7 @@ pub fn identity_joints(rotations: &[f64], joints: usize) -> Result<Vec<bool>> {
         return Ok(out);
     }
     if !rotations.len().is_multiple_of(4 * joints) {
-        return Err(Error::Length {
-            what: "rotations",
-            len: rotations.len(),
-            width: 4 * joints,
-        });
+        return Err(Error::Length { what: "rotations", len: rotations.len(), width: 4 * joints });
     }
     for frame in rotations.chunks_exact(4 * joints) {
         for (o, q) in out.iter_mut().zip(frame.chunks_exact(4)) {
@@ -594,9 +547,7 @@ mod tests {
     #[test]
     fn resample_halves_the_rate() {
         // 3 frames of one joint at 1 s; at 2 fps: 5 frames, the odd ones halfway.
-        let q: Vec<f64> = (0..3)
-            .flat_map(|k| rot([1.0, 0.0, 0.0], k as f64))
-            .collect();
+        let q: Vec<f64> = (0..3).flat_map(|k| rot([1.0, 0.0, 0.0], k as f64)).collect();
         let t: Vec<f64> = (0..3).flat_map(|k| [k as f64, 0.0, 0.0]).collect();
         assert_eq!(resample_count(3, 1.0, 2.0), 5);
         let (mut qo, mut to) = (vec![0.0; 20], vec![0.0; 15]);
@@ -632,15 +583,8 @@ mod tests {
     #[test]
     fn scale_touches_positions_only() {
         let (mut o, mut v) = (vec![0.0; 3], vec![0.0; 4]);
-        scale(
-            &[1.0, 2.0, 3.0],
-            &[1.0, 10.0, 2.0, 20.0],
-            &[true, false],
-            0.5,
-            &mut o,
-            &mut v,
-        )
-        .unwrap();
+        scale(&[1.0, 2.0, 3.0], &[1.0, 10.0, 2.0, 20.0], &[true, false], 0.5, &mut o, &mut v)
+            .unwrap();
         assert_eq!(o, [0.5, 1.0, 1.5]);
         assert_eq!(v, [0.5, 10.0, 1.0, 20.0]);
     }
@@ -652,14 +596,8 @@ mod tests {
         let src = [0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, -1.0, 0.0];
         let tgt = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0];
         let (s, t) = (
-            RestPose {
-                parents: &parents,
-                offsets: &src,
-            },
-            RestPose {
-                parents: &parents,
-                offsets: &tgt,
-            },
+            RestPose { parents: &parents, offsets: &src },
+            RestPose { parents: &parents, offsets: &tgt },
         );
         let mut corr = vec![0.0; 12];
         retarget_corrections(s, t, &[0, 1, 2], &mut corr).unwrap();

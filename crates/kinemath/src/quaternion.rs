@@ -234,11 +234,8 @@ pub fn rotate(q: &Quat, v: &Vec3) -> Vec3 {
 pub fn rotate_inverse(q: &Quat, v: &Vec3) -> Vec3 {
     precondition_unit(q);
     let m = to_matrix(q);
-    let mt = [
-        [m[0][0], m[1][0], m[2][0]],
-        [m[0][1], m[1][1], m[2][1]],
-        [m[0][2], m[1][2], m[2][2]],
-    ];
+    let mt =
+        [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]];
     rotate_by_matrix(&mt, v)
 }
 
@@ -325,33 +322,13 @@ pub fn to_matrix(q: &Quat) -> Mat3 {
 pub fn from_matrix(m: &Mat3) -> Quat {
     let tr = m[0][0] + m[1][1] + m[2][2];
     let q = if tr >= m[0][0] && tr >= m[1][1] && tr >= m[2][2] {
-        [
-            m[2][1] - m[1][2],
-            m[0][2] - m[2][0],
-            m[1][0] - m[0][1],
-            1.0 + tr,
-        ]
+        [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1], 1.0 + tr]
     } else if m[0][0] >= m[1][1] && m[0][0] >= m[2][2] {
-        [
-            1.0 - tr + 2.0 * m[0][0],
-            m[1][0] + m[0][1],
-            m[2][0] + m[0][2],
-            m[2][1] - m[1][2],
-        ]
+        [1.0 - tr + 2.0 * m[0][0], m[1][0] + m[0][1], m[2][0] + m[0][2], m[2][1] - m[1][2]]
     } else if m[1][1] >= m[2][2] {
-        [
-            m[1][0] + m[0][1],
-            1.0 - tr + 2.0 * m[1][1],
-            m[2][1] + m[1][2],
-            m[0][2] - m[2][0],
-        ]
+        [m[1][0] + m[0][1], 1.0 - tr + 2.0 * m[1][1], m[2][1] + m[1][2], m[0][2] - m[2][0]]
     } else {
-        [
-            m[2][0] + m[0][2],
-            m[2][1] + m[1][2],
-            1.0 - tr + 2.0 * m[2][2],
-            m[1][0] - m[0][1],
-        ]
+        [m[2][0] + m[0][2], m[2][1] + m[1][2], 1.0 - tr + 2.0 * m[2][2], m[1][0] - m[0][1]]
     };
     normalize_flagged(&q).0
 }
@@ -502,24 +479,15 @@ mod tests {
     #[test]
     fn rotate_and_normalize_any_scale() {
         // rotation by pi about z: x -> -x, exactly, even at f64::MAX
-        assert_eq!(
-            rotate(&[0.0, 0.0, 1.0, 0.0], &[f64::MAX, 0.0, 0.0]),
-            [-f64::MAX, 0.0, 0.0]
-        );
+        assert_eq!(rotate(&[0.0, 0.0, 1.0, 0.0], &[f64::MAX, 0.0, 0.0]), [-f64::MAX, 0.0, 0.0]);
         // by pi/2 about z: x -> y, for the smallest subnormal
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let r = rotate(&[0.0, 0.0, s, s], &[5e-324, 0.0, 0.0]);
         assert_eq!(r[1], 5e-324);
-        assert_eq!(
-            normalize(&[5e-324, 0.0, 0.0, 0.0]).unwrap(),
-            [1.0, 0.0, 0.0, 0.0]
-        );
+        assert_eq!(normalize(&[5e-324, 0.0, 0.0, 0.0]).unwrap(), [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(normalize(&[1e300, 1e300, 1e300, 1e300]).unwrap(), [0.5; 4]);
         assert!(close(
-            &mul(
-                &[1e-200, 0.0, 0.0, 1e-200],
-                &inv(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()
-            ),
+            &mul(&[1e-200, 0.0, 0.0, 1e-200], &inv(&[1e-200, 0.0, 0.0, 1e-200]).unwrap()),
             &IDENTITY,
             1e-15
         ));
@@ -528,11 +496,7 @@ mod tests {
     #[test]
     fn rotate_inverse_is_rotate_by_conjugate_bitwise() {
         let q = normalize(&[0.1, -0.7, 0.3, 0.6]).unwrap();
-        for v in [
-            [1.0, -2.0, 0.5],
-            [5e-324, 0.0, 1e-310],
-            [f64::MAX, 1.0, -1.0],
-        ] {
+        for v in [[1.0, -2.0, 0.5], [5e-324, 0.0, 1e-310], [f64::MAX, 1.0, -1.0]] {
             let a = rotate_inverse(&q, &v);
             let b = rotate(&conj(&q), &v);
             assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{v:?}");
@@ -543,19 +507,13 @@ mod tests {
     fn batch_kernels_report_zero_index() {
         let q = [0.5, 0.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0];
         let mut out = [0.0; 8];
-        assert_eq!(
-            inv_batch(&q, &mut out),
-            Err(Error::ZeroNormQuaternion { index: 1 })
-        );
+        assert_eq!(inv_batch(&q, &mut out), Err(Error::ZeroNormQuaternion { index: 1 }));
         let mut out3 = [0.0; 6];
         assert_eq!(
             rotate_batch(&q, &[1.0, 0.0, 0.0], &mut out3),
             Err(Error::ZeroNormQuaternion { index: 1 })
         );
-        assert_eq!(
-            pow_batch(&q, &[2.0], &mut out),
-            Err(Error::ZeroNormQuaternion { index: 1 })
-        );
+        assert_eq!(pow_batch(&q, &[2.0], &mut out), Err(Error::ZeroNormQuaternion { index: 1 }));
         // q = 2 (rotation by pi/2 about z, scaled): rotates by q/|q|
         let mut r = [0.0; 3];
         rotate_batch(&[0.0, 0.0, 2.0, 2.0], &[1.0, 0.0, 0.0], &mut r).unwrap();

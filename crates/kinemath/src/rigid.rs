@@ -35,19 +35,13 @@ pub struct Transform {
 
 impl Transform {
     /// The identity transform.
-    pub const IDENTITY: Transform = Transform {
-        rotation: IDENTITY,
-        translation: [0.0; 3],
-    };
+    pub const IDENTITY: Transform = Transform { rotation: IDENTITY, translation: [0.0; 3] };
 
     /// From the 7-number batch layout `[qx, qy, qz, qw, tx, ty, tz]`.
     #[must_use]
     #[inline(always)]
     pub fn from_array(a: &[f64; 7]) -> Self {
-        Transform {
-            rotation: [a[0], a[1], a[2], a[3]],
-            translation: [a[4], a[5], a[6]],
-        }
+        Transform { rotation: [a[0], a[1], a[2], a[3]], translation: [a[4], a[5], a[6]] }
     }
 
     /// To the 7-number batch layout; `from_array(&t.to_array()) == t`.
@@ -92,10 +86,7 @@ pub fn compose(a: &Transform, b: &Transform) -> Transform {
 #[inline(always)]
 pub fn inv(a: &Transform) -> Transform {
     let t = quaternion::rotate_inverse(&a.rotation, &a.translation);
-    Transform {
-        rotation: quaternion::conj(&a.rotation),
-        translation: [-t[0], -t[1], -t[2]],
-    }
+    Transform { rotation: quaternion::conj(&a.rotation), translation: [-t[0], -t[1], -t[2]] }
 }
 
 /// `T x = R x + t`.
@@ -160,22 +151,11 @@ fn last_row_ok(m: &Mat4, tol: f64) -> bool {
 #[inline]
 pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
     if !last_row_ok(m, tol) {
-        return Err(Error::NotRigid {
-            index: 0,
-            tol,
-            last_row: m[3],
-        });
+        return Err(Error::NotRigid { index: 0, tol, last_row: m[3] });
     }
-    let r = [
-        [m[0][0], m[0][1], m[0][2]],
-        [m[1][0], m[1][1], m[1][2]],
-        [m[2][0], m[2][1], m[2][2]],
-    ];
+    let r = [[m[0][0], m[0][1], m[0][2]], [m[1][0], m[1][1], m[1][2]], [m[2][0], m[2][1], m[2][2]]];
     let q = rotation::from_matrix(&r, false)?;
-    Ok(Transform {
-        rotation: q,
-        translation: [m[0][3], m[1][3], m[2][3]],
-    })
+    Ok(Transform { rotation: q, translation: [m[0][3], m[1][3], m[2][3]] })
 }
 
 /// The transform of a homogeneous matrix whose rotation block is taken as a rotation
@@ -186,17 +166,10 @@ pub fn from_matrix(m: &Mat4, tol: f64) -> Result<Transform> {
 #[must_use]
 #[inline]
 pub fn from_matrix_unnormalized(m: &Mat4) -> Transform {
-    let r = [
-        [m[0][0], m[0][1], m[0][2]],
-        [m[1][0], m[1][1], m[1][2]],
-        [m[2][0], m[2][1], m[2][2]],
-    ];
+    let r = [[m[0][0], m[0][1], m[0][2]], [m[1][0], m[1][1], m[1][2]], [m[2][0], m[2][1], m[2][2]]];
     // `assume_valid` skips every check, so this is never an error.
     let q = rotation::from_matrix(&r, true).unwrap_or([f64::NAN; 4]);
-    Transform {
-        rotation: q,
-        translation: [m[0][3], m[1][3], m[2][3]],
-    }
+    Transform { rotation: q, translation: [m[0][3], m[1][3], m[2][3]] }
 }
 
 /// The SE(3) exponential of exponential coordinates `e = [r, v]` (scipy's
@@ -267,16 +240,7 @@ pub fn to_dual_quat(a: &Transform) -> [f64; 8] {
     let q = matrix_sign_quat(&a.rotation);
     let t = a.translation;
     let d = quaternion::mul(&[t[0], t[1], t[2], 0.0], &q);
-    [
-        q[0],
-        q[1],
-        q[2],
-        q[3],
-        0.5 * d[0],
-        0.5 * d[1],
-        0.5 * d[2],
-        0.5 * d[3],
-    ]
+    [q[0], q[1], q[2], q[3], 0.5 * d[0], 0.5 * d[1], 0.5 * d[2], 0.5 * d[3]]
 }
 
 /// Normalises a dual quaternion `[real, dual]` (scipy's
@@ -312,10 +276,7 @@ pub fn from_dual_quat(dq: &[f64; 8]) -> Transform {
     // The real part is unit already; scipy renormalises it once more.
     let r = quaternion::scale(&r, 1.0 / quaternion::norm_squared(&r).sqrt());
     let t = quaternion::mul(&d, &quaternion::conj(&r));
-    Transform {
-        rotation: r,
-        translation: [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]],
-    }
+    Transform { rotation: r, translation: [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]] }
 }
 
 /// `T^n` as scipy's `RigidTransform.__pow__`: the identity for `n = 0`, `T` for
@@ -466,24 +427,18 @@ fn mat4(m: &[f64; 16]) -> Mat4 {
 /// Row-major 4x4 matrices to transforms by [`from_matrix`]; the error names the
 /// index of the first matrix with a bad last row or a non-positive determinant.
 pub fn from_matrix_batch(input: &[f64], out: &mut [f64], tol: f64) -> Result<()> {
-    try_map::<16, 7, _>(input, out, |m| {
-        from_matrix(&mat4(m), tol).map(|t| t.to_array())
-    })
+    try_map::<16, 7, _>(input, out, |m| from_matrix(&mat4(m), tol).map(|t| t.to_array()))
 }
 
 /// Row-major 4x4 matrices to transforms by [`from_matrix_unnormalized`].
 pub fn from_matrix_unnormalized_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<16, 7, _>(input, out, |m| {
-        from_matrix_unnormalized(&mat4(m)).to_array()
-    })
+    map::<16, 7, _>(input, out, |m| from_matrix_unnormalized(&mat4(m)).to_array())
 }
 
 /// Translations (3 each) and unit quaternions (4 each) to transforms, with
 /// broadcasting of a single operand. The quaternions are copied as given.
 pub fn from_components_batch(translation: &[f64], quat: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<3, 4, 7, _>(translation, quat, out, |t, q| {
-        [q[0], q[1], q[2], q[3], t[0], t[1], t[2]]
-    })
+    map2::<3, 4, 7, _>(translation, quat, out, |t, q| [q[0], q[1], q[2], q[3], t[0], t[1], t[2]])
 }
 
 /// The rotation parts of transforms (7 numbers each) as quaternions (4 each) with
@@ -516,9 +471,7 @@ pub fn to_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) ->
 /// `scalar_first`).
 pub fn from_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
     if scalar_first {
-        map::<8, 7, _>(input, out, |d| {
-            from_dual_quat(&swap_scalar(d, false)).to_array()
-        })
+        map::<8, 7, _>(input, out, |d| from_dual_quat(&swap_scalar(d, false)).to_array())
     } else {
         map::<8, 7, _>(input, out, |d| from_dual_quat(d).to_array())
     }
@@ -543,16 +496,12 @@ pub fn pow_batch(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
 /// [`sclerp`] with broadcasting of `a`, `b` (7 numbers each) and `t` (one number
 /// each): every operand holds one element or `n`.
 pub fn sclerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| {
-        sclerp(&tf(x), &tf(y), s[0]).to_array()
-    })
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| sclerp(&tf(x), &tf(y), s[0]).to_array())
 }
 
 /// [`decoupled_lerp`] with broadcasting as in [`sclerp_batch`].
 pub fn decoupled_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| {
-        decoupled_lerp(&tf(x), &tf(y), s[0]).to_array()
-    })
+    map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| decoupled_lerp(&tf(x), &tf(y), s[0]).to_array())
 }
 
 #[cfg(test)]
@@ -567,10 +516,7 @@ mod tests {
     }
 
     fn mk(r: Vec3, t: Vec3) -> Transform {
-        Transform {
-            rotation: rotvec::to_quat(&r),
-            translation: t,
-        }
+        Transform { rotation: rotvec::to_quat(&r), translation: t }
     }
 
     fn mat4_mul(a: &Mat4, b: &Mat4) -> Mat4 {
@@ -584,10 +530,7 @@ mod tests {
     }
 
     fn arb_tf() -> impl Strategy<Value = Transform> {
-        (
-            prop::array::uniform3(-3.0..3.0f64),
-            prop::array::uniform3(-10.0..10.0f64),
-        )
+        (prop::array::uniform3(-3.0..3.0f64), prop::array::uniform3(-10.0..10.0f64))
             .prop_map(|(r, t)| mk(r, t))
     }
 
@@ -595,10 +538,7 @@ mod tests {
     fn hand_derived_compose_apply_inverse() {
         // Rz(90) with t = (1, 0, 0), then x = (1, 0, 0) -> (0, 1, 0) + (1, 0, 0).
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let a = Transform {
-            rotation: [0.0, 0.0, s, s],
-            translation: [1.0, 0.0, 0.0],
-        };
+        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, 0.0, 0.0] };
         assert!(close(&apply(&a, &[1.0, 0.0, 0.0]), &[1.0, 1.0, 0.0], 1e-15));
         // a * a: Rz(180), t = t + R t = (1, 1, 0).
         let aa = compose(&a, &a);
@@ -607,11 +547,7 @@ mod tests {
         // a^-1 = (Rz(-90), -R^T t) = (.., (0, 1, 0)).
         let ai = inv(&a);
         assert!(close(&ai.translation, &[0.0, 1.0, 0.0], 1e-15));
-        assert!(close(
-            &apply_inverse(&a, &[1.0, 1.0, 0.0]),
-            &[1.0, 0.0, 0.0],
-            1e-15
-        ));
+        assert!(close(&apply_inverse(&a, &[1.0, 1.0, 0.0]), &[1.0, 0.0, 0.0], 1e-15));
     }
 
     #[test]
@@ -638,10 +574,7 @@ mod tests {
         }
         let mut neg = m;
         neg[2] = [-neg[2][0], -neg[2][1], -neg[2][2], neg[2][3]];
-        assert!(matches!(
-            from_matrix(&neg, 0.0),
-            Err(Error::NonPositiveDeterminant { .. })
-        ));
+        assert!(matches!(from_matrix(&neg, 0.0), Err(Error::NonPositiveDeterminant { .. })));
     }
 
     #[test]
@@ -649,14 +582,7 @@ mod tests {
         // scipy: RigidTransform.from_components([1,2,3], Rotation.from_rotvec([.3,-.2,.5])).as_exp_coords()
         let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
         let e = to_exp_coords(&a);
-        let want = [
-            0.3,
-            -0.2,
-            0.5,
-            1.8033546372818674,
-            2.1127794306714534,
-            2.563098989899461,
-        ];
+        let want = [0.3, -0.2, 0.5, 1.8033546372818674, 2.1127794306714534, 2.563098989899461];
         assert!(close(&e, &want, 1e-14), "{e:?}");
         // ... and its dual quaternion.
         let dq = to_dual_quat(&a);
@@ -676,13 +602,7 @@ mod tests {
     #[test]
     fn exp_coords_pure_translation_and_tiny_angles() {
         let t = from_exp_coords(&[0.0, 0.0, 0.0, 1.0, 2.0, 3.0]);
-        assert_eq!(
-            t,
-            Transform {
-                rotation: IDENTITY,
-                translation: [1.0, 2.0, 3.0]
-            }
-        );
+        assert_eq!(t, Transform { rotation: IDENTITY, translation: [1.0, 2.0, 3.0] });
         for a in [0.0, 1e-300, 1e-12, 1e-7, 1e-3, 0.5, 1.0, 2.0, 3.1] {
             let e = [a * 0.6, 0.0, -a * 0.8, 1.0, -2.0, 0.5];
             let back = to_exp_coords(&from_exp_coords(&e));
@@ -696,10 +616,7 @@ mod tests {
         // x -> Rz x + (I - Rz)(1, 0, 0) = Rz x + (1, -1, 0).
         let h = std::f64::consts::FRAC_PI_2;
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let a = Transform {
-            rotation: [0.0, 0.0, s, s],
-            translation: [1.0, -1.0, 0.0],
-        };
+        let a = Transform { rotation: [0.0, 0.0, s, s], translation: [1.0, -1.0, 0.0] };
         // v = -w x p for a pure rotation about an axis through p: w = (0,0,h), p = (1,0,0) -> v = (0, -h, 0).
         let e = to_exp_coords(&a);
         assert!(close(&e, &[0.0, 0.0, h, 0.0, -h, 0.0], 1e-15), "{e:?}");
@@ -786,33 +703,21 @@ mod tests {
         let mut back = vec![0.0; 7 * n];
         from_matrix_batch(&m, &mut back, 1e-12).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)).step_by(97) {
-            assert!(same_tf(
-                &tf(x.try_into().unwrap()),
-                &tf(y.try_into().unwrap()),
-                1e-12
-            ));
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
         }
         let mut dq = vec![0.0; 8 * n];
         to_dual_quat_batch(&tfs, &mut dq, true).unwrap();
         from_dual_quat_batch(&dq, &mut back, true).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
             // the same transform; the quaternion is scipy's member of the pair
-            assert!(same_tf(
-                &tf(x.try_into().unwrap()),
-                &tf(y.try_into().unwrap()),
-                1e-12
-            ));
+            assert!(same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-12));
         }
         let mut e = vec![0.0; 6 * n];
         to_exp_coords_batch(&tfs, &mut e).unwrap();
         from_exp_coords_batch(&e, &mut back).unwrap();
         for (x, y) in back.chunks_exact(7).zip(tfs.chunks_exact(7)) {
             assert!(
-                same_tf(
-                    &tf(x.try_into().unwrap()),
-                    &tf(y.try_into().unwrap()),
-                    1e-13
-                ),
+                same_tf(&tf(x.try_into().unwrap()), &tf(y.try_into().unwrap()), 1e-13),
                 "{x:?} {y:?}"
             );
         }
@@ -828,11 +733,7 @@ mod tests {
         let m = to_matrix(&a);
         let x = [0.7, -1.1, 2.3];
         assert!(close(&apply_matrix(&m, &x, false), &apply(&a, &x), 1e-15));
-        assert!(close(
-            &apply_matrix(&m, &x, true),
-            &apply_inverse(&a, &x),
-            1e-15
-        ));
+        assert!(close(&apply_matrix(&m, &x, true), &apply_inverse(&a, &x), 1e-15));
         // a scaled block is applied as it is: diag(2, 3, 4), t = (1, 0, 0)
         let mut s = [[0.0; 4]; 4];
         (s[0][0], s[1][1], s[2][2], s[0][3], s[3][3]) = (2.0, 3.0, 4.0, 1.0, 1.0);
@@ -847,21 +748,12 @@ mod tests {
     fn matrix_sign_quat_hand_cases() {
         let c = std::f64::consts::FRAC_1_SQRT_2;
         // largest magnitude positive; identity keeps w > 0
-        assert_eq!(
-            matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]),
-            [-0.0, -0.0, -0.0, 1.0]
-        );
-        assert_eq!(
-            matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]),
-            [-0.1, 0.9, -0.2, -0.3]
-        );
+        assert_eq!(matrix_sign_quat(&[0.0, 0.0, 0.0, -1.0]), [-0.0, -0.0, -0.0, 1.0]);
+        assert_eq!(matrix_sign_quat(&[0.1, -0.9, 0.2, 0.3]), [-0.1, 0.9, -0.2, -0.3]);
         // exact ties go to x before y before z before w (numpy's argmax order)
         assert_eq!(matrix_sign_quat(&[-c, 0.0, 0.0, c]), [c, -0.0, -0.0, -c]);
         assert_eq!(matrix_sign_quat(&[0.0, -c, c, 0.0]), [-0.0, c, -c, -0.0]);
-        assert_eq!(
-            matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]),
-            [0.5, -0.5, -0.5, -0.5]
-        );
+        assert_eq!(matrix_sign_quat(&[-0.5, 0.5, 0.5, 0.5]), [0.5, -0.5, -0.5, -0.5]);
         // the dual quaternion uses it: -q gives the same dual quaternion as q
         let a = mk([0.3, -0.2, 0.5], [1.0, 2.0, 3.0]);
         let b = Transform {

@@ -51,10 +51,7 @@ pub fn from_matrix(m: &Mat3, assume_valid: bool) -> Result<Quat> {
         let r = matrix::rescaled(m, big);
         let det = matrix::determinant(&r);
         if det <= 0.0 {
-            return Err(Error::NonPositiveDeterminant {
-                index: 0,
-                det: matrix::determinant(m),
-            });
+            return Err(Error::NonPositiveDeterminant { index: 0, det: matrix::determinant(m) });
         }
         if !matrix::is_orthogonal(&r) {
             return Ok(matrix::nearest_rotation(&r));
@@ -100,10 +97,7 @@ pub fn pow(q: &Quat, n: f64) -> Quat {
 /// buffer: the eigenvector of the largest eigenvalue of `sum_i w_i q_i q_i^T`
 /// (Markley et al., 2007). Invariant under `q_i -> -q_i`. Returns NaN when the
 /// input contains NaN; an empty set is an error.
-#[allow(
-    clippy::needless_range_loop,
-    reason = "the lower triangle mirrors the upper one by index"
-)]
+#[allow(clippy::needless_range_loop, reason = "the lower triangle mirrors the upper one by index")]
 pub fn mean(quats: &[f64], weights: Option<&[f64]>) -> Result<Quat> {
     let n = quats.len() / 4;
     if n == 0 {
@@ -166,19 +160,11 @@ pub fn align_vectors(
 ) -> Result<Alignment> {
     let n = a.len();
     if weights.iter().any(|&w| w < 0.0) {
-        return Err(Error::InvalidArgument(
-            "`weights` may not contain negative values".into(),
-        ));
+        return Err(Error::InvalidArgument("`weights` may not contain negative values".into()));
     }
-    let n_inf = if n == 1 {
-        1
-    } else {
-        weights.iter().filter(|w| w.is_infinite()).count()
-    };
+    let n_inf = if n == 1 { 1 } else { weights.iter().filter(|w| w.is_infinite()).count() };
     if n_inf > 1 {
-        return Err(Error::InvalidArgument(
-            "Only one infinite weight is allowed".into(),
-        ));
+        return Err(Error::InvalidArgument("Only one infinite weight is allowed".into()));
     }
     // The solution depends on `a`, `b` and the weights only up to positive factors, so
     // each is scaled by an exact power of two that brings its largest magnitude to
@@ -205,12 +191,7 @@ pub fn align_vectors(
             ));
         }
         let q = align_with_primary(&a_s, &b_s, &w_s)?;
-        return Ok(Alignment {
-            rotation: q,
-            rssd: rssd_of(&q),
-            sensitivity: None,
-            unique: true,
-        });
+        return Ok(Alignment { rotation: q, rssd: rssd_of(&q), sensitivity: None, unique: true });
     }
     let mut bm = [[0.0; 3]; 3];
     for i in 0..n {
@@ -254,29 +235,17 @@ pub fn align_vectors(
     // (NaN singular values count as unique: no warning for NaN input)
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     let unique = !(sv[1] + sv[2] < 1e-16 * sv[0]);
-    Ok(Alignment {
-        rotation: q,
-        rssd,
-        sensitivity,
-        unique,
-    })
+    Ok(Alignment { rotation: q, rssd, sensitivity, unique })
 }
 
 /// The exponent `k` with `2^k max|x|` in `[1, 2)` over the finite non-zero `x`
 /// (`0` when there is none).
 fn pow2_exponent<'a>(xs: impl Iterator<Item = &'a f64>) -> i32 {
-    let m = xs
-        .map(|x| x.abs())
-        .filter(|x| x.is_finite())
-        .fold(0.0, f64::max);
+    let m = xs.map(|x| x.abs()).filter(|x| x.is_finite()).fold(0.0, f64::max);
     if m == 0.0 {
         return 0;
     }
-    let (m, extra) = if m < f64::MIN_POSITIVE {
-        (m * 2f64.powi(64), 64)
-    } else {
-        (m, 0)
-    };
+    let (m, extra) = if m < f64::MIN_POSITIVE { (m * 2f64.powi(64), 64) } else { (m, 0) };
     let e = ((m.to_bits() >> 52) & 0x7ff) as i32 - 1023 - extra;
     -e
 }
@@ -289,19 +258,11 @@ fn mul_pow2(x: f64, k: i32) -> f64 {
 
 fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Quat> {
     let n = a.len();
-    let p = if n == 1 {
-        0
-    } else {
-        weights.iter().position(|w| w.is_infinite()).unwrap_or(0)
-    };
-    let ((a_pri, a_zero), (_, b_zero)) = (
-        vector::normalize_flagged(&a[p]),
-        vector::normalize_flagged(&b[p]),
-    );
+    let p = if n == 1 { 0 } else { weights.iter().position(|w| w.is_infinite()).unwrap_or(0) };
+    let ((a_pri, a_zero), (_, b_zero)) =
+        (vector::normalize_flagged(&a[p]), vector::normalize_flagged(&b[p]));
     if a_zero || b_zero {
-        return Err(Error::InvalidArgument(
-            "Cannot align zero length primary vectors".into(),
-        ));
+        return Err(Error::InvalidArgument("Cannot align zero length primary vectors".into()));
     }
     let q_pri = vector::rotation_between(&b[p], &a[p])?;
     let mut q = q_pri;
@@ -323,11 +284,7 @@ fn align_with_primary(a: &[Vec3], b: &[Vec3], weights: &[f64]) -> Result<Quat> {
 fn residual(a: &[Vec3], b: &[Vec3], weights: &[f64], q: &Quat) -> f64 {
     let mut ssd = 0.0;
     for i in 0..a.len() {
-        let w = if weights[i].is_infinite() {
-            0.0
-        } else {
-            weights[i]
-        };
+        let w = if weights[i].is_infinite() { 0.0 } else { weights[i] };
         if w != 0.0 {
             let d = vector::sub(&a[i], &quaternion::rotate(q, &b[i]));
             ssd += w * vector::dot(&d, &d);
@@ -383,10 +340,7 @@ pub fn from_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Re
         map_count::<4, 4, _>(input, out, unit)?
     };
     if zeros > 0 {
-        let i = input
-            .chunks_exact(4)
-            .position(|q| q.iter().all(|&x| x == 0.0))
-            .unwrap_or(0);
+        let i = input.chunks_exact(4).position(|q| q.iter().all(|&x| x == 0.0)).unwrap_or(0);
         return Err(Error::ZeroNormQuaternion { index: i });
     }
     Ok(())
@@ -405,11 +359,7 @@ pub fn to_quat_batch(
         out,
         #[inline(always)]
         move |q| {
-            let q = if canonical {
-                quaternion::canonical(q)
-            } else {
-                *q
-            };
+            let q = if canonical { quaternion::canonical(q) } else { *q };
             if scalar_first {
                 [q[3], q[0], q[1], q[2]]
             } else {
@@ -427,9 +377,7 @@ pub fn to_matrix_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
         #[inline(always)]
         |q| {
             let m = quaternion::to_matrix(q);
-            [
-                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-            ]
+            [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
         },
     )
 }
@@ -565,10 +513,7 @@ pub fn from_davenport_batch(
     let k = axes.len();
     let n = check_len("angles", angles.len(), k)?;
     if out.len() != 4 * n {
-        return Err(Error::OutputLength {
-            expected: 4 * n,
-            got: out.len(),
-        });
+        return Err(Error::OutputLength { expected: 4 * n, got: out.len() });
     }
     for (a, o) in angles.chunks_exact(k).zip(out.chunks_exact_mut(4)) {
         let scaled: Vec<f64> = a.iter().map(|x| x * scale).collect();
@@ -587,10 +532,7 @@ pub fn to_davenport_batch(
 ) -> Result<usize> {
     let axes = euler::check_davenport_axes(axes)?;
     if axes.len() != 3 {
-        return Err(Error::InvalidSequence(format!(
-            "Expected 3 axes, got {}.",
-            axes.len()
-        )));
+        return Err(Error::InvalidSequence(format!("Expected 3 axes, got {}.", axes.len())));
     }
     let ax = [axes[0], axes[1], axes[2]];
     map_count::<4, 3, _>(
@@ -696,27 +638,15 @@ pub fn mean_batch(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f
     }
     let groups = check_len("quaternions", quats.len(), 4 * k)?;
     if out.len() != 4 * groups {
-        return Err(Error::OutputLength {
-            expected: 4 * groups,
-            got: out.len(),
-        });
+        return Err(Error::OutputLength { expected: 4 * groups, got: out.len() });
     }
     if let Some(w) = weights.filter(|w| w.len() != groups * k) {
-        return Err(Error::Length {
-            what: "weights",
-            len: w.len(),
-            width: groups * k,
-        });
+        return Err(Error::Length { what: "weights", len: w.len(), width: groups * k });
     }
     let results: Vec<Result<Quat>> = (0..groups)
         .into_par_iter()
         .with_min_len(64)
-        .map(|g| {
-            mean(
-                &quats[g * 4 * k..(g + 1) * 4 * k],
-                weights.map(|w| &w[g * k..(g + 1) * k]),
-            )
-        })
+        .map(|g| mean(&quats[g * 4 * k..(g + 1) * 4 * k], weights.map(|w| &w[g * k..(g + 1) * k])))
         .collect();
     for (o, r) in out.chunks_exact_mut(4).zip(results) {
         o.copy_from_slice(&r?);
@@ -791,12 +721,9 @@ mod tests {
         a[2][0] += 1e-3; // a residual to compare
         let w = [1.0, 2.0, 0.5];
         let base = align_vectors(&a, &b, &w, true).unwrap();
-        for (sa, sb, sw) in [
-            (1e300, 1e300, 1.0),
-            (1e-310, 1e-310, 1.0),
-            (1e300, 1e-300, 1e-310),
-            (1.0, 1.0, 1e300),
-        ] {
+        for (sa, sb, sw) in
+            [(1e300, 1e300, 1.0), (1e-310, 1e-310, 1.0), (1e300, 1e-300, 1e-310), (1.0, 1.0, 1e300)]
+        {
             let a2: Vec<Vec3> = a.iter().map(|v| vector::scale(v, sa)).collect();
             let b2: Vec<Vec3> = b.iter().map(|v| vector::scale(v, sb)).collect();
             let w2 = w.map(|x| x * sw);
@@ -807,11 +734,7 @@ mod tests {
             );
             if sa == sb {
                 let want = base.rssd * sa * sw.sqrt();
-                assert!(
-                    (r.rssd - want).abs() <= 1e-10 * want,
-                    "{sa}: {} vs {want}",
-                    r.rssd
-                );
+                assert!((r.rssd - want).abs() <= 1e-10 * want, "{sa}: {} vs {want}", r.rssd);
             }
             let r = align_vectors(&a2, &b2, &[f64::INFINITY, 2.0 * sw, 0.5 * sw], false).unwrap();
             let p = align_vectors(&a, &b, &[f64::INFINITY, 2.0, 0.5], false).unwrap();
@@ -822,10 +745,7 @@ mod tests {
         }
         // the sensitivity scales as 1 / (|a| |b|)
         let a2: Vec<Vec3> = a.iter().map(|v| vector::scale(v, 1e100)).collect();
-        let s2 = align_vectors(&a2, &b, &w, true)
-            .unwrap()
-            .sensitivity
-            .unwrap();
+        let s2 = align_vectors(&a2, &b, &w, true).unwrap().sensitivity.unwrap();
         let s1 = base.sensitivity.unwrap();
         assert!((s2[0][0] * 1e100 - s1[0][0]).abs() < 1e-12 * s1[0][0].abs());
     }

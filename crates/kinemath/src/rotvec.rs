@@ -33,11 +33,7 @@ pub fn to_quat_in<F: Flavour>(r: &Vec3) -> Quat {
     let (sh, ch) = F::sin_cos(0.5 * angle);
     let a2 = angle * angle;
     let series = 0.5 - a2 * (1.0 / 48.0) + a2 * a2 * (1.0 / 3840.0);
-    let s = if angle <= SMALL_ANGLE {
-        series
-    } else {
-        sh / angle
-    };
+    let s = if angle <= SMALL_ANGLE { series } else { sh / angle };
     [r[0] * s, r[1] * s, r[2] * s, ch]
 }
 
@@ -81,10 +77,7 @@ pub fn from_quat_in<F: Flavour>(q: &Quat) -> Vec3 {
 /// The unit quaternion of a rotation by `angle` about `axis` (normalised here; a zero
 /// axis is an error).
 pub fn axis_angle_to_quat(axis: &Vec3, angle: f64) -> Result<Quat> {
-    let n = vector::normalize(axis).map_err(|_| Error::ZeroNorm {
-        what: "axis",
-        index: 0,
-    })?;
+    let n = vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "axis", index: 0 })?;
     let (s, c) = (0.5 * angle).sin_cos();
     Ok([n[0] * s, n[1] * s, n[2] * s, c])
 }
@@ -110,12 +103,7 @@ pub fn quat_to_axis_angle(q: &Quat) -> (Vec3, f64) {
 pub fn mrp_to_quat(p: &Vec3) -> Quat {
     let p2 = vector::dot(p, p);
     let d = 1.0 + p2;
-    [
-        2.0 * p[0] / d,
-        2.0 * p[1] / d,
-        2.0 * p[2] / d,
-        (1.0 - p2) / d,
-    ]
+    [2.0 * p[0] / d, 2.0 * p[1] / d, 2.0 * p[2] / d, (1.0 - p2) / d]
 }
 
 /// The modified Rodrigues parameters of `q`, on the shadow-set branch with
@@ -131,10 +119,7 @@ pub fn quat_to_mrp(q: &Quat) -> Vec3 {
 /// Rodrigues' rotation formula: `v cos t + (k x v) sin t + k (k . v)(1 - cos t)` with
 /// `k = axis/|axis|`. Equals `rotate(axis_angle_to_quat(axis, t), v)`. Zero axis: error.
 pub fn rodrigues(axis: &Vec3, angle: f64, v: &Vec3) -> Result<Vec3> {
-    let k = vector::normalize(axis).map_err(|_| Error::ZeroNorm {
-        what: "axis",
-        index: 0,
-    })?;
+    let k = vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "axis", index: 0 })?;
     let (s, c) = angle.sin_cos();
     let kxv = vector::cross(&k, v);
     let kdv = vector::dot(&k, v) * (1.0 - c);
@@ -151,14 +136,8 @@ pub fn rodrigues(axis: &Vec3, angle: f64, v: &Vec3) -> Result<Vec3> {
 /// path).
 pub fn rodrigues_batch(axis_angle: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
     check_len("axis", axis_angle.len(), 4)?;
-    if let Some(i) = axis_angle
-        .chunks_exact(4)
-        .position(|c| c[..3].iter().all(|&x| x == 0.0))
-    {
-        return Err(Error::ZeroNorm {
-            what: "axis",
-            index: i,
-        });
+    if let Some(i) = axis_angle.chunks_exact(4).position(|c| c[..3].iter().all(|&x| x == 0.0)) {
+        return Err(Error::ZeroNorm { what: "axis", index: i });
     }
     map2::<4, 3, 3, _>(axis_angle, v, out, |k, v| {
         rodrigues(&[k[0], k[1], k[2]], k[3], v).unwrap_or([f64::NAN; 3])
@@ -202,12 +181,6 @@ mod tests {
         assert_eq!(&out[..3], &r1[..]);
         let zero = [0.0, 0.0, 0.0, 1.0];
         let e = rodrigues_batch(&[packed, zero].concat(), &v, &mut out).unwrap_err();
-        assert_eq!(
-            e,
-            Error::ZeroNorm {
-                what: "axis",
-                index: 1
-            }
-        );
+        assert_eq!(e, Error::ZeroNorm { what: "axis", index: 1 });
     }
 }

@@ -57,10 +57,7 @@ pub(crate) fn check_output(out: &[f64], expected: usize) -> Result<()> {
     if out.len() == expected {
         Ok(())
     } else {
-        Err(Error::OutputLength {
-            expected,
-            got: out.len(),
-        })
+        Err(Error::OutputLength { expected, got: out.len() })
     }
 }
 
@@ -142,10 +139,7 @@ pub fn forward_kinematics(
         }
     };
     let run = |first: usize, pos: &mut [f64], rot: &mut [f64]| {
-        for (n, (p, r)) in pos
-            .chunks_exact_mut(3 * j)
-            .zip(rot.chunks_exact_mut(4 * j))
-            .enumerate()
+        for (n, (p, r)) in pos.chunks_exact_mut(3 * j).zip(rot.chunks_exact_mut(4 * j)).enumerate()
         {
             frame(first + n, p, r);
         }
@@ -185,11 +179,7 @@ pub fn local_from_global(
         return Ok(());
     }
     if !rotations.len().is_multiple_of(4 * j) {
-        return Err(Error::Length {
-            what: "rotations",
-            len: rotations.len(),
-            width: 4 * j,
-        });
+        return Err(Error::Length { what: "rotations", len: rotations.len(), width: 4 * j });
     }
     let f = rotations.len() / (4 * j);
     check_shape("positions", positions.len(), &[f, j, 3])?;
@@ -219,11 +209,7 @@ pub fn local_from_global(
     rotations
         .par_chunks(4 * j)
         .zip(positions.par_chunks(3 * j))
-        .zip(
-            local_rotations
-                .par_chunks_mut(4 * j)
-                .zip(local_translations.par_chunks_mut(3 * j)),
-        )
+        .zip(local_rotations.par_chunks_mut(4 * j).zip(local_translations.par_chunks_mut(3 * j)))
         .with_min_len(FRAMES_PER_TASK)
         .for_each(|((gr, gp), (lr, lt))| frame(gr, gp, lr, lt));
     Ok(())

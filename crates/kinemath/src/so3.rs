@@ -90,11 +90,7 @@ pub fn k_cot(x: f64) -> f64 {
 /// `a = 0`, the second tends to 1 as `a` grows), so nothing overflows for huge `a`.
 #[inline(always)]
 fn axis_jacobian_factors(a: f64) -> (f64, f64) {
-    let f2 = if a < SERIES_BELOW {
-        a * a * poly(&K_SIN, a * a)
-    } else {
-        1.0 - a.sin() / a
-    };
+    let f2 = if a < SERIES_BELOW { a * a * poly(&K_SIN, a * a) } else { 1.0 - a.sin() / a };
     (a * k_cos(a), f2)
 }
 
@@ -104,11 +100,7 @@ fn axis_jacobian_factors(a: f64) -> (f64, f64) {
 fn axis_angle(r: &Vec3) -> (Vec3, f64) {
     let a = vector::norm(r);
     // a division (not a reciprocal, which overflows for subnormal `a`)
-    let n = if a > 0.0 {
-        [r[0] / a, r[1] / a, r[2] / a]
-    } else {
-        [0.0; 3]
-    };
+    let n = if a > 0.0 { [r[0] / a, r[1] / a, r[2] / a] } else { [0.0; 3] };
     (n, a)
 }
 
@@ -192,21 +184,12 @@ mod tests {
 
     #[test]
     fn jacobian_inverse_pair() {
-        for r in [
-            [0.0, 0.0, 0.0],
-            [1e-9, 2e-9, -1e-9],
-            [0.3, -0.2, 0.5],
-            [2.0, 1.0, -1.5],
-        ] {
+        for r in [[0.0, 0.0, 0.0], [1e-9, 2e-9, -1e-9], [0.3, -0.2, 0.5], [2.0, 1.0, -1.5]] {
             let v = [0.7, -1.1, 2.3];
             let back = left_jacobian_inv_apply(&r, &left_jacobian_apply(&r, &v));
             assert!(close(&back, &v, 1e-14), "{r:?}: {back:?}");
             let m = jacobian_matrix(&r, k_cos(vector::norm(&r)), k_sin(vector::norm(&r)));
-            assert!(close(
-                &matrix::mul_vec(&m, &v),
-                &left_jacobian_apply(&r, &v),
-                1e-14
-            ));
+            assert!(close(&matrix::mul_vec(&m, &v), &left_jacobian_apply(&r, &v), 1e-14));
         }
     }
 }

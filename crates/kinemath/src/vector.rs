@@ -18,11 +18,7 @@ pub fn dot(a: &Vec3, b: &Vec3) -> f64 {
 #[must_use]
 #[inline(always)]
 pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 /// Euclidean norm `|a|`, scale-invariant ([`fastmath::norm`]): the square root of
@@ -62,10 +58,7 @@ pub fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
 pub fn normalize(a: &Vec3) -> Result<Vec3> {
     let (u, zero) = normalize_flagged(a);
     if zero {
-        return Err(Error::ZeroNorm {
-            what: "vector",
-            index: 0,
-        });
+        return Err(Error::ZeroNorm { what: "vector", index: 0 });
     }
     Ok(u)
 }
@@ -90,11 +83,7 @@ pub fn skew(a: &Vec3) -> Mat3 {
 /// skew-symmetric this returns the vector of its skew-symmetric part `(M - M^T) / 2`.
 #[must_use]
 pub fn vee(m: &Mat3) -> Vec3 {
-    [
-        0.5 * (m[2][1] - m[1][2]),
-        0.5 * (m[0][2] - m[2][0]),
-        0.5 * (m[1][0] - m[0][1]),
-    ]
+    [0.5 * (m[2][1] - m[1][2]), 0.5 * (m[0][2] - m[2][0]), 0.5 * (m[1][0] - m[0][1])]
 }
 
 /// A unit vector perpendicular to `a` (which must be non-zero): `a` crossed with the
@@ -135,14 +124,8 @@ pub fn perpendicular(a: &Vec3) -> Vec3 {
 /// assert_eq!(h[3], 0.0);
 /// ```
 pub fn rotation_between(a: &Vec3, b: &Vec3) -> Result<Quat> {
-    let ua = normalize(a).map_err(|_| Error::ZeroNorm {
-        what: "vector `a`",
-        index: 0,
-    })?;
-    let ub = normalize(b).map_err(|_| Error::ZeroNorm {
-        what: "vector `b`",
-        index: 0,
-    })?;
+    let ua = normalize(a).map_err(|_| Error::ZeroNorm { what: "vector `a`", index: 0 })?;
+    let ub = normalize(b).map_err(|_| Error::ZeroNorm { what: "vector `b`", index: 0 })?;
     let c = dot(&ua, &ub);
     let d = sub(&ub, &scale(&ua, c));
     let s = norm(&d);
@@ -172,9 +155,7 @@ pub fn skew_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
         #[inline(always)]
         |a| {
             let m = skew(a);
-            [
-                m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-            ]
+            [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
         },
     )
 }
@@ -196,17 +177,12 @@ pub fn rotation_between_batch(a: &[f64], b: &[f64], out: &mut [f64]) -> Result<(
     let na = check_len("a", a.len(), 3)?;
     let nb = check_len("b", b.len(), 3)?;
     if !(na == nb || na == 1 || nb == 1) {
-        return Err(Error::Broadcast {
-            counts: vec![na, nb],
-        });
+        return Err(Error::Broadcast { counts: vec![na, nb] });
     }
     // 0 when either operand is empty
     let n = if na == 1 { nb } else { na };
     if out.len() != 4 * n {
-        return Err(Error::OutputLength {
-            expected: 4 * n,
-            got: out.len(),
-        });
+        return Err(Error::OutputLength { expected: 4 * n, got: out.len() });
     }
     for (i, o) in out.chunks_exact_mut(4).enumerate() {
         let (ia, ib) = (if na == 1 { 0 } else { i }, if nb == 1 { 0 } else { i });
@@ -245,16 +221,8 @@ mod tests {
         let mut out = [0.0; 8];
         rotation_between_batch(&a, &b, &mut out).unwrap();
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        assert!(same_rotation(
-            &[out[0], out[1], out[2], out[3]],
-            &[0.0, 0.0, s, s],
-            1e-15
-        ));
-        assert!(same_rotation(
-            &[out[4], out[5], out[6], out[7]],
-            &[0.0, -s, 0.0, s],
-            1e-15
-        ));
+        assert!(same_rotation(&[out[0], out[1], out[2], out[3]], &[0.0, 0.0, s, s], 1e-15));
+        assert!(same_rotation(&[out[4], out[5], out[6], out[7]], &[0.0, -s, 0.0, s], 1e-15));
         let z = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         let e = rotation_between_batch(&a, &z, &mut out).unwrap_err();
         assert_eq!(e.to_string(), "Found zero-norm vector `b` at index 1.");

@@ -17,10 +17,7 @@ use support::{close, XorShift};
 // ---------------------------------------------------------------------------------
 
 fn data(name: &str) -> Vec<u8> {
-    let path = format!(
-        "{}/../../python/kinemath/data/bvh/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{}/../../python/kinemath/data/bvh/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
@@ -64,15 +61,8 @@ fn err(text: &str) -> (usize, usize, String) {
 
 fn err_bytes(text: &[u8], opts: &ReadOptions) -> (usize, usize, String) {
     match bvh::parse_with(text, opts) {
-        Err(Error::Bvh {
-            line,
-            column,
-            message,
-        }) => (line, column, message),
-        other => panic!(
-            "expected a BVH error, got {other:?}\n{}",
-            String::from_utf8_lossy(text)
-        ),
+        Err(Error::Bvh { line, column, message }) => (line, column, message),
+        other => panic!("expected a BVH error, got {other:?}\n{}", String::from_utf8_lossy(text)),
     }
 }
 
@@ -220,12 +210,7 @@ fn sample_clips_parse_with_header_values() {
     for c in &CLIPS {
         let b = bvh::parse(&data(c.file)).unwrap_or_else(|e| panic!("{}: {e}", c.file));
         assert_eq!(b.joints.len(), c.joints, "{}", c.file);
-        assert_eq!(
-            b.joints.iter().filter(|j| j.is_end_site).count(),
-            c.end_sites,
-            "{}",
-            c.file
-        );
+        assert_eq!(b.joints.iter().filter(|j| j.is_end_site).count(), c.end_sites, "{}", c.file);
         assert_eq!(b.frames, c.frames, "{}", c.file);
         assert_eq!(b.frame_time.to_bits(), c.frame_time.to_bits(), "{}", c.file);
         assert_eq!(b.num_channels(), c.channels, "{}", c.file);
@@ -319,16 +304,9 @@ fn sample_clips_round_trip_with_six_decimals() {
         let back = bvh::parse(text.as_bytes()).unwrap();
         assert_eq!(back.joints.len(), b.joints.len());
         assert_eq!(back.frames, b.frames);
-        assert_eq!(
-            back.frame_time.to_bits(),
-            b.frame_time.to_bits(),
-            "frame time is always exact"
-        );
+        assert_eq!(back.frame_time.to_bits(), b.frame_time.to_bits(), "frame time is always exact");
         for (x, y) in b.joints.iter().zip(&back.joints) {
-            assert_eq!(
-                (&x.name, x.parent, &x.channels),
-                (&y.name, y.parent, &y.channels)
-            );
+            assert_eq!((&x.name, x.parent, &x.channels), (&y.name, y.parent, &y.channels));
             for k in 0..3 {
                 assert!((x.offset[k] - y.offset[k]).abs() <= 1e-6);
             }
@@ -392,10 +370,7 @@ Frame Time:0.5
 10 20 30 40 50 60 70 80 90 100
 ");
     let names: Vec<&str> = b.joints.iter().map(|j| j.name.as_str()).collect();
-    assert_eq!(
-        names,
-        ["mixamorig:Hips", "mixamorig:Spine.001", "3", "leaf"]
-    );
+    assert_eq!(names, ["mixamorig:Hips", "mixamorig:Spine.001", "3", "leaf"]);
     assert_eq!(
         b.joints.iter().map(|j| j.parent).collect::<Vec<_>>(),
         [None, Some(0), Some(1), Some(0)]
@@ -409,10 +384,7 @@ Frame Time:0.5
     assert_eq!(b.rotation_order(3), "Z");
     assert_eq!(b.channel_offsets(), [0, 3, 7, 9]);
     assert_eq!((b.frames, b.frame_time), (1, 0.5));
-    assert_eq!(
-        b.motion,
-        [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
-    );
+    assert_eq!(b.motion, [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]);
     check_consistent(&b);
 
     // Position channel on a non-root joint replaces only its own component.
@@ -470,12 +442,10 @@ fn line_ends_blank_lines_and_whitespace() {
         lf.replace('\n', " \t \n\n"),
         lf.replace(' ', "\t"),
         lf.replace("1 2 3", "1\t 2\t\t3"),
-        lf.replace("Frames: 2", "Frames:2")
-            .replace("Frame Time: ", "Frame Time:"),
+        lf.replace("Frames: 2", "Frames:2").replace("Frame Time: ", "Frame Time:"),
         lf.replace("Frames: 2", "Frames:\n 2"),
         lf.replace("\n{", " {").replace("\n  }", " }"),
-        lf.replace("\n1.5", "\n\n   \n1.5")
-            .replace("9.25\n", "9.25"),
+        lf.replace("\n1.5", "\n\n   \n1.5").replace("9.25\n", "9.25"),
         lf.replace("HIERARCHY", "\u{FEFF}HIERARCHY"),
         lf.replace("Hips\n{", "Hips{").replace("}\n}", "}}"),
         lf.replace(
@@ -525,9 +495,7 @@ fn zero_channels_and_zero_frames() {
 
 #[test]
 fn frame_count_mismatch_option() {
-    let accept = ReadOptions {
-        accept_frame_count_mismatch: true,
-    };
+    let accept = ReadOptions { accept_frame_count_mismatch: true };
     let fewer = SMALL.replace("Frames: 2", "Frames: 3");
     let b = bvh::parse_with(fewer.as_bytes(), &accept).unwrap();
     assert_eq!(b.frames, 2);
@@ -548,17 +516,9 @@ fn huge_frame_count_fails_fast() {
     let (line, column, message) = err(&text);
     assert!(start.elapsed() < Duration::from_secs(1));
     assert_eq!((line, column), (17, 9));
-    assert!(
-        message.contains("declares 99999999999 frames but 2 frame rows follow"),
-        "{message}"
-    );
-    let b = bvh::parse_with(
-        text.as_bytes(),
-        &ReadOptions {
-            accept_frame_count_mismatch: true,
-        },
-    )
-    .unwrap();
+    assert!(message.contains("declares 99999999999 frames but 2 frame rows follow"), "{message}");
+    let b = bvh::parse_with(text.as_bytes(), &ReadOptions { accept_frame_count_mismatch: true })
+        .unwrap();
     assert_eq!(b.frames, 2);
     let text = SMALL.replace("Frames: 2", "Frames: 999999999999999999999999999");
     assert_err(&text, 17, 9, "too large");
@@ -607,20 +567,10 @@ fn deep_nesting_has_no_recursion() {
 #[test]
 fn error_positions_and_messages() {
     assert_err("", 1, 1, "unexpected end of file: expected `HIERARCHY`");
-    assert_err(
-        "  \n\n",
-        3,
-        1,
-        "unexpected end of file: expected `HIERARCHY`",
-    );
+    assert_err("  \n\n", 3, 1, "unexpected end of file: expected `HIERARCHY`");
     assert_err("HIERARCHI", 1, 1, "expected `HIERARCHY`, found `HIERARCHI`");
     assert_err("HIERARCHY\nMOTION", 2, 1, "expected `ROOT`, found `MOTION`");
-    assert_err(
-        "HIERARCHY\nROOT {",
-        2,
-        6,
-        "expected a joint name after `ROOT`, found `{`",
-    );
+    assert_err("HIERARCHY\nROOT {", 2, 6, "expected a joint name after `ROOT`, found `{`");
     assert_err(
         "HIERARCHY\nROOT Hips\nOFFSET",
         3,
@@ -661,10 +611,8 @@ fn error_positions_and_messages() {
         "declares 3 channels but another channel label follows: `Xposition`",
     );
     assert_err(
-        &SMALL.replace(
-            "CHANNELS 3 Zrotation Xrotation Yrotation",
-            "CHANNELS 3 Zrotation Xrotation",
-        ),
+        &SMALL
+            .replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Xrotation"),
         10,
         5,
         "expected channel label 3 of 3 after `CHANNELS 3`",
@@ -691,10 +639,7 @@ fn error_positions_and_messages() {
         "duplicate channel `Zrotation`",
     );
     assert_err(
-        &SMALL.replace(
-            "Xrotation Yrotation\n    End",
-            "Xrotation Wrotation\n    End",
-        ),
+        &SMALL.replace("Xrotation Yrotation\n    End", "Xrotation Wrotation\n    End"),
         9,
         36,
         "found `Wrotation`",
@@ -747,36 +692,21 @@ fn error_positions_and_messages() {
         9,
         "expected a non-negative integer frame count after `Frames:`, found `2.0`",
     );
-    assert_err(
-        &SMALL.replace("Frames: 2", "Frames: -2"),
-        17,
-        9,
-        "found `-2`",
-    );
+    assert_err(&SMALL.replace("Frames: 2", "Frames: -2"), 17, 9, "found `-2`");
     assert_err(
         &SMALL.replace("Frame Time: 0.033333", "Frame Time: -1"),
         18,
         13,
         "expected a finite non-negative number after `Frame Time:`, found `-1`",
     );
-    assert_err(
-        &SMALL.replace("Frame Time: 0.033333", "Frame Time: inf"),
-        18,
-        13,
-        "found `inf`",
-    );
+    assert_err(&SMALL.replace("Frame Time: 0.033333", "Frame Time: inf"), 18, 13, "found `inf`");
     assert_err(
         &SMALL.replace("Frame Time: 0.033333", "FrameTime: 0.1"),
         18,
         1,
         "expected `Frame Time:`, found `FrameTime:`",
     );
-    assert_err(
-        &SMALL.replace("Frame Time: 0.033333", "Frame: 0.1"),
-        18,
-        1,
-        "found `Frame:`",
-    );
+    assert_err(&SMALL.replace("Frame Time: 0.033333", "Frame: 0.1"), 18, 1, "found `Frame:`");
     assert_err(
         &SMALL[..SMALL.find("}\nMOTION").unwrap()],
         15,
@@ -794,12 +724,7 @@ fn row_errors_name_their_line() {
         16,
         "frame row 1 has 8 values, expected 9",
     );
-    assert_err(
-        &SMALL.replace("8.5 9.25", "8.5"),
-        20,
-        32,
-        "frame row 2 has 8 values, expected 9",
-    );
+    assert_err(&SMALL.replace("8.5 9.25", "8.5"), 20, 32, "frame row 2 has 8 values, expected 9");
     // Too long: reported at the first extra value.
     assert_err(
         &SMALL.replace("7 8 9\n", "7 8 9 10\n"),
@@ -808,12 +733,7 @@ fn row_errors_name_their_line() {
         "frame row 1 has more than 9 values (one per channel): found `10`",
     );
     // A frame split over two lines is two short rows.
-    assert_err(
-        &SMALL.replace("5 6 7", "5\n6 7"),
-        19,
-        10,
-        "frame row 1 has 5 values",
-    );
+    assert_err(&SMALL.replace("5 6 7", "5\n6 7"), 19, 10, "frame row 1 has 5 values");
     // Not a number.
     assert_err(
         &SMALL.replace("4.5", "4.5x"),
@@ -863,9 +783,7 @@ fn invalid_utf8() {
     let (line, column, message) = err_bytes(&text, &ReadOptions::default());
     assert_eq!((line, column), (8, 5), "{message}");
     // Columns count characters.
-    let text = SMALL
-        .replace("Chest\n  {", "Ch\u{e9}st {")
-        .replace("5.21", "?");
+    let text = SMALL.replace("Chest\n  {", "Ch\u{e9}st {").replace("5.21", "?");
     let (line, column, _) = err(&text);
     assert_eq!((line, column), (7, 14));
 }
@@ -968,11 +886,9 @@ fn names_run_to_the_end_of_the_line() {
 #[test]
 fn one_line_hierarchies_keep_their_tokens() {
     // The name ends at the first brace; whatever follows on the line is read as before.
-    let b = ok(
-        "HIERARCHY\nROOT a b { OFFSET 0 0 0 CHANNELS 1 Xrotation JOINT c d{OFFSET 1 0 0} \
+    let b = ok("HIERARCHY\nROOT a b { OFFSET 0 0 0 CHANNELS 1 Xrotation JOINT c d{OFFSET 1 0 0} \
                 End Site e f { OFFSET 0 1 0 } End Site { OFFSET 0 0 1 } }\n\
-                MOTION Frames: 1 Frame Time: 1\n5\n",
-    );
+                MOTION Frames: 1 Frame Time: 1\n5\n");
     assert_eq!(names(&b), ["a b", "c d", "e f", "a b_end"]);
     assert_eq!(
         b.joints.iter().map(|j| j.parent).collect::<Vec<_>>(),
@@ -981,10 +897,8 @@ fn one_line_hierarchies_keep_their_tokens() {
     check_consistent(&b);
     // A name may stand on the line after `ROOT` / `JOINT` (it did before); an
     // `End Site` name must be on the `Site` line.
-    let b = ok(
-        "HIERARCHY\nROOT\n  Hips\n{\nOFFSET 0 0 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n\
-                MOTION\nFrames: 0\nFrame Time: 1\n",
-    );
+    let b = ok("HIERARCHY\nROOT\n  Hips\n{\nOFFSET 0 0 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n\
+                MOTION\nFrames: 0\nFrame Time: 1\n");
     assert_eq!(names(&b), ["Hips", "Hips_end"]);
     assert_err(
         "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nEnd Site\nTip\n{",
@@ -1004,12 +918,7 @@ fn one_line_hierarchies_keep_their_tokens() {
         7,
         "expected a joint name after `JOINT`, found `}`",
     );
-    assert_err(
-        "HIERARCHY\nROOT Hips } {",
-        2,
-        11,
-        "expected `{` after `ROOT Hips`, found `}`",
-    );
+    assert_err("HIERARCHY\nROOT Hips } {", 2, 11, "expected `{` after `ROOT Hips`, found `}`");
 }
 
 #[test]
@@ -1077,10 +986,7 @@ Frame Time: 0.5
     check_consistent(&b);
     // Written back byte for byte: the generated names as plain `End Site`s.
     assert_eq!(bvh::write(&b, &WriteOptions::default()), text);
-    assert_eq!(
-        bvh::write_bytes(&b, &WriteOptions::default()),
-        text.as_bytes()
-    );
+    assert_eq!(bvh::write_bytes(&b, &WriteOptions::default()), text.as_bytes());
 }
 
 #[test]
@@ -1115,10 +1021,7 @@ Frames: 0
 Frame Time: 1
 ";
     let b = ok(text);
-    assert_eq!(
-        names(&b),
-        ["Hips", "Leg", "Leg_end", "Leg", "Leg_end_2", "Leg"]
-    );
+    assert_eq!(names(&b), ["Hips", "Leg", "Leg_end", "Leg", "Leg_end_2", "Leg"]);
     check_consistent(&b);
     assert_eq!(bvh::write(&b, &WriteOptions::default()), text);
 }
@@ -1217,17 +1120,11 @@ fn latin1_names_are_read_and_written_byte_for_byte() {
 
     // One invalid name makes all names Latin-1, valid UTF-8 ones too: UTF-8 `é`
     // (C3 A9) reads as `Ã©` and is written back as the same two bytes.
-    let mixed: String = small_named(b"\xFF\xFEx")
-        .into_iter()
-        .map(char::from)
-        .collect();
+    let mixed: String = small_named(b"\xFF\xFEx").into_iter().map(char::from).collect();
     let mixed = latin1(&mixed.replacen("Hips", "H\u{c3}\u{a9}", 1));
     let b = bvh::parse(&mixed).unwrap();
     assert_eq!(b.name_encoding, NameEncoding::Latin1);
-    assert_eq!(
-        names(&b),
-        ["H\u{c3}\u{a9}", "\u{ff}\u{fe}x", "\u{ff}\u{fe}x_end"]
-    );
+    assert_eq!(names(&b), ["H\u{c3}\u{a9}", "\u{ff}\u{fe}x", "\u{ff}\u{fe}x_end"]);
     check_consistent(&b);
     let out = bvh::write_bytes(&b, &WriteOptions::default());
     assert!(out.windows(8).any(|w| w == b"ROOT H\xC3\xA9"));
@@ -1240,12 +1137,7 @@ fn latin1_names_are_read_and_written_byte_for_byte() {
     check_consistent(&b);
 
     // Other Latin-1 bytes and overlong / surrogate UTF-8 forms are Latin-1 too.
-    for raw in [
-        &b"\xC3"[..],
-        b"\xED\xA0\x80x",
-        b"\xF8\x88\x80\x80\x80",
-        b"\x80",
-    ] {
+    for raw in [&b"\xC3"[..], b"\xED\xA0\x80x", b"\xF8\x88\x80\x80\x80", b"\x80"] {
         let input = small_named(raw);
         let b = bvh::parse(&input).unwrap();
         assert_eq!(b.name_encoding, NameEncoding::Latin1);
@@ -1292,9 +1184,7 @@ fn bom_is_skipped() {
 fn truncation_at_every_byte() {
     let full = SMALL.as_bytes();
     let last_token = SMALL.rfind("9.25").unwrap();
-    let accept = ReadOptions {
-        accept_frame_count_mismatch: true,
-    };
+    let accept = ReadOptions { accept_frame_count_mismatch: true };
     for cut in 0..=full.len() {
         let r = bvh::parse(&full[..cut]);
         match &r {
@@ -1314,16 +1204,8 @@ fn truncation_at_every_byte() {
     }
     // Cut right after the first row: the frame count disagrees.
     let first_row_end = SMALL.find("9\n").unwrap() + 1;
-    assert_eq!(
-        err_bytes(&full[..first_row_end], &ReadOptions::default()).0,
-        17
-    );
-    assert_eq!(
-        bvh::parse_with(&full[..first_row_end], &accept)
-            .unwrap()
-            .frames,
-        1
-    );
+    assert_eq!(err_bytes(&full[..first_row_end], &ReadOptions::default()).0, 17);
+    assert_eq!(bvh::parse_with(&full[..first_row_end], &accept).unwrap().frames, 1);
 }
 
 #[test]
@@ -1331,11 +1213,8 @@ fn truncation_of_sample_clips_at_token_boundaries() {
     for file in ["bvhio_example.bvh", "fairmotion_sinusoidal.bvh"] {
         let full = data(file);
         let last_token = full.iter().rposition(|b| !b.is_ascii_whitespace()).unwrap();
-        let last_token = full[..last_token]
-            .iter()
-            .rposition(|b| b.is_ascii_whitespace())
-            .unwrap()
-            + 1;
+        let last_token =
+            full[..last_token].iter().rposition(|b| b.is_ascii_whitespace()).unwrap() + 1;
         for cut in 0..full.len() {
             let boundary =
                 full[cut].is_ascii_whitespace() || cut == 0 || full[cut - 1].is_ascii_whitespace();
@@ -1392,11 +1271,8 @@ fn random_token_soup_never_panics() {
     let mut parsed = 0;
     for i in 0..4000 {
         // Start most inputs with a plausible prefix to get deeper into the grammar.
-        let mut text = String::from(if i % 2 == 0 {
-            "HIERARCHY ROOT a { OFFSET 0 0 0 "
-        } else {
-            ""
-        });
+        let mut text =
+            String::from(if i % 2 == 0 { "HIERARCHY ROOT a { OFFSET 0 0 0 " } else { "" });
         for _ in 0..rng.below(60) {
             text.push_str(WORDS[rng.below(WORDS.len())]);
             text.push(' ');
@@ -1468,14 +1344,8 @@ Frame Time: 0.1
     let (rot, trans) = b.local_pose();
     assert_eq!((rot.len(), trans.len()), (8, 8));
     let d = |v: f64| v.to_radians();
-    let zxy = euler::to_quat(
-        &EulerSeq::parse("ZXY").unwrap(),
-        &[d(30.0), d(45.0), d(60.0)],
-    );
-    let yxz = euler::to_quat(
-        &EulerSeq::parse("YXZ").unwrap(),
-        &[d(-10.0), d(100.0), d(170.0)],
-    );
+    let zxy = euler::to_quat(&EulerSeq::parse("ZXY").unwrap(), &[d(30.0), d(45.0), d(60.0)]);
+    let yxz = euler::to_quat(&EulerSeq::parse("YXZ").unwrap(), &[d(-10.0), d(100.0), d(170.0)]);
     assert!(close(&rot[0], &zxy, 1e-15), "{:?} {:?}", rot[0], zxy);
     assert!(close(&rot[1], &yxz, 1e-15));
     assert_eq!(rot[2], [0.0, 0.0, 0.0, 1.0]);
@@ -1512,19 +1382,15 @@ fn local_pose_parallel_matches_sequential() {
         for (j, joint) in b.joints.iter().enumerate() {
             let row = &b.motion[f * nch + offsets[j]..];
             let order = b.rotation_order(j);
-            let rot_cols: Vec<usize> = (0..joint.channels.len())
-                .filter(|&k| joint.channels[k].is_rotation())
-                .collect();
+            let rot_cols: Vec<usize> =
+                (0..joint.channels.len()).filter(|&k| joint.channels[k].is_rotation()).collect();
             let expected = if order.is_empty() {
                 [0.0, 0.0, 0.0, 1.0]
             } else {
                 let angles: Vec<f64> = rot_cols.iter().map(|&k| row[k].to_radians()).collect();
                 euler::to_quat(&EulerSeq::parse(&order).unwrap(), &angles)
             };
-            assert!(
-                close(&rot[f * nj + j], &expected, 1e-14),
-                "frame {f} joint {j}"
-            );
+            assert!(close(&rot[f * nj + j], &expected, 1e-14), "frame {f} joint {j}");
             let mut t = joint.offset;
             for (k, c) in joint.channels.iter().enumerate() {
                 if !c.is_rotation() {
@@ -1552,22 +1418,10 @@ fn joint(name: &str, parent: Option<usize>, channels: &[Channel], is_end_site: b
 
 #[test]
 fn writer_handles_extreme_values_and_odd_structures() {
-    let values = [
-        0.0,
-        -0.0,
-        5e-324,
-        -1.7976931348623157e308,
-        1e-300,
-        0.1 + 0.2,
-        123456789.125,
-        -1e16,
-        1e15,
-    ];
+    let values =
+        [0.0, -0.0, 5e-324, -1.7976931348623157e308, 1e-300, 0.1 + 0.2, 123456789.125, -1e16, 1e15];
     let b = Bvh {
-        joints: vec![
-            joint("r", None, &Channel::ALL, false),
-            joint("r_end", Some(0), &[], true),
-        ],
+        joints: vec![joint("r", None, &Channel::ALL, false), joint("r_end", Some(0), &[], true)],
         frame_time: 1.0 / 120.0,
         frames: 3,
         motion: (0..18).map(|k| values[k % values.len()]).collect(),
@@ -1583,12 +1437,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
         joints: vec![
             joint("a", None, &[Channel::Xrotation], false),
             joint("b", None, &[Channel::Yrotation], false),
-            joint(
-                "c",
-                Some(0),
-                &[Channel::Zrotation, Channel::Yposition],
-                false,
-            ),
+            joint("c", Some(0), &[Channel::Zrotation, Channel::Yposition], false),
         ],
         frame_time: 0.5,
         frames: 1,
@@ -1597,13 +1446,7 @@ fn writer_handles_extreme_values_and_odd_structures() {
     };
     assert!(b.validate().is_err());
     let back = round_trip(&b);
-    assert_eq!(
-        back.joints
-            .iter()
-            .map(|j| j.name.as_str())
-            .collect::<Vec<_>>(),
-        ["a", "c", "b"]
-    );
+    assert_eq!(back.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(), ["a", "c", "b"]);
     assert_eq!(back.motion, [1.0, 3.0, 4.0, 2.0]);
 
     // An end site with channels is written as a JOINT; a bad parent makes a root.
@@ -1635,13 +1478,8 @@ fn writer_handles_extreme_values_and_odd_structures() {
     assert!(b.validate().is_err());
     let text = bvh::write(&b, &WriteOptions::default());
     assert!(bvh::parse(text.as_bytes()).is_err());
-    assert!(bvh::parse_with(
-        text.as_bytes(),
-        &ReadOptions {
-            accept_frame_count_mismatch: true
-        }
-    )
-    .is_ok());
+    assert!(bvh::parse_with(text.as_bytes(), &ReadOptions { accept_frame_count_mismatch: true })
+        .is_ok());
 }
 
 #[test]
@@ -1671,10 +1509,7 @@ fn validate_reports_violations() {
     for (i, f) in cases.iter().enumerate() {
         let mut b = good.clone();
         f(&mut b);
-        assert!(
-            matches!(b.validate(), Err(Error::InvalidArgument(_))),
-            "case {i}"
-        );
+        assert!(matches!(b.validate(), Err(Error::InvalidArgument(_))), "case {i}");
     }
     // Fine: inner spaces and tabs, duplicates, any end-site name.
     let fine: [fn(&mut Bvh); 3] = [
@@ -1747,13 +1582,7 @@ fn build_joints(specs: Vec<JointSpec>) -> Vec<Joint> {
             }
             _ => (name, channels),
         };
-        joints.push(Joint {
-            name,
-            parent,
-            offset,
-            channels,
-            is_end_site,
-        });
+        joints.push(Joint { name, parent, offset, channels, is_end_site });
         if !is_end_site {
             path.push(i);
         }
@@ -1838,13 +1667,7 @@ fn motion_throughput() {
     let mut big = clip.clone();
     let copies = 200;
     big.frames = clip.frames * copies;
-    big.motion = clip
-        .motion
-        .iter()
-        .copied()
-        .cycle()
-        .take(clip.motion.len() * copies)
-        .collect();
+    big.motion = clip.motion.iter().copied().cycle().take(clip.motion.len() * copies).collect();
     let text = bvh::write(&big, &WriteOptions { decimals: Some(4) });
     let start = Instant::now();
     let parsed = bvh::parse(text.as_bytes()).unwrap();
@@ -1867,9 +1690,5 @@ fn motion_throughput() {
     );
     let start = Instant::now();
     let (rot, _) = parsed.local_pose();
-    println!(
-        "local_pose: {} rotations in {:.3} s",
-        rot.len(),
-        start.elapsed().as_secs_f64()
-    );
+    println!("local_pose: {} rotations in {:.3} s", rot.len(), start.elapsed().as_secs_f64());
 }

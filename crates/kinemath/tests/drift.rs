@@ -45,16 +45,10 @@ fn a_million_normalized_products_stay_unit_and_on_angle() {
             worst_norm = worst_norm.max(norm_error(&q));
             if n % 100_000 == 0 {
                 let angle = rotation_angle(&q, &expected(&axis, n));
-                assert!(
-                    angle <= ANGLE_TOL,
-                    "axis {axis:?}, step {n}: off by {angle:e} rad"
-                );
+                assert!(angle <= ANGLE_TOL, "axis {axis:?}, step {n}: off by {angle:e} rad");
             }
         }
-        assert!(
-            worst_norm <= NORM_TOL,
-            "axis {axis:?}: |q| drifted from 1 by {worst_norm:e}"
-        );
+        assert!(worst_norm <= NORM_TOL, "axis {axis:?}: |q| drifted from 1 by {worst_norm:e}");
     }
 }
 
@@ -62,12 +56,7 @@ fn a_million_normalized_products_stay_unit_and_on_angle() {
 fn a_million_batch_compositions_stay_unit_and_on_angle() {
     // Four rotations about different axes composed in one buffer each step (the
     // kernel behind `Rotation.__mul__`), the step broadcast over the buffer.
-    let axes = [
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.3, -0.5, 0.81],
-        [-2.0, 1e-3, 0.5],
-    ];
+    let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, -0.5, 0.81], [-2.0, 1e-3, 0.5]];
     let steps: Vec<f64> = axes.iter().flat_map(|a| axis_angle(a, STEP)).collect();
     let mut q: Vec<f64> = [0.0, 0.0, 0.0, 1.0].repeat(axes.len());
     let mut next = vec![0.0; q.len()];
@@ -82,17 +71,11 @@ fn a_million_batch_compositions_stay_unit_and_on_angle() {
             for (axis, r) in axes.iter().zip(q.chunks_exact(4)) {
                 let r = [r[0], r[1], r[2], r[3]];
                 let angle = rotation_angle(&r, &expected(axis, n));
-                assert!(
-                    angle <= ANGLE_TOL,
-                    "axis {axis:?}, step {n}: off by {angle:e} rad"
-                );
+                assert!(angle <= ANGLE_TOL, "axis {axis:?}, step {n}: off by {angle:e} rad");
             }
         }
     }
-    assert!(
-        worst_norm <= NORM_TOL,
-        "|q| drifted from 1 by {worst_norm:e}"
-    );
+    assert!(worst_norm <= NORM_TOL, "|q| drifted from 1 by {worst_norm:e}");
 }
 
 #[test]

@@ -12,11 +12,8 @@ fn unit_norm_error(q: &[f64]) -> f64 {
 /// infinity, so scaling by it gives `[inf, NaN, NaN, NaN]` instead of a unit
 /// quaternion. Dividing by the norm (or rescaling by a power of two first) gives
 /// the exact unit quaternion, as scipy's `q / |q|` does.
-const TINY: [[f64; 4]; 3] = [
-    [5e-324, 0.0, 0.0, 0.0],
-    [1e-310, 0.0, 0.0, 1e-310],
-    [0.0, 0.0, 0.0, 1e-309],
-];
+const TINY: [[f64; 4]; 3] =
+    [[5e-324, 0.0, 0.0, 0.0], [1e-310, 0.0, 0.0, 1e-310], [0.0, 0.0, 0.0, 1e-309]];
 
 /// The exact unit quaternions of `TINY`, by hand: `[1, 0, 0, 0]`, `[1, 0, 0, 1] /
 /// sqrt(2)` and `[0, 0, 0, 1]`.
@@ -26,10 +23,7 @@ fn tiny_expected() -> [[f64; 4]; 3] {
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 #[test]
@@ -136,22 +130,12 @@ fn rotation_spline_with_diverging_rates_is_an_error() {
         -3.9999999931065196e-5,
     ];
     let err = kinemath::interpolation::RotationSplineTable::new(&times, &quats).unwrap_err();
-    assert!(
-        err.to_string()
-            .starts_with("array must not contain infs or NaNs"),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("array must not contain infs or NaNs"), "{err}");
     // The same keyframes on an even time grid converge.
     let even = [0.0, 1.0, 2.0, 3.0];
     let spline = kinemath::interpolation::RotationSplineTable::new(&even, &quats).unwrap();
     let mut out = [0.0; 16];
-    spline
-        .eval(
-            &even,
-            kinemath::interpolation::SplineOrder::Rotation,
-            &mut out,
-        )
-        .unwrap();
+    spline.eval(&even, kinemath::interpolation::SplineOrder::Rotation, &mut out).unwrap();
     for q in out.chunks_exact(4) {
         assert!(unit_norm_error(q) < 1e-15, "{q:?}");
     }
@@ -189,9 +173,6 @@ fn davenport_about_a_subnormal_axis_is_unit() {
         rotation::from_davenport_batch(&[axis], true, &[-4.0], &mut out, 1.0).unwrap();
         assert!(unit_norm_error(&out) < 4e-16, "{axis:?}: {out:?}");
         let expected = [(-2.0f64).sin(), 0.0, 0.0, (-2.0f64).cos()];
-        assert!(
-            out.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-15),
-            "{out:?}"
-        );
+        assert!(out.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-15), "{out:?}");
     }
 }

@@ -15,20 +15,13 @@ const FROM_MATRIX_TOL: f64 = 4.5e-16;
 const FROM_ROTVEC_TOL: f64 = 2.0 * 4.5e-16;
 
 fn cases() -> Vec<Value> {
-    let path = format!(
-        "{}/../../tests/python/golden/rotations.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{}/../../tests/python/golden/rotations.json", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).expect("golden file");
     serde_json::from_str::<Vec<Value>>(&text).expect("golden JSON")
 }
 
 fn vec_of(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
+    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
 }
 
 fn quat_of(v: &Value) -> Quat {
@@ -54,19 +47,13 @@ fn matrix_and_quaternion_agree_with_golden() {
         let got = quaternion::to_matrix(&q);
         for i in 0..3 {
             for j in 0..3 {
-                assert!(
-                    (got[i][j] - m[i][j]).abs() <= 4e-16,
-                    "{name}: matrix {got:?} vs {m:?}"
-                );
+                assert!((got[i][j] - m[i][j]).abs() <= 4e-16, "{name}: matrix {got:?} vs {m:?}");
             }
         }
         // The golden matrix is rounded once per entry (half an ulp, <= 1.1e-16 each).
         let back = rotation::from_matrix(&m, false).unwrap();
         let angle = rotation_angle(&back, &q);
-        assert!(
-            angle <= FROM_MATRIX_TOL,
-            "{name}: from_matrix {back:?} vs {q:?}: {angle:e} rad"
-        );
+        assert!(angle <= FROM_MATRIX_TOL, "{name}: from_matrix {back:?} vs {q:?}: {angle:e} rad");
     }
 }
 
@@ -87,10 +74,7 @@ fn rotation_vectors_and_mrp_agree_with_golden() {
         // angle by up to about ulp(pi) = 4.4e-16.
         let back = rotvec::to_quat(&[r[0], r[1], r[2]]);
         let angle = rotation_angle(&back, &q);
-        assert!(
-            angle <= FROM_ROTVEC_TOL,
-            "{name}: from_rotvec {back:?} vs {q:?}: {angle:e} rad"
-        );
+        assert!(angle <= FROM_ROTVEC_TOL, "{name}: from_rotvec {back:?} vs {q:?}: {angle:e} rad");
         let p = vec_of(&c["mrp"]);
         let gp = rotvec::quat_to_mrp(&quaternion::canonical(&q));
         for i in 0..3 {
@@ -104,21 +88,13 @@ fn euler_angles_agree_with_golden() {
     for c in cases() {
         let name = c["name"].as_str().unwrap();
         let q = quat_of(&c["quat"]);
-        let locked: Vec<&str> = c["gimbal_lock"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap())
-            .collect();
+        let locked: Vec<&str> =
+            c["gimbal_lock"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
         for (seq, angles) in c["euler"].as_object().unwrap() {
             let s = EulerSeq::parse(seq).unwrap();
             let want = vec_of(angles);
             let (got, lock) = euler::from_quat(&s, &q);
-            assert_eq!(
-                lock,
-                locked.contains(&seq.as_str()),
-                "{name} {seq}: lock flag"
-            );
+            assert_eq!(lock, locked.contains(&seq.as_str()), "{name} {seq}: lock flag");
             // the recovered angles reproduce the rotation; within the lock tolerance
             // the part about the dropped third axis is lost
             let back = euler::to_quat(&s, &got);

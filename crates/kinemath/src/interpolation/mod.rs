@@ -40,11 +40,7 @@ fn lerp1(a: f64, b: f64, t: f64) -> f64 {
 #[must_use]
 #[inline(always)]
 pub fn lerp(a: &Vec3, b: &Vec3, t: f64) -> Vec3 {
-    [
-        lerp1(a[0], b[0], t),
-        lerp1(a[1], b[1], t),
-        lerp1(a[2], b[2], t),
-    ]
+    [lerp1(a[0], b[0], t), lerp1(a[1], b[1], t), lerp1(a[2], b[2], t)]
 }
 
 /// Raw component-wise lerp of two 4-vectors (not normalised; `|result| < 1`
@@ -52,12 +48,7 @@ pub fn lerp(a: &Vec3, b: &Vec3, t: f64) -> Vec3 {
 #[must_use]
 #[inline(always)]
 pub fn quat_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
-    [
-        lerp1(p[0], q[0], t),
-        lerp1(p[1], q[1], t),
-        lerp1(p[2], q[2], t),
-        lerp1(p[3], q[3], t),
-    ]
+    [lerp1(p[0], q[0], t), lerp1(p[1], q[1], t), lerp1(p[2], q[2], t), lerp1(p[3], q[3], t)]
 }
 
 #[inline(always)]
@@ -149,12 +140,7 @@ pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
         [p[3], p[2], -p[1], -p[0]]
     };
     let (s, c) = (t * theta).sin_cos();
-    [
-        c * p[0] + s * u[0],
-        c * p[1] + s * u[1],
-        c * p[2] + s * u[2],
-        c * p[3] + s * u[3],
-    ]
+    [c * p[0] + s * u[0], c * p[1] + s * u[1], c * p[2] + s * u[2], c * p[3] + s * u[3]]
 }
 
 /// Linear interpolation of the rotation vectors (angles in `[0, pi]`) of `p` and `q`,
@@ -254,9 +240,7 @@ pub fn rotvec_offset_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64]) -> 
 pub fn matrix_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     map3::<9, 9, 1, 9, _>(a, b, t, out, |x, y, s| {
         let m = matrix_lerp(&mat3(x), &mat3(y), s[0]);
-        [
-            m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
-        ]
+        [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
     })
 }
 
@@ -276,9 +260,7 @@ pub(crate) fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
         )));
     }
     if n < 2 {
-        return Err(Error::Keyframes(format!(
-            "At least 2 keyframes are required, got {n}."
-        )));
+        return Err(Error::Keyframes(format!("At least 2 keyframes are required, got {n}.")));
     }
     let scan = |a: usize, b: usize| {
         (a..b).find(|&i| !times[i].is_finite() || (i + 1 < n && !(times[i + 1] > times[i])))
@@ -286,10 +268,9 @@ pub(crate) fn check_keyframes(times: &[f64], quats: &[f64]) -> Result<usize> {
     let first_bad = batch::for_ranges(n, scan).into_iter().flatten().next();
     match first_bad {
         None => Ok(n),
-        Some(i) if !times[i].is_finite() => Err(Error::Keyframes(format!(
-            "Times must be finite, got {:?} at index {i}.",
-            times[i]
-        ))),
+        Some(i) if !times[i].is_finite() => {
+            Err(Error::Keyframes(format!("Times must be finite, got {:?} at index {i}.", times[i])))
+        }
         Some(i) => Err(Error::Keyframes(format!(
             "Times must be in strictly increasing order (times[{i}] = {:?}, times[{}] = {:?}).",
             times[i],
@@ -329,11 +310,7 @@ fn conj_mul(p: &Quat, q: &Quat) -> Quat {
 pub(crate) fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
     let r = quaternion::canonical(&conj_mul(p, q));
     let vn = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let s = if vn == 0.0 {
-        2.0 / r[3]
-    } else {
-        2.0 * vn.atan2(r[3]) / vn
-    };
+    let s = if vn == 0.0 { 2.0 / r[3] } else { 2.0 * vn.atan2(r[3]) / vn };
     [r[0] * s, r[1] * s, r[2] * s]
 }
 
@@ -358,11 +335,7 @@ pub(crate) mod tests {
         assert_eq!(lerp(&a, &b, 0.0), a);
         assert_eq!(lerp(&a, &b, 1.0), b);
         assert_eq!(lerp(&a, &a, 0.37), a);
-        assert!(close(
-            &lerp(&a, &b, 0.5),
-            &[0.2, -0.4, 0.5 * (1e10 - 7.0)],
-            1e-15 * 1e10
-        ));
+        assert!(close(&lerp(&a, &b, 0.5), &[0.2, -0.4, 0.5 * (1e10 - 7.0)], 1e-15 * 1e10));
     }
 
     #[test]
@@ -429,29 +402,20 @@ pub(crate) mod tests {
         let p = quaternion::IDENTITY;
         let q = [0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2];
         // nlerp agrees with slerp at 1/2.
-        assert!(close(
-            &nlerp(&p, &q, 0.5, true),
-            &slerp(&p, &q, 0.5, true),
-            1e-16
-        ));
+        assert!(close(&nlerp(&p, &q, 0.5, true), &slerp(&p, &q, 0.5, true), 1e-16));
         // rotvec lerp between Rx(90) and Ry(90) at 1/2: rotvec (pi/4, pi/4, 0).
         let a = rotvec::to_quat(&[FRAC_PI_2, 0.0, 0.0]);
         let b = rotvec::to_quat(&[0.0, FRAC_PI_2, 0.0]);
         let m = rotvec_lerp(&a, &b, 0.5);
-        assert!(close(
-            &rotvec::from_quat(&m),
-            &[PI / 4.0, PI / 4.0, 0.0],
-            1e-15
-        ));
+        assert!(close(&rotvec::from_quat(&m), &[PI / 4.0, PI / 4.0, 0.0], 1e-15));
         // ... which differs from the slerp midpoint (not a geodesic in general).
         assert!(rotation_angle(&m, &slerp(&a, &b, 0.5, true)) > 1e-3);
     }
 
     #[test]
     fn angular_speed_hand_values() {
-        let qs: Vec<f64> = (0..5)
-            .flat_map(|i| rotvec::to_quat(&[0.0, 0.1 * (i * i) as f64, 0.0]))
-            .collect();
+        let qs: Vec<f64> =
+            (0..5).flat_map(|i| rotvec::to_quat(&[0.0, 0.1 * (i * i) as f64, 0.0])).collect();
         let mut out = vec![0.0; 4];
         angular_speed(&qs, 0.5, &mut out).unwrap();
         assert!(close(&out, &[0.2, 0.6, 1.0, 1.4], 1e-14), "{out:?}");
@@ -463,18 +427,12 @@ pub(crate) mod tests {
     #[test]
     fn map3_broadcasting() {
         let p = [0.0, 0.0, 0.0, 1.0];
-        let q: Vec<f64> = [
-            [0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2],
-            [FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2],
-        ]
-        .concat();
+        let q: Vec<f64> =
+            [[0.0, 0.0, FRAC_1_SQRT_2, FRAC_1_SQRT_2], [FRAC_1_SQRT_2, 0.0, 0.0, FRAC_1_SQRT_2]]
+                .concat();
         let mut out = vec![0.0; 8];
         slerp_batch(&p, &q, &[0.5], &mut out, true).unwrap();
-        assert!(close(
-            &out[..4],
-            &slerp(&p, arr::<4>(&q[..4]), 0.5, true),
-            0.0
-        ));
+        assert!(close(&out[..4], &slerp(&p, arr::<4>(&q[..4]), 0.5, true), 0.0));
         // Single p, q; many t.
         let mut out = vec![0.0; 12];
         slerp_batch(&p, &q[..4], &[0.0, 0.5, 1.0], &mut out, true).unwrap();
@@ -486,9 +444,8 @@ pub(crate) mod tests {
 
     /// `n` unevenly spaced keyframes of a smooth motion: `(times, quats)`.
     pub(crate) fn keyframes(n: usize) -> (Vec<f64>, Vec<f64>) {
-        let times: Vec<f64> = (0..n)
-            .map(|i| i as f64 * 0.5 + 0.01 * ((i * 7) % 5) as f64)
-            .collect();
+        let times: Vec<f64> =
+            (0..n).map(|i| i as f64 * 0.5 + 0.01 * ((i * 7) % 5) as f64).collect();
         let quats: Vec<f64> = (0..n)
             .flat_map(|i| {
                 let x = i as f64;

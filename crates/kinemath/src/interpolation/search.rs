@@ -301,11 +301,9 @@ where
         }
         Ok(())
     };
-    batch::for_pieces(out, O, |start, o| {
-        run(start, &t[start..start + o.len() / O], o)
-    })
-    .into_iter()
-    .collect()
+    batch::for_pieces(out, O, |start, o| run(start, &t[start..start + o.len() / O], o))
+        .into_iter()
+        .collect()
 }
 
 pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
@@ -349,15 +347,8 @@ mod tests {
                     a.partition_point(|&x| x <= t)
                 );
                 let rec: Vec<f64> = a.iter().flat_map(|&x| [0.0, x, 9.0]).collect();
-                let s = Strided {
-                    data: &rec,
-                    stride: 3,
-                    offset: 1,
-                };
-                assert_eq!(
-                    partition_from(&s, g, |x| x < t),
-                    a.partition_point(|&x| x < t)
-                );
+                let s = Strided { data: &rec, stride: 3, offset: 1 };
+                assert_eq!(partition_from(&s, g, |x| x < t), a.partition_point(|&x| x < t));
             }
         }
     }

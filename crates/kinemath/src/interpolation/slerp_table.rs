@@ -43,11 +43,7 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
         for (k, rec) in r.chunks_exact_mut(SLERP_RECORD).enumerate() {
             let i = start + k;
             let p = quat_at(quats, i);
-            let v = if i + 1 < n {
-                relative_rotvec(&p, &quat_at(quats, i + 1))
-            } else {
-                [0.0; 3]
-            };
+            let v = if i + 1 < n { relative_rotvec(&p, &quat_at(quats, i + 1)) } else { [0.0; 3] };
             rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i]]);
         }
     };
@@ -61,11 +57,7 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
 /// guess from uniform spacing) for tables of more than `u32::MAX` keyframes.
 #[must_use]
 pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
-    let knots = Strided {
-        data: table,
-        stride: SLERP_RECORD,
-        offset: 7,
-    };
+    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
     segment_index(&knots)
 }
 
@@ -79,11 +71,7 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
             table.len()
         )));
     }
-    let knots = Strided {
-        data: table,
-        stride: SLERP_RECORD,
-        offset: 7,
-    };
+    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
     let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
     for_queries::<4, _, _>(&knots, bins, t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
@@ -93,10 +81,7 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
         let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
         let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
-        Ok(quaternion::mul_normalized(
-            &[rec[0], rec[1], rec[2], rec[3]],
-            &rotvec::to_quat(&r),
-        ))
+        Ok(quaternion::mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec::to_quat(&r)))
     })
 }
 
@@ -183,10 +168,7 @@ impl SlerpTable {
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    let knots = Keyed {
-        times,
-        payload: [(quats, 4)],
-    };
+    let knots = Keyed { times, payload: [(quats, 4)] };
     for_queries::<4, _, _>(&knots, &[], t, out, |k, x, cur| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
@@ -219,20 +201,12 @@ mod tests {
         let mut out2 = vec![0.0; 4 * ts.len()];
         slerp_keyframes(&times, &quats, &ts, &mut out2).unwrap();
         assert_eq!(out, out2);
-        assert!(
-            close(&out[..4], &quats[..4], 1e-15),
-            "{:?} {:?}",
-            &out[..4],
-            &quats[..4]
-        );
+        assert!(close(&out[..4], &quats[..4], 1e-15), "{:?} {:?}", &out[..4], &quats[..4]);
         for (k, &t) in ts.iter().enumerate() {
             let i = times.partition_point(|&x| x < t).max(1) - 1;
             let a = (t - times[i]) / (times[i + 1] - times[i]);
             let want = slerp(&quat_at(&quats, i), &quat_at(&quats, i + 1), a, true);
-            assert!(
-                rotation_angle(arr::<4>(&out[4 * k..4 * k + 4]), &want) < 1e-15,
-                "{t}"
-            );
+            assert!(rotation_angle(arr::<4>(&out[4 * k..4 * k + 4]), &want) < 1e-15, "{t}");
         }
         // Knot values are reached (segment i, alpha = 1).
         assert!(rotation_angle(arr::<4>(&out[8..12]), &quat_at(&quats, 2)) < 1e-15);
@@ -244,16 +218,10 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        for (ts, n) in [
-            (&[0.0, 1.0, 1.0][..], 3),
-            (&[0.0, f64::NAN], 2),
-            (&[0.0], 1),
-            (&[0.0, 1.0], 3),
-        ] {
-            assert!(matches!(
-                SlerpTable::new(ts, &quats[..4 * n]),
-                Err(Error::Keyframes(_))
-            ));
+        for (ts, n) in
+            [(&[0.0, 1.0, 1.0][..], 3), (&[0.0, f64::NAN], 2), (&[0.0], 1), (&[0.0, 1.0], 3)]
+        {
+            assert!(matches!(SlerpTable::new(ts, &quats[..4 * n]), Err(Error::Keyframes(_))));
         }
     }
 
@@ -264,12 +232,9 @@ mod tests {
         let table = SlerpTable::new(&times, &quats).unwrap();
         let (t0, t1) = (times[0], times[n - 1]);
         let m = 3 * PAR_THRESHOLD;
-        let sorted: Vec<f64> = (0..m)
-            .map(|k| t0 + (t1 - t0) * k as f64 / (m - 1) as f64)
-            .collect();
-        let random: Vec<f64> = (0..m)
-            .map(|k| t0 + (t1 - t0) * ((k * 7919) % m) as f64 / (m - 1) as f64)
-            .collect();
+        let sorted: Vec<f64> = (0..m).map(|k| t0 + (t1 - t0) * k as f64 / (m - 1) as f64).collect();
+        let random: Vec<f64> =
+            (0..m).map(|k| t0 + (t1 - t0) * ((k * 7919) % m) as f64 / (m - 1) as f64).collect();
         let mut a = vec![0.0; 4 * m];
         let mut b = vec![0.0; 4 * m];
         table.eval(&sorted, &mut a).unwrap();
@@ -291,10 +256,7 @@ mod tests {
         assert_eq!(rec.as_slice(), table.records().as_flattened());
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
-        assert_eq!(
-            table.rotvec(5),
-            relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6))
-        );
+        assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
         slerp_table_eval(&rec, &[], &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);

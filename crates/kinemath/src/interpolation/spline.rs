@@ -41,11 +41,7 @@ fn rate_to_rotvec_dot(r: &Vec3, w: &Vec3) -> Vec3 {
     let c1 = vector::cross(r, w);
     let c2 = vector::cross(r, &c1);
     let k = k_cot(vector::norm(r));
-    [
-        w[0] + 0.5 * c1[0] + k * c2[0],
-        w[1] + 0.5 * c1[1] + k * c2[1],
-        w[2] + 0.5 * c1[2] + k * c2[2],
-    ]
+    [w[0] + 0.5 * c1[0] + k * c2[0], w[1] + 0.5 * c1[1] + k * c2[1], w[2] + 0.5 * c1[2] + k * c2[2]]
 }
 
 /// `J_r(r) d = d - k_cos [r]x d + k_sin [r]x^2 d`: rotation-vector derivative `d` to
@@ -56,11 +52,7 @@ fn rotvec_dot_to_rate(r: &Vec3, d: &Vec3) -> Vec3 {
     let c2 = vector::cross(r, &c1);
     let a = vector::norm(r);
     let (k1, k2) = (k_cos(a), k_sin(a));
-    [
-        d[0] - k1 * c1[0] + k2 * c2[0],
-        d[1] - k1 * c1[1] + k2 * c2[1],
-        d[2] - k1 * c1[2] + k2 * c2[2],
-    ]
+    [d[0] - k1 * c1[0] + k2 * c2[0], d[1] - k1 * c1[1] + k2 * c2[1], d[2] - k1 * c1[2] + k2 * c2[2]]
 }
 
 /// The part of the angular acceleration quadratic in the rotation-vector derivative
@@ -78,10 +70,7 @@ fn accel_nonlinear(r: &Vec3, d: &Vec3) -> Vec3 {
     } else {
         let (s, c) = x.sin_cos();
         let x2 = x * x;
-        (
-            (-x * s - 2.0 * (c - 1.0)) / (x2 * x2),
-            (-2.0 * x + 3.0 * s - x * c) / (x2 * x2 * x),
-        )
+        ((-x * s - 2.0 * (c - 1.0)) / (x2 * x2), (-2.0 * x + 3.0 * s - x * c) / (x2 * x2 * x))
     };
     let k3 = k_sin(x);
     [
@@ -132,11 +121,7 @@ impl BlockTridiagonal {
             let inv = matrix::inverse(&mr).map_err(|_| {
                 Error::NotConverged("RotationSpline: singular angular-rate system".into())
             })?;
-            cprime.push(if r + 1 < m {
-                matrix::mul(&inv, &sup[r])
-            } else {
-                [[0.0; 3]; 3]
-            });
+            cprime.push(if r + 1 < m { matrix::mul(&inv, &sup[r]) } else { [[0.0; 3]; 3] });
             minv.push(inv);
         }
         Ok(BlockTridiagonal { sub, minv, cprime })
@@ -241,18 +226,11 @@ impl RotationSplineTable {
         let qs: Vec<Quat> = quats.chunks_exact(4).map(|c| *arr::<4>(c)).collect();
         let ns = n - 1;
         let dt: Vec<f64> = (0..ns).map(|i| times[i + 1] - times[i]).collect();
-        let rv: Vec<Vec3> = (0..ns)
-            .map(|i| relative_rotvec(&qs[i], &qs[i + 1]))
-            .collect();
-        let mut rates: Vec<Vec3> = (0..ns)
-            .map(|i| vector::scale(&rv[i], 1.0 / dt[i]))
-            .collect();
+        let rv: Vec<Vec3> = (0..ns).map(|i| relative_rotvec(&qs[i], &qs[i + 1])).collect();
+        let mut rates: Vec<Vec3> = (0..ns).map(|i| vector::scale(&rv[i], 1.0 / dt[i])).collect();
         let first = rates[0];
-        let rvdot: Vec<Vec3> = if n == 2 {
-            rates.clone()
-        } else {
-            Self::solve_rates(&dt, &rv, &mut rates, &first)?
-        };
+        let rvdot: Vec<Vec3> =
+            if n == 2 { rates.clone() } else { Self::solve_rates(&dt, &rv, &mut rates, &first)? };
         let coeffs = (0..ns)
             .map(|i| {
                 let h = dt[i];
@@ -267,11 +245,7 @@ impl RotationSplineTable {
                 [c0, c1, w]
             })
             .collect();
-        Ok(RotationSplineTable {
-            times: times.to_vec(),
-            quats: qs,
-            coeffs,
-        })
+        Ok(RotationSplineTable { times: times.to_vec(), quats: qs, coeffs })
     }
 
     /// Solves for the interior angular rates. On entry `rates[k] = rv[k] / dt[k]`;
@@ -281,10 +255,8 @@ impl RotationSplineTable {
     fn solve_rates(dt: &[f64], rv: &[Vec3], rates: &mut [Vec3], first: &Vec3) -> Result<Vec<Vec3>> {
         let ns = dt.len();
         let m = ns - 1;
-        let a: Vec<Mat3> = rv
-            .iter()
-            .map(|r| jacobian_matrix(r, 0.5, k_cot(vector::norm(r))))
-            .collect();
+        let a: Vec<Mat3> =
+            rv.iter().map(|r| jacobian_matrix(r, 0.5, k_cot(vector::norm(r)))).collect();
         let ainv: Vec<Mat3> = rv
             .iter()
             .map(|r| {
@@ -293,32 +265,21 @@ impl RotationSplineTable {
             })
             .collect();
         let sub: Vec<Mat3> = (0..m).map(|r| mat_scale(&ainv[r], 2.0 / dt[r])).collect();
-        let sup: Vec<Mat3> = (0..m)
-            .map(|r| mat_scale(&a[r + 1], 2.0 / dt[r + 1]))
-            .collect();
-        let diag: Vec<f64> = (0..m)
-            .map(|r| 4.0 * (1.0 / dt[r] + 1.0 / dt[r + 1]))
-            .collect();
+        let sup: Vec<Mat3> = (0..m).map(|r| mat_scale(&a[r + 1], 2.0 / dt[r + 1])).collect();
+        let diag: Vec<f64> = (0..m).map(|r| 4.0 * (1.0 / dt[r] + 1.0 / dt[r + 1])).collect();
         let system = BlockTridiagonal::new(sub, &diag, &sup)?;
         let mut b0: Vec<Vec3> = (0..m)
             .map(|r| {
                 let (h0, h1) = (dt[r], dt[r + 1]);
                 vector::scale(
-                    &axpy(
-                        1.0 / (h0 * h0),
-                        &rv[r],
-                        &vector::scale(&rv[r + 1], 1.0 / (h1 * h1)),
-                    ),
+                    &axpy(1.0 / (h0 * h0), &rv[r], &vector::scale(&rv[r + 1], 1.0 / (h1 * h1))),
                     6.0,
                 )
             })
             .collect();
         b0[0] = axpy(-2.0 / dt[0], &matrix::mul_vec(&ainv[0], first), &b0[0]);
-        b0[m - 1] = axpy(
-            -2.0 / dt[ns - 1],
-            &matrix::mul_vec(&a[ns - 1], &rates[ns - 1]),
-            &b0[m - 1],
-        );
+        b0[m - 1] =
+            axpy(-2.0 / dt[ns - 1], &matrix::mul_vec(&a[ns - 1], &rates[ns - 1]), &b0[m - 1]);
         for _ in 0..SPLINE_MAX_ITER {
             let b: Vec<Vec3> = (0..m)
                 .map(|r| {
@@ -346,12 +307,7 @@ impl RotationSplineTable {
             }
         }
         let rvdot: Vec<Vec3> = (0..ns).map(|k| matrix::mul_vec(&a[k], &rates[k])).collect();
-        if !rates
-            .as_flattened()
-            .iter()
-            .chain(rvdot.as_flattened())
-            .all(|x| x.is_finite())
-        {
+        if !rates.as_flattened().iter().chain(rvdot.as_flattened()).all(|x| x.is_finite()) {
             return Err(diverged());
         }
         Ok(rvdot)
@@ -404,10 +360,7 @@ impl RotationSplineTable {
                 let (i, s) = locate(x, cur);
                 let [c0, c1, c2] = &self.coeffs[i];
                 let r: Vec3 = std::array::from_fn(|k| ((c0[k] * s + c1[k]) * s + c2[k]) * s);
-                Ok(quaternion::mul_normalized(
-                    &self.quats[i],
-                    &rotvec::to_quat(&r),
-                ))
+                Ok(quaternion::mul_normalized(&self.quats[i], &rotvec::to_quat(&r)))
             }),
             SplineOrder::Rate => for_queries::<3, _, _>(&knots, &[], t, out, |_, x, cur| {
                 let (i, s) = locate(x, cur);
@@ -424,10 +377,7 @@ impl RotationSplineTable {
                     let d: Vec3 =
                         std::array::from_fn(|k| (3.0 * c0[k] * s + 2.0 * c1[k]) * s + c2[k]);
                     let dd: Vec3 = std::array::from_fn(|k| 6.0 * c0[k] * s + 2.0 * c1[k]);
-                    Ok(vector::add(
-                        &rotvec_dot_to_rate(&r, &dd),
-                        &accel_nonlinear(&r, &d),
-                    ))
+                    Ok(vector::add(&rotvec_dot_to_rate(&r, &dd), &accel_nonlinear(&r, &d)))
                 })
             }
         }
@@ -446,12 +396,7 @@ mod tests {
         fn is_sync<T: Sync + Send>() {}
         is_sync::<SlerpTable>();
         is_sync::<RotationSplineTable>();
-        for r in [
-            [0.0, 0.0, 0.0],
-            [1e-7, -2e-7, 0.0],
-            [0.3, -0.2, 0.9],
-            [1.5, 2.0, -1.0],
-        ] {
+        for r in [[0.0, 0.0, 0.0], [1e-7, -2e-7, 0.0], [0.3, -0.2, 0.9], [1.5, 2.0, -1.0]] {
             let w = [0.4, -1.3, 0.8];
             let d = rate_to_rotvec_dot(&r, &w);
             assert!(close(&rotvec_dot_to_rate(&r, &d), &w, 1e-14));
@@ -521,8 +466,7 @@ mod tests {
         let t = 1.3;
         let h = 1e-6;
         let mut q = vec![0.0; 8];
-        sp.eval(&[t - h, t + h], SplineOrder::Rotation, &mut q)
-            .unwrap();
+        sp.eval(&[t - h, t + h], SplineOrder::Rotation, &mut q).unwrap();
         let mut w = vec![0.0; 3];
         sp.eval(&[t], SplineOrder::Rate, &mut w).unwrap();
         // Body rate 2 vec(q* dq/dt) by central differences.
@@ -542,12 +486,8 @@ mod tests {
         let (times, quats) = keyframes(5);
         let sp = RotationSplineTable::new(&times, &quats).unwrap();
         let mut out = vec![0.0; 12];
-        sp.eval(
-            &[times[0] - 1.0, times[4] + 1.0, f64::NAN],
-            SplineOrder::Rotation,
-            &mut out,
-        )
-        .unwrap();
+        sp.eval(&[times[0] - 1.0, times[4] + 1.0, f64::NAN], SplineOrder::Rotation, &mut out)
+            .unwrap();
         assert!(out[..8].iter().all(|x| x.is_finite()));
         assert!(out[8..].iter().all(|x| x.is_nan()));
     }
@@ -670,12 +610,8 @@ mod tests {
             0.009152031480209865,
             -0.018284355942833463,
         ];
-        let err = |x: &[f64], y: &[f64]| {
-            x.iter()
-                .zip(y)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        };
+        let err =
+            |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(err(&q, &q_ref) < 1e-14, "{}", err(&q, &q_ref));
         assert!(err(&w, &w_ref) < 1e-15, "{}", err(&w, &w_ref));
         assert!(err(&a, &a_ref) < 1e-15, "{}", err(&a, &a_ref));

@@ -45,14 +45,10 @@ pub fn group(kind: Group, order: usize, axis: usize) -> Result<Vec<Quat>> {
         Group::Tetrahedral => tetrahedral(),
         Group::Dihedral | Group::Cyclic => {
             if order == 0 {
-                return Err(Error::InvalidArgument(
-                    "Group order must be positive".into(),
-                ));
+                return Err(Error::InvalidArgument("Group order must be positive".into()));
             }
             if axis > 2 {
-                return Err(Error::InvalidArgument(format!(
-                    "axis must be 0, 1 or 2, got {axis}"
-                )));
+                return Err(Error::InvalidArgument(format!("axis must be 0, 1 or 2, got {axis}")));
             }
             return Ok(if kind == Group::Cyclic {
                 cyclic(order, axis)
@@ -61,10 +57,7 @@ pub fn group(kind: Group, order: usize, axis: usize) -> Result<Vec<Quat>> {
             });
         }
     };
-    Ok(raw
-        .iter()
-        .map(|q| quaternion::normalize_flagged(q).0)
-        .collect())
+    Ok(raw.iter().map(|q| quaternion::normalize_flagged(q).0).collect())
 }
 
 /// The identity, the half turns about the axes, and the eight thirds of a turn about
@@ -154,11 +147,7 @@ fn icosahedral_rest() -> Vec<Quat> {
         for sign in [1.0, -1.0] {
             let mut q = [0.0; 4];
             for i in 0..4 {
-                q[i] = if i == last {
-                    value(t[i]) * sign
-                } else {
-                    value(t[i])
-                };
+                q[i] = if i == last { value(t[i]) * sign } else { value(t[i]) };
             }
             out.push(q);
         }

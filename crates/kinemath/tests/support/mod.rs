@@ -38,10 +38,7 @@ impl XorShift {
 /// `|a_i - b_i| <= tol (1 + |b_i|)` for every `i`: absolute near zero, relative
 /// for large values. Lengths must match.
 pub fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
 }
 
 /// The angle in `[0, pi]` of the rotation taking unit quaternion `p` (`[x, y, z, w]`)
@@ -156,9 +153,7 @@ pub mod strategies {
     /// and `-q`, near `-1`).
     pub fn unit_quat() -> impl Strategy<Value = [f64; 4]> {
         let random = prop::array::uniform4(-1.0f64..1.0)
-            .prop_filter("non-degenerate", |v| {
-                v.iter().map(|x| x * x).sum::<f64>() > 1e-6
-            })
+            .prop_filter("non-degenerate", |v| v.iter().map(|x| x * x).sum::<f64>() > 1e-6)
             .prop_map(normalized4);
         prop_oneof![3 => random, 1 => select(edge_unit_quats())]
     }
@@ -213,11 +208,7 @@ pub mod strategies {
     pub fn euler_angles() -> impl Strategy<Value = [f64; 3]> {
         use std::f64::consts::{FRAC_PI_2, PI};
         let random = prop::array::uniform3(-PI..PI);
-        let locked = (
-            -PI..PI,
-            select(vec![FRAC_PI_2, -FRAC_PI_2, 0.0, PI]),
-            -PI..PI,
-        )
+        let locked = (-PI..PI, select(vec![FRAC_PI_2, -FRAC_PI_2, 0.0, PI]), -PI..PI)
             .prop_map(|(a, b, c)| [a, b, c]);
         prop_oneof![3 => random, 1 => locked]
     }
