@@ -211,9 +211,5 @@ fn bvh_encode_pose<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(bvh_encode_pose, m)?)?;
-    m.add_function(wrap_pyfunction!(bvh_local_pose, m)?)?;
-    m.add_function(wrap_pyfunction!(bvh_parse, m)?)?;
-    m.add_function(wrap_pyfunction!(bvh_write, m)?)?;
-    Ok(())
+    register!(m: bvh_encode_pose, bvh_local_pose, bvh_parse, bvh_write)
 }

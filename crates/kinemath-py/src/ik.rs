@@ -140,6 +140,5 @@ fn ik_solve<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(ik_solve, m)?)?;
-    Ok(())
+    register!(m: ik_solve)
 }

@@ -10,6 +10,42 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethod
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
+/// Defines a `#[pyfunction]` that runs one batch kernel over one or two array operands,
+/// each `(..., *trailing)`, into a new `(..., *tout)` array ([`unary`], [`binary`]):
+/// `kernel_fn!(quaternion_mul(p: [4], q: [4]) -> [4], kinemath::quaternion::mul_batch)`.
+/// The operands' Python names are the argument names.
+macro_rules! kernel_fn {
+    ($(#[$doc:meta])* $name:ident($a:ident: $ta:expr) -> $tout:expr, $kernel:expr) => {
+        $(#[$doc])*
+        #[pyfunction]
+        fn $name<'py>(
+            py: Python<'py>,
+            $a: numpy::PyReadonlyArrayDyn<'py, f64>,
+        ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+            $crate::unary(py, &$a, stringify!($a), &$ta, &$tout, $kernel)
+        }
+    };
+    ($(#[$doc:meta])* $name:ident($a:ident: $ta:expr, $b:ident: $tb:expr) -> $tout:expr, $kernel:expr) => {
+        $(#[$doc])*
+        #[pyfunction]
+        fn $name<'py>(
+            py: Python<'py>,
+            $a: numpy::PyReadonlyArrayDyn<'py, f64>,
+            $b: numpy::PyReadonlyArrayDyn<'py, f64>,
+        ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+            $crate::binary(py, (&$a, stringify!($a), &$ta), (&$b, stringify!($b), &$tb), &$tout, $kernel)
+        }
+    };
+}
+
+/// `m.add_function` of each named `#[pyfunction]`.
+macro_rules! register {
+    ($m:ident: $($f:ident),* $(,)?) => {{
+        $($m.add_function(wrap_pyfunction!($f, $m)?)?;)*
+        Ok(())
+    }};
+}
+
 mod bvh;
 mod errors;
 mod ik;

@@ -184,12 +184,5 @@ fn motion_identity_joints(rotations: Arr<'_>) -> PyResult<Vec<bool>> {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(motion_identity_joints, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_swing_twist, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_blend, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_resample, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_mirror, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_scale, m)?)?;
-    m.add_function(wrap_pyfunction!(motion_retarget, m)?)?;
-    Ok(())
+    register!(m: motion_identity_joints, motion_swing_twist, motion_blend, motion_resample, motion_mirror, motion_scale, motion_retarget)
 }

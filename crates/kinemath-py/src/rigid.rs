@@ -15,17 +15,15 @@ use pyo3::prelude::*;
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
-/// `a * b` for transforms `(..., 7)` (applies `b` first).
-#[pyfunction]
-fn rigid_compose<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>) -> Out<'py> {
-    binary(py, (&a, "a", &[7]), (&b, "b", &[7]), &[7], rigid::compose_batch)
-}
+kernel_fn!(
+    /// `a * b` for transforms `(..., 7)` (applies `b` first).
+    rigid_compose(a: [7], b: [7]) -> [7], rigid::compose_batch
+);
 
-/// Inverse transforms `(..., 7)`.
-#[pyfunction]
-fn rigid_inv<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[7], rigid::inv_batch)
-}
+kernel_fn!(
+    /// Inverse transforms `(..., 7)`.
+    rigid_inv(tf: [7]) -> [7], rigid::inv_batch
+);
 
 /// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
 /// vectors `(..., 3)`.
@@ -54,11 +52,10 @@ fn rigid_apply_matrix<'py>(
     })
 }
 
-/// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
-#[pyfunction]
-fn rigid_to_matrix<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[4, 4], rigid::to_matrix_batch)
-}
+kernel_fn!(
+    /// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
+    rigid_to_matrix(tf: [7]) -> [4, 4], rigid::to_matrix_batch
+);
 
 /// Homogeneous matrices `(..., 4, 4)` to transforms `(..., 7)`. With `normalize`
 /// the last row must be `[0, 0, 0, 1]` within `tol` and the rotation block is
@@ -95,24 +92,21 @@ fn rigid_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<
     )
 }
 
-/// The rotation parts of transforms `(..., 7)` as quaternions `(..., 4)`, with the
-/// sign scipy's `Rotation.from_matrix` gives ([`rigid::matrix_sign_quat`]).
-#[pyfunction]
-fn rigid_rotation<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[4], rigid::rotation_batch)
-}
+kernel_fn!(
+    /// The rotation parts of transforms `(..., 7)` as quaternions `(..., 4)`, with the
+    /// sign scipy's `Rotation.from_matrix` gives ([`rigid::matrix_sign_quat`]).
+    rigid_rotation(tf: [7]) -> [4], rigid::rotation_batch
+);
 
-/// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
-#[pyfunction]
-fn rigid_to_exp_coords<'py>(py: Python<'py>, tf: Arr<'py>) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[6], rigid::to_exp_coords_batch)
-}
+kernel_fn!(
+    /// Transforms `(..., 7)` to exponential coordinates `(..., 6)`.
+    rigid_to_exp_coords(tf: [7]) -> [6], rigid::to_exp_coords_batch
+);
 
-/// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
-#[pyfunction]
-fn rigid_from_exp_coords<'py>(py: Python<'py>, exp_coords: Arr<'py>) -> Out<'py> {
-    unary(py, &exp_coords, "exp_coords", &[6], &[7], rigid::from_exp_coords_batch)
-}
+kernel_fn!(
+    /// Exponential coordinates `(..., 6)` to transforms `(..., 7)`.
+    rigid_from_exp_coords(exp_coords: [6]) -> [7], rigid::from_exp_coords_batch
+);
 
 /// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
 #[pyfunction]
@@ -165,21 +159,5 @@ fn rigid_decoupled_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(rigid_compose, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_inv, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_apply, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_apply_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_to_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_from_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_from_components, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_rotation, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_to_exp_coords, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_from_exp_coords, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_to_dual_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_from_dual_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_normalize_dual_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_pow, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_sclerp, m)?)?;
-    m.add_function(wrap_pyfunction!(rigid_decoupled_lerp, m)?)?;
-    Ok(())
+    register!(m: rigid_compose, rigid_inv, rigid_apply, rigid_apply_matrix, rigid_to_matrix, rigid_from_matrix, rigid_from_components, rigid_rotation, rigid_to_exp_coords, rigid_from_exp_coords, rigid_to_dual_quat, rigid_from_dual_quat, rigid_normalize_dual_quat, rigid_pow, rigid_sclerp, rigid_decoupled_lerp)
 }

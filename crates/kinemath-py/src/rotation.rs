@@ -35,10 +35,7 @@ fn rotation_to_quat<'py>(
     })
 }
 
-#[pyfunction]
-fn rotation_to_matrix<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3, 3], rotation::to_matrix_batch)
-}
+kernel_fn!(rotation_to_matrix(quat: [4]) -> [3, 3], rotation::to_matrix_batch);
 
 #[pyfunction]
 fn rotation_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
@@ -58,15 +55,9 @@ fn rotation_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'
     unary(py, &quat, "quat", &[4], &[3], |i, o| rotation::to_rotvec_batch(i, o, scale))
 }
 
-#[pyfunction]
-fn rotation_from_mrp<'py>(py: Python<'py>, mrp: Arr<'py>) -> Out<'py> {
-    unary(py, &mrp, "mrp", &[3], &[4], rotation::from_mrp_batch)
-}
+kernel_fn!(rotation_from_mrp(mrp: [3]) -> [4], rotation::from_mrp_batch);
 
-#[pyfunction]
-fn rotation_to_mrp<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3], rotation::to_mrp_batch)
-}
+kernel_fn!(rotation_to_mrp(quat: [4]) -> [3], rotation::to_mrp_batch);
 
 /// A 0-d angle array stands for one angle when the sequence has one axis.
 fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr<'py>> {
@@ -165,15 +156,9 @@ fn rotation_to_davenport<'py>(
     Ok((out, locked))
 }
 
-#[pyfunction]
-fn rotation_compose<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[4], rotation::compose_batch)
-}
+kernel_fn!(rotation_compose(p: [4], q: [4]) -> [4], rotation::compose_batch);
 
-#[pyfunction]
-fn rotation_inv<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], rotation::inv_batch)
-}
+kernel_fn!(rotation_inv(quat: [4]) -> [4], rotation::inv_batch);
 
 #[pyfunction]
 fn rotation_apply<'py>(
@@ -188,20 +173,14 @@ fn rotation_apply<'py>(
     })
 }
 
-#[pyfunction]
-fn rotation_magnitude<'py>(py: Python<'py>, quat: Arr<'py>) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[], rotation::magnitude_batch)
-}
+kernel_fn!(rotation_magnitude(quat: [4]) -> [], rotation::magnitude_batch);
 
 #[pyfunction]
 fn rotation_pow<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
     unary(py, &quat, "quat", &[4], &[4], |i, o| rotation::pow_batch(i, o, n))
 }
 
-#[pyfunction]
-fn rotation_angle_between<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>) -> Out<'py> {
-    binary(py, (&p, "p", &[4]), (&q, "q", &[4]), &[], rotation::angle_between_batch)
-}
+kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between_batch);
 
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
 #[pyfunction]
@@ -306,27 +285,5 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(rotation_from_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_quat, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_from_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_from_rotvec, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_rotvec, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_from_mrp, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_mrp, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_from_euler, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_euler, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_from_davenport, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_to_davenport, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_compose, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_inv, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_apply, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_magnitude, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_pow, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_angle_between, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_mean, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_reduce, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_align_vectors, m)?)?;
-    m.add_function(wrap_pyfunction!(rotation_group, m)?)?;
-    Ok(())
+    register!(m: rotation_from_quat, rotation_to_quat, rotation_to_matrix, rotation_from_matrix, rotation_from_rotvec, rotation_to_rotvec, rotation_from_mrp, rotation_to_mrp, rotation_from_euler, rotation_to_euler, rotation_from_davenport, rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_magnitude, rotation_pow, rotation_angle_between, rotation_mean, rotation_reduce, rotation_align_vectors, rotation_group)
 }

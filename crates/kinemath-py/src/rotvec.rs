@@ -17,6 +17,5 @@ fn rotvec_rodrigues<'py>(py: Python<'py>, axis_angle: Arr<'py>, v: Arr<'py>) -> 
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(rotvec_rodrigues, m)?)?;
-    Ok(())
+    register!(m: rotvec_rodrigues)
 }

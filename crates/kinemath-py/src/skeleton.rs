@@ -148,9 +148,5 @@ fn skeleton_check_parents(parents: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(skeleton_forward_kinematics, m)?)?;
-    m.add_function(wrap_pyfunction!(skeleton_local_from_global, m)?)?;
-    m.add_function(wrap_pyfunction!(skeleton_rest_positions, m)?)?;
-    m.add_function(wrap_pyfunction!(skeleton_check_parents, m)?)?;
-    Ok(())
+    register!(m: skeleton_forward_kinematics, skeleton_local_from_global, skeleton_rest_positions, skeleton_check_parents)
 }

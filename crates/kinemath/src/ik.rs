@@ -115,7 +115,7 @@ struct Dof {
 }
 
 /// An inverse-kinematics problem over a skeleton (see the module docs); solve it for
-/// one pose with [`Problem::solve`] or for many with [`Problem::solve_batch`].
+/// any number of poses with [`Problem::solve_batch`].
 #[derive(Clone, Debug)]
 pub struct Problem {
     parents: Vec<i64>,
@@ -412,32 +412,11 @@ impl Problem {
         Ok(())
     }
 
-    /// Solves one pose in place: `rotations` (`J * 4`, unit `[x, y, z, w]`) and
-    /// `translations` (`J * 3`, the local translations; only a root's change, and only
-    /// when a fixed joint makes the root move). `target_positions` is `E * 3`,
-    /// `target_orientations` `E * 4` (optional; used where the effector's orientation
-    /// weight is positive).
-    pub fn solve(
-        &self,
-        options: &Options,
-        rotations: &mut [f64],
-        translations: &mut [f64],
-        target_positions: &[f64],
-        target_orientations: Option<&[f64]>,
-    ) -> Result<Report> {
-        self.check_pose(rotations, translations, 1)?;
-        let mut reports = self.solve_batch(
-            options,
-            rotations,
-            translations,
-            target_positions,
-            target_orientations,
-        )?;
-        Ok(reports.remove(0))
-    }
-
-    /// [`Problem::solve`] for `F` frames: `rotations` `F * J * 4`, `translations`
-    /// `F * J * 3`, targets `F * E * 3` and `F * E * 4`. Frames are solved in
+    /// Solves `F` poses in place: `rotations` `F * J * 4` (unit `[x, y, z, w]`) and
+    /// `translations` `F * J * 3` (the local translations; only the fixed joint's root
+    /// changes, and only when a moving joint swings it), with targets `F * E * 3` and,
+    /// optionally, `F * E * 4` (used where the effector's orientation weight is
+    /// positive); one report per frame. Frames are solved in
     /// parallel; with [`Options::from_previous`] each frame starts from the previous
     /// frame's solution (re-anchored at its own fixed joint), so frames are split into
     /// one contiguous run per thread.
@@ -1251,6 +1230,18 @@ mod tests {
         a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
     }
 
+    /// One frame through [`Problem::solve_batch`].
+    fn solve1(
+        p: &Problem,
+        o: &Options,
+        r: &mut [f64],
+        t: &mut [f64],
+        tp: &[f64],
+        to: Option<&[f64]>,
+    ) -> Result<Report> {
+        p.solve_batch(o, r, t, tp, to).map(|mut v| v.remove(0))
+    }
+
     fn effector(joint: usize) -> Effector {
         Effector { joint, position_weight: 1.0, orientation_weight: 0.0 }
     }
@@ -1266,7 +1257,7 @@ mod tests {
             let mut tr = offsets.clone();
             let opts =
                 Options { method, tolerance: tol, max_iterations: 500, ..Options::default() };
-            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
+            let rep = solve1(&problem, &opts, &mut rot, &mut tr, &target, None).unwrap();
             let (p, _) = fk(&parents, &rot, &tr);
             assert!(rep.converged, "{method:?}: {rep:?}");
             assert!(dist(&p[9..12], &target) <= tol, "{method:?}");
@@ -1289,7 +1280,7 @@ mod tests {
             let mut rot = identity_pose(4);
             let mut tr = offsets.clone();
             let opts = Options { method, max_iterations: 200, ..Options::default() };
-            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
+            let rep = solve1(&problem, &opts, &mut rot, &mut tr, &target, None).unwrap();
             assert!(!rep.converged);
             // stretched straight at it: the miss is 5 - 3
             assert!((rep.position_error[0] - 2.0).abs() < 1e-4, "{method:?}: {rep:?}");
@@ -1307,7 +1298,7 @@ mod tests {
             let mut rot = identity_pose(3);
             let mut tr = offsets.clone();
             let opts = Options { method, ..Options::default() };
-            let rep = problem.solve(&opts, &mut rot, &mut tr, &[0.0, 0.0, 0.0], None).unwrap();
+            let rep = solve1(&problem, &opts, &mut rot, &mut tr, &[0.0, 0.0, 0.0], None).unwrap();
             assert!(rot.iter().all(|x| x.is_finite()), "{method:?}");
             assert!((rep.position_error[0] - 1.0).abs() < 1e-12, "{method:?}: {rep:?}");
         }
@@ -1433,7 +1424,7 @@ mod tests {
             let (p0, g0) = fk(&parents, &rot, &tr);
             let opts =
                 Options { method, tolerance: 1e-7, max_iterations: 1000, ..Options::default() };
-            let rep = problem.solve(&opts, &mut rot, &mut tr, &target, None).unwrap();
+            let rep = solve1(&problem, &opts, &mut rot, &mut tr, &target, None).unwrap();
             assert!(rep.converged, "{method:?}: {rep:?}");
             let (p, g) = fk(&parents, &rot, &tr);
             assert!(dist(&p[9..12], &p0[9..12]) < 1e-12, "{method:?} foot moved");
@@ -1473,7 +1464,7 @@ mod tests {
             let mut rot = identity_pose(4);
             let mut tr = offsets.clone();
             let opts = Options { method, ..Options::default() };
-            problem.solve(&opts, &mut rot, &mut tr, &[-1.0, 1.5, 0.5], None).unwrap();
+            solve1(&problem, &opts, &mut rot, &mut tr, &[-1.0, 1.5, 0.5], None).unwrap();
             let q0: Quat = rot[0..4].try_into().unwrap();
             // about z only, within the range
             assert!(q0[0].abs() < 1e-12 && q0[1].abs() < 1e-12, "{method:?} {q0:?}");
@@ -1508,7 +1499,7 @@ mod tests {
                 max_iterations: 2000,
                 ..Options::default()
             };
-            let rep = problem.solve(&opts, &mut rot, &mut tr, tp, Some(to)).unwrap();
+            let rep = solve1(&problem, &opts, &mut rot, &mut tr, tp, Some(to)).unwrap();
             assert!(rep.converged, "{method:?} {rep:?}");
         }
     }
@@ -1557,10 +1548,10 @@ mod tests {
         let mut rot = identity_pose(4);
         let mut tr = offsets.clone();
         let opts = Options::default();
-        assert!(problem.solve(&opts, &mut rot, &mut tr, &[f64::NAN, 0.0, 0.0], None).is_err());
-        assert!(problem.solve(&opts, &mut rot, &mut tr, &[0.0, 0.0], None).is_err());
-        assert!(problem
-            .solve(&opts, &mut rot, &mut tr, &[0.0, 0.0, 1.0], Some(&[0.0; 4]))
-            .is_err());
+        assert!(solve1(&problem, &opts, &mut rot, &mut tr, &[f64::NAN, 0.0, 0.0], None).is_err());
+        assert!(solve1(&problem, &opts, &mut rot, &mut tr, &[0.0, 0.0], None).is_err());
+        assert!(
+            solve1(&problem, &opts, &mut rot, &mut tr, &[0.0, 0.0, 1.0], Some(&[0.0; 4])).is_err()
+        );
     }
 }
