@@ -13,25 +13,29 @@ use pyo3::prelude::*;
 /// Defines a `#[pyfunction]` that runs one batch kernel over one or two array operands,
 /// each `(..., *trailing)`, into a new `(..., *tout)` array ([`unary`], [`binary`]):
 /// `kernel_fn!(quaternion_mul(p: [4], q: [4]) -> [4], kinemath::quaternion::mul_batch)`.
-/// The operands' Python names are the argument names.
+/// Scalar arguments follow a `;` (`(quat: [4]; n: f64)`) and may be used in the
+/// kernel expression; attributes (docs, `#[pyo3(signature = ...)]`) go first. The
+/// operands' Python names are the argument names.
 macro_rules! kernel_fn {
-    ($(#[$doc:meta])* $name:ident($a:ident: $ta:expr) -> $tout:expr, $kernel:expr) => {
-        $(#[$doc])*
+    ($(#[$attr:meta])* $name:ident($a:ident: $ta:expr $(; $($p:ident: $pt:ty),+)?) -> $tout:expr, $kernel:expr) => {
         #[pyfunction]
+        $(#[$attr])*
         fn $name<'py>(
             py: Python<'py>,
             $a: numpy::PyReadonlyArrayDyn<'py, f64>,
+            $($($p: $pt),+)?
         ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
             $crate::unary(py, &$a, stringify!($a), &$ta, &$tout, $kernel)
         }
     };
-    ($(#[$doc:meta])* $name:ident($a:ident: $ta:expr, $b:ident: $tb:expr) -> $tout:expr, $kernel:expr) => {
-        $(#[$doc])*
+    ($(#[$attr:meta])* $name:ident($a:ident: $ta:expr, $b:ident: $tb:expr $(; $($p:ident: $pt:ty),+)?) -> $tout:expr, $kernel:expr) => {
         #[pyfunction]
+        $(#[$attr])*
         fn $name<'py>(
             py: Python<'py>,
             $a: numpy::PyReadonlyArrayDyn<'py, f64>,
             $b: numpy::PyReadonlyArrayDyn<'py, f64>,
+            $($($p: $pt),+)?
         ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
             $crate::binary(py, (&$a, stringify!($a), &$ta), (&$b, stringify!($b), &$tb), &$tout, $kernel)
         }

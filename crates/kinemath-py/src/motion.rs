@@ -184,5 +184,9 @@ fn motion_identity_joints(rotations: Arr<'_>) -> PyResult<Vec<bool>> {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: motion_identity_joints, motion_swing_twist, motion_blend, motion_resample, motion_mirror, motion_scale, motion_retarget)
+    register!(
+        m:
+        motion_identity_joints, motion_swing_twist, motion_blend, motion_resample,
+        motion_mirror, motion_scale, motion_retarget
+    )
 }

@@ -32,5 +32,10 @@ kernel_fn!(
 );
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: quaternion_mul, quaternion_dot, quaternion_conj, quaternion_inv, quaternion_norm, quaternion_normalize, quaternion_exp, quaternion_log, quaternion_pow, quaternion_rotate)
+    register!(
+        m:
+        quaternion_mul, quaternion_dot, quaternion_conj, quaternion_inv,
+        quaternion_norm, quaternion_normalize, quaternion_exp, quaternion_log,
+        quaternion_pow, quaternion_rotate
+    )
 }

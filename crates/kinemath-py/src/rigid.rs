@@ -25,32 +25,21 @@ kernel_fn!(
     rigid_inv(tf: [7]) -> [7], rigid::inv_batch
 );
 
-/// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
-/// vectors `(..., 3)`.
-#[pyfunction]
-#[pyo3(signature = (tf, vectors, inverse=Flag(false)))]
-fn rigid_apply<'py>(py: Python<'py>, tf: Arr<'py>, vectors: Arr<'py>, inverse: Flag) -> Out<'py> {
-    let inverse = inverse.0;
-    binary(py, (&tf, "tf", &[7]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
-        rigid::apply_batch(a, b, o, inverse)
-    })
-}
+kernel_fn!(
+    /// `R x + t` (or `R^T (x - t)` with `inverse`) for transforms `(..., 7)` and
+    /// vectors `(..., 3)`.
+    #[pyo3(signature = (tf, vectors, inverse=Flag(false)))]
+    rigid_apply(tf: [7], vectors: [3]; inverse: Flag) -> [3],
+    move |a, b, o| rigid::apply_batch(a, b, o, inverse.0)
+);
 
-/// `R x + t` (or `R^T (x - t)` with `inverse`) for homogeneous matrices
-/// `(..., 4, 4)` used as they are and vectors `(..., 3)`.
-#[pyfunction]
-#[pyo3(signature = (matrix, vectors, inverse=Flag(false)))]
-fn rigid_apply_matrix<'py>(
-    py: Python<'py>,
-    matrix: Arr<'py>,
-    vectors: Arr<'py>,
-    inverse: Flag,
-) -> Out<'py> {
-    let inverse = inverse.0;
-    binary(py, (&matrix, "matrix", &[4, 4]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
-        rigid::apply_matrix_batch(a, b, o, inverse)
-    })
-}
+kernel_fn!(
+    /// `R x + t` (or `R^T (x - t)` with `inverse`) for homogeneous matrices
+    /// `(..., 4, 4)` used as they are and vectors `(..., 3)`.
+    #[pyo3(signature = (matrix, vectors, inverse=Flag(false)))]
+    rigid_apply_matrix(matrix: [4, 4], vectors: [3]; inverse: Flag) -> [3],
+    move |a, b, o| rigid::apply_matrix_batch(a, b, o, inverse.0)
+);
 
 kernel_fn!(
     /// Transforms `(..., 7)` to homogeneous matrices `(..., 4, 4)`.
@@ -108,43 +97,31 @@ kernel_fn!(
     rigid_from_exp_coords(exp_coords: [6]) -> [7], rigid::from_exp_coords_batch
 );
 
-/// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
-#[pyfunction]
-#[pyo3(signature = (tf, scalar_first=Flag(false)))]
-fn rigid_to_dual_quat<'py>(py: Python<'py>, tf: Arr<'py>, scalar_first: Flag) -> Out<'py> {
-    let scalar_first = scalar_first.0;
-    unary(py, &tf, "tf", &[7], &[8], |i, o| rigid::to_dual_quat_batch(i, o, scalar_first))
-}
+kernel_fn!(
+    /// Transforms `(..., 7)` to unit dual quaternions `(..., 8)`.
+    #[pyo3(signature = (tf, scalar_first=Flag(false)))]
+    rigid_to_dual_quat(tf: [7]; scalar_first: Flag) -> [8],
+    move |i, o| rigid::to_dual_quat_batch(i, o, scalar_first.0)
+);
 
-/// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
-#[pyfunction]
-#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
-fn rigid_from_dual_quat<'py>(py: Python<'py>, dual_quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
-    let scalar_first = scalar_first.0;
-    unary(py, &dual_quat, "dual_quat", &[8], &[7], |i, o| {
-        rigid::from_dual_quat_batch(i, o, scalar_first)
-    })
-}
+kernel_fn!(
+    /// Dual quaternions `(..., 8)` (normalised first) to transforms `(..., 7)`.
+    #[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+    rigid_from_dual_quat(dual_quat: [8]; scalar_first: Flag) -> [7],
+    move |i, o| rigid::from_dual_quat_batch(i, o, scalar_first.0)
+);
 
-/// Normalised dual quaternions `(..., 8)` (scipy's `normalize_dual_quaternion`).
-#[pyfunction]
-#[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
-fn rigid_normalize_dual_quat<'py>(
-    py: Python<'py>,
-    dual_quat: Arr<'py>,
-    scalar_first: Flag,
-) -> Out<'py> {
-    let scalar_first = scalar_first.0;
-    unary(py, &dual_quat, "dual_quat", &[8], &[8], |i, o| {
-        rigid::normalize_dual_quat_batch(i, o, scalar_first)
-    })
-}
+kernel_fn!(
+    /// Normalised dual quaternions `(..., 8)` (scipy's `normalize_dual_quaternion`).
+    #[pyo3(signature = (dual_quat, scalar_first=Flag(false)))]
+    rigid_normalize_dual_quat(dual_quat: [8]; scalar_first: Flag) -> [8],
+    move |i, o| rigid::normalize_dual_quat_batch(i, o, scalar_first.0)
+);
 
-/// `T^n` for transforms `(..., 7)`.
-#[pyfunction]
-fn rigid_pow<'py>(py: Python<'py>, tf: Arr<'py>, n: f64) -> Out<'py> {
-    unary(py, &tf, "tf", &[7], &[7], |i, o| rigid::pow_batch(i, o, n))
-}
+kernel_fn!(
+    /// `T^n` for transforms `(..., 7)`.
+    rigid_pow(tf: [7]; n: f64) -> [7], move |i, o| rigid::pow_batch(i, o, n)
+);
 
 /// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
 #[pyfunction]
@@ -159,5 +136,11 @@ fn rigid_decoupled_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: rigid_compose, rigid_inv, rigid_apply, rigid_apply_matrix, rigid_to_matrix, rigid_from_matrix, rigid_from_components, rigid_rotation, rigid_to_exp_coords, rigid_from_exp_coords, rigid_to_dual_quat, rigid_from_dual_quat, rigid_normalize_dual_quat, rigid_pow, rigid_sclerp, rigid_decoupled_lerp)
+    register!(
+        m:
+        rigid_compose, rigid_inv, rigid_apply, rigid_apply_matrix, rigid_to_matrix,
+        rigid_from_matrix, rigid_from_components, rigid_rotation, rigid_to_exp_coords,
+        rigid_from_exp_coords, rigid_to_dual_quat, rigid_from_dual_quat,
+        rigid_normalize_dual_quat, rigid_pow, rigid_sclerp, rigid_decoupled_lerp
+    )
 }

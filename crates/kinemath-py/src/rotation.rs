@@ -1,7 +1,7 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`: `rotation_op` runs
 //! `kinemath::rotation::op_batch` (or `rotation::op`).
 
-use crate::{binary, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
+use crate::{leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
 use kinemath::euler::EulerSeq;
 use kinemath::rotation;
 use kinemath::{Quat, Vec3};
@@ -15,45 +15,32 @@ use pyo3::prelude::*;
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
-#[pyfunction]
-fn rotation_from_quat<'py>(py: Python<'py>, quat: Arr<'py>, scalar_first: Flag) -> Out<'py> {
-    let scalar_first = scalar_first.0;
-    unary(py, &quat, "quat", &[4], &[4], |i, o| rotation::from_quat_batch(i, o, scalar_first))
-}
+kernel_fn!(
+    rotation_from_quat(quat: [4]; scalar_first: Flag) -> [4],
+    move |i, o| rotation::from_quat_batch(i, o, scalar_first.0)
+);
 
-#[pyfunction]
-fn rotation_to_quat<'py>(
-    py: Python<'py>,
-    quat: Arr<'py>,
-    canonical: Flag,
-    scalar_first: Flag,
-) -> Out<'py> {
-    let canonical = canonical.0;
-    let scalar_first = scalar_first.0;
-    unary(py, &quat, "quat", &[4], &[4], |i, o| {
-        rotation::to_quat_batch(i, o, canonical, scalar_first)
-    })
-}
+kernel_fn!(
+    rotation_to_quat(quat: [4]; canonical: Flag, scalar_first: Flag) -> [4],
+    move |i, o| rotation::to_quat_batch(i, o, canonical.0, scalar_first.0)
+);
 
 kernel_fn!(rotation_to_matrix(quat: [4]) -> [3, 3], rotation::to_matrix_batch);
 
-#[pyfunction]
-fn rotation_from_matrix<'py>(py: Python<'py>, matrix: Arr<'py>, assume_valid: Flag) -> Out<'py> {
-    let assume_valid = assume_valid.0;
-    unary(py, &matrix, "matrix", &[3, 3], &[4], |i, o| {
-        rotation::from_matrix_batch(i, o, assume_valid)
-    })
-}
+kernel_fn!(
+    rotation_from_matrix(matrix: [3, 3]; assume_valid: Flag) -> [4],
+    move |i, o| rotation::from_matrix_batch(i, o, assume_valid.0)
+);
 
 #[pyfunction]
 fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
     unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| rotation::from_rotvec_batch(i, o, scale))
 }
 
-#[pyfunction]
-fn rotation_to_rotvec<'py>(py: Python<'py>, quat: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[3], |i, o| rotation::to_rotvec_batch(i, o, scale))
-}
+kernel_fn!(
+    rotation_to_rotvec(quat: [4]; scale: f64) -> [3],
+    move |i, o| rotation::to_rotvec_batch(i, o, scale)
+);
 
 kernel_fn!(rotation_from_mrp(mrp: [3]) -> [4], rotation::from_mrp_batch);
 
@@ -160,25 +147,14 @@ kernel_fn!(rotation_compose(p: [4], q: [4]) -> [4], rotation::compose_batch);
 
 kernel_fn!(rotation_inv(quat: [4]) -> [4], rotation::inv_batch);
 
-#[pyfunction]
-fn rotation_apply<'py>(
-    py: Python<'py>,
-    quat: Arr<'py>,
-    vectors: Arr<'py>,
-    inverse: Flag,
-) -> Out<'py> {
-    let inverse = inverse.0;
-    binary(py, (&quat, "quat", &[4]), (&vectors, "vectors", &[3]), &[3], |a, b, o| {
-        rotation::apply_batch(a, b, o, inverse)
-    })
-}
+kernel_fn!(
+    rotation_apply(quat: [4], vectors: [3]; inverse: Flag) -> [3],
+    move |a, b, o| rotation::apply_batch(a, b, o, inverse.0)
+);
 
 kernel_fn!(rotation_magnitude(quat: [4]) -> [], rotation::magnitude_batch);
 
-#[pyfunction]
-fn rotation_pow<'py>(py: Python<'py>, quat: Arr<'py>, n: f64) -> Out<'py> {
-    unary(py, &quat, "quat", &[4], &[4], |i, o| rotation::pow_batch(i, o, n))
-}
+kernel_fn!(rotation_pow(quat: [4]; n: f64) -> [4], move |i, o| rotation::pow_batch(i, o, n));
 
 kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between_batch);
 
@@ -285,5 +261,13 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: rotation_from_quat, rotation_to_quat, rotation_to_matrix, rotation_from_matrix, rotation_from_rotvec, rotation_to_rotvec, rotation_from_mrp, rotation_to_mrp, rotation_from_euler, rotation_to_euler, rotation_from_davenport, rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_magnitude, rotation_pow, rotation_angle_between, rotation_mean, rotation_reduce, rotation_align_vectors, rotation_group)
+    register!(
+        m:
+        rotation_from_quat, rotation_to_quat, rotation_to_matrix, rotation_from_matrix,
+        rotation_from_rotvec, rotation_to_rotvec, rotation_from_mrp, rotation_to_mrp,
+        rotation_from_euler, rotation_to_euler, rotation_from_davenport,
+        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply,
+        rotation_magnitude, rotation_pow, rotation_angle_between, rotation_mean,
+        rotation_reduce, rotation_align_vectors, rotation_group
+    )
 }

@@ -148,5 +148,9 @@ fn skeleton_check_parents(parents: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: skeleton_forward_kinematics, skeleton_local_from_global, skeleton_rest_positions, skeleton_check_parents)
+    register!(
+        m:
+        skeleton_forward_kinematics, skeleton_local_from_global,
+        skeleton_rest_positions, skeleton_check_parents
+    )
 }
