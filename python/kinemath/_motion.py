@@ -44,7 +44,12 @@ class Motion:
         v = np.array(as_float_array(values, "values"), copy=True)
         c = sum(len(ch) for ch in skeleton.channels)
         if v.ndim != 2 or v.shape[1] != c:
-            raise ValueError(f"Expected `values` to have shape (F, {c}), got {v.shape}.")
+            per_joint = [len(ch) for ch in skeleton.channels]
+            raise ValueError(
+                f"Expected `values` to have shape (F, {c}), got {v.shape}. The skeleton's channels per joint are"
+                f" {per_joint}, {c} in total; set them with Skeleton(names, parents, offsets, channels=[...]),"
+                " one tuple of labels such as ('Zrotation', 'Xrotation', 'Yrotation') per joint."
+            )
         frame_time = float(frame_time)
         if not frame_time >= 0 or not np.isfinite(frame_time):
             raise ValueError(f"`frame_time` must be a finite non-negative number, got {frame_time}")
@@ -100,10 +105,174 @@ class Motion:
 
         return format_bvh(self, decimals=decimals)
 
-    def fk(self):
-        """Forward kinematics: global positions (F, J, 3) and rotations (Rotation (F, J))."""
+    def fk(self, frames=None):
+        """Forward kinematics: global joint positions and rotations.
+
+        Parameters
+        ----------
+        frames : int, slice or array_like of int or bool, optional
+            The frames to compute; default all.
+
+        Returns
+        -------
+        positions : ndarray, shape (F, J, 3); (k, J, 3) for a slice or index array;
+            (J, 3) for an int
+        rotations : Rotation, shape (F, J), (k, J) or (J,) likewise
+
+        Examples
+        --------
+        >>> import kinemath
+        >>> m = kinemath.read_bvh(kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh"))
+        >>> pos, rot = m.fk(3)
+        >>> pos.shape, rot.shape, m.fk(slice(0, 4))[0].shape
+        ((25, 3), (25,), (4, 25, 3))
+        """
+        sk = self.skeleton
+        if frames is None:
+            q, t = self._decode()
+        else:
+            if isinstance(frames, (bool, np.bool_)):
+                raise TypeError("`frames` must be an int, a slice or an index array, got bool")
+            try:
+                v = self.values[frames]
+            except IndexError as e:
+                raise ValueError(f"`frames` {frames!r} does not index {len(self)} frames: {e}") from None
+            single = v.ndim == 1
+            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, np.atleast_2d(v))
+            if single:
+                q, t = q[0], t[0]
+        return forward_kinematics(sk.parents, sk.offsets, _raw(q), t)
+
+    # -------------------------------------------------- inverse kinematics
+
+    def ik(self, targets, *, fixed=None, method: str = "dls", joints=None, chain=None, orientations=None,
+           limits=None, weights=None, tolerance: float = 1e-6, angle_tolerance: float = 1e-6,
+           max_iterations: int | None = None, from_previous: bool = False, return_report: bool = False):
+        """Inverse kinematics on every frame: a new Motion whose effectors reach targets.
+
+        Solved by :func:`kinemath.ik.solve` on this clip's local rotations and
+        translations; the result is encoded back into channels with
+        :meth:`from_local` (so the root's position channels carry its translation).
+
+        Parameters
+        ----------
+        targets : dict of str to array_like, shape (F, 3) or (3,)
+            Joint name -> global target position, per frame or one for all frames.
+        fixed : str, optional
+            A joint whose global frame stays in place (see :mod:`kinemath.ik`).
+        method : {"dls", "ccd", "fabrik"}
+        joints : iterable of str, optional
+            The joints that may turn; default all. Not with ``chain``.
+        chain : (str, str), optional
+            The joints that may turn, from the first to the second inclusive: the
+            first must be an ancestor of the second (:meth:`Skeleton.chain`); with
+            ``fixed`` any two joints, joined through their common ancestor
+            (:meth:`Skeleton.path`).
+        orientations : dict of str to Rotation, shape (F,) or single, optional
+            Joint name -> global target orientation; such a joint needs no position
+            target.
+        limits : dict of str to ik.Hinge or ik.Cone, optional
+        weights : dict of str to float, optional
+            Weights of the effectors' position errors (default 1).
+        tolerance, angle_tolerance, max_iterations, from_previous
+            As in :func:`kinemath.ik.solve`.
+        return_report : bool
+            Also return the :class:`kinemath.ik.Report`.
+
+        Returns
+        -------
+        motion : Motion
+        report : ik.Report, only with ``return_report``
+
+        Raises
+        ------
+        ValueError
+            For unknown joint names (all listed), targets of the wrong shape, and the
+            errors of :func:`kinemath.ik.solve`.
+
+        Examples
+        --------
+        >>> import numpy as np, kinemath
+        >>> m = kinemath.read_bvh(kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh"))[:2]
+        >>> goal = m.fk(0)[0][m.skeleton["lShoulder"]] + [0.25, -0.2, 0.3]
+        >>> out, report = m.ik({"lWrist_end": goal}, fixed="RootJoint", chain=("lShoulder", "lWrist"),
+        ...                    return_report=True)
+        >>> report.all_converged, bool(np.abs(out.fk()[0][:, m.skeleton["lWrist_end"]] - goal).max() < 1e-5)
+        (True, True)
+        """
+        from kinemath import ik as _ik
+
+        sk = self.skeleton
+        f = len(self)
+        targets = {} if targets is None else dict(targets)
+        orientations = {} if orientations is None else dict(orientations)
+        limits = {} if limits is None else dict(limits)
+        weights = {} if weights is None else dict(weights)
+        joints = None if joints is None else [joints] if isinstance(joints, str) else list(joints)
+        if chain is not None and joints is not None:
+            raise ValueError("give `joints` or `chain`, not both")
+        if chain is not None and (isinstance(chain, str) or len(chain) != 2):
+            raise ValueError(f"`chain` must be a pair of joint names (first, last), got {chain!r}")
+        named = [*targets, *orientations, *limits, *weights, *(() if fixed is None else (fixed,)),
+                 *(joints or ()), *(chain or ())]
+        unknown = []
+        for n in named:
+            if (not isinstance(n, str) or n not in sk.names) and n not in unknown:
+                unknown.append(n)
+        if unknown:
+            raise ValueError(f"unknown joint names: {', '.join(map(repr, unknown))}")
+        if not targets and not orientations:
+            raise ValueError("`targets` (or `orientations`) must name at least one joint")
+        effectors = list(dict.fromkeys([*targets, *orientations]))
+        eff = [sk.index(n) for n in effectors]
+        stray = [n for n in weights if n not in targets]
+        if stray:
+            raise ValueError(f"`weights` names joints without a position target: {', '.join(map(repr, stray))}")
+
+        tp = np.zeros((f, len(eff), 3))
+        for k, n in enumerate(effectors):
+            if n not in targets:
+                continue
+            a = as_float_array(targets[n], f"targets[{n!r}]")
+            if a.shape not in ((3,), (f, 3)):
+                raise ValueError(f"Expected `targets[{n!r}]` to have shape (3,) or ({f}, 3), got {a.shape}.")
+            tp[:, k] = a
+        w = [float(weights.get(n, 1.0)) if n in targets else 0.0 for n in effectors]
+        to = None
+        ow = None
+        if orientations:
+            to = np.zeros((f, len(eff), 4))
+            to[..., 3] = 1.0
+            for k, n in enumerate(effectors):
+                if n not in orientations:
+                    continue
+                r = orientations[n]
+                if not isinstance(r, Rotation):
+                    raise TypeError(f"`orientations[{n!r}]` must be a kinemath.Rotation, got {type(r).__name__}")
+                qn = r._quat
+                if qn.shape not in ((4,), (f, 4)):
+                    raise ValueError(
+                        f"Expected `orientations[{n!r}]` to be a single Rotation or of shape ({f},), got {r.shape}."
+                    )
+                to[:, k] = qn
+            ow = [1.0 if n in orientations else 0.0 for n in effectors]
+            to = _raw(to)
+
+        if chain is not None:
+            movable = sk.chain(*chain) if fixed is None else sk.path(*chain)
+        elif joints is not None:
+            movable = [sk.index(n) for n in joints]
+        else:
+            movable = None
         q, t = self._decode()
-        return forward_kinematics(self.skeleton.parents, self.skeleton.offsets, _raw(q), t)
+        rot, tr, report = _ik.solve(
+            sk.parents, _raw(q), t, eff, tp, target_orientations=to, movable=movable,
+            fixed=None if fixed is None else sk.index(fixed), method=method, weights=w, orientation_weights=ow,
+            limits={sk.index(n): lim for n, lim in limits.items()}, tolerance=tolerance,
+            angle_tolerance=angle_tolerance, max_iterations=max_iterations, from_previous=from_previous,
+        )
+        out = Motion.from_local(sk, rot, tr, self.frame_time)
+        return (out, report) if return_report else out
 
     # ------------------------------------------------------------- encoding
 

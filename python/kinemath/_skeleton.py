@@ -39,7 +39,10 @@ def _parents(parents) -> np.ndarray:
 
 
 def forward_kinematics(parents, offsets, local_rotations: Rotation, local_translations=None):
-    """Global joint positions and rotations of a skeleton over frames.
+    """Global joint positions and rotations of a skeleton, for one pose or over frames.
+
+    A single pose (rotations of shape ``(J,)``) gives single-pose results, as
+    Rotation's single/stacked rule does.
 
     Parameters
     ----------
@@ -47,14 +50,14 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
         Topological order (``parents[j] < j``), ``-1`` for roots.
     offsets : array_like, shape (J, 3)
         Each joint's translation from its parent (a root's: from the origin).
-    local_rotations : Rotation, shape (F, J)
-    local_translations : array_like, shape (F, J, 3), optional
+    local_rotations : Rotation, shape (F, J) or (J,)
+    local_translations : array_like, shape (F, J, 3) or (J, 3), optional
         Per-frame translations replacing ``offsets``.
 
     Returns
     -------
-    positions : ndarray, shape (F, J, 3)
-    rotations : Rotation, shape (F, J)
+    positions : ndarray, shape (F, J, 3), or (J, 3) for a single pose
+    rotations : Rotation, shape (F, J), or (J,) for a single pose
 
     Examples
     --------
@@ -63,14 +66,29 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     >>> pos.round(12) + 0.0
     array([[[0., 0., 0.],
             [0., 1., 0.]]])
+    >>> pos, rot = forward_kinematics([-1, 0], [[0, 0, 0], [1, 0, 0]], r[0])  # a single pose
+    >>> pos.round(12) + 0.0, rot.shape
+    (array([[0., 0., 0.],
+           [0., 1., 0.]]), (2,))
     """
     par = _parents_array(parents)
     off = as_float_array(offsets, "offsets")
     q = _rotation_arg(local_rotations, "local_rotations")._quat
-    if q.ndim != 3:
-        raise ValueError(f"Expected `local_rotations` to have shape (F, J), got {local_rotations.shape}.")
+    if q.ndim not in (2, 3):
+        raise ValueError(f"Expected `local_rotations` to have shape (J,) or (F, J), got {local_rotations.shape}.")
+    single = q.ndim == 2
     lt = None if local_translations is None else as_float_array(local_translations, "local_translations")
-    pos, rot = _core.skeleton_forward_kinematics(par, off, q, lt)
+    if single:
+        q = q[None]
+        if lt is not None:
+            if lt.ndim != 2:
+                raise ValueError(
+                    f"Expected `local_translations` to have shape (J, 3) for a single pose, got {lt.shape}."
+                )
+            lt = lt[None]
+    pos, rot = _core.skeleton_forward_kinematics(par, off, np.ascontiguousarray(q), lt)
+    if single:
+        return pos[0], _raw(rot[0])
     return pos, _raw(rot)
 
 
@@ -86,24 +104,51 @@ def _rotation_arg(r, name: str) -> Rotation:
 
 def local_from_global(parents, positions, rotations: Rotation):
     """The inverse of :func:`forward_kinematics`: local rotations and translations from
-    global positions ``(F, J, 3)`` and rotations (Rotation ``(F, J)``), taken in the
-    order ``forward_kinematics`` returns them.
+    global positions and rotations, taken in the order ``forward_kinematics`` returns
+    them.
 
     ``R_j = G_parent^-1 G_j`` and ``t_j = G_parent^-1 (p_j - p_parent)``.
 
+    Parameters
+    ----------
+    parents : array_like of int, shape (J,)
+    positions : array_like, shape (F, J, 3) or (J, 3)
+    rotations : Rotation, shape (F, J) or (J,)
+        A single pose (``(J, 3)`` and ``(J,)``) gives single-pose results.
+
     Returns
     -------
-    local_rotations : Rotation, shape (F, J)
-    local_translations : ndarray, shape (F, J, 3)
+    local_rotations : Rotation, shape (F, J) or (J,)
+    local_translations : ndarray, shape (F, J, 3) or (J, 3)
+
+    Examples
+    --------
+    >>> lr, lt = local_from_global([-1, 0], [[0, 0, 0], [0, 1, 0]], Rotation.from_euler("z", [[90], [90]], degrees=True))
+    >>> lr.as_euler("zyx", degrees=True).round(12) + 0.0, lt.round(12) + 0.0
+    (array([[90.,  0.,  0.],
+           [ 0.,  0.,  0.]]), array([[0., 0., 0.],
+           [1., 0., 0.]]))
     """
     par = _parents_array(parents)
     rotations = _rotation_arg(rotations, "rotations")
     p = as_float_array(positions, "positions")
-    lr, lt = _core.skeleton_local_from_global(par, p, rotations._quat)
+    q = rotations._quat
+    single = q.ndim == 2
+    if single:
+        if p.ndim != 2:
+            raise ValueError(f"Expected `positions` to have shape (J, 3) for a single pose, got {p.shape}.")
+        p, q = p[None], q[None]
+    lr, lt = _core.skeleton_local_from_global(par, np.ascontiguousarray(p), np.ascontiguousarray(q))
+    if single:
+        return _raw(lr[0]), lt[0]
     return _raw(lr), lt
 
 
 _NAME_ENCODINGS = ("utf-8", "latin-1")
+
+
+ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+JOINT_CHANNELS = ("Zrotation", "Xrotation", "Yrotation")
 
 
 @dataclass(eq=False)
@@ -117,29 +162,38 @@ class Skeleton:
     parents : ndarray of int64, shape (J,)
         ``-1`` for roots; topological order.
     offsets : ndarray, shape (J, 3)
-    channels : list of tuple of str
-        Per joint, its BVH channel labels in file order (``()`` for none).
-    end_site : ndarray of bool, shape (J,)
-        True for joints that come from ``End Site`` blocks.
+    channels : list of tuple of str, optional
+        Per joint, its BVH channel labels in file order (``()`` for none). Default:
+        each root ``Xposition Yposition Zposition Zrotation Xrotation Yrotation``,
+        every other joint ``Zrotation Xrotation Yrotation``, and none for end sites.
+    end_site : ndarray of bool, shape (J,), optional
+        True for joints that come from ``End Site`` blocks. Default: the joints
+        without children whose names end in ``_end``.
     name_encoding : {"utf-8", "latin-1"}
         How the names are stored in a BVH file: ``"latin-1"`` for files whose names
         are not valid UTF-8 (see CONVENTIONS.md, "BVH files"). Not part of equality.
 
+    Wherever a method takes a joint, it takes its index or its name.
+
     Examples
     --------
     >>> sk = Skeleton(["Hips", "Leg", "Leg"], [-1, 0, 0], [[0, 0, 0], [1, 0, 0], [-1, 0, 0]])
-    >>> sk.index("Hips")
-    0
+    >>> sk.index("Hips"), sk["Hips"]
+    (0, 0)
     >>> sk.index("Leg")
     Traceback (most recent call last):
     ...
     ValueError: joint name 'Leg' is ambiguous: joints 1 and 2 are named so; use an index
+    >>> sk = Skeleton(["Hips", "Spine", "Head_end"], [-1, 0, 1], [[0, 0, 0], [0, 1, 0], [0, 1, 0]])
+    >>> sk.channels[0], sk.channels[1], sk.channels[2], sk.end_site.tolist()
+    (('Xposition', 'Yposition', 'Zposition', 'Zrotation', 'Xrotation', 'Yrotation'), \
+('Zrotation', 'Xrotation', 'Yrotation'), (), [False, False, True])
     """
 
     names: list[str]
     parents: np.ndarray
     offsets: np.ndarray
-    channels: list[tuple[str, ...]] = field(default_factory=list)
+    channels: list[tuple[str, ...]] | None = None
     end_site: np.ndarray | None = None
     name_encoding: str = "utf-8"
 
@@ -152,14 +206,52 @@ class Skeleton:
             raise ValueError(f"Expected `offsets` to have shape ({j}, 3), got {self.offsets.shape}.")
         if len(self.names) != j:
             raise ValueError(f"Expected {j} joint names, got {len(self.names)}.")
-        if not self.channels:
-            self.channels = [() for _ in range(j)]
+        if self.end_site is None:
+            has_child = np.zeros(j, bool)
+            has_child[self.parents[self.parents >= 0]] = True
+            self.end_site = np.array([n.endswith("_end") for n in self.names], bool) & ~has_child
+        else:
+            self.end_site = np.asarray(self.end_site, bool).copy()
+            if self.end_site.shape != (j,):
+                raise ValueError(f"Expected `end_site` to have shape ({j},), got {self.end_site.shape}.")
+        if self.channels is None:
+            self.channels = [
+                () if self.end_site[i] else ROOT_CHANNELS if self.parents[i] < 0 else JOINT_CHANNELS for i in range(j)
+            ]
         self.channels = [tuple(c) for c in self.channels]
         if len(self.channels) != j:
             raise ValueError(f"Expected channels for {j} joints, got {len(self.channels)}.")
-        self.end_site = np.zeros(j, bool) if self.end_site is None else np.asarray(self.end_site, bool).copy()
         if self.name_encoding not in _NAME_ENCODINGS:
             raise ValueError(f"`name_encoding` must be 'utf-8' or 'latin-1', got {self.name_encoding!r}.")
+
+    def joint(self, joint) -> int:
+        """The index of a joint given by index (negative counts from the end) or name.
+
+        Raises
+        ------
+        ValueError
+            For an index out of range, or a name no joint or several joints have.
+        TypeError
+            For anything else.
+
+        Examples
+        --------
+        >>> sk = Skeleton(["a", "b"], [-1, 0], [[0, 0, 0], [1, 0, 0]])
+        >>> sk.joint("b"), sk.joint(-1)
+        (1, 1)
+        """
+        if isinstance(joint, str):
+            return self.index(joint)
+        if isinstance(joint, (bool, np.bool_)) or not isinstance(joint, (int, np.integer)):
+            raise TypeError(f"a joint is an index or a name, got {type(joint).__name__}")
+        n = len(self)
+        if not -n <= int(joint) < n:
+            raise ValueError(f"joint index {int(joint)} is out of range for {n} joints")
+        return int(joint) % n
+
+    def __getitem__(self, name) -> int:
+        """``skeleton["name"]``: the joint's index, as :meth:`index`."""
+        return self.joint(name)
 
     def __len__(self) -> int:
         return self.parents.size
@@ -177,6 +269,83 @@ class Skeleton:
             raise ValueError(f"joint name {name!r} is ambiguous: joints {listed} are named so; use an index")
         return hits[0]
 
+    def children(self, joint) -> list[int]:
+        """The indices of the joint's children, in order.
+
+        Examples
+        --------
+        >>> Skeleton(["r", "a", "b"], [-1, 0, 0], [[0, 0, 0], [1, 0, 0], [-1, 0, 0]]).children("r")
+        [1, 2]
+        """
+        return np.flatnonzero(self.parents == self.joint(joint)).tolist()
+
+    def _ancestors(self, j: int) -> list[int]:
+        """``j``, its parent, ... up to its root."""
+        out = [j]
+        while self.parents[out[-1]] >= 0:
+            out.append(int(self.parents[out[-1]]))
+        return out
+
+    def _label(self, j: int) -> str:
+        return f"{self.names[j]!r} ({j})"
+
+    def path(self, a, b) -> list[int]:
+        """The joints from ``a`` to ``b`` through their common ancestor, inclusive.
+
+        ValueError if they are in different trees.
+
+        Examples
+        --------
+        >>> sk = Skeleton(["r", "a", "a2", "b"], [-1, 0, 1, 0], [[0, 0, 0], [1, 0, 0], [1, 0, 0], [-1, 0, 0]])
+        >>> sk.path("a2", "b")
+        [2, 1, 0, 3]
+        """
+        ia, ib = self.joint(a), self.joint(b)
+        up_a, up_b = self._ancestors(ia), self._ancestors(ib)
+        common = set(up_b)
+        for k, j in enumerate(up_a):
+            if j in common:
+                return up_a[: k + 1] + up_b[: up_b.index(j)][::-1]
+        raise ValueError(f"joints {self._label(ia)} and {self._label(ib)} are in different trees: no path joins them")
+
+    def chain(self, a, b) -> list[int]:
+        """The joints from ``a`` down to ``b``, inclusive; ``a`` must be an ancestor of
+        ``b`` (or ``b`` itself).
+
+        Examples
+        --------
+        >>> sk = Skeleton(["r", "a", "a2", "b"], [-1, 0, 1, 0], [[0, 0, 0], [1, 0, 0], [1, 0, 0], [-1, 0, 0]])
+        >>> sk.chain("r", "a2")
+        [0, 1, 2]
+        >>> sk.chain("a", "b")
+        Traceback (most recent call last):
+        ...
+        ValueError: joint 'a' (1) is not an ancestor of joint 'b' (3); Skeleton.path(a, b) joins them through their common ancestor
+        """
+        ia, ib = self.joint(a), self.joint(b)
+        up = self._ancestors(ib)
+        if ia not in up:
+            raise ValueError(
+                f"joint {self._label(ia)} is not an ancestor of joint {self._label(ib)}; Skeleton.path(a, b) joins"
+                " them through their common ancestor"
+            )
+        return up[: up.index(ia) + 1][::-1]
+
+    def subtree(self, joint) -> np.ndarray:
+        """A boolean mask of shape (J,): the joint and its descendants.
+
+        Examples
+        --------
+        >>> Skeleton(["r", "a", "a2", "b"], [-1, 0, 1, 0], np.zeros((4, 3))).subtree("a").tolist()
+        [False, True, True, False]
+        """
+        j = self.joint(joint)
+        mask = np.zeros(len(self), bool)
+        mask[j] = True
+        for i in range(j + 1, len(self)):
+            mask[i] = self.parents[i] >= 0 and mask[self.parents[i]]
+        return mask
+
     def rest_positions(self) -> np.ndarray:
         """Joint positions in the rest pose (every rotation the identity): the offsets
         summed along each chain, shape (J, 3).
@@ -192,7 +361,7 @@ class Skeleton:
 
     def rotation_order(self, joint: int) -> str:
         """The joint's rotation channel order as an intrinsic sequence, e.g. ``"ZXY"``."""
-        return "".join(c[0] for c in self.channels[joint] if c.endswith("rotation"))
+        return "".join(c[0] for c in self.channels[self.joint(joint)] if c.endswith("rotation"))
 
     def copy(self) -> Skeleton:
         return Skeleton(list(self.names), self.parents.copy(), self.offsets.copy(), list(self.channels),
