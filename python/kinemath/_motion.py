@@ -138,7 +138,7 @@ class Motion:
             except IndexError as e:
                 raise ValueError(f"`frames` {frames!r} does not index {len(self)} frames: {e}") from None
             single = v.ndim == 1
-            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, np.atleast_2d(v))
+            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, np.ascontiguousarray(np.atleast_2d(v)))
             if single:
                 q, t = q[0], t[0]
         return forward_kinematics(sk.parents, sk.offsets, _raw(q), t)
