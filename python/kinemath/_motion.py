@@ -153,6 +153,8 @@ class Motion:
         Solved by :func:`kinemath.ik.solve` on this clip's local rotations and
         translations; the result is encoded back into channels with
         :meth:`from_local` (so the root's position channels carry its translation).
+        The channels of a joint in a frame the solve leaves unchanged keep their
+        values exactly.
 
         Parameters
         ----------
@@ -272,6 +274,12 @@ class Motion:
             angle_tolerance=angle_tolerance, max_iterations=max_iterations, from_previous=from_previous,
         )
         out = Motion.from_local(sk, rot, tr, self.frame_time)
+        if out.skeleton.channels == sk.channels:
+            # joints the solve left as they were keep their channel values bit for bit
+            same = np.all(rot._quat == q, axis=-1) & np.all(tr == t, axis=-1)
+            owner = np.repeat(np.arange(len(sk)), [len(c) for c in sk.channels])
+            keep = same[:, owner]
+            out.values[keep] = self.values[keep]
         return (out, report) if return_report else out
 
     # ------------------------------------------------------------- encoding

@@ -266,3 +266,164 @@ def test_limit_arguments_are_checked():
         ik.Hinge([1, 0, 0], 1.0, -1.0)
     with pytest.raises(TypeError, match=r"`limits\[0\]` must be a kinemath.ik.Hinge or Cone, got tuple"):
         ik.solve(ARM[0], Rotation.identity(4), ARM[1], [3], [[1.0, 1.0, 0.0]], limits={0: (0, 1)})
+
+
+# ---------------------------------------------------------------------------------
+# Motion.ik: the same cases by joint name on the clip, checked on the FK of the
+# returned Motion's decoded channels
+# ---------------------------------------------------------------------------------
+
+
+def _motion_fk(m):
+    return scipy_fk(m.skeleton.parents, m.local_rotations.as_quat(), m.local_translations)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_motion_ik_fixed_root_chain(walk, method):
+    m = walk[:3]
+    sk = m.skeleton
+    p0, _ = _motion_fk(m)
+    target = p0[0, sk.index("lShoulder")] + np.array([0.25, -0.2, 0.3])
+    out, rep = m.ik({"lWrist_end": target}, fixed="RootJoint", chain=("lShoulder", "lWrist"), method=method,
+                    tolerance=TOL[method], return_report=True)
+    assert isinstance(out, km.Motion) and len(out) == 3 and rep.all_converged, rep
+    pos, _ = _motion_fk(out)
+    assert np.linalg.norm(pos[:, sk.index("lWrist_end")] - target, axis=-1).max() <= TOL[method] + 1e-12
+    np.testing.assert_allclose(bone_lengths(sk.parents, pos), bone_lengths(sk.parents, p0), rtol=0, atol=1e-12)
+    # only the chain's channels change: 6 root channels, then 3 per joint before lShoulder
+    first, last = 6 + 3 * 7, 6 + 3 * 10
+    np.testing.assert_array_equal(out.values[:, :first], m.values[:, :first])
+    np.testing.assert_array_equal(out.values[:, last:], m.values[:, last:])
+    assert out.skeleton == sk
+    assert np.abs(out.values[:, first:last] - m.values[:, first:last]).max() > 1.0
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_motion_ik_fixed_toe_moves_the_root(walk, method):
+    m = walk[:2]
+    sk = m.skeleton
+    p0, _ = _motion_fk(m)
+    toe, wrist = sk.index("lToeJoint_end"), sk.index("lWrist")
+    target = p0[:, wrist] + np.array([0.1, 0.15, -0.2])
+    out, rep = m.ik({"lWrist": target}, fixed="lToeJoint_end", chain=("lToeJoint_end", "lWrist"), method=method,
+                    tolerance=TOL[method], max_iterations=2000, return_report=True)
+    assert rep.all_converged, rep
+    pos, _ = _motion_fk(out)
+    assert np.linalg.norm(pos[:, wrist] - target, axis=-1).max() <= TOL[method] + 1e-12
+    assert np.abs(pos[:, toe] - p0[:, toe]).max() < 1e-12
+    assert np.abs(pos[:, 0] - p0[:, 0]).max() > 1e-6  # the root moved ...
+    np.testing.assert_allclose(out.values[:, :3], pos[:, 0], rtol=0, atol=1e-12)  # ... in its position channels
+    np.testing.assert_allclose(bone_lengths(sk.parents, pos), bone_lengths(sk.parents, p0), rtol=0, atol=1e-12)
+    # the right leg and arm are outside the path: their channels stay
+    right = [c for j in ("rHip", "rKnee", "rAnkle", "rToeJoint", "rShoulder", "rElbow", "rWrist")
+             for c in range(6 + 3 * (sk.index(j) - sum(sk.end_site[: sk.index(j)]) - 1),
+                            9 + 3 * (sk.index(j) - sum(sk.end_site[: sk.index(j)]) - 1))]
+    np.testing.assert_array_equal(out.values[:, right], m.values[:, right])
+
+
+def test_motion_ik_every_frame_from_the_shoulder(walk):
+    sk = walk.skeleton
+    p0, _ = _motion_fk(walk)
+    targets = p0[:, sk.index("RootJoint")] + np.array([0.3, 0.45, 0.25])
+    out, rep = walk.ik({"lWrist_end": targets}, joints=["lShoulder", "lElbow", "lWrist"], from_previous=True,
+                       tolerance=1e-9, return_report=True)
+    pos, _ = _motion_fk(out)
+    miss = np.linalg.norm(pos[:, sk.index("lWrist_end")] - targets, axis=-1)
+    np.testing.assert_allclose(miss, rep.position_error[:, 0], rtol=1e-6, atol=1e-11)
+    assert rep.converged.mean() > 0.9 and np.all(miss[rep.converged] <= 1e-9 + 1e-11)
+    np.testing.assert_allclose(bone_lengths(sk.parents, pos), bone_lengths(sk.parents, p0), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(pos[:, 0], p0[:, 0])  # no fixed joint: the root stays
+    # the solve is the one ik.solve gives on the clip's arrays
+    rot, _, rep2 = ik.solve(sk.parents, walk.local_rotations, walk.local_translations, [sk.index("lWrist_end")],
+                            targets[:, None], movable=sk.chain("lShoulder", "lWrist"), tolerance=1e-9,
+                            from_previous=True)
+    np.testing.assert_array_equal(rep.position_error, rep2.position_error)
+
+
+def test_motion_ik_orientation_and_hinge_limit(walk):
+    m = walk[:1]
+    sk = m.skeleton
+    p0, g0 = _motion_fk(m)
+    wrist, elbow = sk.index("lWrist"), sk.index("lElbow")
+    target = p0[0, wrist] + np.array([0.05, 0.05, 0.05])
+    goal = SR.from_quat(g0[0, wrist]) * SR.from_euler("x", 20, degrees=True)
+    # the hinge axis: the elbow's own rotation axis in the clip, so the start obeys it
+    axis = SR.from_quat(m.local_rotations.as_quat()[0, elbow]).as_rotvec()
+    axis /= np.linalg.norm(axis)
+    out, rep = m.ik({"lWrist": target}, orientations={"lWrist": Rotation.from_quat(goal.as_quat())},
+                    fixed="RootJoint", chain=("lTorso_Clavicle", "lWrist"), limits={"lElbow": ik.Hinge(axis, -2.5, 2.5)},
+                    tolerance=1e-9, angle_tolerance=1e-9, max_iterations=500, return_report=True)
+    assert rep.all_converged, rep
+    pos, glob = _motion_fk(out)
+    assert np.linalg.norm(pos[0, wrist] - target) <= 1e-9 + 1e-11
+    assert angle(glob[0, wrist], goal.as_quat()) <= 1e-9 + 1e-10
+    rv = SR.from_quat(out.local_rotations.as_quat()[0, elbow]).as_rotvec()
+    assert np.linalg.norm(np.cross(rv, axis)) < 1e-10  # the elbow turns about its hinge axis only
+    free = m.ik({"lWrist": target}, orientations={"lWrist": Rotation.from_quat(goal.as_quat())}, fixed="RootJoint",
+                chain=("lTorso_Clavicle", "lWrist"), tolerance=1e-9, angle_tolerance=1e-9, max_iterations=500)
+    rv = SR.from_quat(free.local_rotations.as_quat()[0, elbow]).as_rotvec()
+    assert np.linalg.norm(np.cross(rv, axis)) > 1e-3  # without the limit it would not
+
+
+def test_motion_ik_orientation_only_effector(walk):
+    m = walk[:2]
+    sk = m.skeleton
+    _, g0 = _motion_fk(m)
+    wrist = sk.index("lWrist")
+    goal = SR.from_quat(g0[:, wrist]) * SR.from_euler("y", 20, degrees=True)
+    out = m.ik(None, orientations={"lWrist": Rotation.from_quat(goal.as_quat())}, chain=("lShoulder", "lWrist"),
+               angle_tolerance=1e-10)
+    _, glob = _motion_fk(out)
+    assert angle(glob[:, wrist], goal.as_quat()).max() <= 1e-10 + 1e-11
+
+
+def test_motion_ik_weights_by_name(walk):
+    """Two effectors pulled apart: the heavier one gets closer to its target."""
+    m = walk[:1]
+    p0, _ = _motion_fk(m)
+    sk = m.skeleton
+    far = {"lWrist_end": p0[0, sk.index("lWrist_end")] + [0.5, 0, 0],
+           "lElbow": p0[0, sk.index("lElbow")] - [0.5, 0, 0]}
+    _, rep = m.ik(far, chain=("lShoulder", "lWrist"), weights={"lWrist_end": 10.0}, return_report=True)
+    assert rep.position_error[0, 0] < rep.position_error[0, 1]
+    _, rep = m.ik(far, chain=("lShoulder", "lWrist"), weights={"lElbow": 10.0}, return_report=True)
+    assert rep.position_error[0, 0] > rep.position_error[0, 1]
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, message",
+    [
+        (dict(targets={"lWrist": [0, 0, 0], "nose": [0, 0, 0]}, fixed="hip", joints=["lElbow", "tail"]), ValueError,
+         r"^unknown joint names: 'nose', 'hip', 'tail'$"),
+        (dict(limits={"knee": ik.Hinge([1, 0, 0])}), ValueError, r"^unknown joint names: 'knee'$"),
+        (dict(chain=("lShoulder", "lWristy")), ValueError, r"^unknown joint names: 'lWristy'$"),
+        (dict(chain=("lWrist", "lShoulder")), ValueError,
+         r"^joint 'lWrist' \(11\) is not an ancestor of joint 'lShoulder' \(9\)"),
+        (dict(chain=("lShoulder",)), ValueError, r"^`chain` must be a pair of joint names \(first, last\), got"),
+        (dict(chain=("lShoulder", "lWrist"), joints=["lElbow"]), ValueError, r"^give `joints` or `chain`, not both$"),
+        (dict(targets={}), ValueError, r"^`targets` \(or `orientations`\) must name at least one joint$"),
+        (dict(targets={"lWrist": np.zeros((5, 3))}), ValueError,
+         r"^Expected `targets\['lWrist'\]` to have shape \(3,\) or \(2, 3\), got \(5, 3\)\.$"),
+        (dict(weights={"lElbow": 2.0}), ValueError, r"^`weights` names joints without a position target: 'lElbow'$"),
+        (dict(orientations={"lWrist": Rotation.identity(3)}), ValueError,
+         r"^Expected `orientations\['lWrist'\]` to be a single Rotation or of shape \(2,\), got \(3,\)\.$"),
+        (dict(orientations={"lWrist": np.eye(3)}), TypeError,
+         r"^`orientations\['lWrist'\]` must be a kinemath.Rotation, got ndarray$"),
+        (dict(method="newton"), ValueError, r"^`method` must be one of \('ccd', 'fabrik', 'dls'\), got 'newton'\.$"),
+    ],
+)
+def test_motion_ik_bad_arguments(walk, kwargs, exc, message):
+    args = dict(targets={"lWrist": [0.0, 1.0, 0.0]})
+    args.update(kwargs)
+    targets = args.pop("targets")
+    with pytest.raises(exc, match=message):
+        walk[:2].ik(targets, **args)
+
+
+def test_motion_ik_does_not_mutate(walk):
+    m = walk[:2]
+    v0 = m.values.copy()
+    t = np.array([0.0, 1.0, 0.3])
+    m.ik({"lWrist": t}, chain=("lShoulder", "lWrist"))
+    np.testing.assert_array_equal(m.values, v0)
+    np.testing.assert_array_equal(t, [0.0, 1.0, 0.3])
