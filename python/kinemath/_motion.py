@@ -397,8 +397,8 @@ class Motion:
         sk.offsets, v = _core.motion_scale(as_float_array(sk.offsets, "offsets"), self.values, is_position, factor)
         return Motion(sk, v, self.frame_time)
 
-    def split_facing(self, up: str = "y", joint: int = 0):
-        """Split a joint's global rotation ``R = facing * rest`` with ``facing`` about the
+    def split_facing(self, up: str = "y", joint: int | str = 0):
+        """Split a joint's global rotation (the joint by index or name) ``R = facing * rest`` with ``facing`` about the
         vertical axis ``up`` (the character's heading) and ``rest`` its tilt.
 
         Returns
@@ -408,17 +408,17 @@ class Motion:
         axis = [0.0, 0.0, 0.0]
         axis["xyz".index(up.lower())] = 1.0
         _, rot = self.fk()
-        return swing_twist_facing(rot[:, joint], axis)
+        return swing_twist_facing(rot[:, self.skeleton.joint(joint)], axis)
 
     def mirror(self, pairs: dict[str, str], axis: str = "x") -> Motion:
         """Mirror left and right: reflect across the plane normal to ``axis`` and swap
-        the data of each joint pair in ``pairs`` (``{"LeftArm": "RightArm", ...}``;
-        either direction is enough)."""
+        the data of each joint pair in ``pairs`` (``{"LeftArm": "RightArm", ...}``, by
+        name or index; either direction is enough)."""
         k = "xyz".index(axis.lower())
         names = self.skeleton.names
         swap = np.arange(len(names))
         for a, b in pairs.items():
-            ia, ib = self.skeleton.index(a), self.skeleton.index(b)
+            ia, ib = self.skeleton.joint(a), self.skeleton.joint(b)
             swap[ia], swap[ib] = ib, ia
         q, t = self._decode()
         return self._with_local(*_core.motion_mirror(q, t, swap.tolist(), k))

@@ -20,6 +20,9 @@ their translations.
 
 Targets that cannot be reached are approached as far as the chain allows. The
 :class:`Report` gives the remaining miss. The result is always finite.
+
+:meth:`kinemath.Motion.ik` runs :func:`solve` on a clip by joint name and returns a
+new Motion.
 """
 
 from __future__ import annotations
