@@ -230,3 +230,23 @@ def test_single_pose_shape_errors(walk):
         km.local_from_global(sk.parents, np.zeros((1, 25, 3)), lr)
     with pytest.raises(ValueError, match=r"^Expected `local_rotations` to have shape \(J,\) or \(F, J\), got \(\)\.$"):
         km.forward_kinematics(sk.parents, sk.offsets, Rotation.identity())
+
+
+def test_default_channel_skeleton_round_trips_through_a_bvh_file():
+    s = Skeleton(["Hips", "Spine", "Head_end", "Leg", "Leg_end"], [-1, 0, 1, 0, 3],
+                 [[0, 0, 0], [0, 1, 0], [0, 1, 0], [0.2, -1, 0], [0, -1, 0]])
+    values = np.arange(2 * 12, dtype=float).reshape(2, 12)
+    m = Motion(s, values, 1 / 30)
+    text = m.to_bvh()
+    assert "End Site" in text and text.count("CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation") == 1
+    back = km.parse_bvh(text)
+    assert back.skeleton == s
+    np.testing.assert_array_equal(back.values, values)
+
+
+def test_motion_methods_take_joint_names(walk):
+    facing_by_name, rest_by_name = walk.split_facing(joint="RootJoint")
+    facing, rest = walk.split_facing(joint=0)
+    np.testing.assert_array_equal(facing_by_name.as_quat(), facing.as_quat())
+    pairs = {"lHip": "rHip"}
+    np.testing.assert_array_equal(walk.mirror(pairs).values, walk.mirror({1: 20}).values)
