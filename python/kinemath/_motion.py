@@ -133,12 +133,17 @@ class Motion:
         else:
             if isinstance(frames, (bool, np.bool_)):
                 raise TypeError("`frames` must be an int, a slice or an index array, got bool")
+            if not isinstance(frames, (int, np.integer, slice)):
+                frames = np.asarray(frames)
+                if frames.ndim != 1:
+                    raise ValueError(f"`frames` as an array must be 1-D, got shape {frames.shape}")
             try:
                 v = self.values[frames]
             except IndexError as e:
                 raise ValueError(f"`frames` {frames!r} does not index {len(self)} frames: {e}") from None
             single = v.ndim == 1
-            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, np.ascontiguousarray(np.atleast_2d(v)))
+            v = np.ascontiguousarray(np.atleast_2d(v))
+            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, v)
             if single:
                 q, t = q[0], t[0]
         return forward_kinematics(sk.parents, sk.offsets, _raw(q), t)

@@ -200,6 +200,12 @@ def test_fk_frames_errors(walk):
         walk.fk(182)
     with pytest.raises(TypeError, match=r"^`frames` must be an int, a slice or an index array, got bool$"):
         walk.fk(True)
+    with pytest.raises(ValueError, match=r"^`frames` as an array must be 1-D, got shape \(1, 2\)$"):
+        walk.fk([[0, 1]])
+    with pytest.raises(ValueError, match=r"^`frames` array\(\[0\.5\]\) does not index 182 frames: arrays used as"):
+        walk.fk([0.5])
+    p, _ = walk.fk((0, 1))
+    assert p.shape == (2, 25, 3)
 
 
 def test_forward_kinematics_and_its_inverse_on_a_single_pose(walk):
