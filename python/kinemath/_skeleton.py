@@ -168,7 +168,8 @@ class Skeleton:
         every other joint ``Zrotation Xrotation Yrotation``, and none for end sites.
     end_site : ndarray of bool, shape (J,), optional
         True for joints that come from ``End Site`` blocks. Default: the joints
-        without children whose names end in ``_end``.
+        without children (nor channels, where ``channels`` is given) whose names end
+        in ``_end``.
     name_encoding : {"utf-8", "latin-1"}
         How the names are stored in a BVH file: ``"latin-1"`` for files whose names
         are not valid UTF-8 (see CONVENTIONS.md, "BVH files"). Not part of equality.
@@ -210,6 +211,8 @@ class Skeleton:
             has_child = np.zeros(j, bool)
             has_child[self.parents[self.parents >= 0]] = True
             self.end_site = np.array([n.endswith("_end") for n in self.names], bool) & ~has_child
+            if self.channels is not None and len(self.channels) == j:
+                self.end_site &= np.array([len(c) == 0 for c in self.channels], bool)
         else:
             self.end_site = np.asarray(self.end_site, bool).copy()
             if self.end_site.shape != (j,):

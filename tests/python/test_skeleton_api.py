@@ -136,6 +136,8 @@ def test_default_channels_and_end_sites():
     assert s.end_site.tolist() == [False, False, True, False, False]
     told = Skeleton(names, [-1, 0, 1, 1, 3], np.ones((5, 3)), end_site=[False] * 5)
     assert told.channels == [ROOT6, ZXY, ZXY, ZXY, ZXY]
+    given = Skeleton(["r", "a_end", "b_end"], [-1, 0, 0], np.ones((3, 3)), channels=[ROOT6, ZXY, ()])
+    assert given.end_site.tolist() == [False, False, True]
     two_roots = Skeleton(["a", "b"], [-1, -1], np.zeros((2, 3)))
     assert two_roots.channels == [ROOT6, ROOT6]
 
