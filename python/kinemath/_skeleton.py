@@ -79,6 +79,10 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     single = q.ndim == 2
     lt = None if local_translations is None else as_float_array(local_translations, "local_translations")
     if single:
+        if q.shape[0] != par.size:
+            raise ValueError(
+                f"Expected `local_rotations` to have shape ({par.size},) or (F, {par.size}), got {local_rotations.shape}."
+            )
         q = q[None]
         if lt is not None:
             if lt.ndim != 2:

@@ -248,3 +248,29 @@ def no_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         yield
+
+
+def scipy_fk(parents, local_quats, translations):
+    """Forward kinematics by scipy, the textbook loop over joints vectorised over
+    frames: ``G_j = G_parent * L_j`` and ``p_j = p_parent + G_parent.apply(t_j)``.
+
+    ``local_quats`` ``(F, J, 4)`` (or ``(J, 4)``), ``translations`` ``(F, J, 3)`` (or
+    ``(J, 3)``, or broadcastable); returns positions ``(F, J, 3)`` and global
+    quaternions ``(F, J, 4)``.
+    """
+    j = len(parents)
+    q = np.asarray(local_quats, dtype=float).reshape(-1, j, 4)
+    f = q.shape[0]
+    t = np.array(np.broadcast_to(np.asarray(translations, dtype=float).reshape(-1, j, 3), (f, j, 3)))
+    glob = [None] * j
+    pos = np.zeros((f, j, 3))
+    for i, p in enumerate(parents):
+        r = SR.from_quat(q[:, i])
+        if p < 0:
+            glob[i] = r
+            pos[:, i] = t[:, i]
+        else:
+            glob[i] = glob[p] * r
+            pos[:, i] = pos[:, p] + glob[p].apply(t[:, i])
+    quats = np.stack([g.as_quat() for g in glob], axis=1) if j else np.zeros((f, 0, 4))
+    return pos, quats

@@ -18,7 +18,7 @@ import pytest
 from scipy.spatial.transform import Rotation as SR
 
 import kinemath
-from conftest import assert_same_rotation, random_quats
+from conftest import assert_same_rotation, random_quats, scipy_fk
 
 SAMPLES = kinemath.sample_bvh_names()
 
@@ -128,22 +128,9 @@ def ref_fk_homogeneous(parents, local_rot, local_trans):
 
 
 def scipy_fk_loop(parents, offsets, local_quats, local_trans=None):
-    """The usual scipy implementation: loop over joints, vectorised over frames."""
-    f, j = local_quats.shape[:2]
-    t = np.broadcast_to(np.asarray(offsets, float), (f, j, 3)) if local_trans is None else local_trans
-    t = np.array(t, dtype=float)  # writable copy (scipy's apply rejects read-only views)
-    grot = [None] * j
-    pos = np.zeros((f, j, 3))
-    for i, p in enumerate(parents):
-        r = SR.from_quat(local_quats[:, i])
-        if p < 0:
-            grot[i] = r
-            pos[:, i] = t[:, i]
-        else:
-            grot[i] = grot[p] * r
-            pos[:, i] = pos[:, p] + grot[p].apply(t[:, i])
-    quats = np.stack([g.as_quat() for g in grot], axis=1) if j else np.zeros((f, 0, 4))
-    return pos, quats
+    """The usual scipy implementation (conftest's ``scipy_fk``), with the offsets as
+    the translations unless per-frame ones are given."""
+    return scipy_fk(parents, local_quats, offsets if local_trans is None else local_trans)
 
 
 def random_parents(j, rng, root_prob=0.15):
@@ -396,8 +383,8 @@ def test_fk_bad_parents(parents, words):
         (lambda: kinemath.forward_kinematics([-1, 0, 1], np.zeros((3, 2)), _R23), ValueError, ["offsets", "3"]),
         (lambda: kinemath.forward_kinematics([-1, 0, 1], np.zeros((4, 3)), _R23), ValueError, ["offsets", "4"]),
         (lambda: kinemath.forward_kinematics([-1, 0], np.zeros((2, 3)), _R23), ValueError, ["local_rotations", "3"]),
-        (lambda: kinemath.forward_kinematics([-1, 0, 1], _Z33, kinemath.Rotation.identity(3)), ValueError,
-         ["local_rotations", "(F, J)"]),
+        (lambda: kinemath.forward_kinematics([-1, 0, 1], _Z33, kinemath.Rotation.identity(2)), ValueError,
+         ["Expected `local_rotations` to have shape (3,) or (F, 3), got (2,)."]),
         (lambda: kinemath.forward_kinematics([-1, 0, 1], _Z33, kinemath.Rotation.identity()), ValueError,
          ["local_rotations"]),
         (lambda: kinemath.forward_kinematics([-1, 0, 1], _Z33, _R23, np.zeros((2, 3, 2))), ValueError,
@@ -414,7 +401,7 @@ def test_fk_bad_parents(parents, words):
         (lambda: kinemath.local_from_global([-1, 0, 1], np.zeros((3, 3, 3)), _R23), ValueError, ["positions"]),
         (lambda: kinemath.local_from_global([-1, 0], np.zeros((2, 3, 3)), _R23), ValueError, ["rotations"]),
     ],
-    ids=["offsets-cols", "offsets-rows", "rot-joints", "rot-1d", "rot-single", "trans-cols", "trans-frames",
+    ids=["offsets-cols", "offsets-rows", "rot-joints", "rot-1d-joints", "rot-single", "trans-cols", "trans-frames",
          "trans-joints", "rot-ndarray", "lfg-rot-ndarray", "lfg-pos-cols", "lfg-pos-frames", "lfg-joints"],
 )
 def test_fk_bad_shapes_and_types(call, exc, words):

@@ -7,29 +7,12 @@ import pytest
 from scipy.spatial.transform import Rotation as SR
 
 import kinemath as km
+from conftest import scipy_fk
 from kinemath import Rotation, ik
 
 METHODS = ["dls", "ccd", "fabrik"]
 # Position tolerance each solver is asked for, and held to.
 TOL = {"dls": 1e-9, "ccd": 1e-5, "fabrik": 1e-5}
-
-
-def scipy_fk(parents, quats, translations):
-    """Global positions (F, J, 3) and quaternions (F, J, 4) by scipy."""
-    q = np.asarray(quats, dtype=float).reshape(-1, len(parents), 4)
-    t = np.asarray(translations, dtype=float).reshape(-1, len(parents), 3)
-    f, n = q.shape[:2]
-    pos = np.zeros((f, n, 3))
-    glob = [None] * n
-    for j, p in enumerate(parents):
-        local = SR.from_quat(q[:, j])
-        if p < 0:
-            glob[j] = local
-            pos[:, j] = t[:, j]
-        else:
-            glob[j] = glob[p] * local
-            pos[:, j] = pos[:, p] + glob[p].apply(t[:, j])
-    return pos, np.stack([g.as_quat() for g in glob], axis=1)
 
 
 def bone_lengths(parents, pos):
