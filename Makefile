@@ -64,6 +64,7 @@ bench: build
 	$(PY) bench/compare.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
+	$(PY) bench/ik.py
 	$(PY) bench/memory.py
 
 accuracy: build
