@@ -102,13 +102,16 @@ def ikpy_chain(parents, t, chain):
     from ikpy.chain import Chain
     from ikpy.link import OriginLink, URDFLink
 
+    # Plain Python floats: ikpy hands its link parameters to sympy, which (in some
+    # versions) cannot parse numpy scalars.
+    zero = [0.0, 0.0, 0.0]
     links = [OriginLink()]
     for k, j in enumerate(chain[:-1]):
-        origin = t[j] if k > 0 else np.zeros(3)
-        for a, axis in enumerate(np.eye(3)):
-            links.append(URDFLink(name=f"j{j}_{a}", origin_translation=origin if a == 0 else np.zeros(3),
-                                  origin_orientation=np.zeros(3), rotation=axis))
-    links.append(URDFLink(name="end", origin_translation=t[chain[-1]], origin_orientation=np.zeros(3),
+        origin = [float(x) for x in t[j]] if k > 0 else zero
+        for a, axis in enumerate(np.eye(3).tolist()):
+            links.append(URDFLink(name=f"j{j}_{a}", origin_translation=origin if a == 0 else zero,
+                                  origin_orientation=zero, rotation=axis))
+    links.append(URDFLink(name="end", origin_translation=[float(x) for x in t[chain[-1]]], origin_orientation=zero,
                           joint_type="fixed"))
     return Chain(links, active_links_mask=[False] + [True] * (len(links) - 2) + [False])
 
@@ -146,15 +149,13 @@ def main():
     py_ccd = (time.perf_counter() - t0) / SUBSET
     print(f"{'numpy/scipy CCD (per frame loop)':<34} {py_ccd * FRAMES:>8.1f} s  {py_ccd * 1e6:>9.0f} us "
           f"{np.mean(its):>13.1f} {miss:>7}  (first {SUBSET} frames)")
+    ikpy_time = None
     try:
-        import ikpy  # noqa: F401
-    except ImportError:
-        ikpy_time = None
-        print(f"{'ikpy':<34} not installed")
+        ch = ikpy_chain(parents, lt[0], chain)
+    except Exception as e:  # not installed, or its sympy cannot take this numpy
+        print(f"{'ikpy':<34} unavailable: {type(e).__name__}: {str(e)[:60]}")
     else:
         # ikpy works in the chain's base frame: targets relative to the clavicle's parent.
-        pos, glob = km.forward_kinematics(parents, lt[0], km.Rotation.from_quat(lr[None, 0]), lt[None, 0])
-        ch = ikpy_chain(parents, lt[0], chain)
         base = chain[0]
         t0 = time.perf_counter()
         miss = 0
