@@ -14,6 +14,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 DEPS   := $(VENV)/.deps-installed
 
+# The property tests draw from a fixed seed, so CI runs are reproducible; `make
+# test-rust PROPTEST_SEED=...` (or plain `cargo test`) explores other inputs.
+PROPTEST_SEED ?= 20261216
 FUZZ_SECONDS ?= 300
 FUZZ_MUTATION_SECONDS ?= 30
 FUZZ_TARGETS := bvh_read rotation_kernels motion_kernels
@@ -37,7 +40,7 @@ demo: build
 	$(VENV)/bin/kinemath demo
 
 test-rust:
-	cargo test -p kinemath -q
+	PROPTEST_RNG_SEED=$(PROPTEST_SEED) cargo test -p kinemath -q
 
 test-python: build
 	$(PY) -m pytest -p no:cacheprovider

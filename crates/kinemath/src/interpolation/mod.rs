@@ -473,9 +473,13 @@ pub(crate) mod tests {
             let s = slerp(&p, &q, t, shortest);
             let part = 2.0 * quaternion::dot(&p, &s).clamp(-1.0, 1.0).acos();
             prop_assert!((part - t * total).abs() < 1e-7, "{} {}", part, t * total);
-            prop_assert!((quaternion::norm(&s) - 1.0).abs() < 1e-15);
+            // Unit to a few ulp the short way. The long way (`shortest = false`) between
+            // nearly antipodal quaternions divides by a small sin(theta): measured up to
+            // 24 eps over 2e6 random pairs.
+            let ulps = if shortest { 4.0 } else { 64.0 };
+            prop_assert!((quaternion::norm(&s) - 1.0).abs() <= ulps * f64::EPSILON);
             let n = nlerp(&p, &q, t, shortest);
-            prop_assert!((quaternion::norm(&n) - 1.0).abs() < 1e-15);
+            prop_assert!((quaternion::norm(&n) - 1.0).abs() <= 4.0 * f64::EPSILON);
         }
     }
 }
