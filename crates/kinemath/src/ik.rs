@@ -543,11 +543,6 @@ struct Workspace {
     pending: Vec<Quat>,
 }
 
-#[inline]
-fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
-    vector::sub(a, b)
-}
-
 /// The rotation angle in `[0, pi]` of `p^-1 q` (unit quaternions).
 fn angle_between(p: &Quat, q: &Quat) -> f64 {
     let d = quaternion::mul(&quaternion::conj(p), q);
@@ -743,7 +738,7 @@ impl Workspace {
         let w = quaternion::mul_normalized(&g0, &quaternion::conj(&self.g[f]));
         let pf = self.p[f];
         self.l[r] = quaternion::mul_normalized(&w, &self.l[r]);
-        self.t[r] = vector::add(&p0, &quaternion::rotate(&w, &sub(&self.t[r], &pf)));
+        self.t[r] = vector::add(&p0, &quaternion::rotate(&w, &vector::sub(&self.t[r], &pf)));
         self.fk(p);
     }
 
@@ -775,7 +770,8 @@ impl Workspace {
                 let r = p.tree_root[j];
                 let pj = self.p[j];
                 self.l[r] = quaternion::mul_normalized(&w, &self.l[r]);
-                self.t[r] = vector::add(&pj, &quaternion::rotate(&w, &sub(&self.t[r], &pj)));
+                self.t[r] =
+                    vector::add(&pj, &quaternion::rotate(&w, &vector::sub(&self.t[r], &pj)));
             }
         }
         self.l[j] = q;
@@ -799,7 +795,7 @@ impl Workspace {
         for (e, eff) in p.effectors.iter().enumerate() {
             let j = eff.joint;
             pos.push(if eff.position_weight > 0.0 {
-                vector::norm(&sub(&self.p[j], &targets.positions[e]))
+                vector::norm(&vector::sub(&self.p[j], &targets.positions[e]))
             } else {
                 0.0
             });
@@ -817,7 +813,7 @@ impl Workspace {
         let mut sum = 0.0;
         for (e, eff) in p.effectors.iter().enumerate() {
             let j = eff.joint;
-            let d = sub(&targets.positions[e], &self.p[j]);
+            let d = vector::sub(&targets.positions[e], &self.p[j]);
             sum += eff.position_weight * vector::dot(&d, &d);
             if let Some(q) = targets.orientations[e] {
                 let v = rotvec::from_quat(&quaternion::mul(&q, &quaternion::conj(&self.g[j])));
@@ -864,9 +860,7 @@ impl Workspace {
     }
 
     fn converged(&self, p: &Problem, targets: &Targets, options: &Options) -> bool {
-        let (pos, ang) = self.errors(p, targets);
-        pos.iter().all(|&e| e <= options.tolerance)
-            && ang.iter().all(|&a| a <= options.angle_tolerance)
+        self.report(p, targets, options, 0).converged
     }
 
     fn report(
@@ -908,8 +902,8 @@ impl Workspace {
             let j = eff.joint;
             if eff.position_weight > 0.0 {
                 out.push((
-                    sub(&self.p[j], &pivot),
-                    sub(&targets.positions[e], &pivot),
+                    vector::sub(&self.p[j], &pivot),
+                    vector::sub(&targets.positions[e], &pivot),
                     eff.position_weight,
                 ));
             }
@@ -944,7 +938,7 @@ impl Workspace {
         for (e, eff) in p.effectors.iter().enumerate() {
             let j = eff.joint;
             if eff.position_weight > 0.0 {
-                let d = sub(&self.p[j], &targets.positions[e]);
+                let d = vector::sub(&self.p[j], &targets.positions[e]);
                 sum += eff.position_weight * vector::dot(&d, &d);
             }
             if let Some(q) = targets.orientations[e] {
@@ -1000,10 +994,11 @@ impl Workspace {
                 x.extend(path.iter().map(|&d| self.p[p.dofs[d].joint]));
                 x.push(self.p[eff.joint]);
                 let m = x.len() - 1;
-                let len: Vec<f64> = (0..m).map(|k| vector::norm(&sub(&x[k + 1], &x[k]))).collect();
+                let len: Vec<f64> =
+                    (0..m).map(|k| vector::norm(&vector::sub(&x[k + 1], &x[k]))).collect();
                 let base = x[0];
                 let toward = |from: &Vec3, to: &Vec3, l: f64, fallback: &Vec3| -> Vec3 {
-                    let d = sub(to, from);
+                    let d = vector::sub(to, from);
                     let n = vector::norm(&d);
                     let u = if n > 0.0 { vector::scale(&d, 1.0 / n) } else { *fallback };
                     vector::add(from, &vector::scale(&u, l))
@@ -1012,12 +1007,14 @@ impl Workspace {
                 let old = x.clone();
                 x[m] = targets.positions[e];
                 for k in (0..m).rev() {
-                    let fb = vector::normalize(&sub(&old[k], &old[k + 1])).unwrap_or([0.0; 3]);
+                    let fb =
+                        vector::normalize(&vector::sub(&old[k], &old[k + 1])).unwrap_or([0.0; 3]);
                     x[k] = toward(&x[k + 1], &x[k], len[k], &fb);
                 }
                 x[0] = base;
                 for k in 0..m {
-                    let fb = vector::normalize(&sub(&old[k + 1], &old[k])).unwrap_or([0.0; 3]);
+                    let fb =
+                        vector::normalize(&vector::sub(&old[k + 1], &old[k])).unwrap_or([0.0; 3]);
                     x[k + 1] = toward(&x[k], &x[k + 1], len[k], &fb);
                 }
                 // Back to rotations: each pivot turns its next node onto the solved one.
@@ -1028,7 +1025,7 @@ impl Workspace {
                     } else {
                         self.p[eff.joint]
                     };
-                    let (a, b) = (sub(&next, &pivot), sub(&x[k + 1], &pivot));
+                    let (a, b) = (vector::sub(&next, &pivot), vector::sub(&x[k + 1], &pivot));
                     if vector::norm(&a) > 0.0 && vector::norm(&b) > 0.0 {
                         if let Ok(w) = vector::rotation_between(&a, &b) {
                             self.turn(p, d, &w);
@@ -1055,7 +1052,7 @@ impl Workspace {
         for (e, eff) in p.effectors.iter().enumerate() {
             let j = eff.joint;
             let sp = eff.position_weight.sqrt();
-            let d = sub(&targets.positions[e], &self.p[j]);
+            let d = vector::sub(&targets.positions[e], &self.p[j]);
             r.extend(d.iter().map(|x| sp * x));
             let so = eff.orientation_weight.sqrt();
             match targets.orientations[e] {
@@ -1116,7 +1113,7 @@ impl Workspace {
                     ),
                     None => (1.0, 1.0),
                 };
-                let lever = sub(&self.p[eff.joint], &pivot);
+                let lever = vector::sub(&self.p[eff.joint], &pivot);
                 for (k, a) in axes.iter().enumerate() {
                     let w = vector::scale(a, sign);
                     let dp = vector::cross(&w, &lever);
@@ -1349,7 +1346,7 @@ mod tests {
             let (gf, pf) = foot(&p, &g);
             let w = quaternion::mul(&gf0, &quaternion::conj(&gf));
             let place = |x: &[f64]| {
-                vector::add(&pf0, &quaternion::rotate(&w, &sub(&[x[0], x[1], x[2]], &pf)))
+                vector::add(&pf0, &quaternion::rotate(&w, &vector::sub(&[x[0], x[1], x[2]], &pf)))
             };
             let mut out = Vec::new();
             for e in [6, 5] {
