@@ -9,6 +9,8 @@
     kinemath bvh resample FILE --fps 30 -o OUT.bvh
     kinemath bvh reorder FILE --order ZXY -o OUT.bvh
     kinemath bvh plot FILE -o OUT.png [--frames 0,50,100 | --every N] [--up y]
+    kinemath bvh render FILE -o OUT.gif|OUT.mp4|OUT.png [--range 0:500] [--fps 30] [--size 320x240]
+                                   [--camera follow|fixed] [--azim -60] [--elev 15] [--labels]
 
 Errors in the input (a missing or malformed file, a bad option value) print
 ``kinemath: error: ...`` to stderr and exit with status 2; ``main`` returns the exit
@@ -22,6 +24,7 @@ import csv
 import math
 import os
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -29,6 +32,7 @@ import numpy as np
 from kinemath import Rotation
 from kinemath.bvh import BvhError, read_bvh, sample_bvh
 from kinemath.plot import guess_units
+from kinemath.plot._base import _matplotlib
 
 _REPRESENTATIONS = ("quat (x y z w), quat:wxyz, matrix (9 numbers, row-major), rotvec, mrp, "
                     "euler:SEQ (e.g. euler:XYZ, euler:zyx)")
@@ -53,22 +57,27 @@ def _fmt(a) -> str:
 # --------------------------------------------------------------------- helpers
 
 
+def _progress_bar(args, total: int | None, unit: str, bar_format: str):
+    """A tqdm bar on stderr, or ``None`` with ``--quiet``, when stderr is not a
+    terminal, or when tqdm is not installed."""
+    if getattr(args, "quiet", False) or not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, file=sys.stderr, leave=False, unit=unit, bar_format=bar_format)
+
+
 class _Stages:
-    """A progress bar over the stages of a command (tqdm on stderr), off with
-    ``--quiet``, when stderr is not a terminal, or when tqdm is not installed.
+    """A progress bar over the stages of a command (see :func:`_progress_bar`).
 
     ``with _Stages(args, 3) as step: step("read"); ...; step("write"); ...``
     """
 
     def __init__(self, args, total: int):
-        self._bar, self._started = None, False
-        if not getattr(args, "quiet", False) and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-            except ImportError:
-                return
-            self._bar = tqdm(total=total, file=sys.stderr, leave=False, unit="step",
-                             bar_format="{desc:<10} {bar} {n_fmt}/{total_fmt} [{elapsed}]")
+        self._started = False
+        self._bar = _progress_bar(args, total, "step", "{desc:<10} {bar} {n_fmt}/{total_fmt} [{elapsed}]")
 
     def __enter__(self):
         return self.step
@@ -134,6 +143,44 @@ def _euler_order(text: str) -> str:
             f"must be a permutation of XYZ such as ZXY (uppercase: BVH rotation channels are intrinsic), got {text!r}"
         )
     return text
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def _frame_range(text: str) -> tuple[int, int | None]:
+    """``START:STOP`` (either may be left out) as ``(start, stop or None)``."""
+    first, colon, last = text.partition(":")
+    try:
+        if not colon:
+            raise ValueError
+        start = int(first) if first.strip() else 0
+        stop = int(last) if last.strip() else None
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected START:STOP frame numbers like 100:400, 100: or :400 (STOP excluded), got {text!r}") from None
+    if start < 0 or (stop is not None and stop <= start):
+        raise argparse.ArgumentTypeError(f"expected 0 <= START < STOP, got {text!r}")
+    return start, stop
+
+
+def _frame_size(text: str) -> tuple[int, int]:
+    """``WxH`` or ``W`` (a square) in pixels."""
+    w, _, h = text.lower().partition("x")
+    try:
+        size = (int(w), int(h or w))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels like 320x240, got {text!r}") from None
+    if not all(16 <= v <= 4096 for v in size):
+        raise argparse.ArgumentTypeError(f"width and height must be from 16 to 4096 pixels, got {text!r}")
+    return size
 
 
 def _frame_list(text: str) -> list[int]:
@@ -280,8 +327,6 @@ def _figure(motion, title: str, frames=None, up: str = "y", units: str | None = 
 
 
 def _plot_format(path: str) -> None:
-    from kinemath.plot import _matplotlib
-
     _matplotlib()
     from matplotlib.backend_bases import FigureCanvasBase
 
@@ -299,6 +344,39 @@ def _bvh_plot(args) -> int:
         step("save")
         fig.savefig(args.output, dpi=_DPI)
     print(f"wrote {args.output}")
+    return 0
+
+
+# ---------------------------------------------------------------- bvh render
+
+
+def _bvh_render(args) -> int:
+    from kinemath.plot import RENDER_FORMATS, mp4_encoder, render
+    from kinemath.plot._animate import MP4_HINT
+
+    ext = _suffix(args.output, RENDER_FORMATS)
+    _matplotlib()
+    if ext == ".mp4" and mp4_encoder() is None:
+        raise ImportError(MP4_HINT)
+    with _Stages(args, 1) as step:
+        step("read")
+        motion = _read(args)
+    bar = _progress_bar(args, None, "frame", "render {bar} {n_fmt}/{total_fmt} frames [{elapsed}<{remaining}]")
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+    start, stop = args.range
+    try:
+        info = render(motion, args.output, start=start, stop=stop, fps=args.fps, size=args.size, camera=args.camera,
+                      azim=args.azim, elev=args.elev, labels=args.labels, up=args.up, tiles=args.tiles,
+                      progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"wrote {info.describe()}")
     return 0
 
 
@@ -367,7 +445,26 @@ def _convert(args) -> int:
 # -------------------------------------------------------------------- demo
 
 
-def _demo_rotations() -> None:
+class _Demo:
+    """What the demo's steps share: the output directory, the clip and what was written."""
+
+    def __init__(self, out_dir: str):
+        self.out = out_dir
+        self.path = sample_bvh(_DEMO_CLIP)
+        self.stem = os.path.splitext(_DEMO_CLIP)[0]
+        self.motion = self.resampled = None
+        self.written: list[str] = []
+        self.notes: list[str] = []
+
+    def file(self, name: str) -> str:
+        """A path in the output directory (created on first use), listed at the end."""
+        os.makedirs(self.out, exist_ok=True)
+        path = os.path.join(self.out, name)
+        self.written.append(path)
+        return path
+
+
+def _demo_rotations(_: _Demo) -> None:
     r = Rotation.from_euler("ZYX", [30, 45, 60], degrees=True)
     print("One rotation, four representations")
     print("  intrinsic Euler ZYX (deg):", _fmt([30, 45, 60]))
@@ -394,14 +491,14 @@ def _demo_rotations() -> None:
     print("  recovered angles (deg): ", _fmt(angles))
     same = Rotation.from_euler("XYZ", angles, degrees=True).approx_equal(locked, atol=1e-12)
     print("  same rotation:          ", bool(np.all(same)))
+    print()
 
 
-def _demo_motion(out_dir: str) -> None:
-    path = sample_bvh(_DEMO_CLIP)
-    motion = read_bvh(path)
+def _demo_clip(demo: _Demo) -> None:
+    motion = demo.motion = read_bvh(demo.path)
     positions, rotations = motion.fk()
     print(f"The sample clip {_DEMO_CLIP} (kinemath bvh info)")
-    print("\n".join("  " + line for line in _info_lines(path, motion, positions)))
+    print("\n".join("  " + line for line in _info_lines(demo.path, motion, positions)))
     print()
     root = positions[:, 0]
     travelled = np.linalg.norm(np.diff(root[:, [0, 2]], axis=0), axis=1).sum()  # the clip is y-up
@@ -411,35 +508,75 @@ def _demo_motion(out_dir: str) -> None:
     print(f"  root from {_fmt(root[0])} to {_fmt(root[-1])}: {travelled:.3f} {units} along the floor, "
           f"{travelled / motion.duration:.3f} {units}/s")
     print()
-    resampled = motion.resample(30)
+
+
+def _demo_resample(demo: _Demo) -> None:
+    motion = demo.motion
+    resampled = demo.resampled = motion.resample(30)
     print(f"Resampled to 30 fps: {len(resampled)} frames (from {len(motion)}), duration {resampled.duration:.6g} s")
     print()
-    os.makedirs(out_dir, exist_ok=True)
-    stem = os.path.splitext(_DEMO_CLIP)[0]
-    bvh_out = os.path.join(out_dir, f"{stem}_30fps.bvh")
-    resampled.write_bvh(bvh_out, decimals=6)
-    written = [bvh_out]
-    try:
-        for m, name in ((motion, f"{stem}.png"), (resampled, f"{stem}_30fps.png")):
-            png = os.path.join(out_dir, name)
-            _figure(m, name[:-4]).savefig(png, dpi=_DPI)
-            written.append(png)
-        from kinemath.plot import plot_interpolation_comparison
+    resampled.write_bvh(demo.file(f"{demo.stem}_30fps.bvh"), decimals=6)
 
-        png = os.path.join(out_dir, "interpolation_methods.png")
-        plot_interpolation_comparison().savefig(png, dpi=_DPI)
-        written.append(png)
-    except ImportError as e:
-        print(f"  (no pictures: {e})")
-    print(f"Wrote into {out_dir}:")
-    for p in written:
-        print(f"  {p}")
+
+def _demo_stills(demo: _Demo) -> None:
+    for m, name in ((demo.motion, demo.stem), (demo.resampled, f"{demo.stem}_30fps")):
+        fig = _figure(m, name)
+        fig.savefig(demo.file(f"{name}.png"), dpi=_DPI)
+
+
+def _demo_interpolation(demo: _Demo) -> None:
+    from kinemath.plot import plot_interpolation_comparison
+
+    plot_interpolation_comparison().savefig(demo.file("interpolation_methods.png"), dpi=_DPI)
+
+
+def _demo_gimbal(demo: _Demo) -> None:
+    from kinemath.plot import plot_gimbal_lock
+
+    plot_gimbal_lock("XYZ").savefig(demo.file("gimbal_lock.png"), dpi=_DPI)
+
+
+def _demo_gif(demo: _Demo) -> None:
+    from kinemath.plot import render
+
+    info = render(demo.motion, demo.file("motion.gif"))
+    demo.notes.append(info.describe())
+
+
+# The demo, step by step: (name, function of the shared _Demo). Each step's time is
+# printed at the end; a step that writes a file names it with demo.file(...).
+_DEMO_STEPS = (
+    ("rotations", _demo_rotations),
+    ("read + FK", _demo_clip),
+    ("resample", _demo_resample),
+    ("stills", _demo_stills),
+    ("interpolation figure", _demo_interpolation),
+    ("gimbal lock figure", _demo_gimbal),
+    ("motion.gif", _demo_gif),
+)
 
 
 def _demo(args) -> int:
-    _demo_rotations()
+    demo = _Demo(args.out)
+    times = []
+    for name, run in _DEMO_STEPS:
+        start = time.perf_counter()
+        try:
+            run(demo)
+        except ImportError as e:  # matplotlib (or Pillow) missing: the pictures are left out
+            print(f"  (no {name}: {e})")
+        times.append((name, time.perf_counter() - start))
+    print(f"Wrote into {demo.out}:")
+    for p in demo.written:
+        print(f"  {p}")
+    for note in demo.notes:
+        print(f"  ({note})")
     print()
-    _demo_motion(args.out)
+    print("Time per step")
+    width = max(len(name) for name, _ in times)
+    for name, seconds in times:
+        print(f"  {name:<{width}}  {seconds:6.2f} s")
+    print(f"  {'total':<{width}}  {sum(s for _, s in times):6.2f} s")
     return 0
 
 
@@ -489,6 +626,26 @@ def _bvh_parsers(sub) -> None:
     which.add_argument("--every", type=_integer(1), metavar="N", help="draw every N-th frame from frame 0")
     p.add_argument("--up", choices=("x", "y", "z"), default="y", help="the vertical axis (default: y)")
     p.add_argument("--units", default=None, help="length unit for the axis labels (default: guessed from the size)")
+    p = command("render", _bvh_render, "animate the skeleton in 3D: .gif, .mp4 or a .png contact sheet",
+                "Draw the skeleton in 3D on a ground grid, the up axis upright, frame by frame, and write an "
+                "animated GIF, an MP4 video (needs ffmpeg: pip install imageio-ffmpeg) or a PNG contact sheet "
+                "of --tiles frames. Needs matplotlib (pip install 'kinemath[plot]').")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output file: .gif, .mp4 or .png")
+    p.add_argument("--range", type=_frame_range, default=(0, None), metavar="START:STOP",
+                   help="clip frames START to STOP, STOP excluded (default: all)")
+    p.add_argument("--fps", type=_positive_float, default=None,
+                   help="frame rate of the GIF or MP4 (default: the clip's; for a GIF decimated to at most 50)")
+    p.add_argument("--size", type=_frame_size, default=(320, 320), metavar="WxH",
+                   help="frame (contact sheet: tile) size in pixels (default: 320x320)")
+    p.add_argument("--camera", choices=("follow", "fixed"), default="follow",
+                   help="follow the character (default) or stay fixed on its whole path")
+    p.add_argument("--azim", type=_finite_float, default=-60.0, help="camera azimuth in degrees (default: -60)")
+    p.add_argument("--elev", type=_finite_float, default=15.0, help="camera elevation in degrees (default: 15)")
+    p.add_argument("--labels", action="store_true", help="write the joint names")
+    p.add_argument("--up", choices=("x", "y", "z"), default=None,
+                   help="the vertical axis (default: guessed, the axis along which the body is longest)")
+    p.add_argument("--tiles", type=_integer(1), default=12, metavar="N",
+                   help="frames on a .png contact sheet, spread over the range (default: 12)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -497,7 +654,9 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="a tour: rotations, then the bundled sample walk clip",
                        description="Show one rotation in every representation, then read the bundled "
                        f"sample clip {_DEMO_CLIP}, print its summary, run forward kinematics, resample it "
-                       "to 30 fps, and write pictures and the resampled BVH into --out.")
+                       "to 30 fps, and write into --out the resampled BVH, pictures of the clip, the "
+                       "interpolation and gimbal-lock figures and the animated motion.gif; then print the "
+                       "time each step took.")
     d.add_argument("--out", default=os.path.join("out", "demo"), metavar="DIR",
                    help="output directory, created if needed (default: out/demo)")
     d.set_defaults(func=_demo)

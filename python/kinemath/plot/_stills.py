@@ -1,92 +1,19 @@
-"""Pictures of motion clips with matplotlib (an optional dependency:
-``pip install kinemath[plot]``).
-
-Views keep the clip's handedness: the vertical axis ``up`` is drawn upwards and the
-two horizontal axes follow it cyclically (``up="y"``: horizontal ``z``, ``x``;
-``up="z"``: ``x``, ``y``; ``up="x"``: ``y``, ``z``), so a character is never mirrored.
-matplotlib is imported only when a function here draws something.
-
-Examples
---------
->>> import kinemath
->>> from kinemath.plot import plot_motion
->>> m = kinemath.read_bvh(kinemath.sample_bvh("fairmotion_sinusoidal.bvh"))
->>> fig = plot_motion(m, frames=[0, 60, 119], up="y")
->>> len(fig.axes)    # 3D stick figures, top-down root trajectory, colour bar
-3
-"""
+"""Still pictures of clips: stick figures of poses and the root trajectory."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_skeleton", "plot_motion", "plot_interpolation_comparison", "view_axes", "default_frames", "guess_units"]
-
-_AXIS_NAMES = "xyz"
-_VIEWS = ("side", "front", "top")
-
-
-def _matplotlib():
-    """The matplotlib module, or an ImportError saying how to install it."""
-    try:
-        import matplotlib
-    except ImportError as e:
-        raise ImportError(
-            "kinemath's plotting needs matplotlib, which is not installed: "
-            "pip install 'kinemath[plot]' (or pip install matplotlib)"
-        ) from e
-    return matplotlib
-
-
-def view_axes(up: str = "y") -> tuple[int, int, int]:
-    """Data axis indices drawn as (first horizontal, second horizontal, vertical).
-
-    A cyclic permutation of ``(0, 1, 2)`` ending in ``up``, hence a rotation: the
-    view is right-handed like the data.
-
-    >>> view_axes("y"), view_axes("z")
-    ((2, 0, 1), (0, 1, 2))
-    """
-    if not isinstance(up, str) or up.lower() not in _AXIS_NAMES:
-        raise ValueError(f"`up` must be one of 'x', 'y', 'z', got {up!r}")
-    k = _AXIS_NAMES.index(up.lower())
-    return (k + 1) % 3, (k + 2) % 3, k
-
-
-def default_frames(n_frames: int, count: int = 6) -> list[int]:
-    """``count`` frame indices spread evenly from the first to the last frame.
-
-    >>> default_frames(182)
-    [0, 36, 72, 109, 145, 181]
-    """
-    if n_frames <= 0:
-        return []
-    return sorted({int(round(f)) for f in np.linspace(0, n_frames - 1, min(count, n_frames))})
-
-
-def guess_units(skeleton) -> str:
-    """A guess of a skeleton's length unit from its rest-pose size (BVH files do not
-    say): ``"m"`` for a largest extent in [0.3, 3), ``"cm"`` in [30, 300), else
-    ``"units"``."""
-    rest = skeleton.rest_positions()
-    extent = float(np.ptp(rest, axis=0).max()) if len(skeleton) else 0.0
-    if 0.3 <= extent < 3.0:
-        return "m"
-    if 30.0 <= extent < 300.0:
-        return "cm"
-    return "units"
-
-
-def _segments(positions, parents, axes) -> np.ndarray:
-    """Bone segments ``(B, 2, len(axes))``: parent to child, in view coordinates."""
-    p = np.asarray(positions, dtype=float)
-    par = np.asarray(parents)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"Expected `positions_frame` to have shape (J, 3), got {p.shape}.")
-    if par.shape != (p.shape[0],):
-        raise ValueError(f"Expected `parents` to have shape ({p.shape[0]},), got {par.shape}.")
-    child = np.flatnonzero(par >= 0)
-    return np.stack([p[par[child]], p[child]], axis=1)[..., list(axes)]
+from kinemath.plot._base import (
+    _AXIS_NAMES,
+    _VIEWS,
+    _limits,
+    _matplotlib,
+    _segments,
+    _validate_frames,
+    guess_units,
+    view_axes,
+)
 
 
 def plot_skeleton(ax, positions_frame, parents, up: str = "y", *, view: str = "side", **style):
@@ -133,32 +60,6 @@ def plot_skeleton(ax, positions_frame, parents, up: str = "y", *, view: str = "s
     ax.add_collection(lines)
     ax.autoscale_view()
     return lines
-
-
-def _limits(points: np.ndarray, margin: float = 0.05, min_fraction: float = 0.15):
-    """Per-axis (low, high) around finite ``points`` (N, k): a margin, and no axis
-    thinner than ``min_fraction`` of the widest, so a flat path keeps some depth."""
-    finite = points[np.all(np.isfinite(points), axis=1)]
-    if not len(finite):
-        finite = np.zeros((1, points.shape[1]))
-    lo, hi = finite.min(axis=0), finite.max(axis=0)
-    span = max(float((hi - lo).max()), 1e-9)
-    half = np.maximum((hi - lo) / 2, min_fraction * span / 2) + margin * span
-    mid = (lo + hi) / 2
-    return mid - half, mid + half
-
-
-def _validate_frames(frames, n_frames: int) -> list[int]:
-    if frames is None:
-        return default_frames(n_frames)
-    out = []
-    for f in np.atleast_1d(np.asarray(frames)).tolist():
-        if not isinstance(f, int) or not 0 <= f < n_frames:
-            raise ValueError(f"frame {f!r} is not an index of a clip of {n_frames} frames (0 to {n_frames - 1})")
-        out.append(f)
-    if not out:
-        raise ValueError("`frames` is empty")
-    return out
 
 
 def plot_motion(motion, frames=None, up: str = "y", *, units: str | None = None, fig=None,
@@ -276,65 +177,3 @@ def _draw_top_view(ax, pos, frames, parents, pose_colours, times, norm, colours,
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.grid(True, linewidth=0.5, alpha=0.5)
-
-
-def plot_interpolation_comparison(a=None, b=None, *, samples: int = 201, fig=None):
-    """The lecture's interpolation methods side by side, from rotation ``a`` to ``b``.
-
-    Left: the angular speed of each method over ``t`` in ``[0, 1]`` (measured with
-    :func:`kinemath.interp.angular_speed`): slerp and the offset method are flat at
-    the angle between ``a`` and ``b``; nlerp and Euler-angle lerp vary; rotation-vector
-    lerp takes a longer, non-geodesic path. Right: ``det`` of the entry-wise matrix
-    lerp, which leaves the rotations (``det = 1``).
-
-    Parameters
-    ----------
-    a, b : Rotation, optional
-        Defaults: 150 deg about x and 150 deg about (-0.6, 0.8, 0), a pair where every
-        difference is visible.
-    samples : int, optional
-    fig : matplotlib Figure, optional
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    _matplotlib()
-    from matplotlib.figure import Figure
-
-    from kinemath import Rotation, interp
-
-    if a is None:
-        a = Rotation.from_rotvec(np.radians(150) * np.array([1.0, 0.0, 0.0]))
-    if b is None:
-        b = Rotation.from_rotvec(np.radians(150) * np.array([-0.6, 0.8, 0.0]))
-    t = np.linspace(0.0, 1.0, samples)
-    dt = t[1] - t[0]
-    ea, eb = a.as_euler("XYZ"), b.as_euler("XYZ")
-    methods = {
-        "slerp": interp.slerp(a, b, t),
-        "rotvec offset  a·exp(t log(a⁻¹b))": interp.rotvec_offset(a, b, t),
-        "nlerp": interp.nlerp(a, b, t),
-        "rotation-vector lerp": interp.rotvec_lerp(a, b, t),
-        "Euler XYZ lerp": Rotation.from_euler("XYZ", (1 - t)[:, None] * ea + t[:, None] * eb),
-    }
-    fig = fig or Figure(figsize=(11, 4.2), layout="constrained")
-    ax_speed, ax_det = fig.subplots(1, 2, width_ratios=[1.6, 1])
-    mid = 0.5 * (t[1:] + t[:-1])
-    styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1))]
-    for (label, rot), style in zip(methods.items(), styles):
-        ax_speed.plot(mid, np.degrees(interp.angular_speed(rot, dt)), linestyle=style, lw=2, label=label)
-    ax_speed.set_xlabel("t")
-    ax_speed.set_ylabel("angular speed (deg per unit t)")
-    ax_speed.set_title("speed along the interpolation")
-    ax_speed.legend(loc="best", fontsize=8)
-    ax_speed.grid(alpha=0.3)
-    m = interp.matrix_lerp(a, b, t)
-    ax_det.plot(t, np.linalg.det(m), lw=2, color="crimson", label="matrix lerp")
-    ax_det.axhline(1.0, color="grey", lw=1, ls="--", label="rotations (det = 1)")
-    ax_det.set_xlabel("t")
-    ax_det.set_ylabel("det")
-    ax_det.set_title("entry-wise matrix lerp leaves SO(3)")
-    ax_det.legend(loc="best", fontsize=8)
-    ax_det.grid(alpha=0.3)
-    return fig
