@@ -358,9 +358,7 @@ def _bvh_render(args) -> int:
     _matplotlib()
     if ext == ".mp4" and mp4_encoder() is None:
         raise ImportError(MP4_HINT)
-    with _Stages(args, 1) as step:
-        step("read")
-        motion = _read(args)
+    motion = _read(args)
     bar = _progress_bar(args, None, "frame", "render {bar} {n_fmt}/{total_fmt} frames [{elapsed}<{remaining}]")
 
     def progress(done: int, total: int) -> None:

@@ -21,6 +21,7 @@ import kinemath
 from kinemath import cli
 
 from conftest import assert_same_rotation
+from image_checks import assert_not_blank, differ, gif_frames, png_pixels
 
 WALK = kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh")  # y-up, metres, XYZ channels, 60 fps
 BVHIO = kinemath.sample_bvh("bvhio_example.bvh")  # ZXY channels, 2 frames
@@ -111,14 +112,16 @@ def scipy_fk(path) -> np.ndarray:
 
 @pytest.mark.parametrize("argv, expected", [
     (["--help"], ["demo", "convert", "bvh"]),
-    (["bvh", "--help"], ["info", "fk", "resample", "reorder", "plot"]),
+    (["bvh", "--help"], ["info", "fk", "resample", "reorder", "plot", "render"]),
     (["bvh", "info", "--help"], ["FILE", "--quiet", "bounding box"]),
     (["bvh", "fk", "--help"], ["--output", ".npz", ".csv", "frame,joint,x,y,z"]),
     (["bvh", "resample", "--help"], ["--fps", "--output", "--decimals"]),
     (["bvh", "reorder", "--help"], ["--order", "ZXY", "--output"]),
     (["bvh", "plot", "--help"], ["--frames", "--every", "--up", "--units", "matplotlib"]),
     (["convert", "--help"], ["--from", "--to", "--degrees", "quat:wxyz", "euler:SEQ"]),
-    (["demo", "--help"], ["--out", "out/demo"]),
+    (["bvh", "render", "--help"], ["--output", ".gif", ".mp4", ".png", "--range", "--fps", "--size", "--camera",
+                                   "follow", "fixed", "--azim", "--elev", "--labels", "--up", "--tiles"]),
+    (["demo", "--help"], ["--out", "out/demo", "motion.gif", "gimbal-lock"]),
 ])
 def test_help(capsys, argv, expected):
     code, out, _ = run(capsys, *argv)
@@ -360,7 +363,8 @@ def bad_bvh(tmp_path):
 
 
 @pytest.mark.parametrize("command", [["info"], ["fk", "-o", "x.npz"], ["resample", "--fps", "30", "-o", "x.bvh"],
-                                     ["reorder", "--order", "ZXY", "-o", "x.bvh"], ["plot", "-o", "x.png"]],
+                                     ["reorder", "--order", "ZXY", "-o", "x.bvh"], ["plot", "-o", "x.png"],
+                                     ["render", "-o", "x.gif"]],
                          ids=lambda c: c[0])
 def test_missing_file(capsys, tmp_path, command):
     missing = tmp_path / "no_such.bvh"
@@ -370,13 +374,14 @@ def test_missing_file(capsys, tmp_path, command):
     assert err.startswith("kinemath: error:") and str(missing) in err and "No such file" in err
 
 
-@pytest.mark.parametrize("command", ["info", "fk"])
+@pytest.mark.parametrize("command", ["info", "fk", "render"])
 def test_malformed_bvh_names_file_line_and_column(capsys, tmp_path, bad_bvh, command):
     path, line = bad_bvh
-    extra = ["-o", tmp_path / "x.npz"] if command == "fk" else []
+    extra = {"fk": ["-o", tmp_path / "x.npz"], "render": ["-o", tmp_path / "x.gif"]}.get(command, [])
     code, _, err = run(capsys, "bvh", command, path, *extra)
     assert code == 2
     assert re.search(rf"kinemath: error: {re.escape(str(path))}: line {line}, column \d+: .*oops", err), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.bvh"]  # no output, not even a partial one
 
 
 def test_frame_count_mismatch_option(capsys, tmp_path):
@@ -407,6 +412,22 @@ def test_frame_count_mismatch_option(capsys, tmp_path):
     (["plot", WALK, "-o", "x.png", "--frames", "0,182"], "frame 182 is not an index of a clip of 182 frames"),
     (["plot", WALK, "-o", "x.png", "--frames", "-1"], "frame -1"),
     (["plot", WALK, "-o", "x.nope"], "unsupported output format '.nope'"),
+    (["render", WALK, "-o", "x.avi"], "x.avi: unsupported output format '.avi'; use one of .gif, .mp4, .png"),
+    (["render", WALK, "-o", "x"], "unsupported output format '(none)'; use one of .gif, .mp4, .png"),
+    (["render", WALK, "-o", "x.gif", "--range", "5:3"], "argument --range: expected 0 <= START < STOP, got '5:3'"),
+    (["render", WALK, "-o", "x.gif", "--range", "10"], "argument --range: expected START:STOP"),
+    (["render", WALK, "-o", "x.gif", "--range", "a:b"], "argument --range"),
+    (["render", WALK, "-o", "x.gif", "--range", "100:400"],
+     "frame range 100:400 is not a non-empty range of a clip of 182 frames"),
+    (["render", WALK, "-o", "x.gif", "--fps", "60"], "a GIF plays at most 50 frames per second"),
+    (["render", WALK, "-o", "x.gif", "--fps", "0"], "argument --fps: must be a positive number"),
+    (["render", WALK, "-o", "x.gif", "--size", "10x10"], "argument --size: width and height must be from 16"),
+    (["render", WALK, "-o", "x.gif", "--size", "big"], "argument --size: expected WIDTHxHEIGHT"),
+    (["render", WALK, "-o", "x.gif", "--camera", "orbit"], "argument --camera: invalid choice"),
+    (["render", WALK, "-o", "x.gif", "--azim", "nan"], "argument --azim: must be a finite number"),
+    (["render", WALK, "-o", "x.gif", "--elev", "up"], "argument --elev: expected a number"),
+    (["render", WALK, "-o", "x.png", "--tiles", "0"], "argument --tiles: must be at least 1"),
+    (["render", WALK, "-o", "x.gif", "--up", "w"], "argument --up: invalid choice"),
     ([], "required"),
     (["frobnicate", WALK], "invalid choice"),
 ])
@@ -493,6 +514,15 @@ def test_plot_without_matplotlib(capsys, monkeypatch, tmp_path):
     assert "kinemath: error:" in err and "pip install" in err and "kinemath[plot]" in err
 
 
+DEMO_FILES = ["GAMES-105_lab1_walk60.png", "GAMES-105_lab1_walk60_30fps.bvh", "GAMES-105_lab1_walk60_30fps.png",
+              "gimbal_lock.png", "interpolation_methods.png", "motion.gif"]
+# figure size (inches) x the demo's 100 dpi; plot_motion stacks its panels for this long walk
+DEMO_PNG_SIZES = {"GAMES-105_lab1_walk60.png": (1100, 850), "GAMES-105_lab1_walk60_30fps.png": (1100, 850),
+                  "gimbal_lock.png": (1750, 500), "interpolation_methods.png": (1100, 420)}
+DEMO_STEPS = ["rotations", "read + FK", "resample", "stills", "interpolation figure", "gimbal lock figure",
+              "motion.gif"]
+
+
 def test_demo(capsys, monkeypatch, tmp_path):
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)
@@ -505,20 +535,140 @@ def test_demo(capsys, monkeypatch, tmp_path):
     assert "GAMES-105_lab1_walk60.bvh" in out and "frames:    182 at 59.9988 fps" in out
     assert "positions (182, 25, 3)" in out
     assert "Resampled to 30 fps: 91 frames" in out
-    written = sorted((tmp_path / "out" / "demo").iterdir())
-    assert [p.name for p in written] == ["GAMES-105_lab1_walk60.png", "GAMES-105_lab1_walk60_30fps.bvh",
-                                         "GAMES-105_lab1_walk60_30fps.png", "interpolation_methods.png"]
-    for p in written:
-        assert str(Path("out") / "demo" / p.name) in out
-        if p.suffix == ".png":
-            assert png_size(p)[0] >= 800
-    resampled = kinemath.read_bvh(tmp_path / "out" / "demo" / "GAMES-105_lab1_walk60_30fps.bvh")
+    demo = tmp_path / "out" / "demo"
+    assert sorted(p.name for p in demo.iterdir()) == DEMO_FILES
+    for name in DEMO_FILES:
+        assert str(Path("out") / "demo" / name) in out
+    for name, size in DEMO_PNG_SIZES.items():
+        pixels = png_pixels(demo / name)
+        assert (pixels.shape[1], pixels.shape[0]) == size, name
+        assert_not_blank(pixels)
+    # the GIF: every 2nd of the 182 frames, at the clip's rate halved, and it says so
+    frames, durations = gif_frames(demo / "motion.gif")
+    assert len(frames) == 91 and frames[0].shape == (320, 320, 3)
+    assert all(differ(a, b) for a, b in zip(frames, frames[1:]))
+    assert sum(durations) == pytest.approx(91 * 2 / 59.9988 * 1000, abs=5)
+    assert "91 frames at 30 fps (every 2nd frame of the clip, decimated for size)" in out
+    resampled = kinemath.read_bvh(demo / "GAMES-105_lab1_walk60_30fps.bvh")
     assert len(resampled) == 91 and resampled.fps == pytest.approx(30)
+    # the time of each step, after everything else
+    timing = out[out.index("Time per step"):]
+    assert out.index("Wrote into") < out.index("Time per step")
+    for step in DEMO_STEPS + ["total"]:
+        assert re.search(rf"^  {re.escape(step)} +\d+\.\d\d s$", timing, re.M), step
 
 
-def test_demo_out_option(capsys, tmp_path):
+def test_demo_out_option_and_steps(capsys, monkeypatch, tmp_path):
+    """--out; and the demo is its list of steps: one more is one more entry."""
     pytest.importorskip("matplotlib")
     out_dir = tmp_path / "a" / "b"
+    seen = []
+
+    def extra(demo):
+        seen.append(demo.motion.skeleton.names[0])
+        with open(demo.file("extra.txt"), "w") as f:
+            f.write("x")
+
+    steps = [s for s in cli._DEMO_STEPS if s[0] in ("rotations", "read + FK")] + [("extra", extra)]
+    monkeypatch.setattr(cli, "_DEMO_STEPS", steps)
     code, out, _ = run(capsys, "demo", "--out", out_dir)
     assert code == 0
-    assert len(list(out_dir.iterdir())) == 4 and str(out_dir) in out
+    assert [p.name for p in out_dir.iterdir()] == ["extra.txt"] and str(out_dir / "extra.txt") in out
+    assert seen == ["RootJoint"] and re.search(r"^  extra +\d+\.\d\d s$", out, re.M)
+
+
+def test_demo_without_matplotlib(capsys, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    code, out, _ = run(capsys, "demo", "--out", tmp_path)
+    assert code == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["GAMES-105_lab1_walk60_30fps.bvh"]
+    assert "(no stills: kinemath's plotting needs matplotlib" in out and "(no motion.gif:" in out
+
+
+# ------------------------------------------------------------------------------------
+# bvh render
+# ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("options, count, size", [
+    ([], 91, (320, 320)),
+    (["--range", "30:91", "--fps", "10", "--size", "80x60", "--camera", "fixed", "--azim", "30", "--elev", "40",
+      "--labels", "--up", "y"], 11, (80, 60)),
+    (["--range", ":20", "--size", "48"], 10, (48, 48)),
+    (["--range", "170:", "--fps", "50", "--size", "40x30"], 10, (40, 30)),
+], ids=["default", "options", "square", "to-the-end"])
+def test_render_gif(capsys, tmp_path, options, count, size):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "walk.gif"
+    code, stdout, err = run(capsys, "bvh", "render", WALK, "-o", out, *options)
+    assert code == 0 and err == ""
+    assert stdout.startswith(f"wrote {out}: {count} frames at ")
+    frames, _ = gif_frames(out)
+    assert len(frames) == count and frames[0].shape == (size[1], size[0], 3)
+    assert all(differ(a, b, min_pixels=5) for a, b in zip(frames, frames[1:]))
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.gif"]
+
+
+def test_render_labels_change_the_picture(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    for name, extra in (("plain.gif", []), ("labels.gif", ["--labels"])):
+        assert run(capsys, "bvh", "render", WALK, "-o", tmp_path / name, "--range", "0:2", "--size", "96", *extra)[0] == 0
+    plain, labels = gif_frames(tmp_path / "plain.gif")[0][0], gif_frames(tmp_path / "labels.gif")[0][0]
+    assert differ(plain, labels, min_pixels=100)
+
+
+def test_render_contact_sheet(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "sheet.png"
+    code, stdout, _ = run(capsys, "bvh", "render", WALK, "-o", out, "--tiles", "4", "--size", "64x48")
+    assert code == 0 and "contact sheet of 4 frames, tiles 64x48" in stdout
+    pixels = png_pixels(out)
+    assert pixels.shape == (2 * 48 + 2, 2 * 64 + 2, 3)
+    assert_not_blank(pixels)
+
+
+def test_render_mp4(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    from kinemath.plot import mp4_encoder
+
+    out = tmp_path / "walk.mp4"
+    if mp4_encoder() is None:
+        code, _, err = run(capsys, "bvh", "render", WALK, "-o", out)
+        assert code == 2 and "pip install imageio-ffmpeg" in err and not out.exists()
+        pytest.skip("no ffmpeg encoder (pip install imageio-ffmpeg); checked the message")
+    code, stdout, _ = run(capsys, "bvh", "render", WALK, "-o", out, "--range", "0:12", "--fps", "24", "--size", "64")
+    assert code == 0 and stdout.startswith(f"wrote {out}: 5 frames at 24 fps, 64x64")
+    assert out.read_bytes()[4:8] == b"ftyp"
+
+
+def test_render_mp4_says_when_the_encoder_is_missing(capsys, monkeypatch, tmp_path):
+    pytest.importorskip("matplotlib")
+    from kinemath.plot import _animate
+
+    monkeypatch.setattr(_animate, "mp4_encoder", lambda: None)
+    code, _, err = run(capsys, "bvh", "render", WALK, "-o", tmp_path / "x.mp4")
+    assert code == 2
+    assert "kinemath: error: writing .mp4 needs the ffmpeg encoder: pip install imageio-ffmpeg" in err
+    assert not any(tmp_path.iterdir())
+
+
+def test_render_without_matplotlib(capsys, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    code, _, err = run(capsys, "bvh", "render", WALK, "-o", tmp_path / "x.gif")
+    assert code == 2 and "kinemath[plot]" in err
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_render_progress_bar_on_a_terminal(monkeypatch, tmp_path, quiet):
+    pytest.importorskip("matplotlib")
+    pytest.importorskip("tqdm")
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    argv = ["bvh", "render", WALK, "-o", str(tmp_path / "r.gif"), "--range", "0:20", "--size", "32"]
+    assert cli.main(argv + (["--quiet"] if quiet else [])) == 0
+    shown = terminal.getvalue()
+    if quiet:
+        assert shown == ""
+    else:
+        assert re.search(r"render .*\d+/10 frames", shown), shown

@@ -228,6 +228,18 @@ class MotionAnimation:
     info : bool
         Write the frame number and time in the top-left corner.
 
+    Attributes
+    ----------
+    fig, ax : the matplotlib Figure and Axes drawn into
+    frames : ndarray of int, shape (N,)
+        The clip frames shown; ``update(k)`` shows ``frames[k]``.
+    up : str
+        The vertical axis used.
+    bones, shadow, grid : matplotlib.collections.LineCollection
+        The artists, to restyle (colours, widths) before drawing.
+    labels : list of matplotlib.text.Text
+        The joint names (empty unless ``labels=True``).
+
     Examples
     --------
     >>> import kinemath
@@ -238,11 +250,13 @@ class MotionAnimation:
 
     Into your own figure, with matplotlib's animation machinery:
 
+    >>> import os, tempfile
+    >>> from matplotlib.animation import FuncAnimation, PillowWriter
     >>> from matplotlib.figure import Figure
-    >>> from matplotlib.animation import FuncAnimation
-    >>> fig = Figure()
-    >>> anim = MotionAnimation(m, ax=fig.add_subplot(), camera="fixed", labels=True)
-    >>> movie = FuncAnimation(fig, anim.update, frames=len(anim), interval=1000 / m.fps)
+    >>> fig = Figure(figsize=(3, 3))
+    >>> anim = MotionAnimation(m, ax=fig.add_subplot(), frames=range(0, 182, 20), camera="fixed", labels=True)
+    >>> movie = FuncAnimation(fig, anim.update, frames=len(anim))
+    >>> movie.save(os.path.join(tempfile.mkdtemp(), "walk.gif"), writer=PillowWriter(fps=m.fps / 20))
     """
 
     def __init__(self, motion, ax=None, *, frames=None, up: str | None = None, camera: str = "follow",
@@ -326,14 +340,14 @@ class MotionAnimation:
         self._colours = to_rgba_array([_SIDE_COLOURS[int(sides[c]) or int(sides[self._parents[c]])]
                                        for c in self._child])
         self._width = float(linewidth)
-        self._grid = LineCollection([], colors="0.8", linewidths=0.6, zorder=1)
-        self._shadow = LineCollection([], colors="0.82", linewidths=linewidth, capstyle="round", zorder=2)
-        self._bones = LineCollection([], linewidths=linewidth, capstyle="round", joinstyle="round", zorder=3)
-        for artist in (self._grid, self._shadow, self._bones):
+        self.grid = LineCollection([], colors="0.8", linewidths=0.6, zorder=1)
+        self.shadow = LineCollection([], colors="0.82", linewidths=linewidth, capstyle="round", zorder=2)
+        self.bones = LineCollection([], linewidths=linewidth, capstyle="round", joinstyle="round", zorder=3)
+        for artist in (self.grid, self.shadow, self.bones):
             ax.add_collection(artist, autolim=False)
         end = self.motion.skeleton.end_site
         self._labelled = [j for j in range(len(names)) if not end[j]] if labels else []
-        self._labels = [ax.text(0.0, 0.0, f" {names[j]}", fontsize=5.5, color="0.15", zorder=4, clip_on=True)
+        self.labels = [ax.text(0.0, 0.0, f" {names[j]}", fontsize=5.5, color="0.15", zorder=4, clip_on=True)
                         for j in self._labelled]
         self._info = None
         if info and not self._own:
@@ -371,30 +385,39 @@ class MotionAnimation:
             lines.append(seg)
         return np.concatenate(lines)
 
+    def _check(self, k: int) -> None:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < len(self.frames):
+            raise IndexError(f"frame number {k!r} out of range for {len(self.frames)} frames")
+
+    def picture(self, k: int) -> np.ndarray:
+        """Where the joints of the ``k``-th frame of :attr:`frames` are in the picture:
+        ``(J, 2)`` data coordinates of the axes (``x`` right, ``y`` up)."""
+        self._check(k)
+        return self._cam.project(self._positions[k], self._targets[k])[0]
+
     def update(self, k: int):
         """Show the ``k``-th frame of :attr:`frames`; returns the artists that changed
         (for ``matplotlib.animation.FuncAnimation``)."""
-        if not 0 <= k < len(self.frames):
-            raise IndexError(f"frame number {k} out of range for {len(self.frames)} frames")
+        self._check(k)
         target = self._targets[k]
         pose = self._positions[k]
         seg = np.stack([pose[self._parents[self._child]], pose[self._child]], axis=1)
         xy, depth = self._cam.project(seg, target)
         order = np.argsort(depth.mean(axis=1))  # far to near
         nearness = self._cam.distance / (self._cam.distance - depth.mean(axis=1))
-        self._bones.set_segments(xy[order])
-        self._bones.set_color(self._colours[order])
-        self._bones.set_linewidths(self._width * nearness[order])
+        self.bones.set_segments(xy[order])
+        self.bones.set_color(self._colours[order])
+        self.bones.set_linewidths(self._width * nearness[order])
         shadow = seg.copy()
         shadow[..., 2] = self._floor
-        self._shadow.set_segments(self._cam.project(shadow, target)[0])
-        self._grid.set_segments(self._cam.project(self._grid_lines(k), target)[0])
-        changed = [self._bones, self._shadow, self._grid]
-        if self._labels:
+        self.shadow.set_segments(self._cam.project(shadow, target)[0])
+        self.grid.set_segments(self._cam.project(self._grid_lines(k), target)[0])
+        changed = [self.bones, self.shadow, self.grid]
+        if self.labels:
             at, _ = self._cam.project(pose[self._labelled], target)
-            for text, p in zip(self._labels, at):
+            for text, p in zip(self.labels, at):
                 text.set_position(p)
-            changed += self._labels
+            changed += self.labels
         if self._info is not None:
             self._info.set_text(self._caption(k))
             changed.append(self._info)
@@ -646,8 +669,8 @@ def contact_sheet(images, columns: int | None = None, gap: int = 2) -> np.ndarra
     """Tiles ``(N, H, W, 4)`` side by side in rows: an ``(rows H + gaps, columns W + gaps, 4)``
     uint8 image, tiles apart by ``gap`` grey pixels, ``columns`` default ``ceil(sqrt(N))``.
 
-    >>> contact_sheet(np.zeros((5, 10, 20, 4), np.uint8)).shape
-    (32, 66, 4)
+    >>> contact_sheet(np.zeros((5, 10, 20, 4), np.uint8)).shape  # 3 columns, 2 rows
+    (22, 64, 4)
     """
     tiles = np.asarray(images)
     if tiles.ndim != 4 or tiles.shape[-1] != 4 or not len(tiles):

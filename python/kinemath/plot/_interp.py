@@ -99,7 +99,7 @@ def matrix_lerp_determinant(a, b, t) -> np.ndarray:
     Halfway between R_y(-90 deg) and R_y(+90 deg) the lerp is ``diag(0, 1, 0)``:
 
     >>> from kinemath import Rotation
-    >>> ry = Rotation.from_euler("y", [-90, 90], degrees=True)
+    >>> ry = Rotation.from_euler("y", [[-90], [90]], degrees=True)
     >>> abs(float(matrix_lerp_determinant(ry[0], ry[1], 0.5))) < 1e-15
     True
     """
