@@ -230,10 +230,12 @@ def plot_gimbal_lock(seq: str = "XYZ", first: float = 20.0, third: float = 35.0,
     shift : float
         Degrees; the parameter ``s`` of the second printed member.
     fig : matplotlib Figure, optional
+        Draw into this (empty) figure; by default a new one, 4 in wide per panel.
 
     Returns
     -------
     matplotlib.figure.Figure
+        The 3D panels, then the family's plot and the matrices' text.
 
     Examples
     --------
@@ -252,8 +254,10 @@ def plot_gimbal_lock(seq: str = "XYZ", first: float = 20.0, third: float = 35.0,
         raise ValueError("`middles` is empty")
     lock = middles[-1]
     k = gimbal_family_sign(seq, lock, degrees=True)
-    fig = fig or Figure(figsize=(4.0 * len(middles) + 5.5, 5.0), layout="constrained")
-    grid = fig.add_gridspec(2, len(middles) + 1, width_ratios=[1.0] * len(middles) + [1.45], height_ratios=[1.0, 0.9])
+    fig = fig or Figure(figsize=(4.0 * len(middles) + 5.5, 5.0))
+    # fixed margins: a layout engine would measure every 3D tick label, which takes longer than drawing
+    grid = fig.add_gridspec(2, len(middles) + 1, width_ratios=[1.0] * len(middles) + [1.45], height_ratios=[1.0, 0.9],
+                            left=0.01, right=0.99, bottom=0.04, top=0.84, wspace=0.2, hspace=0.35)
     names = ["first", "second", "third"]
     colours = ["C3", "C2", "C0"]
     for col, mid in enumerate(middles):
@@ -273,10 +277,10 @@ def plot_gimbal_lock(seq: str = "XYZ", first: float = 20.0, third: float = 35.0,
         for setter in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
             setter(-1.3, 1.3)
         ax.set_box_aspect((1, 1, 1), zoom=1.1)
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
-        ax.set_zlabel("z")
-        ax.tick_params(labelsize=7)
+        for axis, name in zip((ax.xaxis, ax.yaxis, ax.zaxis), "xyz"):
+            axis.set_ticks([-1.0, 0.0, 1.0])
+            axis.set_label_text(name)
+        ax.tick_params(labelsize=7, pad=0)
         ax.view_init(elev=22, azim=35)
         if col == 0:
             ax.legend(loc="upper left", fontsize=8)

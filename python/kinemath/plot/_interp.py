@@ -124,11 +124,14 @@ def plot_interpolation_comparison(a=None, b=None, *, samples: int = 201, fig=Non
         Defaults: 150 deg about x and 150 deg about (-0.6, 0.8, 0), a pair where every
         difference is visible.
     samples : int, optional
+        Values of ``t``, at least 2.
     fig : matplotlib Figure, optional
+        Draw into this (empty) figure; by default a new one (11 x 4.2 in).
 
     Returns
     -------
     matplotlib.figure.Figure
+        Two axes: the speeds, the determinant.
 
     Examples
     --------
