@@ -363,3 +363,24 @@ def test_render_z_up_clip_is_upright(tmp_path):
     w, h = drawn_box("y")
     assert not h > 1.5 * w
     assert math.isfinite(w)
+
+
+def test_missing_samples_and_tiny_clips_render(tmp_path):
+    """NaN channel values (missing samples) draw what is known; no warnings, no huge grids."""
+    import warnings
+
+    values = WALK.values.copy()
+    values[5:10, 10] = np.nan  # a joint's rotation missing for a while
+    values[:, 0] = np.nan  # the root's x position missing throughout
+    holes = kinemath.Motion(WALK.skeleton, values, WALK.frame_time)
+    blank = kinemath.Motion(WALK.skeleton, np.full_like(values, np.nan), WALK.frame_time)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert plot.guess_up(holes) == "y" and plot.guess_up(blank) == "y"
+        info = plot.render(holes, tmp_path / "holes.gif", stop=20, size=SMALL)
+        assert len(gif_frames(tmp_path / "holes.gif")[0]) == len(info.frames) == 10
+        plot.render(blank, tmp_path / "blank.png", stop=6, size=SMALL, tiles=2)
+        one = plot.render(WALK[:1], tmp_path / "one.gif", size=SMALL)
+        assert ": 1 frame at 30 fps" in one.describe()
+        plot.render(WALK.scale(1e4), tmp_path / "huge.gif", stop=4, size=SMALL, camera="fixed")
+    assert len(gif_frames(tmp_path / "one.gif")[0]) == 1

@@ -57,10 +57,13 @@ def guess_up(motion) -> str:
         return "y"
     step = max(1, len(motion) // 200)  # a few hundred frames say enough
     positions, _ = motion.fk(np.arange(0, len(motion), step))
-    extent = np.nanmean(np.ptp(positions, axis=1), axis=0)
-    if not np.isfinite(extent).any():
+    finite = np.isfinite(positions)
+    extent = np.where(finite, positions, -np.inf).max(axis=1) - np.where(finite, positions, np.inf).min(axis=1)
+    known = np.isfinite(extent)  # (frames, 3): frames with a finite coordinate on that axis
+    if not known.any():
         return "y"
-    return "xyz"[int(np.nanargmax(extent))]
+    mean = np.where(known, extent, 0.0).sum(axis=0) / np.maximum(known.sum(axis=0), 1)
+    return "xyz"[int(np.argmax(np.where(known.any(axis=0), mean, -1.0)))]
 
 
 def frame_selection(n_frames: int, clip_fps: float, fps: float | None = None, start: int = 0,
@@ -138,6 +141,16 @@ def _nice_step(length: float) -> float:
     raw = length / 4
     p = 10.0 ** math.floor(math.log10(raw))
     return min((m * p for m in (1, 2, 5, 10)), key=lambda x: abs(math.log(x / raw)))
+
+
+def _finite_bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis min and max of the finite coordinates of ``points`` (N, 3); 0 for an
+    axis without any (missing samples are NaN)."""
+    finite = np.isfinite(points)
+    lo = np.where(finite, points, np.inf).min(axis=0, initial=np.inf)
+    hi = np.where(finite, points, -np.inf).max(axis=0, initial=-np.inf)
+    known = np.isfinite(lo)
+    return np.where(known, lo, 0.0), np.where(known, hi, 0.0)
 
 
 def _smooth(path: np.ndarray, width: int) -> np.ndarray:
@@ -305,23 +318,24 @@ class MotionAnimation:
         span, _ = motion.fk(np.arange(first, last + 1))  # the camera smooths over the whole span
         span = span[..., list(view)]
         self._positions = span[frames - first]
-        finite = self._positions[np.isfinite(self._positions).all(axis=-1)]
-        if not len(finite):
-            finite = np.zeros((1, 3))
-        self._floor = float(finite[:, 2].min())
-        height = max(float(finite[:, 2].max()) - self._floor, 1e-9)
-        self._grid_step = _nice_step(height)
+        lo, hi = _finite_bounds(self._positions.reshape(-1, 3))
+        size = float((hi - lo).max())
+        size = size if size > 0 else 1.0
+        self._floor = float(lo[2])
+        height = float(hi[2] - lo[2])
+        height = height if height > 0.05 * size else size  # a flat clip still gets a box
         root = span[:, 0, :2]
-        root = np.where(np.isfinite(root), root, finite[:, :2].mean(axis=0))
+        root = np.where(np.isfinite(root), root, (lo[:2] + hi[:2]) / 2)
         if self.camera == "follow":
             centres = _smooth(root, max(1, int(round(0.5 * motion.fps))))[frames - first]
             reach = np.abs(self._positions[..., :2] - centres[:, None, :])
             reach = float(np.nanmax(reach)) if np.isfinite(reach).any() else 0.0
             half = np.full(2, max(1.1 * reach, 0.3 * height))
         else:
-            lo, hi = finite[:, :2].min(axis=0), finite[:, :2].max(axis=0)
-            centres = np.repeat(((lo + hi) / 2)[None], len(frames), axis=0)
-            half = np.maximum((hi - lo) / 2, 0.3 * height) * 1.05
+            centres = np.repeat(((lo[:2] + hi[:2]) / 2)[None], len(frames), axis=0)
+            half = np.maximum((hi[:2] - lo[:2]) / 2, 0.3 * height) * 1.05
+        # about a quarter of the body's height, and at most some 50 lines across the box
+        self._grid_step = max(_nice_step(height), _nice_step(2 * float(half.max()) / 12))
         mid = self._floor + 0.5 * height
         self._targets = np.concatenate([centres, np.full((len(frames), 1), mid)], axis=1)
         # the box the picture must show, relative to the looked-at point
@@ -503,12 +517,14 @@ class RenderInfo:
     def describe(self) -> str:
         """One line: what was written."""
         w, h = self.size
+        n = len(self.frames)
+        frames = f"{n} frame{'s' if n != 1 else ''}"
         if self.format == ".png":
-            return f"{self.path}: contact sheet of {len(self.frames)} frames, tiles {w}x{h}"
+            return f"{self.path}: contact sheet of {frames}, tiles {w}x{h}"
         rate = f"{self.fps:.4g} fps"
         if self.step and self.step > 1:
             rate += f" (every {_ordinal(self.step)} frame of the clip, decimated for size)"
-        return f"{self.path}: {len(self.frames)} frames at {rate}, {w}x{h}, {self.bytes / 1024:.0f} KiB"
+        return f"{self.path}: {frames} at {rate}, {w}x{h}, {self.bytes / 1024:.0f} KiB"
 
 
 def _ordinal(n: int) -> str:
