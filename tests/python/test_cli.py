@@ -612,7 +612,8 @@ def test_render_gif(capsys, tmp_path, options, count, size):
 def test_render_labels_change_the_picture(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     for name, extra in (("plain.gif", []), ("labels.gif", ["--labels"])):
-        assert run(capsys, "bvh", "render", WALK, "-o", tmp_path / name, "--range", "0:2", "--size", "96", *extra)[0] == 0
+        code, _, _ = run(capsys, "bvh", "render", WALK, "-o", tmp_path / name, "--range", "0:2", "--size", "96", *extra)
+        assert code == 0
     plain, labels = gif_frames(tmp_path / "plain.gif")[0][0], gif_frames(tmp_path / "labels.gif")[0][0]
     assert differ(plain, labels, min_pixels=100)
 

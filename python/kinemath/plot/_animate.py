@@ -17,7 +17,7 @@ import subprocess
 
 import numpy as np
 
-from kinemath.plot._base import _matplotlib, _segments, joint_sides, view_axes
+from kinemath.plot._base import _matplotlib, joint_sides, view_axes
 
 RENDER_FORMATS = (".gif", ".mp4", ".png")
 CAMERAS = ("follow", "fixed")
