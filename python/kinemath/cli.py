@@ -57,7 +57,7 @@ def _fmt(a) -> str:
 # --------------------------------------------------------------------- helpers
 
 
-def _progress_bar(args, total: int | None, unit: str, bar_format: str):
+def _progress_bar(args, total: int | None, unit: str, bar_format: str, **options):
     """A tqdm bar on stderr, or ``None`` with ``--quiet``, when stderr is not a
     terminal, or when tqdm is not installed."""
     if getattr(args, "quiet", False) or not sys.stderr.isatty():
@@ -66,7 +66,7 @@ def _progress_bar(args, total: int | None, unit: str, bar_format: str):
         from tqdm import tqdm
     except ImportError:
         return None
-    return tqdm(total=total, file=sys.stderr, leave=False, unit=unit, bar_format=bar_format)
+    return tqdm(total=total, file=sys.stderr, leave=False, unit=unit, bar_format=bar_format, **options)
 
 
 class _Stages:
@@ -359,7 +359,9 @@ def _bvh_render(args) -> int:
     if ext == ".mp4" and mp4_encoder() is None:
         raise ImportError(MP4_HINT)
     motion = _read(args)
-    bar = _progress_bar(args, None, "frame", "render {bar} {n_fmt}/{total_fmt} frames [{elapsed}<{remaining}]")
+    # every frame redraws the bar (a frame takes milliseconds, the bar microseconds)
+    bar = _progress_bar(args, None, "frame", "render {bar} {n_fmt}/{total_fmt} frames [{elapsed}<{remaining}]",
+                        mininterval=0, miniters=1)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:

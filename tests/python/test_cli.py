@@ -672,4 +672,5 @@ def test_render_progress_bar_on_a_terminal(monkeypatch, tmp_path, quiet):
     if quiet:
         assert shown == ""
     else:
-        assert re.search(r"render .*\d+/10 frames", shown), shown
+        for k in range(1, 11):
+            assert re.search(rf"render .* {k}/10 frames", shown), shown

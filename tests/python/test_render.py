@@ -102,19 +102,19 @@ def test_guess_up():
 def test_camera_front_view_by_hand():
     # azimuth 0, elevation 0: the eye on +x looking back at the target; +y is to the
     # right and +z up (the right-handed frame of a camera that looks along -x)
-    cam = plot._animate.Camera(azim=0.0, elev=0.0, distance=1e12)
+    cam = plot.Camera(azim=0.0, elev=0.0, distance=1e12)
     xy, depth = cam.project(np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), np.zeros(3))
     np.testing.assert_allclose(xy, [[1, 0], [0, 1], [0, 0]], atol=1e-12)
     np.testing.assert_allclose(depth, [0, 0, 1], atol=1e-12)
     # from above (elevation 90), azimuth -90: the eye on +z; +x right and +y up
-    cam = plot._animate.Camera(azim=-90.0, elev=90.0, distance=1e12)
+    cam = plot.Camera(azim=-90.0, elev=90.0, distance=1e12)
     xy, _ = cam.project(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), np.zeros(3))
     np.testing.assert_allclose(xy, [[1, 0], [0, 1]], atol=1e-12)
 
 
 @pytest.mark.parametrize("azim, elev", [(-60, 15), (30, 45), (170, -20), (0, 89)])
 def test_camera_is_never_mirrored_and_nearer_is_larger(azim, elev):
-    cam = plot._animate.Camera(azim, elev, distance=10.0)
+    cam = plot.Camera(azim, elev, distance=10.0)
     basis = cam._basis
     np.testing.assert_allclose(basis.T @ basis, np.eye(3), atol=1e-12)
     assert np.linalg.det(basis) == pytest.approx(1.0)
@@ -129,7 +129,7 @@ def test_camera_is_never_mirrored_and_nearer_is_larger(azim, elev):
 def test_camera_bad_angles():
     for bad in (float("nan"), float("inf"), "10", True):
         with pytest.raises(ValueError, match=r"`azim` must be a finite number"):
-            plot._animate.Camera(azim=bad)
+            plot.Camera(azim=bad)
 
 
 # ------------------------------------------------------------------------------------

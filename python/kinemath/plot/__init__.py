@@ -30,6 +30,7 @@ from kinemath.plot._animate import (
     CAMERAS,
     GIF_MAX_FPS,
     RENDER_FORMATS,
+    Camera,
     MotionAnimation,
     RenderInfo,
     contact_sheet,
@@ -48,7 +49,7 @@ __all__ = [
     # stills
     "plot_skeleton", "plot_motion",
     # motion in 3D and its renders
-    "MotionAnimation", "render", "RenderInfo", "RENDER_FORMATS", "CAMERAS", "GIF_MAX_FPS", "frame_selection",
+    "MotionAnimation", "Camera", "render", "RenderInfo", "RENDER_FORMATS", "CAMERAS", "GIF_MAX_FPS", "frame_selection",
     "gif_durations", "contact_sheet", "mp4_encoder",
     # the lecture's figures and their numbers
     "plot_interpolation_comparison", "interpolation_speeds", "matrix_lerp_determinant",

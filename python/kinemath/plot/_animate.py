@@ -223,8 +223,9 @@ class MotionAnimation:
     ----------
     motion : Motion
     ax : matplotlib Axes, optional
-        Draw into this (2D) axes of your figure; by default a new figure of ``size``
-        pixels with an Agg canvas, the axes filling it.
+        Draw into this (2D) axes of your figure (its frame is turned off and its
+        aspect made equal); by default a new figure of ``size`` pixels with an Agg
+        canvas, the axes filling it.
     frames : array_like of int, optional
         Clip frame indices to show, in order (default every frame).
     up : {"x", "y", "z"}, optional
