@@ -7,6 +7,8 @@
 # make accuracy - errors of kinemath and scipy against mpmath, writes docs/accuracy.md (not part of test)
 # make fuzz  - libFuzzer targets in fuzz/ (FUZZ_SECONDS each, default 300) and the mutation
 #              fuzzer of the BVH reader (FUZZ_MUTATION_SECONDS, default 30); not part of test
+# make browser - Debian's chromium for the viewer's browser tests (run by test-python)
+# make vendor-three - refresh python/kinemath/_vendor/three from the npm package three
 # Every target installs what it needs into .venv by itself and is idempotent.
 
 PYTHON ?= python3
@@ -22,7 +24,7 @@ FUZZ_MUTATION_SECONDS ?= 30
 FUZZ_TARGETS := bvh_read rotation_kernels motion_kernels
 FUZZ_FLAGS ?= -max_len=32768 -timeout=10 -rss_limit_mb=4096
 
-.PHONY: all build demo test test-rust test-python lint lint-fmt lint-clippy lint-stubs golden-check bench accuracy fuzz clean
+.PHONY: all build browser vendor-three demo test test-rust test-python lint lint-fmt lint-clippy lint-stubs golden-check bench accuracy fuzz clean
 
 all: test
 
@@ -42,10 +44,32 @@ demo: build
 test-rust:
 	PROPTEST_RNG_SEED=$(PROPTEST_SEED) cargo test -p kinemath -q
 
-test-python: build
+test-python: build browser
 	$(PY) -m pytest -p no:cacheprovider
 
 test: test-rust test-python
+
+# The viewer's browser tests (tests/python/test_viewer.py) drive Debian's chromium with
+# Playwright. Installed here when missing (as root, with apt-get); where it cannot be,
+# this says so and those tests skip.
+CHROMIUM := /usr/bin/chromium
+browser:
+	@if [ ! -x $(CHROMIUM) ] && [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	  echo "installing chromium (apt-get) for the viewer's browser tests"; \
+	  export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get install -y -q chromium >/dev/null 2>&1 || \
+	    { apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null; } || true; \
+	fi
+	@if [ ! -x $(CHROMIUM) ]; then \
+	  echo "!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!"; \
+	  echo "!!! $(CHROMIUM) is missing and could not be installed (needs root and apt-get):"; \
+	  echo "!!! the browser tests of tests/python/test_viewer.py will be SKIPPED."; \
+	  echo "!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!"; \
+	fi
+
+THREE_VERSION ?= $(shell cat python/kinemath/_vendor/three/VERSION)
+vendor-three:
+	tools/vendor_three.sh $(THREE_VERSION)
 
 # `make -k lint` runs every check and reports each failure.
 lint: lint-fmt lint-clippy lint-stubs golden-check

@@ -76,6 +76,13 @@ class Motion:
     def __repr__(self) -> str:
         return f"Motion({len(self.skeleton)} joints, {len(self)} frames at {self.fps:g} fps)"
 
+    def _repr_html_(self) -> str:
+        """The clip in the browser viewer of :mod:`kinemath.viewer`, for Jupyter: a
+        sandboxed inline frame, every n-th frame of a long clip (the page says so)."""
+        from kinemath.viewer import View
+
+        return View(self)._repr_html_()
+
     def _decode(self):
         """Local rotations ``(F, J, 4)`` and translations ``(F, J, 3)`` from the channel
         values (decoded in the core on every call, so edits of ``values`` are seen)."""

@@ -302,6 +302,34 @@ def _bvh_plot(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ bvh view
+
+
+def _bvh_view(args) -> int:
+    """Read every FILE, make the viewer page, write it (atomically) and/or serve it."""
+    from kinemath import viewer
+
+    if args.output is None and not args.serve:
+        raise ValueError("bvh view: give -o OUT.html, --serve, or both")
+    if args.output is not None:
+        viewer.check_suffix(args.output)
+    with _Stages(args, 3) as step:
+        step("read")
+        motions = [read_bvh(f, accept_frame_count_mismatch=args.accept_frame_count_mismatch) for f in args.files]
+        step("fk")
+        page = viewer.html(motions, labels=[os.path.basename(f) for f in args.files], layout=args.layout,
+                           title=args.title, up=args.up, step=args.step)
+        step("write")
+        if args.output is not None:
+            viewer._write_atomic(args.output, page)
+    if args.output is not None:
+        frames = ", ".join(str(len(m)) for m in motions)
+        print(f"wrote {args.output}: {len(motions)} clip(s) of {frames} frames, {len(page) / 1e6:.2f} MB")
+    if args.serve:
+        viewer.serve(page, port=args.port, announce=lambda line: print(line, flush=True))
+    return 0
+
+
 # ----------------------------------------------------------------- convert
 
 
@@ -489,6 +517,23 @@ def _bvh_parsers(sub) -> None:
     which.add_argument("--every", type=_integer(1), metavar="N", help="draw every N-th frame from frame 0")
     p.add_argument("--up", choices=("x", "y", "z"), default="y", help="the vertical axis (default: y)")
     p.add_argument("--units", default=None, help="length unit for the axis labels (default: guessed from the size)")
+    p = command("view", _bvh_view, "a web page that plays the clips (three.js, no network needed)",
+                "Write a self-contained HTML page that plays the clips in a browser: play/pause, frame "
+                "slider, speed, loop, orbit/pan/zoom camera, ground grid, joint names on hover. Several "
+                "FILEs play together, overlaid in different colours or side by side. --serve serves the "
+                "page on this machine (http://127.0.0.1:PORT/) until Ctrl-C.", parents=())
+    p.add_argument("files", nargs="+", metavar="FILE", help="one or more BVH motion files")
+    p.add_argument("-o", "--output", metavar="OUT.html", help="the page to write (.html or .htm)")
+    p.add_argument("--layout", choices=("overlay", "side"), default="overlay",
+                   help="several clips in one place or side by side (default: overlay)")
+    p.add_argument("--up", choices=("x", "y", "z"), default="y", help="the vertical axis (default: y)")
+    p.add_argument("--title", default=None, help="the page title (default: the file names)")
+    p.add_argument("--step", type=_integer(1), default=1, metavar="N", help="keep every N-th frame (default: 1)")
+    p.add_argument("--serve", action="store_true", help="serve the page on localhost until Ctrl-C")
+    p.add_argument("--port", type=_integer(0), default=8000, help="port for --serve (default: 8000; 0: any free)")
+    p.add_argument("--accept-frame-count-mismatch", action="store_true",
+                   help="read the frame rows present even when they disagree with 'Frames:'")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
