@@ -5,6 +5,7 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 
+const scriptStartMs = performance.now(); // after three.js is parsed and evaluated
 const data = JSON.parse(document.getElementById("km-data").textContent);
 const $ = (id) => document.getElementById(id);
 
@@ -96,7 +97,7 @@ function niceStep(x) {
 }
 const floor = lo[1];
 const cell = niceStep(height / 4);
-const span = Math.max(hi[0] - lo[0], hi[2] - lo[2]) + 4 * height;
+const span = Math.max(hi[0] - lo[0], hi[2] - lo[2]) + 2 * height;
 const cells = Math.min(400, 2 * Math.ceil(span / cell / 2));
 const grid = new THREE.GridHelper(cells * cell, cells, 0x9aa0aa, 0xd3d6db);
 grid.position.set(Math.round((lo[0] + hi[0]) / 2 / cell) * cell, floor, Math.round((lo[2] + hi[2]) / 2 / cell) * cell);
@@ -415,6 +416,7 @@ function tick(now) {
 setFrame(0);
 window.kinemathViewer = {
   ready: true,
+  scriptStartMs,
   firstFrameMs: performance.now(),
   frameCount,
   clips: clips.map((c) => ({ label: c.label, names: c.names.slice(), frames: c.frames })),

@@ -30,8 +30,7 @@ from kinemath.plot import show
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--enable-unsafe-swiftshader"]
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 WALK = kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh")
 CMU = kinemath.sample_bvh("deep-motion-editing_example.bvh")
 
@@ -399,3 +398,47 @@ def test_inline_view_plays_in_a_sandboxed_frame(open_page):
     assert "one frame in 3" in p.frame.locator("#km-note").inner_text()
     img = p.pixels()
     assert (np.abs(img - np.array([0xF3, 0xF4, 0xF6])).sum(axis=2) > 30).mean() > 0.005
+
+
+def renamed(m: kinemath.Motion, joint: int, name: str) -> kinemath.Motion:
+    sk = m.skeleton
+    names = list(sk.names)
+    names[joint] = name
+    skeleton = kinemath.Skeleton(names, sk.parents.copy(), sk.offsets.copy(), list(sk.channels), sk.end_site.copy())
+    return kinemath.Motion(skeleton, m.values, m.frame_time)
+
+
+def test_names_and_labels_are_text_not_markup(open_page):
+    hostile = '</script><b id="x">"Hips" & <!-- \u00e9'
+    walk = kinemath.read_bvh(WALK)
+    m = renamed(walk, 0, hostile)
+    p = open_page(m, labels=["<i>clip</i>"], title="</title><b>t</b>")
+    assert p.js("window.kinemathViewer.clips[0].names[0]") == hostile
+    assert p.frame.title() == "</title><b>t</b>"
+    assert p.frame.locator("b, i").count() == 0
+    assert "<i>clip</i>: 25 joints" in p.frame.locator("#km-legend").inner_text()
+    at = p.js("window.kinemathViewer.projectJoint(0, 0)")
+    p.page.mouse.move(at["x"], at["y"])
+    p.frame.locator("#km-tip").wait_for(state="visible")
+    # the root is the nearest joint to its own projection (its children are not on it)
+    assert p.frame.locator("#km-tip").inner_text() == hostile
+
+
+def test_up_axis_turns_the_clip_upright(open_page):
+    # The y-up walk turned so that its up is z, (x, y, z) -> (z, x, y), shown with up="z",
+    # is on screen exactly where the original is with up="y".
+    walk = kinemath.read_bvh(WALK)
+    positions, rotations = walk.fk()
+    cycle = np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]])
+    turned = kinemath.Motion.from_global(walk.skeleton, positions @ cycle.T,
+                                         kinemath.Rotation.from_matrix(cycle) * rotations, walk.frame_time)
+    np.testing.assert_allclose(turned.fk()[0], positions @ cycle.T, atol=1e-9)
+    pages = open_page(walk, up="y"), open_page(turned, up="z"), open_page(turned, up="y")
+    for p in pages:
+        p.js("window.kinemathViewer.setFrame(60)")
+    screen = [np.array([[q["x"], q["y"]] for q in (p.js(f"window.kinemathViewer.projectJoint(0, {j})")
+                                                   for j in range(len(walk.skeleton)))]) for p in pages]
+    np.testing.assert_allclose(screen[1], screen[0], atol=0.05)
+    head, feet = int(np.argmax(positions[60, :, 1])), int(np.argmin(positions[60, :, 1]))
+    assert screen[0][head, 1] < screen[0][feet, 1] - 50  # upright: the head above the feet
+    assert np.abs(screen[2] - screen[0]).max() > 20  # the wrong up axis shows it otherwise
