@@ -46,8 +46,9 @@ __all__ = ["html", "write_html", "serve", "View", "inline_step", "check_suffix",
 #: Output file suffixes :func:`write_html` and ``kinemath bvh view -o`` accept.
 SUFFIXES = (".html", ".htm")
 #: At most this many float32 coordinates go into a page shown inline in a notebook
-#: (1.2 MB of base64 with three.js); longer clips keep every n-th frame.
-INLINE_VALUES = 120_000
+#: (1.07 MB of base64; with three.js the inline page stays under 2 MB); longer clips
+#: keep one frame in n.
+INLINE_VALUES = 200_000
 _PALETTE = ("#2f6fbf", "#e0662a", "#2a9a55", "#a94cc0", "#c29a12", "#169c9c", "#c23b5a")
 _LAYOUTS = ("overlay", "side")
 _HEX = re.compile(r"#(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})")
@@ -90,7 +91,10 @@ def _colour(c, n: int) -> str:
         if not _HEX.fullmatch(c):
             raise ValueError(f"`colors[{n}]` must be a hex colour like '#e0662a' or an RGB triple, got {c!r}")
         return c
-    rgb = np.asarray(c, dtype=float) if not isinstance(c, (bytes, dict)) else None
+    try:
+        rgb = np.asarray(c, dtype=float)
+    except (TypeError, ValueError):
+        rgb = None
     if rgb is None or rgb.shape != (3,) or not np.all((rgb >= 0) & (rgb <= 1)):
         raise ValueError(f"`colors[{n}]` must be a hex colour or 3 numbers in [0, 1], got {c!r}")
     return "#" + "".join(f"{round(255 * v):02x}" for v in rgb)
@@ -351,6 +355,14 @@ def serve(page: str, *, port: int = 8000, host: str = "127.0.0.1", announce=prin
         The address to listen on (default the loopback address only).
     announce : callable
         Called once with the line giving the page's address, when it is being served.
+
+    Examples
+    --------
+    >>> import kinemath
+    >>> from kinemath import viewer
+    >>> m = kinemath.read_bvh(kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh"))
+    >>> viewer.serve(viewer.html(m), port=8000)  # doctest: +SKIP
+    serving http://127.0.0.1:8000/ (Ctrl-C to stop)
     """
     import http.server
 

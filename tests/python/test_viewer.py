@@ -112,16 +112,15 @@ def test_vendored_three_is_the_version_it_says():
 def test_inline_view_is_bounded_and_decimates_long_clips():
     m = long_clip(10_000)
     view = show(m)
-    assert view.step == int(np.ceil(10_000 * 38 * 3 / viewer.INLINE_VALUES)) == 10
+    assert view.step == int(np.ceil(10_000 * 38 * 3 / viewer.INLINE_VALUES)) == 6
     inline = view._repr_html_()
     assert inline.startswith("<iframe srcdoc=") and 'sandbox="allow-scripts"' in inline
     assert len(inline) < 2_000_000
     page = htmllib.unescape(re.search(r'srcdoc="(.*?)"', inline, re.S).group(1))
-    assert page == view.html and "one frame in 10" in page
-    assert decode_page(page)["clips"][0]["frames"] == 1000
+    assert page == view.html and "one frame in 6" in page
+    assert decode_page(page)["clips"][0]["frames"] == 1667
     assert m._repr_html_() == inline
-    short = kinemath.read_bvh(WALK)
-    assert show(short).step == 1
+    assert show(long_clip(1064)).step == 1
 
 
 def test_save_and_write_html(tmp_path):
@@ -153,6 +152,8 @@ def test_failed_write_leaves_the_old_file(tmp_path):
     (lambda m: viewer.html([m, m], labels=["a"]), ValueError, r"`labels` must have one entry per clip: expected 2, got 1"),
     (lambda m: viewer.html(m, colors=["red"]), ValueError, r"`colors\[0\]` must be a hex colour"),
     (lambda m: viewer.html(m, colors=[(2, 0, 0)]), ValueError, r"`colors\[0\]` must be a hex colour or 3 numbers"),
+    (lambda m: viewer.html(m, colors=[(1, "a", 0)]), ValueError, r"`colors\[0\]` must be a hex colour or 3 numbers"),
+    (lambda m: viewer.html(m, colors=[None]), ValueError, r"`colors\[0\]` must be a hex colour or 3 numbers"),
     (lambda m: viewer.html(m, layout="grid"), ValueError, r"`layout` must be one of 'overlay', 'side', got 'grid'"),
     (lambda m: viewer.html(m, up="w"), ValueError, r"`up` must be one of 'x', 'y', 'z', got 'w'"),
     (lambda m: viewer.html(m, step=0), ValueError, r"`step` must be a whole number of at least 1, got 0"),
@@ -390,12 +391,12 @@ def test_side_by_side_and_overlay(open_page):
 
 
 def test_inline_view_plays_in_a_sandboxed_frame(open_page):
-    m = long_clip(3000)
+    m = long_clip(6000)
     view = show(m, up="y")
-    assert view.step == 3
+    assert view.step == 4
     p = open_page(content=view._repr_html_())
-    assert p.js("window.kinemathViewer.frameCount") == 1000
-    assert "one frame in 3" in p.frame.locator("#km-note").inner_text()
+    assert p.js("window.kinemathViewer.frameCount") == 1500
+    assert "one frame in 4" in p.frame.locator("#km-note").inner_text()
     img = p.pixels()
     assert (np.abs(img - np.array([0xF3, 0xF4, 0xF6])).sum(axis=2) > 30).mean() > 0.005
 
@@ -442,3 +443,32 @@ def test_up_axis_turns_the_clip_upright(open_page):
     head, feet = int(np.argmax(positions[60, :, 1])), int(np.argmin(positions[60, :, 1]))
     assert screen[0][head, 1] < screen[0][feet, 1] - 50  # upright: the head above the feet
     assert np.abs(screen[2] - screen[0]).max() > 20  # the wrong up axis shows it otherwise
+
+
+def test_loop_wraps_and_no_loop_stops_at_the_end(open_page):
+    p = open_page(kinemath.read_bvh(WALK))
+    p.frame.locator("#km-speed").select_option("4")
+    p.js("window.kinemathViewer.setFrame(170)")
+    p.frame.locator("#km-play").click()
+    p.frame.wait_for_function("window.kinemathViewer.frame() < 100", timeout=30_000)  # wrapped round
+    assert p.js("window.kinemathViewer.playing()")
+    p.frame.locator("#km-loop").uncheck()
+    p.frame.wait_for_function("!window.kinemathViewer.playing()", timeout=30_000)
+    assert p.js("window.kinemathViewer.frame()") == 181
+    assert p.frame.locator("#km-play").inner_text() == "Play"
+
+
+def test_follow_keeps_the_first_clip_in_view(open_page):
+    p = open_page(kinemath.read_bvh(WALK))
+
+    def root_moves(follow: bool) -> float:
+        p.frame.locator("#km-follow").set_checked(follow)
+        p.js("window.kinemathViewer.setFrame(0)")
+        a = p.js("window.kinemathViewer.projectJoint(0, 0)")
+        p.js("window.kinemathViewer.setFrame(181)")
+        b = p.js("window.kinemathViewer.projectJoint(0, 0)")
+        return float(np.hypot(b["x"] - a["x"], b["y"] - a["y"]))
+
+    still = root_moves(False)
+    assert still > 40  # the walk crosses the screen
+    assert root_moves(True) < 0.2 * still
