@@ -140,7 +140,7 @@ const camera = new THREE.PerspectiveCamera(40, 1, 1, 2);
 const controls = new OrbitControls(camera, renderer.domElement);
 const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
 const extent = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2 + radius;
-const distance = (1.15 * extent) / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
+const distance = (0.9 * extent) / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
 camera.near = distance / 200;
 camera.far = distance * 200;
 camera.position.copy(centre).add(new THREE.Vector3(0.55, 0.4, 1).normalize().multiplyScalar(distance));
