@@ -19,6 +19,7 @@ import signal
 import subprocess
 import sys
 import urllib.request
+import warnings
 
 import numpy as np
 import pytest
@@ -28,7 +29,7 @@ from kinemath import viewer
 from kinemath.cli import main
 from kinemath.plot import show
 
-CHROMIUM = "/usr/bin/chromium"
+CHROMIUM = os.environ.get("KINEMATH_CHROMIUM", "/usr/bin/chromium")  # Debian's, from `make browser`
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 WALK = kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh")
@@ -234,7 +235,7 @@ def browser():
     if not os.access(CHROMIUM, os.X_OK):
         message = (f"{CHROMIUM} is missing: the viewer's browser tests are SKIPPED "
                    "(make browser installs Debian's chromium as root)")
-        print("\n" + "!" * 72 + f"\n!!! {message}\n" + "!" * 72, file=sys.stderr)
+        warnings.warn(f"!!! {message} !!!", stacklevel=1)  # listed in pytest's warnings summary
         pytest.skip(message)
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as pw:
