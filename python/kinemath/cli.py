@@ -317,16 +317,16 @@ def _bvh_view(args) -> int:
         step("read")
         motions = [read_bvh(f, accept_frame_count_mismatch=args.accept_frame_count_mismatch) for f in args.files]
         step("fk")
-        page = viewer.html(motions, labels=[os.path.basename(f) for f in args.files], layout=args.layout,
+        view = viewer.View(motions, labels=[os.path.basename(f) for f in args.files], layout=args.layout,
                            title=args.title, up=args.up, step=args.step)
         step("write")
         if args.output is not None:
-            viewer._write_atomic(args.output, page)
+            view.save(args.output)
     if args.output is not None:
         frames = ", ".join(str(len(m)) for m in motions)
-        print(f"wrote {args.output}: {len(motions)} clip(s) of {frames} frames, {len(page) / 1e6:.2f} MB")
+        print(f"wrote {args.output}: {len(motions)} clip(s) of {frames} frames, {len(view.html) / 1e6:.2f} MB")
     if args.serve:
-        viewer.serve(page, port=args.port, announce=lambda line: print(line, flush=True))
+        viewer.serve(view.html, port=args.port, announce=lambda line: print(line, flush=True))
     return 0
 
 

@@ -127,6 +127,8 @@ def inline_step(motions, budget: int = INLINE_VALUES) -> int:
     >>> inline_step(walk), inline_step(walk, budget=3000)
     (1, 5)
     """
+    if isinstance(budget, (bool, np.bool_)) or not isinstance(budget, (int, np.integer)) or budget < 1:
+        raise ValueError(f"`budget` must be a whole number of at least 1, got {budget!r}")
     total = sum(len(m) * len(m.skeleton) * 3 for m in _as_motions(motions))
     return max(1, math.ceil(total / budget))
 
