@@ -11,6 +11,7 @@
     kinemath bvh plot FILE -o OUT.png [--frames 0,50,100 | --every N] [--up y]
     kinemath bvh render FILE -o OUT.gif|OUT.mp4|OUT.png [--range 0:500] [--fps 30] [--size 320x240]
                                    [--camera follow|fixed] [--azim -60] [--elev 15] [--labels]
+    kinemath bvh view FILE [FILE...] -o OUT.html [--layout overlay|side] [--serve [--port N]]
 
 Errors in the input (a missing or malformed file, a bad option value) print
 ``kinemath: error: ...`` to stderr and exit with status 2; ``main`` returns the exit
@@ -380,6 +381,34 @@ def _bvh_render(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ bvh view
+
+
+def _bvh_view(args) -> int:
+    """Read every FILE, make the viewer page, write it (atomically) and/or serve it."""
+    from kinemath import viewer
+
+    if args.output is None and not args.serve:
+        raise ValueError("bvh view: give -o OUT.html, --serve, or both")
+    if args.output is not None:
+        viewer.check_suffix(args.output)
+    with _Stages(args, 3) as step:
+        step("read")
+        motions = [read_bvh(f, accept_frame_count_mismatch=args.accept_frame_count_mismatch) for f in args.files]
+        step("fk")
+        view = viewer.View(motions, labels=[os.path.basename(f) for f in args.files], layout=args.layout,
+                           title=args.title, up=args.up, step=args.step)
+        step("write")
+        if args.output is not None:
+            view.save(args.output)
+    if args.output is not None:
+        frames = ", ".join(str(len(m)) for m in motions)
+        print(f"wrote {args.output}: {len(motions)} clip(s) of {frames} frames, {len(view.html) / 1e6:.2f} MB")
+    if args.serve:
+        viewer.serve(view.html, port=args.port, announce=lambda line: print(line, flush=True))
+    return 0
+
+
 # ----------------------------------------------------------------- convert
 
 
@@ -543,6 +572,14 @@ def _demo_gif(demo: _Demo) -> None:
     demo.notes.append(info.describe())
 
 
+def _demo_viewer(demo: _Demo) -> None:
+    from kinemath import viewer
+
+    view = viewer.View([demo.motion], labels=[demo.stem])
+    view.save(demo.file("viewer.html"))
+    demo.notes.append(f"viewer.html: {len(view.html) / 1e6:.2f} MB, opens offline in a browser")
+
+
 # The demo, step by step: (name, function of the shared _Demo). Each step's time is
 # printed at the end; a step that writes a file names it with demo.file(...).
 _DEMO_STEPS = (
@@ -553,6 +590,7 @@ _DEMO_STEPS = (
     ("interpolation figure", _demo_interpolation),
     ("gimbal lock figure", _demo_gimbal),
     ("motion.gif", _demo_gif),
+    ("viewer.html", _demo_viewer),
 )
 
 
@@ -646,6 +684,23 @@ def _bvh_parsers(sub) -> None:
                    help="the vertical axis (default: guessed, the axis along which the body is longest)")
     p.add_argument("--tiles", type=_integer(1), default=12, metavar="N",
                    help="frames on a .png contact sheet, spread over the range (default: 12)")
+    p = command("view", _bvh_view, "a web page that plays the clips (three.js, no network needed)",
+                "Write a self-contained HTML page that plays the clips in a browser: play/pause, frame "
+                "slider, speed, loop, orbit/pan/zoom camera, ground grid, joint names on hover. Several "
+                "FILEs play together, overlaid in different colours or side by side. --serve serves the "
+                "page on this machine (http://127.0.0.1:PORT/) until Ctrl-C.", parents=())
+    p.add_argument("files", nargs="+", metavar="FILE", help="one or more BVH motion files")
+    p.add_argument("-o", "--output", metavar="OUT.html", help="the page to write (.html or .htm)")
+    p.add_argument("--layout", choices=("overlay", "side"), default="overlay",
+                   help="several clips in one place or side by side (default: overlay)")
+    p.add_argument("--up", choices=("x", "y", "z"), default="y", help="the vertical axis (default: y)")
+    p.add_argument("--title", default=None, help="the page title (default: the file names)")
+    p.add_argument("--step", type=_integer(1), default=1, metavar="N", help="keep every N-th frame (default: 1)")
+    p.add_argument("--serve", action="store_true", help="serve the page on localhost until Ctrl-C")
+    p.add_argument("--port", type=_integer(0), default=8000, help="port for --serve (default: 8000; 0: any free)")
+    p.add_argument("--accept-frame-count-mismatch", action="store_true",
+                   help="read the frame rows present even when they disagree with 'Frames:'")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -655,7 +710,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Show one rotation in every representation, then read the bundled "
                        f"sample clip {_DEMO_CLIP}, print its summary, run forward kinematics, resample it "
                        "to 30 fps, and write into --out the resampled BVH, pictures of the clip, the "
-                       "interpolation and gimbal-lock figures and the animated motion.gif; then print the "
+                       "interpolation and gimbal-lock figures, the animated motion.gif and the browser viewer "
+                       "viewer.html; then print the "
                        "time each step took.")
     d.add_argument("--out", default=os.path.join("out", "demo"), metavar="DIR",
                    help="output directory, created if needed (default: out/demo)")

@@ -515,12 +515,12 @@ def test_plot_without_matplotlib(capsys, monkeypatch, tmp_path):
 
 
 DEMO_FILES = ["GAMES-105_lab1_walk60.png", "GAMES-105_lab1_walk60_30fps.bvh", "GAMES-105_lab1_walk60_30fps.png",
-              "gimbal_lock.png", "interpolation_methods.png", "motion.gif"]
+              "gimbal_lock.png", "interpolation_methods.png", "motion.gif", "viewer.html"]
 # figure size (inches) x the demo's 100 dpi; plot_motion stacks its panels for this long walk
 DEMO_PNG_SIZES = {"GAMES-105_lab1_walk60.png": (1100, 850), "GAMES-105_lab1_walk60_30fps.png": (1100, 850),
                   "gimbal_lock.png": (1750, 500), "interpolation_methods.png": (1100, 420)}
 DEMO_STEPS = ["rotations", "read + FK", "resample", "stills", "interpolation figure", "gimbal lock figure",
-              "motion.gif"]
+              "motion.gif", "viewer.html"]
 
 
 def test_demo(capsys, monkeypatch, tmp_path):
@@ -551,6 +551,8 @@ def test_demo(capsys, monkeypatch, tmp_path):
     assert "91 frames at 30 fps (every 2nd frame of the clip, decimated for size)" in out
     resampled = kinemath.read_bvh(demo / "GAMES-105_lab1_walk60_30fps.bvh")
     assert len(resampled) == 91 and resampled.fps == pytest.approx(30)
+    page = (demo / "viewer.html").read_text(encoding="utf-8")
+    assert page.startswith("<!DOCTYPE html>") and "GAMES-105_lab1_walk60" in page and "viewer.html: " in out
     # the time of each step, after everything else
     timing = out[out.index("Time per step"):]
     assert out.index("Wrote into") < out.index("Time per step")
@@ -581,7 +583,8 @@ def test_demo_without_matplotlib(capsys, monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     code, out, _ = run(capsys, "demo", "--out", tmp_path)
     assert code == 0
-    assert [p.name for p in tmp_path.iterdir()] == ["GAMES-105_lab1_walk60_30fps.bvh"]
+    # the clip and the browser viewer need no matplotlib
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["GAMES-105_lab1_walk60_30fps.bvh", "viewer.html"]
     assert "(no stills: kinemath's plotting needs matplotlib" in out and "(no motion.gif:" in out
 
 

@@ -13,6 +13,7 @@ matplotlib is imported only when a function here draws something.
 - The lecture's figures and their numbers: :func:`plot_interpolation_comparison`
   (:func:`interpolation_speeds`, :func:`matrix_lerp_determinant`) and
   :func:`plot_gimbal_lock` (:func:`gimbal_axes`, :func:`gimbal_family`).
+- The browser viewer in a notebook: :func:`show` (:mod:`kinemath.viewer`).
 
 Examples
 --------
@@ -43,6 +44,7 @@ from kinemath.plot._animate import (
 from kinemath.plot._base import default_frames, guess_units, joint_sides, view_axes
 from kinemath.plot._gimbal import gimbal_axes, gimbal_family, gimbal_family_sign, gimbal_lock_angles, plot_gimbal_lock
 from kinemath.plot._interp import interpolation_speeds, matrix_lerp_determinant, plot_interpolation_comparison
+from kinemath.plot._show import show
 from kinemath.plot._stills import plot_motion, plot_skeleton
 
 __all__ = [
@@ -54,8 +56,8 @@ __all__ = [
     # the lecture's figures and their numbers
     "plot_interpolation_comparison", "interpolation_speeds", "matrix_lerp_determinant",
     "plot_gimbal_lock", "gimbal_axes", "gimbal_family", "gimbal_family_sign", "gimbal_lock_angles",
+    # the browser viewer, for a notebook
+    "show",
     # helpers
     "view_axes", "default_frames", "guess_units", "guess_up", "joint_sides",
 ]
-
-# The notebook and browser viewer (``show``) joins here: its import above, its name in __all__.
