@@ -428,29 +428,153 @@ class Motion:
         q, t = self._decode()
         return self._with_local(*_core.motion_mirror(q, t, swap.tolist(), k))
 
-    def retarget(self, target: Skeleton) -> Motion:
-        """This motion on another rest pose with the same joint names (e.g. an A-pose
-        clip onto a T-pose skeleton).
+    def retarget(self, target: Skeleton, *, names=None, mode: str = "directions", scale=None,
+                 up: str = "y") -> Motion:
+        """This motion on another skeleton, e.g. an A-pose clip onto a T-pose skeleton.
 
-        Each joint's rest-pose bone direction (towards its first child) is aligned
-        from the target's to the source's, so global bone directions match the
-        source in every frame; root translations are copied. Joints are matched by
-        name, one to one: a name that either skeleton lacks or repeats raises
-        ValueError (see ``Skeleton.index``).
+        Each target joint follows one source joint (see ``names``). With the source's
+        global rotations ``G_s`` (from :meth:`fk`) the target's global rotations are,
+        by ``mode``:
+
+        - ``"directions"`` (default): ``G_t = G_s D`` with a fixed rest-pose correction
+          ``D`` per joint that turns the target's rest bones onto the source's, so the
+          target's bones point where the source's do in every frame. For a joint with
+          one child, ``D`` is the minimal rotation between the two rest bone
+          directions; with several children, the best fit over all of them (Wahba's
+          problem, solved by Kabsch's SVD as in :meth:`Rotation.align_vectors` on the
+          unnormalised bones: each direction weighted by the product of its two bone
+          lengths), which also fixes the twist; when the children lie on one line, the
+          longest bone is aligned exactly and the turn about it fits the others. A
+          leaf (an end site) takes its parent's correction, so it does not turn
+          against its parent unless the source's does.
+        - ``"global"``: ``G_t = G_s``: every joint carries its source joint's global
+          rotation exactly, twist included (local rotations are the source's for the
+          same hierarchy). Meant for rest poses that differ only by rotations the
+          target should not undo, such as the same rest directions with other bone
+          lengths; a difference of rest bone directions is kept (an A-pose clip played
+          on a T-pose skeleton in this mode keeps the arms 45 degrees higher).
+
+        Non-root joints keep the target's offsets; each root's translation is its
+        source joint's global position times the ``scale`` factor (about the origin).
+        Computed in the core (``kinemath::motion::retarget``).
+
+        Parameters
+        ----------
+        target : Skeleton
+        names : dict of str to str, optional
+            Source joint name -> target joint name. The rule: a target joint named as a
+            value takes the source joint of its key; every other target joint takes the
+            source joint of the same name, unless that source joint is a key of
+            ``names`` (it then drives only the joint it is mapped to). Every target
+            joint needs a source joint; source joints that no target joint takes (e.g.
+            fingers the target lacks) are left out.
+        mode : {"directions", "global"}
+        scale : None, "auto" or float
+            Factor of the root translations: ``None`` (default) copies them;
+            ``"auto"`` takes the ratio of the target's leg length to the source's, each
+            the rest-pose height of the skeleton's first root above its lowest joint
+            (end sites included) along ``up``; a float is the factor itself.
+        up : {"x", "y", "z"}
+            The vertical axis of both skeletons, for ``scale="auto"``.
+
+        Returns
+        -------
+        Motion
+            On a copy of ``target``, with as many frames as this motion.
+
+        Raises
+        ------
+        ValueError
+            When joints cannot be matched: one error naming the skeleton (``source`` or
+            ``target``, with its joint count) and listing every missing joint; for a
+            name that a skeleton repeats (see :meth:`Skeleton.index`); for a bad
+            ``mode``, ``scale`` or ``up``, and for ``scale="auto"`` on a skeleton whose
+            root is not above its lowest joint.
+
+        Examples
+        --------
+        >>> import numpy as np, kinemath
+        >>> m = kinemath.read_bvh(kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh"))[:5]
+        >>> big = m.scale(1.7).skeleton                  # the same character, 1.7 times larger
+        >>> big.names[0] = "Hips"
+        >>> out = m.retarget(big, names={"RootJoint": "Hips"}, scale="auto")
+        >>> bool(np.allclose(out.fk()[0], 1.7 * m.fk()[0], rtol=0, atol=1e-12))
+        True
+        >>> m.retarget(big)
+        Traceback (most recent call last):
+        ...
+        ValueError: cannot retarget: the source skeleton (25 joints) has no joint named 'Hips'. Match joints by name with names={source_name: target_name}.
         """
+        if not isinstance(target, Skeleton):
+            raise TypeError(f"`target` must be a Skeleton, got {type(target).__name__}")
+        if mode not in ("directions", "global"):
+            raise ValueError(f"`mode` must be 'directions' or 'global', got {mode!r}")
+        if isinstance(up, str) and up.lower() in ("x", "y", "z"):
+            axis = [0.0, 0.0, 0.0]
+            axis["xyz".index(up.lower())] = 1.0
+        else:
+            raise ValueError(f"`up` must be 'x', 'y' or 'z', got {up!r}")
+        if isinstance(scale, str) and scale != "auto":
+            raise ValueError(f"`scale` must be None, 'auto' or a number, got {scale!r}")
+        factor = 1.0 if scale is None else None if scale == "auto" else float(scale)
+        idx = _retarget_map(self.skeleton, target, names)
         src = self.skeleton
-        idx = [src.index(n) for n in target.names]
-        for n in target.names:
-            target.index(n)  # raises for a name the target repeats
-        j = len(target)
-        if len(src) != j:
-            raise ValueError("retarget needs skeletons with the same joints")
         pos, rot = self.fk()
         lr, lt = _core.motion_retarget(
             src.parents, as_float_array(src.offsets, "offsets"), target.parents,
-            as_float_array(target.offsets, "offsets"), idx, pos, rot._quat,
+            as_float_array(target.offsets, "offsets"), idx, pos, rot._quat, mode == "global", factor, axis,
         )
         return Motion.from_local(target, _raw(lr), lt, self.frame_time)
+
+
+def _retarget_map(source: Skeleton, target: Skeleton, names) -> list[int]:
+    """The source joint of each target joint by the rule of :meth:`Motion.retarget`;
+    one ValueError listing every joint that cannot be matched."""
+    names = {} if names is None else dict(names)
+    for k, v in names.items():
+        if not isinstance(k, str) or not isinstance(v, str):
+            raise TypeError(f"`names` maps source joint names to target joint names (str), got {k!r}: {v!r}")
+    by_target: dict[str, str] = {}
+    repeated = []
+    for k, v in names.items():
+        if v in by_target and v not in repeated:
+            repeated.append(v)
+        by_target[v] = k
+    src_missing = [k for k in names if k not in source.names]
+    tgt_missing = [v for v in by_target if v not in target.names]
+    idx, taken = [], []
+    for t in target.names:
+        target.index(t)  # raises for a name the target repeats
+        s = by_target.get(t, None if t in names else t)
+        if s is None:
+            taken.append(t)
+        elif s in source.names:
+            idx.append(source.index(s))
+        elif s not in src_missing:
+            src_missing.append(s)
+    problems = []
+    for which, sk, missing in (("source", source, src_missing), ("target", target, tgt_missing)):
+        if missing:
+            problems.append(
+                f"the {which} skeleton ({len(sk)} joints) has no joint{'s' if len(missing) > 1 else ''} named"
+                f" {_listed(missing)}"
+            )
+    if taken:
+        problems.append(
+            f"target joint{'s' if len(taken) > 1 else ''} {_listed(taken)} {'have' if len(taken) > 1 else 'has'} no"
+            " source joint (the source joint of that name is mapped elsewhere in `names`)"
+        )
+    if repeated:
+        problems.append(f"`names` maps several source joints to {_listed(repeated)}")
+    if problems:
+        raise ValueError(
+            "cannot retarget: " + "; ".join(problems) + ". Match joints by name with names={source_name: target_name}."
+        )
+    return idx
+
+
+def _listed(names: list[str]) -> str:
+    return ", ".join(map(repr, names))
 
 
 def swing_twist_facing(r: Rotation, axis) -> tuple[Rotation, Rotation]:

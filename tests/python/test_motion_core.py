@@ -147,8 +147,10 @@ def test_parent_order_message_from_the_core():
 
 
 def ref_retarget(m, target):
-    """Retargeting written out with numpy and scipy: corrections from rest-pose bone
-    directions, ``G_t = G_s D``, locals by ``G_parent^-1 G``."""
+    """Retargeting written out with numpy and scipy: a correction per joint from its
+    rest-pose bones (scipy's ``align_vectors`` of the source's bones onto the
+    target's: the minimal rotation for one bone, Kabsch for several; a leaf takes its
+    parent's), ``G_t = G_s D``, locals by ``G_parent^-1 G``."""
     src = m.skeleton
     idx = [src.index(n) for n in target.names]
     rest = lambda sk: np.array(  # noqa: E731
@@ -156,12 +158,14 @@ def ref_retarget(m, target):
     )
     rs, rt = rest(src), rest(target)
     corr = np.tile([0.0, 0.0, 0.0, 1.0], (len(target), 1))
-    for i in range(len(target)):
+    for i, p in enumerate(target.parents):
         kids = np.flatnonzero(target.parents == i)
-        if kids.size:
-            dt, ds = rt[kids[0]] - rt[i], rs[idx[kids[0]]] - rs[idx[i]]
-            if np.linalg.norm(dt) > 0 and np.linalg.norm(ds) > 0:
-                corr[i] = SR.align_vectors([ds], [dt])[0].as_quat()
+        dt, ds = rt[kids] - rt[i], rs[np.array(idx)[kids]] - rs[idx[i]]
+        ok = (np.linalg.norm(dt, axis=1) > 0) & (np.linalg.norm(ds, axis=1) > 0)
+        if ok.any():
+            corr[i] = SR.align_vectors(ds[ok], dt[ok])[0].as_quat()
+        elif p >= 0:
+            corr[i] = corr[p]
     pos, rot = m.fk()
     g = SR.from_quat(rot.as_quat()[:, idx].reshape(-1, 4)) * SR.from_quat(np.tile(corr, (len(m), 1)))
     g = g.as_quat().reshape(len(m), len(target), 4)
@@ -186,9 +190,10 @@ def test_retarget_matches_numpy_scipy_reference(walk):
     target.offsets = SR.from_rotvec(rng.normal(scale=0.4, size=(len(target), 3))).apply(target.offsets) * 1.3
     out = m.retarget(target)
     local, roots = ref_retarget(m, target)
-    # end sites have no channels, so their local rotation is not kept
-    keep = ~target.end_site
-    assert_same_rotation(out.local_rotations[:, keep], local[:, keep], atol=1e-9)  # via Euler channels
+    # three joints with several children (the root, the torso's top) fit by Kabsch
+    assert sum(np.count_nonzero(target.parents == i) > 1 for i in range(len(target))) == 2
+    # end sites, without channels, keep the identity: their parents' correction
+    assert_same_rotation(out.local_rotations, local, atol=1e-9)  # via Euler channels
     np.testing.assert_allclose(out.local_translations[:, target.parents < 0], roots, rtol=0, atol=1e-12)
 
 

@@ -3,7 +3,7 @@
 
 use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{leading, py_shape, slice, to_py_err};
-use kinemath::motion::{self, RestPose};
+use kinemath::motion::{self, RestPose, RetargetMode, RetargetOptions, RootScale};
 use kinemath::Error;
 use numpy::{PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -149,8 +149,14 @@ fn motion_scale<'py>(
 /// `(local_rotations (F, J, 4), local_translations (F, J, 3))` of a clip retargeted
 /// from the source skeleton (parents, offsets; its global `positions` `(F, Js, 3)`
 /// and `rotations` `(F, Js, 4)`) onto the target skeleton; `map[i]` is the source
-/// joint of target joint `i`.
+/// joint of target joint `i`. `global_rotations` selects `RetargetMode::Global`;
+/// root translations are scaled by `scale`, or, for `None`, by the ratio of leg
+/// lengths along `up` (see `kinemath::motion::retarget`).
 #[pyfunction]
+#[pyo3(signature = (
+    source_parents, source_offsets, target_parents, target_offsets, map, positions, rotations,
+    global_rotations=false, scale=Some(1.0), up=[0.0, 1.0, 0.0]
+))]
 #[allow(clippy::too_many_arguments)]
 fn motion_retarget<'py>(
     py: Python<'py>,
@@ -161,6 +167,9 @@ fn motion_retarget<'py>(
     map: Vec<usize>,
     positions: Arr<'py>,
     rotations: Arr<'py>,
+    global_rotations: bool,
+    scale: Option<f64>,
+    up: [f64; 3],
 ) -> PyResult<Pair<'py>> {
     let (sp, tp) = (parents_slice(&source_parents)?, parents_slice(&target_parents)?);
     let (js, j) = (sp.len(), tp.len());
@@ -171,8 +180,12 @@ fn motion_retarget<'py>(
     let source = RestPose { parents: sp, offsets: slice(&source_offsets, "source_offsets")? };
     let target = RestPose { parents: tp, offsets: slice(&target_offsets, "target_offsets")? };
     let pose = (slice(&positions, "positions")?, slice(&rotations, "rotations")?);
+    let options = RetargetOptions {
+        mode: if global_rotations { RetargetMode::Global } else { RetargetMode::Directions },
+        scale: scale.map_or(RootScale::LegLength { up }, RootScale::Factor),
+    };
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |lr, lt| {
-        motion::retarget(source, target, &map, pose, lr, lt)
+        motion::retarget(source, target, &map, pose, options, lr, lt)
     })
 }
 

@@ -135,15 +135,33 @@ pub fn svd3(a: &[[f64; 3]; 3]) -> ([[f64; 3]; 3], [f64; 3], [[f64; 3]; 3]) {
     let mut ucols: [[f64; 3]; 3] = [[0.0; 3]; 3];
     for (k, &j) in order.iter().enumerate() {
         sv[k] = norms[j];
-        let (d, zero) = crate::vector::normalize_flagged(&col(&w, j));
-        ucols[k] = if zero {
-            match k {
-                0 => [1.0, 0.0, 0.0],
-                1 => crate::vector::perpendicular(&ucols[0]),
-                _ => crate::vector::cross(&ucols[0], &ucols[1]),
+        let wj = col(&w, j);
+        // A column of the size of rounding (a rank-deficient `a`, such as the matrix of
+        // coplanar vectors) is not orthogonal to the others, however small: `U` is made
+        // orthonormal here. The second column loses its part along the first (a change
+        // of rounding size for a column Jacobi made orthogonal), the third is their cross
+        // product with the sign of `w_j`, which leaves `U diag(s) V^T` unchanged.
+        ucols[k] = match k {
+            0 => match crate::vector::normalize_flagged(&wj) {
+                (_, true) => [1.0, 0.0, 0.0],
+                (d, false) => d,
+            },
+            1 => {
+                let along = dot(&wj, &ucols[0]);
+                let rest = crate::vector::sub(&wj, &crate::vector::scale(&ucols[0], along));
+                match crate::vector::normalize_flagged(&rest) {
+                    (_, true) => crate::vector::perpendicular(&ucols[0]),
+                    (d, false) => d,
+                }
             }
-        } else {
-            d
+            _ => {
+                let c = crate::vector::cross(&ucols[0], &ucols[1]);
+                if dot(&c, &wj) < 0.0 {
+                    c.map(|x| -x)
+                } else {
+                    c
+                }
+            }
         };
         for r in 0..3 {
             vs[r][k] = v[r][j];
@@ -189,6 +207,23 @@ mod tests {
         }
         assert!(s[0] >= s[1] && s[1] >= s[2] && s[2] == 0.0);
         assert!((s[1] - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn svd3_of_coplanar_columns_has_orthogonal_u() {
+        // `a` with a zero last row (the Wahba matrix of vectors in the plane z = 0): the
+        // zero singular value's column of `U` must still complete an orthonormal basis
+        let a = [[0.0213, -0.0117, 0.0083], [-0.0004, 0.0309, -0.0021], [0.0, 0.0, 0.0]];
+        let (u, s, v) = svd3(&a);
+        for p in 0..3 {
+            for q in 0..3 {
+                let g: f64 = (0..3).map(|r| u[r][p] * u[r][q]).sum();
+                assert!((g - (p == q) as u8 as f64).abs() < 1e-15, "U^T U [{p}][{q}] = {g}");
+                let x: f64 = (0..3).map(|k| u[p][k] * s[k] * v[q][k]).sum();
+                assert!((x - a[p][q]).abs() < 1e-17, "{p} {q}: {x} vs {}", a[p][q]);
+            }
+        }
+        assert!(s[2] < 1e-17 && (u[2][2].abs() - 1.0).abs() < 1e-15, "{s:?} {u:?}");
     }
 
     #[test]

@@ -6,10 +6,10 @@
 //! rotations `F * J * 4` (`[x, y, z, w]`), translations or positions `F * J * 3`.
 //! Every function writes fresh output buffers and never changes its inputs.
 
-use crate::batch::{CHUNK, PAR_THRESHOLD};
+use crate::batch::{self, CHUNK, PAR_THRESHOLD};
 use crate::error::{Error, Result};
 use crate::skeleton::{self, check_output, check_parents, check_shape};
-use crate::{interpolation, quaternion, vector, Quat, Vec3};
+use crate::{interpolation, quaternion, rotation, vector, Quat, Vec3};
 use rayon::prelude::*;
 
 /// Frames per parallel task of the per-frame kernels.
@@ -101,8 +101,9 @@ pub fn interpolate_joint(q0: &Quat, t0: &Vec3, q1: &Quat, t1: &Vec3, w: f64) -> 
 }
 
 /// Output frame `k` of a pose kernel, written by `frame(k, rotations, translations)`
-/// over all frames (`J * 4` and `J * 3` numbers per frame), in parallel over frames
-/// for large inputs.
+/// over all frames (`J * 4` and `J * 3` numbers per frame), in pieces of
+/// [`FRAMES_PER_TASK`] frames on all threads ([`batch::in_parallel`]) for large
+/// inputs.
 fn per_frame<F>(joints: usize, q_out: &mut [f64], t_out: &mut [f64], frame: F)
 where
     F: Fn(usize, &mut [f64], &mut [f64]) + Sync,
@@ -110,23 +111,19 @@ where
     if joints == 0 {
         return;
     }
-    let frames = q_out.len() / (4 * joints);
     let run = |first: usize, q: &mut [f64], t: &mut [f64]| {
-        for (n, (q, t)) in
-            q.chunks_exact_mut(4 * joints).zip(t.chunks_exact_mut(3 * joints)).enumerate()
-        {
+        let frames = q.chunks_exact_mut(4 * joints).zip(t.chunks_exact_mut(3 * joints));
+        for (n, (q, t)) in frames.enumerate() {
             frame(first + n, q, t);
         }
     };
-    if frames * joints < PAR_THRESHOLD {
-        run(0, q_out, t_out);
-    } else {
-        q_out
-            .par_chunks_mut(4 * joints * FRAMES_PER_TASK)
-            .zip(t_out.par_chunks_mut(3 * joints * FRAMES_PER_TASK))
-            .enumerate()
-            .for_each(|(c, (q, t))| run(c * FRAMES_PER_TASK, q, t));
+    if q_out.len() / 4 < PAR_THRESHOLD {
+        return run(0, q_out, t_out);
     }
+    let pieces = q_out
+        .chunks_mut(4 * joints * FRAMES_PER_TASK)
+        .zip(t_out.chunks_mut(3 * joints * FRAMES_PER_TASK));
+    batch::in_parallel(pieces.enumerate(), |(c, (q, t))| run(c * FRAMES_PER_TASK, q, t));
 }
 
 /// Checks a pose of `frames` frames of `joints` joints: rotations `F * J * 4` and
@@ -353,23 +350,57 @@ pub struct RestPose<'a> {
     pub offsets: &'a [f64],
 }
 
-/// The per-joint rest-pose corrections `D_i` of [`retarget`] (`J * 4` to `out`): for a
-/// target joint `i` with children, `D_i` is the minimal rotation
-/// ([`vector::rotation_between`]) taking the target's rest bone direction (towards
-/// its first child `c`: `rest_t[c] - rest_t[i]`) onto the source's
-/// (`rest_s[map[c]] - rest_s[map[i]]`), rest positions by
-/// [`skeleton::rest_positions`]. The identity for a joint without children or with a
-/// bone of zero (or NaN) length in either skeleton. `map[i]` is the source joint of
-/// target joint `i`.
-pub fn retarget_corrections(
-    source: RestPose<'_>,
-    target: RestPose<'_>,
-    map: &[usize],
-    out: &mut [f64],
-) -> Result<()> {
-    let j = target.parents.len();
+/// How [`retarget`] turns the source's global rotations into the target's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RetargetMode {
+    /// `G_t[i] = G_s[map[i]] D_i` with the rest-pose corrections `D_i` of
+    /// [`retarget_corrections`]: the target's bones point where the source's do.
+    #[default]
+    Directions,
+    /// `G_t[i] = G_s[map[i]]`: every target joint takes its source joint's global
+    /// rotation exactly, twist included. The bones then point as the source's where
+    /// the two rest poses have the same bone directions (rest poses that differ by
+    /// bone lengths, or whose joints' frames differ only by rotations the user wants
+    /// carried over unchanged); a difference of rest directions is kept.
+    Global,
+}
+
+/// The factor by which [`retarget`] scales root translations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RootScale {
+    /// A given factor (positive, finite); `Factor(1.0)` copies the translations.
+    Factor(f64),
+    /// The ratio of the target's [`leg_length`] to the source's along the up axis
+    /// `up` (any length, not zero).
+    LegLength {
+        /// The vertical direction of both skeletons.
+        up: Vec3,
+    },
+}
+
+/// The options of [`retarget`]; the default aligns bone directions and copies the
+/// root translations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RetargetOptions {
+    /// How global rotations are carried over.
+    pub mode: RetargetMode,
+    /// How root translations are scaled.
+    pub scale: RootScale,
+}
+
+impl Default for RetargetOptions {
+    fn default() -> Self {
+        RetargetOptions { mode: RetargetMode::Directions, scale: RootScale::Factor(1.0) }
+    }
+}
+
+/// Checks `map` (target joint -> source joint) against the two skeletons.
+fn check_map(source: RestPose<'_>, target: RestPose<'_>, map: &[usize]) -> Result<()> {
     check_parents(source.parents)?;
     check_parents(target.parents)?;
+    let (js, j) = (source.parents.len(), target.parents.len());
+    check_shape("source_offsets", source.offsets.len(), &[js, 3])?;
+    check_shape("target_offsets", target.offsets.len(), &[j, 3])?;
     if map.len() != j {
         return Err(Error::Shape {
             what: "map",
@@ -377,61 +408,209 @@ pub fn retarget_corrections(
             got: format!("({},)", map.len()),
         });
     }
-    if let Some(i) = map.iter().position(|&s| s >= source.parents.len()) {
+    if let Some(i) = map.iter().position(|&s| s >= js) {
         return Err(Error::InvalidArgument(format!(
-            "map[{i}] = {}: not a source joint index below {}",
-            map[i],
-            source.parents.len()
+            "map[{i}] = {}: not a source joint index below {js}",
+            map[i]
         )));
     }
+    Ok(())
+}
+
+/// The rest positions of a skeleton ([`skeleton::rest_positions`]) as a new buffer.
+fn rest_of(rest: RestPose<'_>) -> Result<Vec<f64>> {
+    let mut out = vec![0.0; rest.offsets.len()];
+    skeleton::rest_positions(rest.parents, rest.offsets, &mut out)?;
+    Ok(out)
+}
+
+/// The per-joint rest-pose corrections `D_i` of [`retarget`] (`J * 4` to `out`),
+/// the rotations taking the target's rest bone directions onto the source's. For
+/// target joint `i` and each of its children `c`, the target's bone is
+/// `b_c = rest_t[c] - rest_t[i]` and the source's `a_c = rest_s[map[c]] -
+/// rest_s[map[i]]` (rest positions by [`skeleton::rest_positions`]); bones of zero
+/// (or NaN) length in either skeleton are left out. Then:
+/// - one bone: the minimal rotation taking `b_c` onto `a_c`
+///   ([`vector::rotation_between`]), exact for every angle;
+/// - several bones: the best fit, Wahba's problem `min sum_c |a_c - D b_c|^2`
+///   solved by [`rotation::align_vectors`] (Kabsch, SVD). Over the unit directions
+///   this is `min sum_c w_c |u(a_c) - D u(b_c)|^2` with each bone weighted by
+///   `w_c = |a_c| |b_c|`, the product of its two lengths. When the directions do not
+///   determine `D` (all on one line in either skeleton: the fit is free to turn about
+///   that line), the bone of largest weight is aligned exactly and the turn about it
+///   fits the others ([`rotation::align_vectors`] with that bone's weight infinite);
+/// - no bone (a leaf, such as an end site, or only zero-length bones): the parent's
+///   correction, so that a joint that does not turn against its parent in the source
+///   does not turn in the target either (the identity for a root).
+///
+/// When the target's rest pose is the source's with the bones below each joint turned
+/// together by one rotation, `D_i` is that rotation's inverse to rounding for every
+/// joint with two or more bones in different directions.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order or a `map` entry that is not a
+/// source joint, [`Error::Shape`] for offsets or `map` of the wrong length.
+pub fn retarget_corrections(
+    source: RestPose<'_>,
+    target: RestPose<'_>,
+    map: &[usize],
+    out: &mut [f64],
+) -> Result<()> {
+    check_map(source, target, map)?;
+    let j = target.parents.len();
     check_output(out, 4 * j)?;
-    let mut rest_s = vec![0.0; source.offsets.len()];
-    let mut rest_t = vec![0.0; target.offsets.len()];
-    skeleton::rest_positions(source.parents, source.offsets, &mut rest_s)?;
-    skeleton::rest_positions(target.parents, target.offsets, &mut rest_t)?;
-    let mut first_child = vec![None; j];
-    for (c, &p) in target.parents.iter().enumerate().rev() {
+    let (rest_s, rest_t) = (rest_of(source)?, rest_of(target)?);
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); j];
+    for (c, &p) in target.parents.iter().enumerate() {
         if p >= 0 {
-            first_child[p as usize] = Some(c);
+            children[p as usize].push(c);
         }
     }
+    let (mut a, mut b) = (Vec::new(), Vec::new());
     for i in 0..j {
-        let mut d = quaternion::IDENTITY;
-        if let Some(c) = first_child[i] {
-            let dt = vector::sub(&get(&rest_t, c), &get(&rest_t, i));
-            let ds = vector::sub(&get(&rest_s, map[c]), &get(&rest_s, map[i]));
-            if vector::norm(&dt) > 0.0 && vector::norm(&ds) > 0.0 {
-                d = vector::rotation_between(&dt, &ds)?;
+        a.clear();
+        b.clear();
+        for &c in &children[i] {
+            let bt = vector::sub(&get(&rest_t, c), &get(&rest_t, i));
+            let bs = vector::sub(&get(&rest_s, map[c]), &get(&rest_s, map[i]));
+            if vector::norm(&bt) > 0.0 && vector::norm(&bs) > 0.0 {
+                a.push(bs);
+                b.push(bt);
             }
         }
+        let d = match a.len() {
+            0 => match target.parents[i] {
+                p if p >= 0 => get(out, p as usize),
+                _ => quaternion::IDENTITY,
+            },
+            1 => vector::rotation_between(&b[0], &a[0])?,
+            n => {
+                let mut w = vec![1.0; n];
+                let fit = rotation::align_vectors(&a, &b, &w, false)?;
+                if fit.unique {
+                    fit.rotation
+                } else {
+                    let weight = |k: usize| vector::norm(&a[k]) * vector::norm(&b[k]);
+                    let k = (0..n).fold(0, |m, k| if weight(k) > weight(m) { k } else { m });
+                    w[k] = f64::INFINITY;
+                    rotation::align_vectors(&a, &b, &w, false)?.rotation
+                }
+            }
+        };
         out[4 * i..4 * i + 4].copy_from_slice(&d);
     }
     Ok(())
 }
 
-/// A clip on another rest pose with the same joints: the local pose of the target
-/// skeleton whose global bone directions match the source's in every frame.
+/// The leg length of a skeleton as [`RootScale::LegLength`] measures it: the rest
+/// height of the first root (joint 0) above the lowest joint of its tree (end sites
+/// included) along `up`, `max_j (rest[0] - rest[j]) . up / |up|` over the joints `j`
+/// of joint 0's tree, rest positions by [`skeleton::rest_positions`]. It does not
+/// depend on how the arms are posed (A- or T-pose) as long as the arms stay above
+/// the feet. Zero for a skeleton whose root is its lowest point.
+///
+/// # Errors
+/// [`Error::ZeroNorm`] for `up` zero; [`Error::InvalidArgument`] for parents out of
+/// order or a skeleton without joints; [`Error::Shape`] for offsets of the wrong
+/// length.
+pub fn leg_length(rest: RestPose<'_>, up: &Vec3) -> Result<f64> {
+    let u = vector::normalize(up).map_err(|_| Error::ZeroNorm { what: "up", index: 0 })?;
+    let j = rest.parents.len();
+    check_shape("offsets", rest.offsets.len(), &[j, 3])?;
+    if j == 0 {
+        return Err(Error::InvalidArgument("a skeleton without joints has no leg length".into()));
+    }
+    let pos = rest_of(rest)?;
+    let root = vector::dot(&get(&pos, 0), &u);
+    let mut in_tree = vec![false; j];
+    in_tree[0] = true;
+    let mut length = 0.0_f64;
+    for i in 1..j {
+        let p = rest.parents[i];
+        in_tree[i] = p >= 0 && in_tree[p as usize];
+        if in_tree[i] {
+            length = length.max(root - vector::dot(&get(&pos, i), &u));
+        }
+    }
+    Ok(length)
+}
+
+/// The factor [`retarget`] applies to root translations: `f` for
+/// [`RootScale::Factor`]`(f)`, `leg_length(target) / leg_length(source)` for
+/// [`RootScale::LegLength`].
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a factor that is not positive and finite, or a
+/// leg length that is not positive (naming the skeleton), and the errors of
+/// [`leg_length`].
+pub fn root_scale(source: RestPose<'_>, target: RestPose<'_>, scale: RootScale) -> Result<f64> {
+    match scale {
+        RootScale::Factor(f) if f > 0.0 && f.is_finite() => Ok(f),
+        RootScale::Factor(f) => Err(Error::InvalidArgument(format!(
+            "`scale` must be a positive finite factor, got {f}"
+        ))),
+        RootScale::LegLength { up } => {
+            let mut lengths = [0.0; 2];
+            for (l, (name, rest)) in
+                lengths.iter_mut().zip([("source", source), ("target", target)])
+            {
+                *l = leg_length(rest, &up)?;
+                if !(*l > 0.0 && l.is_finite()) {
+                    return Err(Error::InvalidArgument(format!(
+                        "the {name} skeleton ({} joints) has no leg length along `up` = {up:?}: its root \
+                         is not above its lowest joint in the rest pose (height {l})",
+                        rest.parents.len()
+                    )));
+                }
+            }
+            Ok(lengths[1] / lengths[0])
+        }
+    }
+}
+
+/// A clip on another rest pose: the local pose of the target skeleton that follows
+/// the source clip in every frame.
 ///
 /// From the source clip's global `positions` (`F * Js * 3`) and `rotations`
-/// (`F * Js * 4`, unit), with `map[i]` the source joint of target joint `i` and the
-/// corrections `D` of [`retarget_corrections`], the target's global rotations are
-/// `G_t[i] = G_s[map[i]] D_i` ([`quaternion::mul_normalized`]) and its local ones
-/// `G_t[parent]* G_t[i]` (a root's: `G_t[i]`), written to `local_rotations`
-/// (`F * J * 4`). `local_translations` (`F * J * 3`) are the target's offsets, except
-/// for roots, which take the source's global position of their joint.
+/// (`F * Js * 4`, unit), with `map[i]` the source joint of target joint `i`, the
+/// target's global rotations are, by `options.mode`,
+/// - [`RetargetMode::Directions`]: `G_t[i] = G_s[map[i]] D_i`
+///   ([`quaternion::mul_normalized`]) with the corrections `D` of
+///   [`retarget_corrections`], so that each target bone points as the source's
+///   (exactly for a joint with one bone, best fit for several);
+/// - [`RetargetMode::Global`]: `G_t[i] = G_s[map[i]]`, to the rounding of one
+///   normalisation;
+///
+/// and its local rotations `G_t[parent]* G_t[i]` (a root's: `G_t[i]`), written to
+/// `local_rotations` (`F * J * 4`). `local_translations` (`F * J * 3`) are the
+/// target's offsets, except for roots, which take the source's global position of
+/// their joint times the factor of [`root_scale`] (scaled about the origin, so a
+/// ground plane through the origin stays in place).
+///
+/// # Errors
+/// Those of [`retarget_corrections`] and [`root_scale`]; [`Error::Shape`] for a pose
+/// whose buffers disagree, [`Error::OutputLength`] for outputs of the wrong length.
 pub fn retarget(
     source: RestPose<'_>,
     target: RestPose<'_>,
     map: &[usize],
     (positions, rotations): (&[f64], &[f64]),
+    options: RetargetOptions,
     local_rotations: &mut [f64],
     local_translations: &mut [f64],
 ) -> Result<()> {
     let (js, j) = (source.parents.len(), target.parents.len());
-    check_shape("source_offsets", source.offsets.len(), &[js, 3])?;
-    check_shape("target_offsets", target.offsets.len(), &[j, 3])?;
     let mut corr = vec![0.0; 4 * j];
-    retarget_corrections(source, target, map, &mut corr)?;
+    match options.mode {
+        RetargetMode::Directions => retarget_corrections(source, target, map, &mut corr)?,
+        RetargetMode::Global => {
+            check_map(source, target, map)?;
+            for d in corr.chunks_exact_mut(4) {
+                d.copy_from_slice(&quaternion::IDENTITY);
+            }
+        }
+    }
+    let factor = root_scale(source, target, options.scale)?;
     if js == 0 || j == 0 {
         return Ok(());
     }
@@ -449,7 +628,7 @@ pub fn retarget(
             let g = global(i);
             let p = parents[i];
             let (r, t): (Quat, Vec3) = if p < 0 {
-                (g, get(positions, f * js + map[i]))
+                (g, vector::scale(&get(positions, f * js + map[i]), factor))
             } else {
                 let gp = global(p as usize);
                 (quaternion::mul(&quaternion::conj(&gp), &g), get(offsets, i))
@@ -465,7 +644,7 @@ pub fn retarget(
 mod tests {
     use super::*;
     use crate::rotvec;
-    use crate::support::close;
+    use crate::support::{close, rotation_angle};
     use std::f64::consts::{FRAC_PI_2, PI};
 
     fn rot(axis: [f64; 3], angle: f64) -> Quat {
@@ -605,17 +784,164 @@ mod tests {
         let want = rot([0.0, 0.0, 1.0], -FRAC_PI_2);
         assert!(close(&corr[..4], &want, 1e-15));
         assert!(close(&corr[4..8], &want, 1e-15));
-        assert_eq!(&corr[8..], &quaternion::IDENTITY);
+        // the leaf inherits its parent's correction
+        assert_eq!(&corr[8..], &corr[4..8]);
         // one frame of the source at rest, root at (0, 5, 0): the target's bones
         // point down like the source's
         let grot = [quaternion::IDENTITY; 3].concat();
         let gpos = [0.0, 5.0, 0.0, 0.0, 4.0, 0.0, 0.0, 3.0, 0.0];
         let (mut lr, mut lt) = (vec![0.0; 12], vec![0.0; 9]);
-        retarget(s, t, &[0, 1, 2], (&gpos, &grot), &mut lr, &mut lt).unwrap();
+        let opts = RetargetOptions::default();
+        retarget(s, t, &[0, 1, 2], (&gpos, &grot), opts, &mut lr, &mut lt).unwrap();
         assert_eq!(&lt, &[0.0, 5.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
         let (mut p, mut g) = (vec![0.0; 9], vec![0.0; 12]);
         skeleton::forward_kinematics(&parents, &tgt, &lr, Some(&lt), &mut p, &mut g).unwrap();
         let want = [0.0, 5.0, 0.0, 0.0, 4.0, 0.0, 0.0, 3.0, 0.0];
         assert!(close(&p, &want, 1e-15), "{p:?}");
+    }
+
+    /// A skeleton with a root of three children (two legs of two bones, a spine of
+    /// one), the kind of hips [`retarget_corrections`] fits by Kabsch.
+    fn hips() -> (Vec<i64>, Vec<f64>) {
+        let parents = vec![-1, 0, 1, 0, 3, 0];
+        let offsets = [
+            [0.0, 1.0, 0.0],
+            [0.1, -0.05, 0.0],
+            [0.0, -0.45, 0.0],
+            [-0.1, -0.05, 0.0],
+            [0.0, -0.45, 0.0],
+            [0.0, 0.3, 0.02],
+        ]
+        .concat();
+        (parents, offsets)
+    }
+
+    /// `offsets` with the bones below joint `i` (its children's offsets) turned by
+    /// `turn[i]`.
+    fn turn_children(parents: &[i64], offsets: &[f64], turn: &[Quat]) -> Vec<f64> {
+        let mut out = offsets.to_vec();
+        for (c, &p) in parents.iter().enumerate() {
+            if p >= 0 {
+                let o = quaternion::rotate(&turn[p as usize], &get(offsets, c));
+                out[3 * c..3 * c + 3].copy_from_slice(&o);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn corrections_of_a_branching_joint_undo_its_turn() {
+        let (parents, src) = hips();
+        let turn = [
+            rot([0.6, 0.0, 0.8], 0.9),
+            rot([0.0, 0.0, 1.0], 0.4),
+            quaternion::IDENTITY,
+            rot([1.0, 0.0, 0.0], -0.3),
+            quaternion::IDENTITY,
+            quaternion::IDENTITY,
+        ];
+        let tgt = turn_children(&parents, &src, &turn);
+        let (s, t) = (
+            RestPose { parents: &parents, offsets: &src },
+            RestPose { parents: &parents, offsets: &tgt },
+        );
+        let mut corr = vec![0.0; 24];
+        retarget_corrections(s, t, &[0, 1, 2, 3, 4, 5], &mut corr).unwrap();
+        // the root's three bones turned together: the correction is the turn undone,
+        // twist about any single bone included
+        let root = quaternion::conj(&turn[0]);
+        assert!(rotation_angle(&get(&corr, 0), &root) < 2e-15, "{corr:?}");
+        // one bone each: the minimal rotation, as for a single child
+        for i in [1, 3] {
+            let (a, b) = (get(&src, i + 1), get(&tgt, i + 1));
+            let want = vector::rotation_between(&b, &a).unwrap();
+            assert!(close(&get::<4>(&corr, i), &want, 1e-15), "{i}");
+        }
+        // the leaves (feet, head) take their parents' corrections
+        assert_eq!(get::<4>(&corr, 2), get::<4>(&corr, 1));
+        assert_eq!(get::<4>(&corr, 4), get::<4>(&corr, 3));
+        assert_eq!(get::<4>(&corr, 5), get::<4>(&corr, 0));
+    }
+
+    #[test]
+    fn corrections_of_collinear_bones_are_minimal() {
+        // the target's two bones along +-x, the source's along +-y: the fit is free to
+        // turn about the line; the minimal rotation Rz(pi/2) aligns both
+        let parents = [-1, 0, 0];
+        let src = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -2.0, 0.0];
+        let tgt = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -2.0, 0.0, 0.0];
+        let mut corr = vec![0.0; 12];
+        retarget_corrections(
+            RestPose { parents: &parents, offsets: &src },
+            RestPose { parents: &parents, offsets: &tgt },
+            &[0, 1, 2],
+            &mut corr,
+        )
+        .unwrap();
+        let want = rot([0.0, 0.0, 1.0], FRAC_PI_2);
+        assert!(close(&get::<4>(&corr, 0), &want, 1e-15), "{corr:?}");
+        // a zero-length bone is left out: the other one decides alone
+        let tgt0 = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        retarget_corrections(
+            RestPose { parents: &parents, offsets: &src },
+            RestPose { parents: &parents, offsets: &tgt0 },
+            &[0, 1, 2],
+            &mut corr,
+        )
+        .unwrap();
+        assert!(close(&get::<4>(&corr, 0), &want, 1e-15), "{corr:?}");
+    }
+
+    #[test]
+    fn leg_length_and_root_scale_by_hand() {
+        let (parents, src) = hips();
+        let up = [0.0, 2.0, 0.0];
+        let s = RestPose { parents: &parents, offsets: &src };
+        // the feet are 0.05 + 0.45 below the root
+        assert!(close(&[leg_length(s, &up).unwrap()], &[0.5], 1e-15));
+        // along x, the right hip is 0.1 below the root
+        assert!(close(&[leg_length(s, &[1.0, 0.0, 0.0]).unwrap()], &[0.1], 1e-15));
+        assert!(matches!(leg_length(s, &[0.0; 3]), Err(Error::ZeroNorm { what: "up", .. })));
+        let big: Vec<f64> = src.iter().map(|x| x * 1.7).collect();
+        let t = RestPose { parents: &parents, offsets: &big };
+        let f = root_scale(s, t, RootScale::LegLength { up }).unwrap();
+        assert!((f - 1.7).abs() <= 4e-16, "{f}");
+        assert_eq!(root_scale(s, t, RootScale::Factor(0.25)).unwrap(), 0.25);
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                root_scale(s, t, RootScale::Factor(bad)),
+                Err(Error::InvalidArgument(_))
+            ));
+        }
+        // a skeleton that stands on its root has no leg length
+        let flat = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let f = RestPose { parents: &[-1, 0, 1], offsets: &flat };
+        let e = root_scale(f, s, RootScale::LegLength { up }).unwrap_err();
+        assert!(
+            e.to_string().starts_with("the source skeleton (3 joints) has no leg length"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn global_mode_copies_global_rotations_and_scales_roots() {
+        let (parents, src) = hips();
+        let turn = [rot([0.0, 1.0, 0.0], 1.0); 6];
+        let tgt = turn_children(&parents, &src, &turn);
+        let (s, t) = (
+            RestPose { parents: &parents, offsets: &src },
+            RestPose { parents: &parents, offsets: &tgt },
+        );
+        let local: Vec<f64> =
+            (0..6).flat_map(|i| rot([0.3, -0.4, 0.5 + i as f64], 0.2 * i as f64 + 0.1)).collect();
+        let (mut gp, mut gr) = (vec![0.0; 18], vec![0.0; 24]);
+        skeleton::forward_kinematics(&parents, &src, &local, None, &mut gp, &mut gr).unwrap();
+        let opts = RetargetOptions { mode: RetargetMode::Global, scale: RootScale::Factor(2.0) };
+        let (mut lr, mut lt) = (vec![0.0; 24], vec![0.0; 18]);
+        retarget(s, t, &[0, 1, 2, 3, 4, 5], (&gp, &gr), opts, &mut lr, &mut lt).unwrap();
+        // the local rotations are the source's, the root's translation doubled
+        assert!(close(&lr, &local, 1e-15), "{lr:?}");
+        assert_eq!(&lt[..3], &[0.0, 2.0, 0.0]);
+        assert_eq!(&lt[3..], &tgt[3..]);
     }
 }
