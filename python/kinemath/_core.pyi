@@ -160,7 +160,7 @@ def motion_mirror(rotations: _F64, translations: _F64, swap: list[int], axis: in
 def motion_scale(offsets: _F64, values: _F64, is_position: list[bool], factor: float) -> tuple[_F64, _F64]: ...
 def motion_retarget(
     source_parents: NDArray[np.int64], source_offsets: _F64, target_parents: NDArray[np.int64], target_offsets: _F64,
-    map: list[int], positions: _F64, rotations: _F64,
+    map: list[int], positions: _F64, rotations: _F64, global_rotations: bool, scale: float | None, up: list[float],
 ) -> tuple[_F64, _F64]: ...
 
 # BVH (kinemath::bvh)

@@ -438,8 +438,9 @@ class Motion:
 
         - ``"directions"`` (default): ``G_t = G_s D`` with a fixed rest-pose correction
           ``D`` per joint that turns the target's rest bones onto the source's, so the
-          target's bones point where the source's do in every frame. For a joint with
-          one child, ``D`` is the minimal rotation between the two rest bone
+          target's bones point where the source's do in every frame (exactly for a
+          joint with one child, as a best fit for several). For a joint with one
+          child, ``D`` is the minimal rotation between the two rest bone
           directions; with several children, the best fit over all of them (Wahba's
           problem, solved by Kabsch's SVD as in :meth:`Rotation.align_vectors` on the
           unnormalised bones: each direction weighted by the product of its two bone

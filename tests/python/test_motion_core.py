@@ -201,7 +201,9 @@ def test_retarget_core_checks_its_map():
     p = np.array([-1, 0], np.int64)
     z = np.zeros((2, 3))
     with pytest.raises(ValueError, match=r"^map\[1\] = 5: not a source joint index below 2$"):
-        _core.motion_retarget(p, z, p, z, [0, 5], np.zeros((1, 2, 3)), np.tile([0.0, 0, 0, 1], (1, 2, 1)))
+        _core.motion_retarget(
+            p, z, p, z, [0, 5], np.zeros((1, 2, 3)), np.tile([0.0, 0, 0, 1], (1, 2, 1)), False, 1.0, [0.0, 1.0, 0.0]
+        )
 
 
 # ---------------------------------------------------------------------------------

@@ -153,10 +153,6 @@ fn motion_scale<'py>(
 /// root translations are scaled by `scale`, or, for `None`, by the ratio of leg
 /// lengths along `up` (see `kinemath::motion::retarget`).
 #[pyfunction]
-#[pyo3(signature = (
-    source_parents, source_offsets, target_parents, target_offsets, map, positions, rotations,
-    global_rotations=false, scale=Some(1.0), up=[0.0, 1.0, 0.0]
-))]
 #[allow(clippy::too_many_arguments)]
 fn motion_retarget<'py>(
     py: Python<'py>,

@@ -869,27 +869,21 @@ mod tests {
         // turn about the line; the minimal rotation Rz(pi/2) aligns both
         let parents = [-1, 0, 0];
         let src = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -2.0, 0.0];
-        let tgt = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -2.0, 0.0, 0.0];
-        let mut corr = vec![0.0; 12];
-        retarget_corrections(
-            RestPose { parents: &parents, offsets: &src },
-            RestPose { parents: &parents, offsets: &tgt },
-            &[0, 1, 2],
-            &mut corr,
-        )
-        .unwrap();
+        let root_correction = |tgt: &[f64]| {
+            let mut corr = vec![0.0; 12];
+            let (s, t) = (
+                RestPose { parents: &parents, offsets: &src },
+                RestPose { parents: &parents, offsets: tgt },
+            );
+            retarget_corrections(s, t, &[0, 1, 2], &mut corr).unwrap();
+            get::<4>(&corr, 0)
+        };
         let want = rot([0.0, 0.0, 1.0], FRAC_PI_2);
-        assert!(close(&get::<4>(&corr, 0), &want, 1e-15), "{corr:?}");
+        let d = root_correction(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -2.0, 0.0, 0.0]);
+        assert!(close(&d, &want, 1e-15), "{d:?}");
         // a zero-length bone is left out: the other one decides alone
-        let tgt0 = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        retarget_corrections(
-            RestPose { parents: &parents, offsets: &src },
-            RestPose { parents: &parents, offsets: &tgt0 },
-            &[0, 1, 2],
-            &mut corr,
-        )
-        .unwrap();
-        assert!(close(&get::<4>(&corr, 0), &want, 1e-15), "{corr:?}");
+        let d = root_correction(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(close(&d, &want, 1e-15), "{d:?}");
     }
 
     #[test]
