@@ -515,9 +515,14 @@ class Motion:
             axis["xyz".index(up.lower())] = 1.0
         else:
             raise ValueError(f"`up` must be 'x', 'y' or 'z', got {up!r}")
-        if isinstance(scale, str) and scale != "auto":
-            raise ValueError(f"`scale` must be None, 'auto' or a number, got {scale!r}")
-        factor = 1.0 if scale is None else None if scale == "auto" else float(scale)
+        if scale is None:
+            factor = 1.0
+        elif isinstance(scale, str):
+            if scale != "auto":
+                raise ValueError(f"`scale` must be None, 'auto' or a number, got {scale!r}")
+            factor = None  # the core's leg-length ratio
+        else:
+            factor = float(scale)
         idx = _retarget_map(self.skeleton, target, names)
         src = self.skeleton
         pos, rot = self.fk()

@@ -360,8 +360,8 @@ pub enum RetargetMode {
     /// `G_t[i] = G_s[map[i]]`: every target joint takes its source joint's global
     /// rotation exactly, twist included. The bones then point as the source's where
     /// the two rest poses have the same bone directions (rest poses that differ by
-    /// bone lengths, or whose joints' frames differ only by rotations the user wants
-    /// carried over unchanged); a difference of rest directions is kept.
+    /// bone lengths, or only by rotations that are to be carried over unchanged); a
+    /// difference of rest directions is kept.
     Global,
 }
 
