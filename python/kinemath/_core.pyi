@@ -13,9 +13,9 @@ _F64: TypeAlias = NDArray[np.float64]
 
 # The extension's names, grouped by the prefix of their core module (ARCHITECTURE.md).
 __all__ = [
-    "BvhError", "PAR_THRESHOLD", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
+    "BvhError", "IkProblem", "PAR_THRESHOLD", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
     "SlerpTable", "bvh_encode_pose", "bvh_local_pose", "bvh_parse", "bvh_write",
-    "ik_solve", "interpolation_angular_speed", "interpolation_lerp",
+    "interpolation_angular_speed", "interpolation_lerp",
     "interpolation_matrix_lerp", "interpolation_nlerp", "interpolation_quat_lerp",
     "interpolation_rotvec_lerp", "interpolation_rotvec_offset", "interpolation_slerp",
     "interpolation_slerp_keyframes", "motion_blend", "motion_identity_joints",
@@ -34,8 +34,9 @@ __all__ = [
     "rotation_magnitude", "rotation_mean", "rotation_pow", "rotation_reduce",
     "rotation_to_davenport", "rotation_to_euler", "rotation_to_matrix",
     "rotation_to_mrp", "rotation_to_quat", "rotation_to_rotvec", "rotvec_rodrigues",
-    "skeleton_check_parents", "skeleton_forward_kinematics",
-    "skeleton_local_from_global", "skeleton_rest_positions", "vector_rotation_between",
+    "skeleton_chain", "skeleton_check_parents", "skeleton_forward_kinematics",
+    "skeleton_local_from_global", "skeleton_path", "skeleton_rest_positions",
+    "skeleton_subtree", "vector_rotation_between",
     "vector_skew", "vector_vee",
 ]
 
@@ -150,6 +151,11 @@ def skeleton_forward_kinematics(
 def skeleton_local_from_global(parents: NDArray[np.int64], positions: _F64, rotations: _F64) -> tuple[_F64, _F64]: ...
 def skeleton_rest_positions(parents: NDArray[np.int64], offsets: _F64) -> _F64: ...
 def skeleton_check_parents(parents: NDArray[np.int64]) -> None: ...
+# joint walks: None where no path joins the two joints (different trees; for a chain,
+# `a` not an ancestor of `b`)
+def skeleton_path(parents: NDArray[np.int64], a: int, b: int) -> list[int] | None: ...
+def skeleton_chain(parents: NDArray[np.int64], a: int, b: int) -> list[int] | None: ...
+def skeleton_subtree(parents: NDArray[np.int64], joint: int) -> NDArray[np.bool_]: ...
 
 # clip-level editing (kinemath::motion)
 def motion_identity_joints(rotations: _F64) -> list[bool]: ...
@@ -176,10 +182,22 @@ def bvh_write(
 def bvh_encode_pose(channels: list[list[str]], rotations: _F64, translations: _F64) -> _F64: ...
 def bvh_local_pose(channels: list[list[str]], offsets: _F64, values: _F64) -> tuple[_F64, _F64]: ...
 
-# inverse kinematics (kinemath.ik): returns the new pose and the per-frame report
-def ik_solve(
-    parents: NDArray[np.int64], movable: NDArray[np.bool_], fixed: int, effectors: NDArray[np.int64],
-    weights: _F64, limits: _F64, local_rotations: _F64, local_translations: _F64,
-    target_positions: _F64, target_orientations: _F64 | None, method: str, tolerance: float,
-    angle_tolerance: float, max_iterations: int, from_previous: bool,
-) -> tuple[_F64, _F64, _F64, _F64, NDArray[np.int64], NDArray[np.bool_]]: ...
+# inverse kinematics (kinemath.ik): a problem built once; solve returns the new pose and
+# the report (per frame, or for the one frame: iterations an int, converged a bool)
+@final
+class IkProblem:
+    def __new__(
+        cls, parents: NDArray[np.int64], movable: NDArray[np.bool_], fixed: int, effectors: NDArray[np.int64],
+        weights: _F64, limits: _F64, method: str, tolerance: float, angle_tolerance: float, max_iterations: int,
+        from_previous: bool,
+    ) -> IkProblem: ...
+    def solve(
+        self, local_rotations: _F64, local_translations: _F64, target_positions: _F64,
+        target_orientations: _F64 | None = None,
+    ) -> tuple[_F64, _F64, _F64, _F64, int | NDArray[np.int64], bool | NDArray[np.bool_]]: ...
+    @property
+    def joints(self) -> int: ...
+    @property
+    def effectors(self) -> int: ...
+    @property
+    def moving_joints(self) -> list[int]: ...

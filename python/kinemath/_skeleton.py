@@ -286,13 +286,6 @@ class Skeleton:
         """
         return np.flatnonzero(self.parents == self.joint(joint)).tolist()
 
-    def _ancestors(self, j: int) -> list[int]:
-        """``j``, its parent, ... up to its root."""
-        out = [j]
-        while self.parents[out[-1]] >= 0:
-            out.append(int(self.parents[out[-1]]))
-        return out
-
     def _label(self, j: int) -> str:
         return f"{self.names[j]!r} ({j})"
 
@@ -308,12 +301,10 @@ class Skeleton:
         [2, 1, 0, 3]
         """
         ia, ib = self.joint(a), self.joint(b)
-        up_a, up_b = self._ancestors(ia), self._ancestors(ib)
-        common = set(up_b)
-        for k, j in enumerate(up_a):
-            if j in common:
-                return up_a[: k + 1] + up_b[: up_b.index(j)][::-1]
-        raise ValueError(f"joints {self._label(ia)} and {self._label(ib)} are in different trees: no path joins them")
+        joints = _core.skeleton_path(self.parents, ia, ib)
+        if joints is None:
+            raise ValueError(f"joints {self._label(ia)} and {self._label(ib)} are in different trees: no path joins them")
+        return joints
 
     def chain(self, a, b) -> list[int]:
         """The joints from ``a`` down to ``b``, inclusive; ``a`` must be an ancestor of
@@ -330,13 +321,13 @@ class Skeleton:
         ValueError: joint 'a' (1) is not an ancestor of joint 'b' (3); Skeleton.path(a, b) joins them through their common ancestor
         """
         ia, ib = self.joint(a), self.joint(b)
-        up = self._ancestors(ib)
-        if ia not in up:
+        joints = _core.skeleton_chain(self.parents, ia, ib)
+        if joints is None:
             raise ValueError(
                 f"joint {self._label(ia)} is not an ancestor of joint {self._label(ib)}; Skeleton.path(a, b) joins"
                 " them through their common ancestor"
             )
-        return up[: up.index(ia) + 1][::-1]
+        return joints
 
     def subtree(self, joint) -> np.ndarray:
         """A boolean mask of shape (J,): the joint and its descendants.
@@ -346,12 +337,7 @@ class Skeleton:
         >>> Skeleton(["r", "a", "a2", "b"], [-1, 0, 1, 0], np.zeros((4, 3))).subtree("a").tolist()
         [False, True, True, False]
         """
-        j = self.joint(joint)
-        mask = np.zeros(len(self), bool)
-        mask[j] = True
-        for i in range(j + 1, len(self)):
-            mask[i] = self.parents[i] >= 0 and mask[self.parents[i]]
-        return mask
+        return _core.skeleton_subtree(self.parents, self.joint(joint))
 
     def rest_positions(self) -> np.ndarray:
         """Joint positions in the rest pose (every rotation the identity): the offsets

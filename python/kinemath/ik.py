@@ -21,6 +21,11 @@ their translations.
 Targets that cannot be reached are approached as far as the chain allows. The
 :class:`Report` gives the remaining miss. The result is always finite.
 
+:func:`solve` builds the problem and solves it in one call. To solve the same problem
+(skeleton, effectors, movable and fixed joints, limits, weights, method) for pose
+after pose, build a :class:`Problem` once and call :meth:`Problem.solve`: that skips
+the argument checks and the set-up, which cost more than solving a single frame.
+
 :meth:`kinemath.Motion.ik` runs :func:`solve` on a clip by joint name and returns a
 new Motion.
 """
@@ -34,9 +39,9 @@ import numpy as np
 from kinemath import _core
 from kinemath._arrays import as_float_array
 from kinemath._rotation import Rotation, _raw
-from kinemath._skeleton import _parents, _rotation_arg
+from kinemath._skeleton import _parents_array, _rotation_arg
 
-__all__ = ["Cone", "Hinge", "Report", "solve", "METHODS"]
+__all__ = ["Cone", "Hinge", "Problem", "Report", "solve", "METHODS"]
 
 #: The solver names :func:`solve` accepts.
 METHODS = ("ccd", "fabrik", "dls")
@@ -176,14 +181,176 @@ def _mask(movable, n: int) -> np.ndarray:
     return out
 
 
-def _frames(a: np.ndarray, name: str, single: tuple, frames: int | None) -> tuple[np.ndarray, int]:
-    """`a` of shape `single` or `(F, *single)` as `(F, *single)`."""
-    if a.shape == single:
-        return a[None], 1 if frames is None else frames
-    if a.ndim == len(single) + 1 and a.shape[1:] == single:
-        return a, a.shape[0]
-    lead = "(F, " + ", ".join(map(str, single)) + ")"
-    raise ValueError(f"Expected `{name}` to have shape {single} or {lead}, got {a.shape}.")
+class Problem:
+    """An inverse-kinematics problem, built once and solved for any number of poses.
+
+    It holds everything but the pose and the targets: the skeleton's parents, the
+    effectors, the joints that may move, the fixed joint, the limits, the weights and
+    the solver's options. :meth:`solve` then takes a pose and targets, for one frame
+    or for ``F``, with no further set-up; :func:`solve` is ``Problem(...).solve(...)``.
+
+    Parameters
+    ----------
+    parents : array_like of int, shape (J,)
+        Topological order (``parents[j] < j``), ``-1`` for roots.
+    effectors : sequence of int, length E
+        The joints to place.
+    movable : array_like of bool (J,) or of int, optional
+        The joints that may turn (a mask or indices); default all.
+    fixed : int, optional
+        A joint whose global frame stays in place (see the module docs).
+    method : {"dls", "ccd", "fabrik"}
+    weights, orientation_weights : array_like, shape (E,), optional
+        Weights of the position and orientation errors (default 1; an orientation
+        weight counts only where :meth:`solve` is given orientation targets).
+    limits : dict of int to Hinge or Cone, optional
+    tolerance : float
+        Converged when every position error is at most this (units of the offsets).
+    angle_tolerance : float
+        ... and every orientation error at most this (radians).
+    max_iterations : int, optional
+        Steps (DLS) or sweeps (CCD, FABRIK); default 100 for DLS, 500 otherwise.
+    from_previous : bool
+        Start each frame from the previous frame's solution instead of its input pose.
+
+    Attributes
+    ----------
+    joints : int
+        ``J``.
+    effectors : list of int
+    moving_joints : list of int
+        The joints a solve may turn: the movable ones that move an effector (its
+        position, or its orientation: an effector's own rotation counts).
+
+    Examples
+    --------
+    A two-bone arm along x, solved for one target after another:
+
+    >>> import numpy as np
+    >>> from kinemath import Rotation, ik
+    >>> arm = ik.Problem([-1, 0, 1], [2], movable=[0, 1])
+    >>> pose, offsets = Rotation.identity(3), [[0, 0, 0], [1, 0, 0], [1, 0, 0]]
+    >>> for target in ([[1, 1, 0]], [[0, 1.5, 0.5]]):
+    ...     rot, tr, report = arm.solve(pose, offsets, target)
+    ...     print(bool(report.converged), report.position_error.round(6))
+    True [0.]
+    True [0.]
+    >>> arm.moving_joints
+    [0, 1]
+    """
+
+    __slots__ = ("_core", "effectors", "joints", "method")
+
+    def __init__(
+        self,
+        parents,
+        effectors,
+        *,
+        movable=None,
+        fixed: int | None = None,
+        method: str = "dls",
+        weights=None,
+        orientation_weights=None,
+        limits: dict | None = None,
+        tolerance: float = 1e-6,
+        angle_tolerance: float = 1e-6,
+        max_iterations: int | None = None,
+        from_previous: bool = False,
+    ):
+        if method not in METHODS:
+            raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
+        par = _parents_array(parents)
+        n = par.size
+        eff = np.asarray(effectors)
+        if eff.ndim != 1 or (eff.size and eff.dtype.kind not in "iu"):
+            raise ValueError(f"Expected `effectors` to be a 1-D sequence of joint indices, got {eff.tolist()!r}.")
+        eff = np.ascontiguousarray(eff, dtype=np.int64)
+        ne = eff.size
+        if ne == 0:
+            raise ValueError("`effectors` must name at least one joint.")
+        if np.any((eff < 0) | (eff >= n)):
+            raise ValueError(f"`effectors` holds joint indices outside [0, {n}): {eff.tolist()}.")
+        w = np.ones((ne, 2))
+        for col, vals, name in ((0, weights, "weights"), (1, orientation_weights, "orientation_weights")):
+            if vals is not None:
+                v = as_float_array(vals, name)
+                if v.shape not in ((ne,), ()):
+                    raise ValueError(f"Expected `{name}` to have shape ({ne},), got {v.shape}.")
+                w[:, col] = v
+        lim = np.zeros((0, 7))
+        if limits:
+            lim = np.zeros((n, 7))
+            for j, limit in limits.items():
+                if not isinstance(limit, (Hinge, Cone)):
+                    raise TypeError(f"`limits[{j!r}]` must be a kinemath.ik.Hinge or Cone, got {type(limit).__name__}.")
+                if not (0 <= int(j) < n):
+                    raise ValueError(f"`limits` names joint {j}, outside [0, {n}).")
+                lim[int(j)] = limit._row()
+        iters = _DEFAULT_ITERATIONS[method] if max_iterations is None else int(max_iterations)
+        if iters < 0:
+            raise ValueError(f"`max_iterations` must be non-negative, got {iters}.")
+        fixed_index = -1
+        if fixed is not None:
+            fixed_index = int(fixed)
+            if not (0 <= fixed_index < n):
+                raise ValueError(f"`fixed` = {fixed}: not a joint index in [0, {n}).")
+        self._core = _core.IkProblem(
+            par, _mask(movable, n), fixed_index, eff, w, lim, method, float(tolerance), float(angle_tolerance),
+            iters, bool(from_previous),
+        )
+        self.joints = n
+        self.effectors = eff.tolist()
+        self.method = method
+
+    @property
+    def moving_joints(self) -> list[int]:
+        return self._core.moving_joints
+
+    def __repr__(self) -> str:
+        return f"ik.Problem(joints={self.joints}, effectors={self.effectors}, method={self.method!r})"
+
+    def solve(self, local_rotations: Rotation, local_translations, target_positions,
+              target_orientations: Rotation | None = None):
+        """Solves the problem for one pose or for every frame of a clip.
+
+        Parameters
+        ----------
+        local_rotations : Rotation, shape (J,) or (F, J)
+            The starting pose (each frame is warm-started from it).
+        local_translations : array_like, shape (J, 3) or (F, J, 3)
+            Offsets or per-frame translations, as in :func:`kinemath.forward_kinematics`.
+        target_positions : array_like, shape (E, 3) or (F, E, 3)
+            One target per effector (and frame); a single set is used for every frame.
+        target_orientations : Rotation, shape (E,) or (F, E), optional
+            Global orientations for the effectors; used where the orientation weight
+            is positive.
+
+        Any of these may be one frame (used for every frame) or ``F`` frames; the
+        frame counts must agree.
+
+        Returns
+        -------
+        local_rotations : Rotation, shape (J,) if ``local_rotations`` is and there is one frame, else (F, J)
+        local_translations : ndarray, shape (J, 3) or (F, J, 3), likewise
+            Only the root of the fixed joint's tree changes, and only with ``fixed``.
+        report : Report
+            Per frame, or for the one frame.
+        """
+        if type(local_rotations) is not Rotation:
+            _rotation_arg(local_rotations, "local_rotations")
+        q = local_rotations._quat
+        to = None
+        if target_orientations is not None:
+            if type(target_orientations) is not Rotation:
+                _rotation_arg(target_orientations, "target_orientations")
+            to = target_orientations._quat
+        rot, tr, pos_err, ang_err, its, conv = self._core.solve(
+            q if q.flags.c_contiguous else np.ascontiguousarray(q),
+            as_float_array(local_translations, "local_translations"),
+            as_float_array(target_positions, "target_positions"),
+            None if to is None else np.ascontiguousarray(to),
+        )
+        return _raw(rot), tr, Report(pos_err, ang_err, its, conv)
 
 
 def solve(
@@ -206,6 +373,10 @@ def solve(
     from_previous: bool = False,
 ):
     """Solves inverse kinematics for one pose or for every frame of a clip.
+
+    ``Problem(parents, effectors, ...).solve(local_rotations, local_translations,
+    target_positions, target_orientations)``: to solve the same problem again, keep
+    the :class:`Problem`.
 
     Parameters
     ----------
@@ -260,80 +431,11 @@ def solve(
     >>> np.abs(pos[0, 2] - [1, 1, 0]).max() < 1e-6
     np.True_
     """
-    if method not in METHODS:
-        raise ValueError(f"`method` must be one of {METHODS}, got {method!r}.")
-    par = _parents(parents)
-    n = par.size
-    q = _rotation_arg(local_rotations, "local_rotations")._quat
-    single = q.ndim == 2
-    q, frames = _frames(q, "local_rotations", (n, 4), None)
-    t = as_float_array(local_translations, "local_translations")
-    t, tf = _frames(t, "local_translations", (n, 3), frames)
-    eff = np.asarray(effectors)
-    if eff.ndim != 1 or (eff.size and eff.dtype.kind not in "iu"):
-        raise ValueError(f"Expected `effectors` to be a 1-D sequence of joint indices, got {eff.tolist()!r}.")
-    eff = np.ascontiguousarray(eff, dtype=np.int64)
-    ne = eff.size
-    if ne == 0:
-        raise ValueError("`effectors` must name at least one joint.")
-    if np.any((eff < 0) | (eff >= n)):
-        raise ValueError(f"`effectors` holds joint indices outside [0, {n}): {eff.tolist()}.")
-    tp = as_float_array(target_positions, "target_positions")
-    tp, pf = _frames(tp, "target_positions", (ne, 3), None)
-    to = None
-    if target_orientations is not None:
-        to = _rotation_arg(target_orientations, "target_orientations")._quat
-        to, of = _frames(to, "target_orientations", (ne, 4), None)
-    counts = {frames, tf, pf} | ({of} if to is not None else set())
-    counts.discard(1)
-    if len(counts) > 1:
-        raise ValueError(
-            f"Frame counts differ: local_rotations {frames}, local_translations {tf}, target_positions {pf}"
-            + (f", target_orientations {of}" if to is not None else "")
-            + "."
-        )
-    f = counts.pop() if counts else 1
-    single = single and f == 1
-
-    def widen(a):
-        if a.shape[0] == f:
-            return a
-        return np.ascontiguousarray(np.broadcast_to(a, (f, *a.shape[1:])))
-
-    q, t, tp = widen(q), widen(t), widen(tp)
-    if to is not None:
-        to = widen(to)
-    w = np.ones((ne, 2))
-    w[:, 1] = 0.0 if to is None else 1.0
-    for col, vals, name in ((0, weights, "weights"), (1, orientation_weights, "orientation_weights")):
-        if vals is not None:
-            v = as_float_array(vals, name)
-            if v.shape not in ((ne,), ()):
-                raise ValueError(f"Expected `{name}` to have shape ({ne},), got {v.shape}.")
-            w[:, col] = v
-    lim = np.zeros((0, 7))
-    if limits:
-        lim = np.zeros((n, 7))
-        for j, limit in limits.items():
-            if not isinstance(limit, (Hinge, Cone)):
-                raise TypeError(f"`limits[{j!r}]` must be a kinemath.ik.Hinge or Cone, got {type(limit).__name__}.")
-            if not (0 <= int(j) < n):
-                raise ValueError(f"`limits` names joint {j}, outside [0, {n}).")
-            lim[int(j)] = limit._row()
-    iters = _DEFAULT_ITERATIONS[method] if max_iterations is None else int(max_iterations)
-    if iters < 0:
-        raise ValueError(f"`max_iterations` must be non-negative, got {iters}.")
-    fixed_index = -1
-    if fixed is not None:
-        fixed_index = int(fixed)
-        if not (0 <= fixed_index < n):
-            raise ValueError(f"`fixed` = {fixed}: not a joint index in [0, {n}).")
-    rot, tr, pos_err, ang_err, its, conv = _core.ik_solve(
-        par, _mask(movable, n), fixed_index, eff, w, lim, q, t, tp, to, method,
-        float(tolerance), float(angle_tolerance), iters, bool(from_previous),
+    if orientation_weights is None and target_orientations is None:
+        orientation_weights = 0.0
+    problem = Problem(
+        parents, effectors, movable=movable, fixed=fixed, method=method, weights=weights,
+        orientation_weights=orientation_weights, limits=limits, tolerance=tolerance,
+        angle_tolerance=angle_tolerance, max_iterations=max_iterations, from_previous=from_previous,
     )
-    report = Report(pos_err, ang_err, its, conv)
-    if single:
-        report = Report(pos_err[0], ang_err[0], its[0], conv[0])
-        return _raw(rot[0]), tr[0], report
-    return _raw(rot), tr, report
+    return problem.solve(local_rotations, local_translations, target_positions, target_orientations)

@@ -20,8 +20,13 @@ def bone_lengths(parents, pos):
 
 
 def angle(q1, q2):
-    d = np.abs(np.sum(np.asarray(q1) * np.asarray(q2), axis=-1)).clip(0, 1)
-    return 2 * np.arccos(d)
+    """The angle between rotations by scipy (atan2 of the relative quaternion, which
+    resolves angles far below arccos's 3e-8 near 1)."""
+    q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
+    shape = np.broadcast_shapes(q1.shape, q2.shape)[:-1]
+    a = SR.from_quat(np.broadcast_to(q1, (*shape, 4)).reshape(-1, 4))
+    b = SR.from_quat(np.broadcast_to(q2, (*shape, 4)).reshape(-1, 4))
+    return (a.inv() * b).magnitude().reshape(shape)
 
 
 ARM = ([-1, 0, 1, 2], np.array([[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]], float))

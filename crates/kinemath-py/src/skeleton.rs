@@ -1,10 +1,11 @@
-//! Bindings of `kinemath::skeleton`: forward kinematics, its inverse, rest poses and
-//! the parent-order check.
+//! Bindings of `kinemath::skeleton`: forward kinematics, its inverse, rest poses, the
+//! parent-order check and the joint walks (path, chain, subtree).
 
 use crate::{leading, new_array, py_shape, run, slice, to_py_err};
 use kinemath::Error;
 use numpy::{
-    PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+    PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -147,10 +148,44 @@ fn skeleton_check_parents(parents: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
     kinemath::skeleton::check_parents(parents_slice(&parents)?).map_err(to_py_err)
 }
 
+/// The joints from `a` to `b` through their lowest common ancestor, inclusive;
+/// `None` when they are in different trees.
+#[pyfunction]
+fn skeleton_path(
+    parents: PyReadonlyArray1<'_, i64>,
+    a: usize,
+    b: usize,
+) -> PyResult<Option<Vec<usize>>> {
+    kinemath::skeleton::path(parents_slice(&parents)?, a, b).map_err(to_py_err)
+}
+
+/// The joints from `a` down to `b`, inclusive; `None` unless `a` is `b` or an
+/// ancestor of it.
+#[pyfunction]
+fn skeleton_chain(
+    parents: PyReadonlyArray1<'_, i64>,
+    a: usize,
+    b: usize,
+) -> PyResult<Option<Vec<usize>>> {
+    kinemath::skeleton::chain(parents_slice(&parents)?, a, b).map_err(to_py_err)
+}
+
+/// The mask `(J,)` of `joint` and its descendants.
+#[pyfunction]
+fn skeleton_subtree<'py>(
+    py: Python<'py>,
+    parents: PyReadonlyArray1<'py, i64>,
+    joint: usize,
+) -> PyResult<Bound<'py, PyArray1<bool>>> {
+    let mask = kinemath::skeleton::subtree(parents_slice(&parents)?, joint).map_err(to_py_err)?;
+    Ok(PyArray1::from_vec(py, mask))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     register!(
         m:
         skeleton_forward_kinematics, skeleton_local_from_global,
-        skeleton_rest_positions, skeleton_check_parents
+        skeleton_rest_positions, skeleton_check_parents,
+        skeleton_path, skeleton_chain, skeleton_subtree
     )
 }

@@ -25,7 +25,7 @@
 
 use crate::batch;
 use crate::error::{Error, Result};
-use crate::skeleton::check_parents;
+use crate::skeleton::{self, check_parents, check_shape, is_ancestor};
 use crate::{eigen, matrix, motion, quaternion, rotvec, vector, Quat, Vec3};
 
 /// The solver.
@@ -103,6 +103,52 @@ pub struct Report {
     pub converged: bool,
 }
 
+/// What a batch solve reached: the [`Report`]s of `F` frames, frame-major, in flat
+/// buffers (`F * E` errors).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reports {
+    pub effectors: usize,
+    pub position_error: Vec<f64>,
+    pub angle_error: Vec<f64>,
+    pub iterations: Vec<usize>,
+    pub converged: Vec<bool>,
+}
+
+impl Reports {
+    fn new(frames: usize, effectors: usize) -> Reports {
+        Reports {
+            effectors,
+            position_error: vec![0.0; frames * effectors],
+            angle_error: vec![0.0; frames * effectors],
+            iterations: vec![0; frames],
+            converged: vec![false; frames],
+        }
+    }
+
+    /// The number of frames.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.iterations.len()
+    }
+
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.iterations.is_empty()
+    }
+
+    /// The report of frame `f`.
+    #[must_use]
+    pub fn frame(&self, f: usize) -> Report {
+        let e = self.effectors;
+        Report {
+            position_error: self.position_error[f * e..(f + 1) * e].to_vec(),
+            angle_error: self.angle_error[f * e..(f + 1) * e].to_vec(),
+            iterations: self.iterations[f],
+            converged: self.converged[f],
+        }
+    }
+}
+
 /// A joint whose local rotation is an unknown.
 #[derive(Clone, Copy, Debug)]
 struct Dof {
@@ -112,6 +158,8 @@ struct Dof {
     /// tree (everything outside its subtree) and keeps its own frame.
     reversed: bool,
     limit: Option<Limit>,
+    /// Its first column in the Jacobian.
+    col: usize,
 }
 
 /// An inverse-kinematics problem over a skeleton (see the module docs); solve it for
@@ -122,6 +170,8 @@ pub struct Problem {
     fixed: Option<usize>,
     effectors: Vec<Effector>,
     dofs: Vec<Dof>,
+    /// Columns of the Jacobian: 1 per hinge, 3 per other moving joint.
+    cols: usize,
     /// Joints whose global frames the solve needs, in topological order.
     relevant: Vec<usize>,
     /// `moves[d * E + e]`: turning dof `d` moves effector `e`.
@@ -137,6 +187,29 @@ fn unit_axis(axis: &Vec3, joint: usize) -> Result<Vec3> {
     vector::normalize(axis).map_err(|_| Error::ZeroNorm { what: "limit axis", index: joint })
 }
 
+/// A limit with its axis made unit, after checking its ranges.
+fn checked_limit(limit: &Limit, j: usize) -> Result<Limit> {
+    let pi = std::f64::consts::PI;
+    match *limit {
+        Limit::Hinge { axis, min, max } => {
+            if !(min <= max && min >= -pi && max <= pi) {
+                return Err(Error::InvalidArgument(format!(
+                    "joint {j}: hinge range must satisfy -pi <= min <= max <= pi, got [{min}, {max}]"
+                )));
+            }
+            Ok(Limit::Hinge { axis: unit_axis(&axis, j)?, min, max })
+        }
+        Limit::Cone { axis, swing, twist_min, twist_max } => {
+            if !(swing >= 0.0 && twist_min <= twist_max && twist_min >= -pi && twist_max <= pi) {
+                return Err(Error::InvalidArgument(format!(
+                    "joint {j}: cone limit needs swing >= 0 and -pi <= twist_min <= twist_max <= pi, got swing {swing}, twist [{twist_min}, {twist_max}]"
+                )));
+            }
+            Ok(Limit::Cone { axis: unit_axis(&axis, j)?, swing, twist_min, twist_max })
+        }
+    }
+}
+
 impl Problem {
     /// Builds a problem. `movable[j]` says whether joint `j` may turn (length `J`);
     /// `limits` is empty or has one entry per joint.
@@ -149,19 +222,9 @@ impl Problem {
     ) -> Result<Problem> {
         check_parents(parents)?;
         let n = parents.len();
-        if movable.len() != n {
-            return Err(Error::Shape {
-                what: "movable",
-                expected: format!("({n},)"),
-                got: format!("({},)", movable.len()),
-            });
-        }
-        if !limits.is_empty() && limits.len() != n {
-            return Err(Error::Shape {
-                what: "limits",
-                expected: format!("({n},)"),
-                got: format!("({},)", limits.len()),
-            });
+        check_shape("movable", movable.len(), &[n])?;
+        if !limits.is_empty() {
+            check_shape("limits", limits.len(), &[n])?;
         }
         if effectors.is_empty() {
             return Err(Error::InvalidArgument("IK needs at least one end effector".into()));
@@ -190,31 +253,7 @@ impl Problem {
         }
         let mut lims: Vec<Option<Limit>> = vec![None; n];
         for (j, l) in limits.iter().enumerate() {
-            lims[j] = match *l {
-                None => None,
-                Some(Limit::Hinge { axis, min, max }) => {
-                    if !(min <= max && min >= -std::f64::consts::PI && max <= std::f64::consts::PI)
-                    {
-                        return Err(Error::InvalidArgument(format!(
-                            "joint {j}: hinge range must satisfy -pi <= min <= max <= pi, got [{min}, {max}]"
-                        )));
-                    }
-                    Some(Limit::Hinge { axis: unit_axis(&axis, j)?, min, max })
-                }
-                Some(Limit::Cone { axis, swing, twist_min, twist_max }) => {
-                    let pi = std::f64::consts::PI;
-                    if !(swing >= 0.0
-                        && twist_min <= twist_max
-                        && twist_min >= -pi
-                        && twist_max <= pi)
-                    {
-                        return Err(Error::InvalidArgument(format!(
-                            "joint {j}: cone limit needs swing >= 0 and -pi <= twist_min <= twist_max <= pi, got swing {swing}, twist [{twist_min}, {twist_max}]"
-                        )));
-                    }
-                    Some(Limit::Cone { axis: unit_axis(&axis, j)?, swing, twist_min, twist_max })
-                }
-            };
+            lims[j] = l.as_ref().map(|l| checked_limit(l, j)).transpose()?;
         }
 
         let parent = |j: usize| -> Option<usize> {
@@ -225,20 +264,6 @@ impl Problem {
         for j in 0..n {
             tree_root[j] = parent(j).map_or(j, |p| tree_root[p]);
         }
-        // `anc(a, b)`: a is an ancestor of b or b itself.
-        let anc = |a: usize, b: usize| {
-            let mut k = Some(b);
-            while let Some(x) = k {
-                if x == a {
-                    return true;
-                }
-                if x < a {
-                    return false;
-                }
-                k = parent(x);
-            }
-            false
-        };
         let mut relevant = vec![false; n];
         let mark = |j: usize, relevant: &mut Vec<bool>| {
             let mut k = Some(j);
@@ -257,53 +282,33 @@ impl Problem {
             mark(f, &mut relevant);
         }
         let ne = effectors.len();
+        // Normal dofs move their subtree, reversed ones the rest of their tree.
         let moved_by = |j: usize, reversed: bool, e: usize| -> bool {
             let ej = effectors[e].joint;
-            if tree_root[ej] != tree_root[j] {
-                return false;
-            }
-            if reversed {
-                !anc(j, ej)
-            } else {
-                anc(j, ej)
-            }
+            tree_root[ej] == tree_root[j] && reversed != is_ancestor(parents, j, ej)
         };
-        // Each effector's path from the fixed side: up from the fixed joint (or the
-        // tree's root) to the common ancestor, then down to the effector.
+        // Each effector's path from the fixed side: from the fixed joint (or, without
+        // one in its tree, the tree's root) through the common ancestor to the
+        // effector. The joints up to the common ancestor are the fixed joint's
+        // ancestors: they turn reversed.
         let mut dofs: Vec<Dof> = Vec::new();
         let mut dof_of = vec![usize::MAX; n];
         let mut paths = Vec::with_capacity(ne);
+        let mut cols = 0;
         for (ei, e) in effectors.iter().enumerate() {
-            let mut down = Vec::new(); // effector .. common ancestor (exclusive)
-            let mut k = Some(e.joint);
             let base = fixed.filter(|&f| tree_root[f] == tree_root[e.joint]);
-            while let Some(x) = k {
-                if base.is_some_and(|f| anc(x, f)) {
-                    break;
-                }
-                down.push(x);
-                k = parent(x);
-            }
-            let mut up = Vec::new(); // fixed joint .. common ancestor (inclusive)
-            if let Some(f) = base {
-                let mut k = Some(f);
-                while let Some(x) = k {
-                    up.push(x);
-                    if anc(x, e.joint) {
-                        break;
-                    }
-                    k = parent(x);
-                }
-            }
+            let walk = skeleton::path(parents, base.unwrap_or(tree_root[e.joint]), e.joint)?;
             let mut path = Vec::new();
-            let order = up.iter().map(|&j| (j, true)).chain(down.iter().rev().map(|&j| (j, false)));
-            for (j, reversed) in order {
+            for j in walk.unwrap_or_default() {
+                let reversed = base.is_some_and(|f| is_ancestor(parents, j, f));
                 if !movable[j] || !moved_by(j, reversed, ei) {
                     continue;
                 }
                 if dof_of[j] == usize::MAX {
                     dof_of[j] = dofs.len();
-                    dofs.push(Dof { joint: j, parent: parent(j), reversed, limit: lims[j] });
+                    let limit = lims[j];
+                    dofs.push(Dof { joint: j, parent: parent(j), reversed, limit, col: cols });
+                    cols += if matches!(limit, Some(Limit::Hinge { .. })) { 1 } else { 3 };
                 }
                 path.push(dof_of[j]);
             }
@@ -324,6 +329,7 @@ impl Problem {
             fixed,
             effectors: effectors.to_vec(),
             dofs,
+            cols,
             relevant: (0..n).filter(|&j| relevant[j]).collect(),
             moves,
             paths,
@@ -338,34 +344,27 @@ impl Problem {
         self.dofs.iter().map(|d| d.joint).collect()
     }
 
-    /// Columns of the Jacobian per moving joint: 1 for a hinge, 3 otherwise.
-    fn width(&self, d: usize) -> usize {
-        match self.dofs[d].limit {
-            Some(Limit::Hinge { .. }) => 1,
-            _ => 3,
-        }
+    /// The number of joints of the skeleton.
+    #[must_use]
+    pub fn joints(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// The number of end effectors.
+    #[must_use]
+    pub fn effectors(&self) -> usize {
+        self.effectors.len()
     }
 
     fn check_pose(&self, rotations: &[f64], translations: &[f64], frames: usize) -> Result<()> {
         let n = self.parents.len();
-        if rotations.len() != frames * n * 4 {
-            return Err(Error::Shape {
-                what: "local_rotations",
-                expected: format!("({frames}, {n}, 4)"),
-                got: format!("{} numbers", rotations.len()),
-            });
-        }
-        if translations.len() != frames * n * 3 {
-            return Err(Error::Shape {
-                what: "local_translations",
-                expected: format!("({frames}, {n}, 3)"),
-                got: format!("{} numbers", translations.len()),
-            });
-        }
-        if let Some(i) = rotations.iter().chain(translations.iter()).position(|x| !x.is_finite()) {
+        check_shape("local_rotations", rotations.len(), &[frames, n, 4])?;
+        check_shape("local_translations", translations.len(), &[frames, n, 3])?;
+        let pose = || rotations.iter().chain(translations.iter());
+        if let Some(i) = pose().position(|x| !x.is_finite()) {
             return Err(Error::InvalidArgument(format!(
                 "IK needs a finite pose; found {} at position {i} of the pose",
-                rotations.iter().chain(translations.iter()).nth(i).copied().unwrap_or(f64::NAN)
+                pose().nth(i).copied().unwrap_or(f64::NAN)
             )));
         }
         Ok(())
@@ -378,21 +377,9 @@ impl Problem {
         frames: usize,
     ) -> Result<()> {
         let ne = self.effectors.len();
-        if positions.len() != frames * ne * 3 {
-            return Err(Error::Shape {
-                what: "target_positions",
-                expected: format!("({frames}, {ne}, 3)"),
-                got: format!("{} numbers", positions.len()),
-            });
-        }
+        check_shape("target_positions", positions.len(), &[frames, ne, 3])?;
         if let Some(o) = orientations {
-            if o.len() != frames * ne * 4 {
-                return Err(Error::Shape {
-                    what: "target_orientations",
-                    expected: format!("({frames}, {ne}, 4)"),
-                    got: format!("{} numbers", o.len()),
-                });
-            }
+            check_shape("target_orientations", o.len(), &[frames, ne, 4])?;
             if o.iter().any(|x| !x.is_finite()) {
                 return Err(Error::InvalidArgument(
                     "IK targets must be finite (target_orientations)".into(),
@@ -416,10 +403,11 @@ impl Problem {
     /// `translations` `F * J * 3` (the local translations; only the fixed joint's root
     /// changes, and only when a moving joint swings it), with targets `F * E * 3` and,
     /// optionally, `F * E * 4` (used where the effector's orientation weight is
-    /// positive); one report per frame. Frames are solved in
-    /// parallel; with [`Options::from_previous`] each frame starts from the previous
-    /// frame's solution (re-anchored at its own fixed joint), so frames are split into
-    /// one contiguous run per thread.
+    /// positive); one report per frame. Frames are solved in parallel, each thread
+    /// with one workspace it reuses (nothing is allocated per frame or per
+    /// iteration); with [`Options::from_previous`] each frame starts from the
+    /// previous frame's solution (re-anchored at its own fixed joint), so frames are
+    /// split into one contiguous run per thread.
     pub fn solve_batch(
         &self,
         options: &Options,
@@ -427,57 +415,72 @@ impl Problem {
         translations: &mut [f64],
         target_positions: &[f64],
         target_orientations: Option<&[f64]>,
-    ) -> Result<Vec<Report>> {
+    ) -> Result<Reports> {
         let n = self.parents.len();
         let ne = self.effectors.len();
         let frames = if n == 0 { 0 } else { rotations.len() / (4 * n) };
         self.check_pose(rotations, translations, frames)?;
         self.check_targets(target_positions, target_orientations, frames)?;
+        let mut reports = Reports::new(frames, ne);
         if frames == 0 {
-            return Ok(Vec::new());
+            return Ok(reports);
         }
         let per_task = if options.from_previous {
             frames.div_ceil(rayon::current_num_threads().max(1))
         } else {
             16
         };
-        let mut reports: Vec<Option<Report>> = vec![None; frames];
-        let run = |first: usize, rot: &mut [f64], tr: &mut [f64], rep: &mut [Option<Report>]| {
-            let mut previous: Option<Vec<Quat>> = None;
-            for (k, ((r, t), out)) in rot
+        let run = |first: usize, rot: &mut [f64], tr: &mut [f64], out: ReportsMut<'_>| {
+            let mut ws = Workspace::new(self, options.method, options.from_previous);
+            let mut targets = Targets::new(self);
+            let ReportsMut { position_error, angle_error, iterations, converged } = out;
+            let frames = rot
                 .chunks_exact_mut(4 * n)
                 .zip(tr.chunks_exact_mut(3 * n))
-                .zip(rep.iter_mut())
-                .enumerate()
-            {
+                .zip(position_error.chunks_exact_mut(ne).zip(angle_error.chunks_exact_mut(ne)))
+                .zip(iterations.iter_mut().zip(converged.iter_mut()));
+            for (k, (((r, t), (pe, ae)), (it, conv))) in frames.enumerate() {
                 let f = first + k;
-                let mut ws = Workspace::new(self, &*r, &*t);
-                if let Some(prev) = &previous {
-                    ws.warm_start(self, prev);
-                }
-                let targets = Targets::new(
+                ws.load(self, r, t, options.from_previous && k > 0);
+                targets.load(
                     self,
                     &target_positions[f * ne * 3..(f + 1) * ne * 3],
                     target_orientations.map(|o| &o[f * ne * 4..(f + 1) * ne * 4]),
                 );
-                *out = Some(ws.solve(self, options, &targets));
+                (*it, *conv) = ws.solve(self, options, &targets, pe, ae);
                 ws.write(self, r, t);
-                if options.from_previous {
-                    previous = Some(ws.l.clone());
-                }
             }
         };
+        let Reports { position_error, angle_error, iterations, converged, .. } = &mut reports;
         if frames * self.dofs.len().max(1) < 64 {
-            run(0, rotations, translations, &mut reports);
+            run(
+                0,
+                rotations,
+                translations,
+                ReportsMut { position_error, angle_error, iterations, converged },
+            );
         } else {
             let pieces = rotations
                 .chunks_mut(4 * n * per_task)
                 .zip(translations.chunks_mut(3 * n * per_task))
-                .zip(reports.chunks_mut(per_task))
+                .zip(
+                    position_error
+                        .chunks_mut(ne * per_task)
+                        .zip(angle_error.chunks_mut(ne * per_task)),
+                )
+                .zip(iterations.chunks_mut(per_task).zip(converged.chunks_mut(per_task)))
                 .enumerate();
-            batch::in_parallel(pieces, |(c, ((r, t), rep))| run(c * per_task, r, t, rep));
+            batch::in_parallel(pieces, |(c, (((r, t), (pe, ae)), (it, conv)))| {
+                let out = ReportsMut {
+                    position_error: pe,
+                    angle_error: ae,
+                    iterations: it,
+                    converged: conv,
+                };
+                run(c * per_task, r, t, out);
+            });
         }
-        Ok(reports.into_iter().map(|r| r.expect("every frame solved")).collect())
+        Ok(reports)
     }
 
     /// The Jacobian of the effectors' positions (3 rows each) and, with
@@ -494,44 +497,89 @@ impl Problem {
         orientation: bool,
     ) -> Result<(usize, usize, Vec<f64>)> {
         self.check_pose(rotations, translations, 1)?;
-        let (r, t) = (rotations.to_vec(), translations.to_vec());
-        let ws = Workspace::new(self, &r, &t);
+        let mut ws = Workspace::new(self, Method::Ccd, false);
+        ws.load(self, rotations, translations, false);
         let rows_per = if orientation { 6 } else { 3 };
         let rows = rows_per * self.effectors.len();
-        let cols: usize = (0..self.dofs.len()).map(|d| self.width(d)).sum();
-        let mut jac = vec![0.0; rows * cols];
-        ws.jacobian_into(self, orientation, &mut jac, cols, None);
-        Ok((rows, cols, jac))
+        let blocks: Vec<Rows> = (0..self.effectors.len())
+            .map(|e| Rows {
+                position: Some(rows_per * e),
+                orientation: orientation.then_some(rows_per * e + 3),
+                position_scale: 1.0,
+                orientation_scale: 1.0,
+            })
+            .collect();
+        let mut jac = vec![0.0; rows * self.cols];
+        ws.jacobian_into(self, &blocks, &mut jac);
+        Ok((rows, self.cols, jac))
     }
 }
 
-/// One frame's targets, resolved per effector.
+/// The report buffers of a run of frames.
+struct ReportsMut<'a> {
+    position_error: &'a mut [f64],
+    angle_error: &'a mut [f64],
+    iterations: &'a mut [usize],
+    converged: &'a mut [bool],
+}
+
+/// One frame's targets, resolved per effector (refilled frame by frame).
 struct Targets {
     positions: Vec<Vec3>,
     orientations: Vec<Option<Quat>>,
 }
 
 impl Targets {
-    fn new(p: &Problem, positions: &[f64], orientations: Option<&[f64]>) -> Targets {
+    fn new(p: &Problem) -> Targets {
         let ne = p.effectors.len();
-        let positions = (0..ne)
-            .map(|e| [positions[3 * e], positions[3 * e + 1], positions[3 * e + 2]])
-            .collect();
-        let orientations = (0..ne)
-            .map(|e| {
-                let o = orientations?;
-                if p.effectors[e].orientation_weight <= 0.0 {
-                    return None;
-                }
-                let q = [o[4 * e], o[4 * e + 1], o[4 * e + 2], o[4 * e + 3]];
-                quaternion::normalize(&q).ok()
-            })
-            .collect();
-        Targets { positions, orientations }
+        Targets { positions: vec![[0.0; 3]; ne], orientations: vec![None; ne] }
+    }
+
+    fn load(&mut self, p: &Problem, positions: &[f64], orientations: Option<&[f64]>) {
+        for (e, eff) in p.effectors.iter().enumerate() {
+            self.positions[e] = [positions[3 * e], positions[3 * e + 1], positions[3 * e + 2]];
+            self.orientations[e] =
+                orientations.filter(|_| eff.orientation_weight > 0.0).and_then(|o| {
+                    quaternion::normalize(&[o[4 * e], o[4 * e + 1], o[4 * e + 2], o[4 * e + 3]])
+                        .ok()
+                });
+        }
     }
 }
 
-/// The local and global pose of one frame while it is solved.
+/// Where an effector's rows sit in a (weighted) residual and Jacobian.
+#[derive(Clone, Copy, Debug)]
+struct Rows {
+    position: Option<usize>,
+    orientation: Option<usize>,
+    position_scale: f64,
+    orientation_scale: f64,
+}
+
+/// A copy of a frame's pose.
+struct Pose {
+    l: Vec<Quat>,
+    t: Vec<Vec3>,
+    g: Vec<Quat>,
+    p: Vec<Vec3>,
+}
+
+/// The buffers of the damped least-squares solver, sized once per problem.
+#[derive(Default)]
+struct Dense {
+    rows: Vec<Rows>,
+    jac: Vec<f64>,
+    residual: Vec<f64>,
+    trial: Vec<f64>,
+    gradient: Vec<f64>,
+    normal: Vec<f64>,
+    factor: Vec<f64>,
+    solution: Vec<f64>,
+    step: Vec<f64>,
+}
+
+/// Everything one thread needs to solve frame after frame: the pose being solved,
+/// the previous frame's solution, and the solvers' scratch buffers.
 struct Workspace {
     l: Vec<Quat>,
     t: Vec<Vec3>,
@@ -539,8 +587,18 @@ struct Workspace {
     p: Vec<Vec3>,
     /// The fixed joint's global frame in the input pose.
     anchor: Option<(Quat, Vec3)>,
-    /// Scratch: the proposed local rotation per dof during a DLS step.
+    /// The pose before a DLS step, restored when the step is rejected.
+    saved: Pose,
+    /// The last solution's local rotations (read with [`Options::from_previous`]).
+    previous: Vec<Quat>,
+    /// The proposed local rotation per dof during a DLS step.
     pending: Vec<Quat>,
+    pairs: Vec<(Vec3, Vec3, f64)>,
+    /// FABRIK: the nodes of a path, as they were, and the distances between them.
+    nodes: Vec<Vec3>,
+    old_nodes: Vec<Vec3>,
+    lengths: Vec<f64>,
+    dense: Dense,
 }
 
 /// The rotation angle in `[0, pi]` of `p^-1 q` (unit quaternions).
@@ -597,117 +655,185 @@ fn apply_limit(q: &Quat, limit: &Limit) -> Quat {
 /// SVD). Pairs with a zero vector carry no direction and are skipped; `None` when
 /// nothing is left to align.
 fn best_rotation(pairs: &[(Vec3, Vec3, f64)]) -> Option<Quat> {
-    let useful: Vec<&(Vec3, Vec3, f64)> = pairs
-        .iter()
-        .filter(|(a, b, w)| *w > 0.0 && vector::norm(a) > 0.0 && vector::norm(b) > 0.0)
-        .collect();
-    match useful.as_slice() {
-        [] => None,
-        [(a, b, _)] => vector::rotation_between(a, b).ok(),
-        _ => {
-            // B = sum w b a^T; W = U diag(1, 1, det(U V^T)) V^T.
-            let mut bm = [[0.0; 3]; 3];
-            for (a, b, w) in &useful {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        bm[r][c] += w * b[r] * a[c];
-                    }
-                }
+    let useful =
+        |(a, b, w): &&(Vec3, Vec3, f64)| *w > 0.0 && vector::norm(a) > 0.0 && vector::norm(b) > 0.0;
+    let mut kept = pairs.iter().filter(useful);
+    let first = kept.next()?;
+    if kept.next().is_none() {
+        return vector::rotation_between(&first.0, &first.1).ok();
+    }
+    // B = sum w b a^T; W = U diag(1, 1, det(U V^T)) V^T.
+    let mut bm = [[0.0; 3]; 3];
+    for (a, b, w) in pairs.iter().filter(useful) {
+        for r in 0..3 {
+            for c in 0..3 {
+                bm[r][c] += w * b[r] * a[c];
             }
-            let (mut u, _, v) = eigen::svd3(&bm);
-            if matrix::determinant(&u) * matrix::determinant(&v) < 0.0 {
-                for row in u.iter_mut() {
-                    row[2] = -row[2];
-                }
-            }
-            let q = quaternion::from_matrix(&matrix::mul(&u, &matrix::transpose(&v)));
-            q.iter().all(|x| x.is_finite()).then_some(q)
         }
     }
+    let (mut u, _, v) = eigen::svd3(&bm);
+    if matrix::determinant(&u) * matrix::determinant(&v) < 0.0 {
+        for row in u.iter_mut() {
+            row[2] = -row[2];
+        }
+    }
+    let q = quaternion::from_matrix(&matrix::mul(&u, &matrix::transpose(&v)));
+    q.iter().all(|x| x.is_finite()).then_some(q)
 }
 
-/// Solves `(A + mu I) x = g` for symmetric positive semi-definite `A` (`n x n`,
-/// row-major) by Cholesky; `None` if it is not positive definite.
-fn solve_damped(a: &[f64], mu: f64, g: &[f64], n: usize) -> Option<Vec<f64>> {
-    let mut c = a.to_vec();
-    for i in 0..n {
-        c[i * n + i] += mu;
-    }
-    for j in 0..n {
-        let mut d = c[j * n + j];
-        for k in 0..j {
-            d -= c[j * n + k] * c[j * n + k];
+/// Solves `(A + mu I) x = b` for symmetric positive semi-definite `A` (`k x k`,
+/// row-major) by Cholesky, with `factor` (`k * k`) as scratch and the solution in
+/// `x`; `false` if `A + mu I` is not numerically positive definite.
+fn solve_damped(
+    a: &[f64],
+    mu: f64,
+    b: &[f64],
+    k: usize,
+    factor: &mut [f64],
+    x: &mut [f64],
+) -> bool {
+    let c = &mut factor[..k * k];
+    c.copy_from_slice(&a[..k * k]);
+    for j in 0..k {
+        c[j * k + j] += mu;
+        let mut d = c[j * k + j];
+        for m in 0..j {
+            d -= c[j * k + m] * c[j * k + m];
         }
         if d.is_nan() || d <= 0.0 {
-            return None;
+            return false;
         }
         let d = d.sqrt();
-        c[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = c[i * n + j];
-            for k in 0..j {
-                s -= c[i * n + k] * c[j * n + k];
+        c[j * k + j] = d;
+        for i in j + 1..k {
+            let mut s = c[i * k + j];
+            for m in 0..j {
+                s -= c[i * k + m] * c[j * k + m];
             }
-            c[i * n + j] = s / d;
+            c[i * k + j] = s / d;
         }
     }
-    let mut y = g.to_vec();
-    for i in 0..n {
-        for k in 0..i {
-            y[i] -= c[i * n + k] * y[k];
+    let y = &mut x[..k];
+    y.copy_from_slice(&b[..k]);
+    for i in 0..k {
+        for m in 0..i {
+            y[i] -= c[i * k + m] * y[m];
         }
-        y[i] /= c[i * n + i];
+        y[i] /= c[i * k + i];
     }
-    for i in (0..n).rev() {
-        for k in i + 1..n {
-            y[i] -= c[k * n + i] * y[k];
+    for i in (0..k).rev() {
+        for m in i + 1..k {
+            y[i] -= c[m * k + i] * y[m];
         }
-        y[i] /= c[i * n + i];
+        y[i] /= c[i * k + i];
     }
-    y.iter().all(|x| x.is_finite()).then_some(y)
+    y.iter().all(|v| v.is_finite())
 }
 
 impl Workspace {
-    fn new(p: &Problem, rotations: &[f64], translations: &[f64]) -> Workspace {
+    /// A workspace for `p`, with the buffers of `method` (and of a warm start with
+    /// `from_previous`) allocated once.
+    fn new(p: &Problem, method: Method, from_previous: bool) -> Workspace {
         let n = p.parents.len();
-        let l = (0..n)
-            .map(|j| {
-                let q = [
-                    rotations[4 * j],
-                    rotations[4 * j + 1],
-                    rotations[4 * j + 2],
-                    rotations[4 * j + 3],
-                ];
-                quaternion::normalize(&q).unwrap_or(quaternion::IDENTITY)
-            })
-            .collect();
-        let t = (0..n)
-            .map(|j| [translations[3 * j], translations[3 * j + 1], translations[3 * j + 2]])
-            .collect();
-        let mut ws = Workspace {
-            l,
-            t,
+        let ne = p.effectors.len();
+        let pose = |n: usize| Pose {
+            l: vec![quaternion::IDENTITY; n],
+            t: vec![[0.0; 3]; n],
             g: vec![quaternion::IDENTITY; n],
             p: vec![[0.0; 3]; n],
-            anchor: None,
-            pending: vec![quaternion::IDENTITY; p.dofs.len()],
         };
-        ws.fk(p);
-        ws.anchor = p.fixed.map(|f| (ws.g[f], ws.p[f]));
-        ws
+        let Pose { l, t, g, p: pos } = pose(n);
+        let dls = method == Method::Dls;
+        // The DLS system is the smaller of J^T J (cols) and J J^T (rows).
+        let (rows, cols) = if dls { (6 * ne, p.cols) } else { (0, 0) };
+        let k = rows.min(cols);
+        let nodes = match method {
+            Method::Fabrik => p.paths.iter().map(Vec::len).max().unwrap_or(0) + 1,
+            _ => 0,
+        };
+        Workspace {
+            l,
+            t,
+            g,
+            p: pos,
+            anchor: None,
+            saved: pose(if dls { n } else { 0 }),
+            previous: vec![quaternion::IDENTITY; if from_previous { n } else { 0 }],
+            pending: vec![quaternion::IDENTITY; if dls { p.dofs.len() } else { 0 }],
+            pairs: Vec::with_capacity(if dls { 0 } else { 4 * ne }),
+            nodes: Vec::with_capacity(nodes),
+            old_nodes: Vec::with_capacity(nodes),
+            lengths: Vec::with_capacity(nodes),
+            dense: Dense {
+                rows: Vec::with_capacity(if dls { ne } else { 0 }),
+                jac: vec![0.0; rows * cols],
+                residual: vec![0.0; rows],
+                trial: vec![0.0; rows],
+                gradient: vec![0.0; cols],
+                normal: vec![0.0; k * k],
+                factor: vec![0.0; k * k],
+                solution: vec![0.0; k],
+                step: vec![0.0; cols],
+            },
+        }
+    }
+
+    /// Takes a frame's input pose (`J * 4`, `J * 3`): the joints the solve needs,
+    /// rotations normalised; with `warm`, the moving joints start from the last
+    /// solution instead, placed at this frame's fixed joint.
+    fn load(&mut self, p: &Problem, rotations: &[f64], translations: &[f64], warm: bool) {
+        for &j in &p.relevant {
+            let q = [
+                rotations[4 * j],
+                rotations[4 * j + 1],
+                rotations[4 * j + 2],
+                rotations[4 * j + 3],
+            ];
+            self.l[j] = quaternion::normalize(&q).unwrap_or(quaternion::IDENTITY);
+            self.t[j] = [translations[3 * j], translations[3 * j + 1], translations[3 * j + 2]];
+        }
+        self.fk(p);
+        self.anchor = p.fixed.map(|f| (self.g[f], self.p[f]));
+        if warm {
+            for d in &p.dofs {
+                self.l[d.joint] = self.previous[d.joint];
+            }
+            self.fk(p);
+            self.reanchor(p);
+        }
     }
 
     /// Writes the solution back: the moving joints' rotations and the roots'
-    /// translations (the rest is unchanged).
-    fn write(&self, p: &Problem, rotations: &mut [f64], translations: &mut [f64]) {
+    /// translations (the rest is unchanged); keeps the rotations for a warm start.
+    fn write(&mut self, p: &Problem, rotations: &mut [f64], translations: &mut [f64]) {
+        let keep = !self.previous.is_empty();
         for d in &p.dofs {
             let j = d.joint;
             rotations[4 * j..4 * j + 4].copy_from_slice(&self.l[j]);
+            if keep {
+                self.previous[j] = self.l[j];
+            }
         }
         if let Some(r) = p.moving_root {
             rotations[4 * r..4 * r + 4].copy_from_slice(&self.l[r]);
             translations[3 * r..3 * r + 3].copy_from_slice(&self.t[r]);
         }
+    }
+
+    fn save(&mut self) {
+        let s = &mut self.saved;
+        s.l.copy_from_slice(&self.l);
+        s.t.copy_from_slice(&self.t);
+        s.g.copy_from_slice(&self.g);
+        s.p.copy_from_slice(&self.p);
+    }
+
+    fn restore(&mut self) {
+        let s = &self.saved;
+        self.l.copy_from_slice(&s.l);
+        self.t.copy_from_slice(&s.t);
+        self.g.copy_from_slice(&s.g);
+        self.p.copy_from_slice(&s.p);
     }
 
     /// Forward kinematics over the joints the solve needs.
@@ -740,14 +866,6 @@ impl Workspace {
         self.l[r] = quaternion::mul_normalized(&w, &self.l[r]);
         self.t[r] = vector::add(&p0, &quaternion::rotate(&w, &vector::sub(&self.t[r], &pf)));
         self.fk(p);
-    }
-
-    fn warm_start(&mut self, p: &Problem, previous: &[Quat]) {
-        for d in &p.dofs {
-            self.l[d.joint] = previous[d.joint];
-        }
-        self.fk(p);
-        self.reanchor(p);
     }
 
     /// Sets the local rotation of dof `d` (projected on its limit); a reversed dof
@@ -789,38 +907,25 @@ impl Workspace {
         self.set_local(p, d, q);
     }
 
-    fn errors(&self, p: &Problem, targets: &Targets) -> (Vec<f64>, Vec<f64>) {
-        let mut pos = Vec::with_capacity(p.effectors.len());
-        let mut ang = Vec::with_capacity(p.effectors.len());
-        for (e, eff) in p.effectors.iter().enumerate() {
-            let j = eff.joint;
-            pos.push(if eff.position_weight > 0.0 {
-                vector::norm(&vector::sub(&self.p[j], &targets.positions[e]))
-            } else {
-                0.0
-            });
-            ang.push(match targets.orientations[e] {
-                Some(q) => angle_between(&q, &self.g[j]),
-                None => 0.0,
-            });
-        }
+    /// Effector `e`'s position error (0 without a position weight) and angle error
+    /// (0 without an orientation target).
+    fn error(&self, p: &Problem, targets: &Targets, e: usize) -> (f64, f64) {
+        let eff = &p.effectors[e];
+        let j = eff.joint;
+        let pos = if eff.position_weight > 0.0 {
+            vector::norm(&vector::sub(&self.p[j], &targets.positions[e]))
+        } else {
+            0.0
+        };
+        let ang = targets.orientations[e].map_or(0.0, |q| angle_between(&q, &self.g[j]));
         (pos, ang)
     }
 
-    /// `1/2 sum` of the weighted squared errors (position, and the rotation vector of
-    /// the orientation error): DLS's cost.
-    fn cost(&self, p: &Problem, targets: &Targets) -> f64 {
-        let mut sum = 0.0;
-        for (e, eff) in p.effectors.iter().enumerate() {
-            let j = eff.joint;
-            let d = vector::sub(&targets.positions[e], &self.p[j]);
-            sum += eff.position_weight * vector::dot(&d, &d);
-            if let Some(q) = targets.orientations[e] {
-                let v = rotvec::from_quat(&quaternion::mul(&q, &quaternion::conj(&self.g[j])));
-                sum += eff.orientation_weight * vector::dot(&v, &v);
-            }
-        }
-        0.5 * sum
+    fn converged(&self, p: &Problem, targets: &Targets, options: &Options) -> bool {
+        (0..p.effectors.len()).all(|e| {
+            let (pos, ang) = self.error(p, targets, e);
+            pos <= options.tolerance && ang <= options.angle_tolerance
+        })
     }
 
     /// `L_j <- L_j exp(delta_j)` for every moving joint (`delta` along the hinge axis
@@ -828,14 +933,13 @@ impl Workspace {
     /// set together; those on the path to the fixed joint one at a time, since each
     /// swings the root.
     fn apply_step(&mut self, p: &Problem, step: &[f64]) {
-        let mut c0 = 0;
         let mut reversed = false;
         for (d, dof) in p.dofs.iter().enumerate() {
+            let c = dof.col;
             let delta: Vec3 = match dof.limit {
-                Some(Limit::Hinge { axis, .. }) => vector::scale(&axis, step[c0]),
-                _ => [step[c0], step[c0 + 1], step[c0 + 2]],
+                Some(Limit::Hinge { axis, .. }) => vector::scale(&axis, step[c]),
+                _ => [step[c], step[c + 1], step[c + 2]],
             };
-            c0 += p.width(d);
             let q = quaternion::mul_normalized(&self.l[dof.joint], &rotvec::to_quat(&delta));
             if dof.reversed {
                 reversed = true;
@@ -859,24 +963,17 @@ impl Workspace {
         }
     }
 
-    fn converged(&self, p: &Problem, targets: &Targets, options: &Options) -> bool {
-        self.report(p, targets, options, 0).converged
-    }
-
-    fn report(
-        &self,
+    /// Solves the frame from its loaded pose; writes each effector's final errors to
+    /// `position_error` and `angle_error` and returns the iterations and whether it
+    /// converged.
+    fn solve(
+        &mut self,
         p: &Problem,
-        targets: &Targets,
         options: &Options,
-        iterations: usize,
-    ) -> Report {
-        let (pos, ang) = self.errors(p, targets);
-        let converged = pos.iter().all(|&e| e <= options.tolerance)
-            && ang.iter().all(|&a| a <= options.angle_tolerance);
-        Report { position_error: pos, angle_error: ang, iterations, converged }
-    }
-
-    fn solve(&mut self, p: &Problem, options: &Options, targets: &Targets) -> Report {
+        targets: &Targets,
+        position_error: &mut [f64],
+        angle_error: &mut [f64],
+    ) -> (usize, bool) {
         let iterations = if p.dofs.is_empty() || self.converged(p, targets, options) {
             0
         } else {
@@ -887,7 +984,13 @@ impl Workspace {
             }
         };
         self.reanchor(p);
-        self.report(p, targets, options, iterations)
+        let mut converged = true;
+        for e in 0..p.effectors.len() {
+            let (pos, ang) = self.error(p, targets, e);
+            (position_error[e], angle_error[e]) = (pos, ang);
+            converged &= pos <= options.tolerance && ang <= options.angle_tolerance;
+        }
+        (iterations, converged)
     }
 
     /// The vector pairs dof `d` should align, about its pivot.
@@ -921,13 +1024,15 @@ impl Workspace {
     }
 
     /// One coordinate-descent sweep, from the effectors' side towards the fixed side.
-    fn ccd_sweep(&mut self, p: &Problem, targets: &Targets, pairs: &mut Vec<(Vec3, Vec3, f64)>) {
+    fn ccd_sweep(&mut self, p: &Problem, targets: &Targets) {
+        let mut pairs = std::mem::take(&mut self.pairs);
         for d in (0..p.dofs.len()).rev() {
-            self.pairs(p, d, targets, pairs);
-            if let Some(w) = best_rotation(pairs) {
+            self.pairs(p, d, targets, &mut pairs);
+            if let Some(w) = best_rotation(&pairs) {
                 self.turn(p, d, &w);
             }
         }
+        self.pairs = pairs;
     }
 
     /// What a coordinate-descent step minimises, summed over the effectors:
@@ -964,10 +1069,9 @@ impl Workspace {
     }
 
     fn ccd(&mut self, p: &Problem, options: &Options, targets: &Targets) -> usize {
-        let mut pairs = Vec::new();
         let (mut last, mut idle) = (self.progress(p, targets), 0);
         for it in 1..=options.max_iterations {
-            self.ccd_sweep(p, targets, &mut pairs);
+            self.ccd_sweep(p, targets);
             // Stalled: an unreachable target, or a limit in the way.
             if self.converged(p, targets, options)
                 || Self::stalled(self.progress(p, targets), &mut last, &mut idle)
@@ -978,63 +1082,71 @@ impl Workspace {
         options.max_iterations
     }
 
+    /// One backward and forward reaching pass along effector `e`'s path, turned back
+    /// into rotations joint by joint.
+    fn fabrik_pass(&mut self, p: &Problem, targets: &Targets, e: usize) {
+        let path = &p.paths[e];
+        let eff = &p.effectors[e];
+        let (mut x, mut old, mut len) = (
+            std::mem::take(&mut self.nodes),
+            std::mem::take(&mut self.old_nodes),
+            std::mem::take(&mut self.lengths),
+        );
+        // Nodes: the pivots along the path, then the effector.
+        x.clear();
+        x.extend(path.iter().map(|&d| self.p[p.dofs[d].joint]));
+        x.push(self.p[eff.joint]);
+        let m = x.len() - 1;
+        len.clear();
+        len.extend((0..m).map(|k| vector::norm(&vector::sub(&x[k + 1], &x[k]))));
+        old.clear();
+        old.extend_from_slice(&x);
+        let base = x[0];
+        let toward = |from: &Vec3, to: &Vec3, l: f64, fallback: &Vec3| -> Vec3 {
+            let d = vector::sub(to, from);
+            let n = vector::norm(&d);
+            let u = if n > 0.0 { vector::scale(&d, 1.0 / n) } else { *fallback };
+            vector::add(from, &vector::scale(&u, l))
+        };
+        // Backward from the target, forward from the base.
+        x[m] = targets.positions[e];
+        for k in (0..m).rev() {
+            let fb = vector::normalize(&vector::sub(&old[k], &old[k + 1])).unwrap_or([0.0; 3]);
+            x[k] = toward(&x[k + 1], &x[k], len[k], &fb);
+        }
+        x[0] = base;
+        for k in 0..m {
+            let fb = vector::normalize(&vector::sub(&old[k + 1], &old[k])).unwrap_or([0.0; 3]);
+            x[k + 1] = toward(&x[k], &x[k + 1], len[k], &fb);
+        }
+        // Back to rotations: each pivot turns its next node onto the solved one.
+        for (k, &d) in path.iter().enumerate() {
+            let pivot = self.p[p.dofs[d].joint];
+            let next = match path.get(k + 1) {
+                Some(&dn) => self.p[p.dofs[dn].joint],
+                None => self.p[eff.joint],
+            };
+            let (a, b) = (vector::sub(&next, &pivot), vector::sub(&x[k + 1], &pivot));
+            if vector::norm(&a) > 0.0 && vector::norm(&b) > 0.0 {
+                if let Ok(w) = vector::rotation_between(&a, &b) {
+                    self.turn(p, d, &w);
+                }
+            }
+        }
+        (self.nodes, self.old_nodes, self.lengths) = (x, old, len);
+    }
+
     fn fabrik(&mut self, p: &Problem, options: &Options, targets: &Targets) -> usize {
-        let mut pairs = Vec::new();
         let (mut last, mut idle) = (self.progress(p, targets), 0);
         let any_orientation = targets.orientations.iter().any(|o| o.is_some());
-        let mut x: Vec<Vec3> = Vec::new();
         for it in 1..=options.max_iterations {
             for (e, eff) in p.effectors.iter().enumerate() {
-                let path = &p.paths[e];
-                if eff.position_weight <= 0.0 || path.is_empty() {
-                    continue;
-                }
-                // Nodes: the pivots along the path, then the effector.
-                x.clear();
-                x.extend(path.iter().map(|&d| self.p[p.dofs[d].joint]));
-                x.push(self.p[eff.joint]);
-                let m = x.len() - 1;
-                let len: Vec<f64> =
-                    (0..m).map(|k| vector::norm(&vector::sub(&x[k + 1], &x[k]))).collect();
-                let base = x[0];
-                let toward = |from: &Vec3, to: &Vec3, l: f64, fallback: &Vec3| -> Vec3 {
-                    let d = vector::sub(to, from);
-                    let n = vector::norm(&d);
-                    let u = if n > 0.0 { vector::scale(&d, 1.0 / n) } else { *fallback };
-                    vector::add(from, &vector::scale(&u, l))
-                };
-                // Backward from the target, forward from the base.
-                let old = x.clone();
-                x[m] = targets.positions[e];
-                for k in (0..m).rev() {
-                    let fb =
-                        vector::normalize(&vector::sub(&old[k], &old[k + 1])).unwrap_or([0.0; 3]);
-                    x[k] = toward(&x[k + 1], &x[k], len[k], &fb);
-                }
-                x[0] = base;
-                for k in 0..m {
-                    let fb =
-                        vector::normalize(&vector::sub(&old[k + 1], &old[k])).unwrap_or([0.0; 3]);
-                    x[k + 1] = toward(&x[k], &x[k + 1], len[k], &fb);
-                }
-                // Back to rotations: each pivot turns its next node onto the solved one.
-                for (k, &d) in path.iter().enumerate() {
-                    let pivot = self.p[p.dofs[d].joint];
-                    let next = if k + 1 < path.len() {
-                        self.p[p.dofs[path[k + 1]].joint]
-                    } else {
-                        self.p[eff.joint]
-                    };
-                    let (a, b) = (vector::sub(&next, &pivot), vector::sub(&x[k + 1], &pivot));
-                    if vector::norm(&a) > 0.0 && vector::norm(&b) > 0.0 {
-                        if let Ok(w) = vector::rotation_between(&a, &b) {
-                            self.turn(p, d, &w);
-                        }
-                    }
+                if eff.position_weight > 0.0 && !p.paths[e].is_empty() {
+                    self.fabrik_pass(p, targets, e);
                 }
             }
             if any_orientation {
-                self.ccd_sweep(p, targets, &mut pairs);
+                self.ccd_sweep(p, targets);
             }
             if self.converged(p, targets, options)
                 || Self::stalled(self.progress(p, targets), &mut last, &mut idle)
@@ -1045,41 +1157,31 @@ impl Workspace {
         options.max_iterations
     }
 
-    /// Weighted residual: per effector `sqrt(w_p) (target - p_e)` and
-    /// `sqrt(w_o) log(target G_e^-1)` (world frame).
-    fn residual(&self, p: &Problem, targets: &Targets, r: &mut Vec<f64>) {
-        r.clear();
-        for (e, eff) in p.effectors.iter().enumerate() {
-            let j = eff.joint;
-            let sp = eff.position_weight.sqrt();
-            let d = vector::sub(&targets.positions[e], &self.p[j]);
-            r.extend(d.iter().map(|x| sp * x));
-            let so = eff.orientation_weight.sqrt();
-            match targets.orientations[e] {
-                Some(q) => {
-                    let v = rotvec::from_quat(&quaternion::mul(&q, &quaternion::conj(&self.g[j])));
-                    r.extend(v.iter().map(|x| so * x));
+    /// The weighted residual in the layout `rows`: per effector
+    /// `sqrt(w_p) (target - p_e)` and `sqrt(w_o) log(target G_e^-1)` (world frame).
+    fn residual_into(&self, p: &Problem, targets: &Targets, rows: &[Rows], r: &mut [f64]) {
+        for (e, b) in rows.iter().enumerate() {
+            let j = p.effectors[e].joint;
+            if let Some(r0) = b.position {
+                let d = vector::sub(&targets.positions[e], &self.p[j]);
+                for k in 0..3 {
+                    r[r0 + k] = b.position_scale * d[k];
                 }
-                None => r.extend([0.0; 3]),
+            }
+            if let (Some(r0), Some(q)) = (b.orientation, targets.orientations[e]) {
+                let v = rotvec::from_quat(&quaternion::mul(&q, &quaternion::conj(&self.g[j])));
+                for k in 0..3 {
+                    r[r0 + k] = b.orientation_scale * v[k];
+                }
             }
         }
     }
 
-    /// The Jacobian (6 rows per effector with `orientation`, else 3; `cols` columns)
-    /// into `jac`; with `weights`, rows scaled by the square roots of the weights (and
-    /// orientation rows zero where there is no orientation target).
-    fn jacobian_into(
-        &self,
-        p: &Problem,
-        orientation: bool,
-        jac: &mut [f64],
-        cols: usize,
-        weights: Option<&Targets>,
-    ) {
-        jac.iter_mut().for_each(|x| *x = 0.0);
-        let ne = p.effectors.len();
-        let rows_per = if orientation { 6 } else { 3 };
-        let mut c0 = 0;
+    /// The Jacobian in the layout `rows` (`p.cols` columns, row-major) into `jac`,
+    /// each effector's rows scaled by its block's scales.
+    fn jacobian_into(&self, p: &Problem, rows: &[Rows], jac: &mut [f64]) {
+        jac.fill(0.0);
+        let (ne, cols) = (p.effectors.len(), p.cols);
         for (d, dof) in p.dofs.iter().enumerate() {
             let m = quaternion::to_matrix(&self.g[dof.joint]);
             let pivot = self.p[dof.joint];
@@ -1098,100 +1200,145 @@ impl Workspace {
                 }
                 _ => &columns,
             };
-            for (e, eff) in p.effectors.iter().enumerate() {
+            for (e, b) in rows.iter().enumerate() {
                 if !p.moves[d * ne + e] {
                     continue;
                 }
-                let (sp, so) = match weights {
-                    Some(t) => (
-                        eff.position_weight.sqrt(),
-                        if t.orientations[e].is_some() {
-                            eff.orientation_weight.sqrt()
-                        } else {
-                            0.0
-                        },
-                    ),
-                    None => (1.0, 1.0),
-                };
-                let lever = vector::sub(&self.p[eff.joint], &pivot);
+                let lever = vector::sub(&self.p[p.effectors[e].joint], &pivot);
                 for (k, a) in axes.iter().enumerate() {
                     let w = vector::scale(a, sign);
-                    let dp = vector::cross(&w, &lever);
-                    let col = c0 + k;
-                    for r in 0..3 {
-                        jac[(rows_per * e + r) * cols + col] = sp * dp[r];
-                        if orientation {
-                            jac[(rows_per * e + 3 + r) * cols + col] = so * w[r];
+                    let col = dof.col + k;
+                    if let Some(r0) = b.position {
+                        let dp = vector::cross(&w, &lever);
+                        for r in 0..3 {
+                            jac[(r0 + r) * cols + col] = b.position_scale * dp[r];
+                        }
+                    }
+                    if let Some(r0) = b.orientation {
+                        for r in 0..3 {
+                            jac[(r0 + r) * cols + col] = b.orientation_scale * w[r];
                         }
                     }
                 }
             }
-            c0 += axes.len();
         }
     }
 
+    /// Damped least squares: Levenberg-Marquardt steps `(J^T J + mu I) delta = J^T r`
+    /// on the weighted residual, solved in the smaller of the two equivalent forms
+    /// (`delta = J^T (J J^T + mu I)^-1 r` when there are fewer residuals than
+    /// unknowns, as for position targets on a chain), with Nielsen's update of `mu`.
     fn dls(&mut self, p: &Problem, options: &Options, targets: &Targets) -> usize {
-        let cols: usize = (0..p.dofs.len()).map(|d| p.width(d)).sum();
-        let rows = 6 * p.effectors.len();
-        let mut jac = vec![0.0; rows * cols];
-        let mut r = Vec::with_capacity(rows);
-        let mut a = vec![0.0; cols * cols];
-        let mut g = vec![0.0; cols];
-        let mut cost = self.cost(p, targets);
-        let mut mu = -1.0;
+        let cols = p.cols;
+        // The residual's rows: 3 per position target, 3 per orientation target.
+        let mut dense = std::mem::take(&mut self.dense);
+        dense.rows.clear();
+        let mut m = 0;
+        for (e, eff) in p.effectors.iter().enumerate() {
+            let mut take = |on: bool| {
+                let r0 = on.then_some(m);
+                m += if on { 3 } else { 0 };
+                r0
+            };
+            let position = take(eff.position_weight > 0.0);
+            let orientation = take(targets.orientations[e].is_some());
+            dense.rows.push(Rows {
+                position,
+                orientation,
+                position_scale: eff.position_weight.sqrt(),
+                orientation_scale: eff.orientation_weight.sqrt(),
+            });
+        }
+        let iterations =
+            if m == 0 { 0 } else { self.dls_run(p, options, targets, &mut dense, m, cols) };
+        self.dense = dense;
+        iterations
+    }
+
+    fn dls_run(
+        &mut self,
+        p: &Problem,
+        options: &Options,
+        targets: &Targets,
+        s: &mut Dense,
+        m: usize,
+        cols: usize,
+    ) -> usize {
+        let dual = m < cols;
+        let k = if dual { m } else { cols };
+        let jac = &mut s.jac[..m * cols];
+        self.residual_into(p, targets, &s.rows, &mut s.residual[..m]);
+        let mut cost = 0.5 * s.residual[..m].iter().map(|x| x * x).sum::<f64>();
+        // mu = lambda |r|^2: the damping falls with the residual (so steps become
+        // Gauss-Newton steps and converge quadratically near a solution), and lambda
+        // follows Nielsen's update from the gain ratio.
+        let mut lambda = 0.1;
         let mut nu = 2.0;
         let mut fresh = true;
         for it in 1..=options.max_iterations {
+            let r = &s.residual[..m];
             if fresh {
-                self.jacobian_into(p, true, &mut jac, cols, Some(targets));
-                self.residual(p, targets, &mut r);
-                for i in 0..cols {
-                    g[i] = (0..rows).map(|k| jac[k * cols + i] * r[k]).sum();
-                    for j in 0..=i {
-                        let s: f64 = (0..rows).map(|k| jac[k * cols + i] * jac[k * cols + j]).sum();
-                        a[i * cols + j] = s;
-                        a[j * cols + i] = s;
-                    }
+                self.jacobian_into(p, &s.rows, jac);
+                for (i, g) in s.gradient[..cols].iter_mut().enumerate() {
+                    *g = (0..m).map(|row| jac[row * cols + i] * r[row]).sum();
                 }
-                if mu < 0.0 {
-                    let dmax = (0..cols).map(|i| a[i * cols + i]).fold(0.0, f64::max);
-                    mu = 1e-3 * if dmax > 0.0 { dmax } else { 1.0 };
+                // The Gram matrix of J's rows (dual) or of its columns.
+                let a = &mut s.normal[..k * k];
+                for i in 0..k {
+                    for j in 0..=i {
+                        let v: f64 = if dual {
+                            (0..cols).map(|c| jac[i * cols + c] * jac[j * cols + c]).sum()
+                        } else {
+                            (0..m).map(|row| jac[row * cols + i] * jac[row * cols + j]).sum()
+                        };
+                        a[i * k + j] = v;
+                        a[j * k + i] = v;
+                    }
                 }
                 fresh = false;
             }
-            let Some(step) = solve_damped(&a, mu, &g, cols) else {
-                mu *= nu;
+            let mu = lambda * (2.0 * cost).max(1e-300);
+            let rhs = if dual { r } else { &s.gradient[..cols] };
+            if !solve_damped(&s.normal, mu, rhs, k, &mut s.factor, &mut s.solution) {
+                lambda *= nu;
                 nu *= 2.0;
                 continue;
-            };
+            }
+            let step = &mut s.step[..cols];
+            if dual {
+                for (c, st) in step.iter_mut().enumerate() {
+                    *st = (0..m).map(|row| jac[row * cols + c] * s.solution[row]).sum();
+                }
+            } else {
+                step.copy_from_slice(&s.solution[..cols]);
+            }
             let step_norm = step.iter().map(|x| x * x).sum::<f64>().sqrt();
             if step_norm < 1e-15 {
                 return it;
             }
-            let before_l = self.l.clone();
-            let before_t = self.t.clone();
-            self.apply_step(p, &step);
-            let new_cost = self.cost(p, targets);
+            self.save();
+            self.apply_step(p, step);
+            self.residual_into(p, targets, &s.rows, &mut s.trial[..m]);
+            let new_cost = 0.5 * s.trial[..m].iter().map(|x| x * x).sum::<f64>();
             // Gain ratio against the model's predicted decrease 1/2 step.(mu step + g).
             let predicted: f64 =
-                0.5 * step.iter().zip(&g).map(|(s, gi)| s * (mu * s + gi)).sum::<f64>();
+                0.5 * step.iter().zip(&s.gradient).map(|(st, g)| st * (mu * st + g)).sum::<f64>();
             let rho = (cost - new_cost) / predicted;
             if new_cost.is_finite() && rho > 0.0 {
                 let small_gain = cost - new_cost <= 1e-15 * cost.max(1e-300);
                 cost = new_cost;
-                mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                std::mem::swap(&mut s.residual, &mut s.trial);
+                lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                 nu = 2.0;
                 fresh = true;
                 if self.converged(p, targets, options) || small_gain {
                     return it;
                 }
             } else {
-                self.l = before_l;
-                self.t = before_t;
-                self.fk(p);
-                mu *= nu;
+                self.restore();
+                lambda *= nu;
                 nu *= 2.0;
-                if !mu.is_finite() || mu > 1e30 {
+                if !(lambda * cost).is_finite() || lambda * cost > 1e30 {
                     return it;
                 }
             }
@@ -1236,7 +1383,7 @@ mod tests {
         tp: &[f64],
         to: Option<&[f64]>,
     ) -> Result<Report> {
-        p.solve_batch(o, r, t, tp, to).map(|mut v| v.remove(0))
+        p.solve_batch(o, r, t, tp, to).map(|v| v.frame(0))
     }
 
     fn effector(joint: usize) -> Effector {
@@ -1264,6 +1411,30 @@ mod tests {
                 let l = dist(&p[3 * k..3 * k + 3], &p[3 * (k - 1)..3 * k]);
                 assert!((l - 1.0).abs() < 1e-12, "{method:?} bone {k}: {l}");
             }
+        }
+    }
+
+    #[test]
+    fn dls_with_as_many_residuals_as_unknowns() {
+        // Three hinges about z: 3 columns for 3 position rows, so DLS solves the
+        // n x n system (J^T J + mu I) rather than J J^T's; a planar target it reaches.
+        let (parents, offsets) = arm();
+        let hinge = Some(Limit::Hinge { axis: [0.0, 0.0, 1.0], min: -3.0, max: 3.0 });
+        let limits = vec![hinge, hinge, hinge, None];
+        let problem =
+            Problem::new(&parents, &[true, true, true, false], None, &[effector(3)], &limits)
+                .unwrap();
+        let target = [1.1, 1.7, 0.0];
+        let mut rot = identity_pose(4);
+        let mut tr = offsets.clone();
+        let opts = Options { tolerance: 1e-12, ..Options::default() };
+        let rep = solve1(&problem, &opts, &mut rot, &mut tr, &target, None).unwrap();
+        assert!(rep.converged, "{rep:?}");
+        let (p, _) = fk(&parents, &rot, &tr);
+        assert!(dist(&p[9..12], &target) <= 1e-12);
+        for j in 0..3 {
+            // rotations about z only
+            assert!(rot[4 * j].abs() < 1e-15 && rot[4 * j + 1].abs() < 1e-15, "{rot:?}");
         }
     }
 
@@ -1523,7 +1694,7 @@ mod tests {
             let mut rot: Vec<f64> = (0..frames).flat_map(|_| identity_pose(4)).collect();
             let mut tr: Vec<f64> = (0..frames).flat_map(|_| offsets.clone()).collect();
             let reps = problem.solve_batch(&opts, &mut rot, &mut tr, &targets, None).unwrap();
-            assert!(reps.iter().all(|r| r.converged));
+            assert!(reps.converged.iter().all(|&c| c));
             for f in (0..frames).step_by(37) {
                 let (p, _) = fk(&parents, &rot[16 * f..16 * f + 16], &tr[12 * f..12 * f + 12]);
                 assert!(dist(&p[9..12], &targets[3 * f..3 * f + 3]) <= 1e-10);

@@ -35,6 +35,115 @@ pub fn check_parents(parents: &[i64]) -> Result<()> {
     Ok(())
 }
 
+/// Checks a joint index against a skeleton of `n` joints.
+fn check_joint(what: &str, j: usize, n: usize) -> Result<()> {
+    if j < n {
+        Ok(())
+    } else {
+        Err(Error::InvalidArgument(format!("{what}: joint index {j} out of range for {n} joints")))
+    }
+}
+
+/// The parent of joint `j`, `None` for a root (and for an entry that breaks the
+/// topological order, so that walks on unchecked lists still end).
+fn parent_of(parents: &[i64], j: usize) -> Option<usize> {
+    let p = parents[j];
+    (p >= 0 && (p as usize) < j).then_some(p as usize)
+}
+
+/// Whether joint `a` is joint `b` or one of its ancestors: the walk up from `b`,
+/// which stops early below `a` (ancestors have smaller indices). `false` for indices
+/// out of range.
+#[must_use]
+pub fn is_ancestor(parents: &[i64], a: usize, b: usize) -> bool {
+    if b >= parents.len() {
+        return false;
+    }
+    let mut k = b;
+    loop {
+        if k == a {
+            return true;
+        }
+        match parent_of(parents, k) {
+            Some(p) if p >= a => k = p,
+            _ => return false,
+        }
+    }
+}
+
+/// The joints from `a` to `b` through their lowest common ancestor, both included:
+/// up from `a` to the common ancestor, then down to `b` (`[a]` when `a == b`).
+/// `None` when they are in different trees. Walks up from whichever of the two has
+/// the larger index (it cannot be the other's ancestor), so it takes the two depths'
+/// worth of steps.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order or an index out of range.
+///
+/// # Examples
+/// ```
+/// use kinemath::skeleton::path;
+/// // 0 is the root, 1 -> 2 one branch, 3 another
+/// let parents = [-1, 0, 1, 0];
+/// assert_eq!(path(&parents, 2, 3).unwrap(), Some(vec![2, 1, 0, 3]));
+/// assert_eq!(path(&[-1, -1], 0, 1).unwrap(), None);
+/// ```
+pub fn path(parents: &[i64], a: usize, b: usize) -> Result<Option<Vec<usize>>> {
+    check_parents(parents)?;
+    check_joint("path", a, parents.len())?;
+    check_joint("path", b, parents.len())?;
+    let (mut i, mut k) = (a, b);
+    let (mut up, mut down) = (Vec::new(), Vec::new());
+    while i != k {
+        let (j, side) = if i > k { (&mut i, &mut up) } else { (&mut k, &mut down) };
+        side.push(*j);
+        match parent_of(parents, *j) {
+            Some(p) => *j = p,
+            None => return Ok(None),
+        }
+    }
+    up.push(i);
+    up.extend(down.iter().rev());
+    Ok(Some(up))
+}
+
+/// The joints from `a` down to `b`, both included, when `a` is `b` or an ancestor of
+/// it; `None` otherwise ([`path`] joins any two joints of a tree).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order or an index out of range.
+pub fn chain(parents: &[i64], a: usize, b: usize) -> Result<Option<Vec<usize>>> {
+    check_parents(parents)?;
+    check_joint("chain", a, parents.len())?;
+    check_joint("chain", b, parents.len())?;
+    let (mut out, mut k) = (vec![b], b);
+    while k != a {
+        match parent_of(parents, k) {
+            Some(p) if p >= a => k = p,
+            _ => return Ok(None),
+        }
+        out.push(k);
+    }
+    out.reverse();
+    Ok(Some(out))
+}
+
+/// The subtree of joint `j` as a mask over the joints: `j` and its descendants (one
+/// pass in topological order: a joint is in it when its parent is).
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of order or an index out of range.
+pub fn subtree(parents: &[i64], j: usize) -> Result<Vec<bool>> {
+    check_parents(parents)?;
+    check_joint("subtree", j, parents.len())?;
+    let mut mask = vec![false; parents.len()];
+    mask[j] = true;
+    for i in j + 1..parents.len() {
+        mask[i] = parent_of(parents, i).is_some_and(|p| mask[p]);
+    }
+    Ok(mask)
+}
+
 /// Frames per parallel task: frames are independent, joints within one are not.
 const FRAMES_PER_TASK: usize = 64;
 
@@ -286,6 +395,34 @@ mod tests {
                 got: "9 numbers".into()
             })
         );
+    }
+
+    #[test]
+    fn paths_chains_and_subtrees_by_hand() {
+        // 0 root; 1 -> 2 -> 3 one branch; 4 -> 5 another; 6 a second root
+        let parents = [-1, 0, 1, 2, 0, 4, -1];
+        assert_eq!(path(&parents, 3, 5).unwrap(), Some(vec![3, 2, 1, 0, 4, 5]));
+        assert_eq!(path(&parents, 5, 3).unwrap(), Some(vec![5, 4, 0, 1, 2, 3]));
+        assert_eq!(path(&parents, 1, 3).unwrap(), Some(vec![1, 2, 3]));
+        assert_eq!(path(&parents, 3, 1).unwrap(), Some(vec![3, 2, 1]));
+        assert_eq!(path(&parents, 2, 2).unwrap(), Some(vec![2]));
+        assert_eq!(path(&parents, 3, 6).unwrap(), None);
+        assert!(path(&parents, 0, 7).is_err());
+        assert!(path(&[-1, 2, 0], 0, 1).is_err());
+        assert_eq!(chain(&parents, 0, 3).unwrap(), Some(vec![0, 1, 2, 3]));
+        assert_eq!(chain(&parents, 4, 4).unwrap(), Some(vec![4]));
+        assert_eq!(chain(&parents, 3, 0).unwrap(), None);
+        assert_eq!(chain(&parents, 1, 5).unwrap(), None);
+        assert_eq!(chain(&parents, 6, 3).unwrap(), None);
+        assert!(is_ancestor(&parents, 0, 5) && is_ancestor(&parents, 5, 5));
+        assert!(!is_ancestor(&parents, 1, 5) && !is_ancestor(&parents, 5, 0));
+        assert!(!is_ancestor(&parents, 0, 9));
+        let f =
+            |m: Vec<bool>| m.iter().enumerate().filter(|x| *x.1).map(|x| x.0).collect::<Vec<_>>();
+        assert_eq!(f(subtree(&parents, 1).unwrap()), vec![1, 2, 3]);
+        assert_eq!(f(subtree(&parents, 0).unwrap()), vec![0, 1, 2, 3, 4, 5]);
+        assert_eq!(f(subtree(&parents, 6).unwrap()), vec![6]);
+        assert!(subtree(&parents, 7).is_err());
     }
 
     #[test]
