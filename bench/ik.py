@@ -122,24 +122,29 @@ def main():
     movable = chain[:-1]
     rot0 = km.Rotation.from_quat(lr)
     print(f"IK: {FRAMES} frames, {n} joints, a {len(chain)}-joint chain, tolerance {TOL:g} m")
-    print(f"{'solver':<34} {'time':>10} {'per frame':>12} {'iters (mean)':>13} {'misses':>7}")
+    print(f"{'solver':<40} {'time':>10} {'per frame':>12} {'iters (mean)':>13} {'misses':>7}")
     rows = {}
     for method in ("dls", "ccd", "fabrik"):
         dt, (rot, tr, rep) = timed(lambda: ik.solve(parents, rot0, lt, [e], targets[:, None], movable=movable,
                                                     method=method, tolerance=TOL))
         misses = int((~rep.converged).sum())
         rows[method] = dt / FRAMES
-        print(f"{'kinemath ' + method:<34} {dt * 1e3:>8.1f} ms {dt / FRAMES * 1e6:>9.2f} us "
+        print(f"{'kinemath ' + method:<40} {dt * 1e3:>8.1f} ms {dt / FRAMES * 1e6:>9.2f} us "
               f"{rep.iterations.mean():>13.1f} {misses:>7}")
-    # single-frame call from Python
+    # one frame per call from Python: through ik.solve (which builds the problem each
+    # time), and through an ik.Problem built once
     one = km.Rotation.from_quat(lr[0])
+    problem = ik.Problem(parents, [e], movable=movable, method="dls", tolerance=TOL)
     calls = 2000
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        ik.solve(parents, one, lt[0], [e], targets[0, None], movable=movable, method="dls", tolerance=TOL)
-    single = (time.perf_counter() - t0) / calls
-    print(f"{'kinemath dls, one frame per call':<34} {'':>10} {single * 1e6:>9.2f} us")
-
+    per_call = {}
+    for label, call in (
+        ("ik.solve", lambda: ik.solve(parents, one, lt[0], [e], targets[0, None], movable=movable, method="dls",
+                                      tolerance=TOL)),
+        ("ik.Problem.solve", lambda: problem.solve(one, lt[0], targets[0, None])),
+    ):
+        dt, _ = timed(lambda: [call() for _ in range(calls)])
+        per_call[label] = dt / calls
+        print(f"{'kinemath dls, one frame: ' + label:<40} {'':>10} {dt / calls * 1e6:>9.2f} us")
     t0 = time.perf_counter()
     its, miss = [], 0
     for f in range(SUBSET):
@@ -147,13 +152,13 @@ def main():
         its.append(it)
         miss += err > TOL
     py_ccd = (time.perf_counter() - t0) / SUBSET
-    print(f"{'numpy/scipy CCD (per frame loop)':<34} {py_ccd * FRAMES:>8.1f} s  {py_ccd * 1e6:>9.0f} us "
+    print(f"{'numpy/scipy CCD (per frame loop)':<40} {py_ccd * FRAMES:>8.1f} s  {py_ccd * 1e6:>9.0f} us "
           f"{np.mean(its):>13.1f} {miss:>7}  (first {SUBSET} frames)")
     ikpy_time = None
     try:
         ch = ikpy_chain(parents, lt[0], chain)
-    except Exception as e:  # not installed, or its sympy cannot take this numpy
-        print(f"{'ikpy':<34} unavailable: {type(e).__name__}: {str(e)[:60]}")
+    except Exception as e:  # not installed, or a sympy that cannot take numpy 2 scalars
+        print(f"{'ikpy':<40} unavailable: {type(e).__name__}: {str(e)[:60]}")
     else:
         # ikpy works in the chain's base frame: targets relative to the clavicle's parent.
         base = chain[0]
@@ -168,7 +173,7 @@ def main():
             reached = ch.forward_kinematics(sol)[:3, 3]
             miss += np.linalg.norm(reached - local_target) > TOL
         ikpy_time = (time.perf_counter() - t0) / SUBSET
-        print(f"{'ikpy (scipy.optimize, 3 revolute/joint)':<34} {ikpy_time * FRAMES:>8.1f} s  "
+        print(f"{'ikpy (scipy.optimize, 3 revolute/joint)':<40} {ikpy_time * FRAMES:>8.1f} s  "
               f"{ikpy_time * 1e6:>9.0f} us {'':>13} {miss:>7}  (first {SUBSET} frames)")
     print()
     print(f"kinemath ccd vs the per-frame Python CCD: {py_ccd / rows['ccd']:.0f}x")
@@ -176,7 +181,8 @@ def main():
     if ikpy_time:
         print(f"kinemath dls vs ikpy: {ikpy_time / rows['dls']:.0f}x")
     print(f"10,000 frames, dls: {rows['dls'] * FRAMES * 1e3:.1f} ms (target <= 100 ms); "
-          f"one frame from Python: {single * 1e6:.1f} us (target <= 20 us)")
+          f"one frame from Python: {per_call['ik.Problem.solve'] * 1e6:.1f} us with an ik.Problem built once "
+          f"(target <= 20 us), {per_call['ik.solve'] * 1e6:.1f} us through ik.solve")
 
 
 if __name__ == "__main__":

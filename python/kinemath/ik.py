@@ -149,8 +149,8 @@ class Report:
     angle_error : ndarray, shape (F, E)
         The angle in radians between each effector's orientation and its target (0
         without an orientation target).
-    iterations : ndarray of int, shape (F,)
-    converged : ndarray of bool, shape (F,)
+    iterations : ndarray of int, shape (F,), or int for a single pose
+    converged : ndarray of bool, shape (F,), or bool for a single pose
         Every error within the tolerances.
     """
 

@@ -39,8 +39,9 @@ pub enum Method {
     /// turned back into rotations joint by joint; orientation targets get one
     /// coordinate-descent sweep after each pass.
     Fabrik,
-    /// Damped least squares (Levenberg-Marquardt with Nielsen's damping update) on the
-    /// analytic Jacobian; quadratic convergence near the solution, and the
+    /// Damped least squares (Levenberg-Marquardt) on the analytic Jacobian, with a
+    /// damping `mu = lambda |r|^2` that falls with the residual `r` and `lambda` set by
+    /// Nielsen's gain-ratio update; quadratic convergence near the solution, and the
     /// least-squares pose for unreachable targets.
     Dls,
 }
@@ -497,6 +498,7 @@ impl Problem {
         orientation: bool,
     ) -> Result<(usize, usize, Vec<f64>)> {
         self.check_pose(rotations, translations, 1)?;
+        // the pose only: the smallest set of buffers
         let mut ws = Workspace::new(self, Method::Ccd, false);
         ws.load(self, rotations, translations, false);
         let rows_per = if orientation { 6 } else { 3 };
@@ -1227,7 +1229,8 @@ impl Workspace {
     /// Damped least squares: Levenberg-Marquardt steps `(J^T J + mu I) delta = J^T r`
     /// on the weighted residual, solved in the smaller of the two equivalent forms
     /// (`delta = J^T (J J^T + mu I)^-1 r` when there are fewer residuals than
-    /// unknowns, as for position targets on a chain), with Nielsen's update of `mu`.
+    /// unknowns, as for position targets on a chain: a 3 x 3 system for one position
+    /// target, whatever the chain's length), with `mu = lambda |r|^2`.
     fn dls(&mut self, p: &Problem, options: &Options, targets: &Targets) -> usize {
         let cols = p.cols;
         // The residual's rows: 3 per position target, 3 per orientation target.
