@@ -393,22 +393,10 @@ def solve(
     target_orientations : Rotation, shape (E,) or (F, E), optional
         Global orientations for the effectors; used where ``orientation_weights`` is
         positive (default 1 when orientations are given, else 0).
-    movable : array_like of bool (J,) or of int, optional
-        The joints that may turn (a mask or indices); default all.
-    fixed : int, optional
-        A joint whose global frame stays in place (see the module docs).
-    method : {"dls", "ccd", "fabrik"}
-    weights, orientation_weights : array_like, shape (E,), optional
-        Weights of the position and orientation errors (default 1).
-    limits : dict of int to Hinge or Cone, optional
-    tolerance : float
-        Converged when every position error is at most this (units of the offsets).
-    angle_tolerance : float
-        ... and every orientation error at most this (radians).
-    max_iterations : int, optional
-        Steps (DLS) or sweeps (CCD, FABRIK); default 100 for DLS, 500 otherwise.
-    from_previous : bool
-        Start each frame from the previous frame's solution instead of its input pose.
+    movable, fixed, method, weights, limits, tolerance, angle_tolerance, max_iterations, from_previous
+        As in :class:`Problem`.
+    orientation_weights : array_like, shape (E,), optional
+        Weights of the orientation errors (default 1 with ``target_orientations``).
 
     Returns
     -------
