@@ -336,19 +336,19 @@ class Problem:
         report : Report
             Per frame, or for the one frame.
         """
+        # A Rotation's quaternions are always a C-contiguous float64 array of its own.
         if type(local_rotations) is not Rotation:
             _rotation_arg(local_rotations, "local_rotations")
-        q = local_rotations._quat
         to = None
         if target_orientations is not None:
             if type(target_orientations) is not Rotation:
                 _rotation_arg(target_orientations, "target_orientations")
             to = target_orientations._quat
         rot, tr, pos_err, ang_err, its, conv = self._core.solve(
-            q if q.flags.c_contiguous else np.ascontiguousarray(q),
+            local_rotations._quat,
             as_float_array(local_translations, "local_translations"),
             as_float_array(target_positions, "target_positions"),
-            None if to is None else np.ascontiguousarray(to),
+            to,
         )
         return _raw(rot), tr, Report(pos_err, ang_err, its, conv)
 

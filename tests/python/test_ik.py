@@ -247,6 +247,62 @@ def test_bad_arguments(kwargs, message):
         ik.solve(**args)
 
 
+@pytest.mark.parametrize("method", METHODS)
+def test_problem_held_and_solved_again(method):
+    """One ik.Problem solved for target after target, one frame at a time and as a
+    batch: each solution's scipy FK meets its target, and matches ik.solve's."""
+    parents, off = BODY
+    problem = ik.Problem(parents, [7], fixed=3, method=method, tolerance=TOL[method], max_iterations=2000)
+    assert problem.joints == 8 and problem.effectors == [7]
+    # all but the root: the common ancestor of foot and hand turns neither relative to the other
+    assert sorted(problem.moving_joints) == [1, 2, 3, 4, 5, 6, 7]
+    targets = np.array([[0.5, 1.35, 0.35], [0.3, 1.5, 0.2], [0.45, 1.2, -0.1]])
+    rot_all, tr_all, rep_all = problem.solve(Rotation.identity(8), off, targets[:, None])
+    assert rot_all.shape == (3, 8) and tr_all.shape == (3, 8, 3) and rep_all.iterations.shape == (3,)
+    for f, target in enumerate(targets):
+        rot, tr, rep = problem.solve(Rotation.identity(8), off, target[None])
+        assert rot.shape == (8,) and tr.shape == (8, 3)
+        assert isinstance(rep.iterations, int) and isinstance(rep.converged, bool) and rep.converged
+        pos, _ = scipy_fk(parents, rot.as_quat(), tr)
+        assert np.linalg.norm(pos[0, 7] - target) <= TOL[method]
+        r2, t2, rep2 = ik.solve(parents, Rotation.identity(8), off, [7], target[None], fixed=3, method=method,
+                                tolerance=TOL[method], max_iterations=2000)
+        np.testing.assert_array_equal(r2.as_quat(), rot.as_quat())
+        np.testing.assert_array_equal(t2, tr)
+        np.testing.assert_array_equal(rot_all.as_quat()[f], rot.as_quat())
+        np.testing.assert_array_equal(tr_all[f], tr)
+        assert rep_all.iterations[f] == rep.iterations
+
+
+def test_problem_frames_broadcast_and_must_agree():
+    parents, off = ARM
+    problem = ik.Problem(parents, [3])
+
+    def identity(*shape):
+        return Rotation.from_quat(np.broadcast_to([0.0, 0, 0, 1], (*shape, 4)))
+
+    targets = np.array([[[1.5, 0.5, 0.2]], [[0.3, 1.8, -0.4]]])
+    # one pose for two frames of targets, and one target for two frames of poses
+    rot, tr, rep = problem.solve(Rotation.identity(4), off, targets)
+    assert rot.shape == (2, 4) and tr.shape == (2, 4, 3) and rep.position_error.shape == (2, 1)
+    rot2, tr2, _ = problem.solve(identity(2, 4), np.stack([off, off]), targets)
+    np.testing.assert_array_equal(rot2.as_quat(), rot.as_quat())
+    rot3, _, rep3 = problem.solve(identity(2, 4), off, targets[1])
+    assert rot3.shape == (2, 4) and rep3.converged.shape == (2,)
+    np.testing.assert_array_equal(rot3.as_quat()[0], rot.as_quat()[1])
+    with pytest.raises(ValueError, match=r"^Frame counts differ: local_rotations 3, local_translations 1, "
+                                         r"target_positions 2\.$"):
+        problem.solve(identity(3, 4), off, targets)
+    with pytest.raises(ValueError, match=r"^Expected `target_positions` to have shape \(1, 3\) or \(F, 1, 3\), "
+                                         r"got \(2, 2, 3\)\.$"):
+        problem.solve(Rotation.identity(4), off, np.zeros((2, 2, 3)))
+    with pytest.raises(ValueError, match=r"^Expected `local_rotations` to have shape \(4, 4\) or \(F, 4, 4\), "
+                                         r"got \(3, 4\)\.$"):
+        problem.solve(Rotation.identity(3), off, targets[0])
+    with pytest.raises(TypeError, match=r"`local_rotations` must be a kinemath.Rotation"):
+        problem.solve(np.zeros((4, 4)), off, targets[0])
+
+
 def test_limit_arguments_are_checked():
     with pytest.raises(ValueError, match=r"`axis` must be a finite non-zero vector, got \[0.0, 0.0, 0.0\]"):
         ik.Hinge([0, 0, 0])
