@@ -7,7 +7,7 @@
 
 use kinemath::interpolation::{self as interp, RotationSplineTable, SlerpTable, SplineOrder};
 use kinemath::{rigid, skeleton};
-use kinemath_fuzz::{assert_unit, in_range, same, units, Layout, Reader};
+use kinemath_fuzz::{assert_unit, in_range, same, start, units, Reader};
 use libfuzzer_sys::fuzz_target;
 
 /// Transforms (7 numbers: unit quaternion, translation) from arbitrary numbers.
@@ -51,9 +51,7 @@ fn quat_unit_rows(out: &[f64], width: usize, tol: f64, what: &str) {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let mut r = Reader::new(data);
-    let op = r.byte();
-    let lay = Layout::read(&mut r);
+    let (mut r, op, lay) = start(data);
     let n = lay.n;
     match op % 8 {
         0 => {

@@ -9,7 +9,7 @@
 use kinemath::euler::EulerSeq;
 use kinemath::Error;
 use kinemath::{quaternion, rotation, rotvec, vector};
-use kinemath_fuzz::{assert_unit, in_range, same, tile, units, Layout, Reader};
+use kinemath_fuzz::{assert_unit, in_range, same, tile, start, units, Layout, Reader};
 use libfuzzer_sys::fuzz_target;
 use std::f64::consts::PI;
 
@@ -78,9 +78,7 @@ fn scale(r: &mut Reader) -> f64 {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let mut r = Reader::new(data);
-    let op = r.byte();
-    let lay = Layout::read(&mut r);
+    let (mut r, op, lay) = start(data);
     let n = lay.n;
     match op % 24 {
         0 => {

@@ -134,6 +134,15 @@ impl Layout {
     }
 }
 
+/// What every kernel target reads first: a reader over `data`, the operation byte and
+/// the [`Layout`]; the reader is left at the bytes that follow.
+pub fn start(data: &[u8]) -> (Reader<'_>, u8, Layout) {
+    let mut r = Reader::new(data);
+    let op = r.byte();
+    let lay = Layout::read(&mut r);
+    (r, op, lay)
+}
+
 /// Elements repeated until there are more than `kinemath::batch::PAR_THRESHOLD`, so
 /// that the kernel takes its parallel path. Returns the buffer and the repeat count.
 pub fn tile(elems: &[f64], width: usize) -> (Vec<f64>, usize) {

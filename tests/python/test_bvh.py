@@ -23,7 +23,9 @@ error is a ``BvhError`` (ValueError) with ``line`` / ``column``.
 
 from __future__ import annotations
 
+import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,6 +37,18 @@ from kinemath import BvhError
 from test_fk import read_text, ref_fk_homogeneous, ref_local, ref_parse_bvh
 
 SAMPLES = kinemath.sample_bvh_names()
+
+# Fixture files shared with the Rust tests (crates/kinemath/tests/bvh.rs).
+FIXTURES = Path(__file__).resolve().parent.parent / "data" / "bvh_fixtures"
+
+
+def fixture(name: str) -> str:
+    """A BVH file of ``tests/data/bvh_fixtures`` as text, line ends untouched."""
+    return (FIXTURES / name).read_bytes().decode("utf-8")
+
+
+def fixture_json(name: str):
+    return json.loads(fixture(name))
 
 # ---------------------------------------------------------------------------------------
 # Facts about the sample clips, read off the files by hand:
@@ -945,41 +959,7 @@ def test_round_trip_awkward_floats():
 
 # A 3ds Max Biped-style file in the writer's own layout (so that it round-trips byte for
 # byte): names with spaces, a named and a plain End Site.
-BIPED = """HIERARCHY
-ROOT Bip01
-{
-\tOFFSET 0 0 0
-\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
-\tJOINT Bip01 Pelvis
-\t{
-\t\tOFFSET 0 1 0
-\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\tJOINT Bip01 L Thigh
-\t\t{
-\t\t\tOFFSET 1 -2 0
-\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\t\tEnd Site Bip01 L Toe0Nub
-\t\t\t{
-\t\t\t\tOFFSET 0 -1 0
-\t\t\t}
-\t\t}
-\t\tJOINT Bip01 R Thigh
-\t\t{
-\t\t\tOFFSET -1 -2 0
-\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\t\tEnd Site
-\t\t\t{
-\t\t\t\tOFFSET 0 -1 0
-\t\t\t}
-\t\t}
-\t}
-}
-MOTION
-Frames: 2
-Frame Time: 0.033333
-1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
--1 -2 -3 -4 -5 -6 -7 -8 -9 -10 -11 -12 -13 -14 -15
-"""
+BIPED = fixture("biped.bvh")
 BIPED_NAMES = ["Bip01", "Bip01 Pelvis", "Bip01 L Thigh", "Bip01 L Toe0Nub", "Bip01 R Thigh", "Bip01 R Thigh_end"]
 
 
@@ -1028,14 +1008,12 @@ def test_one_line_hierarchy_names_stop_at_braces():
     np.testing.assert_array_equal(m.skeleton.end_site, [False, False, True, True])
 
 
-def test_name_errors_keep_line_and_column():
-    _raises_at("HIERARCHY\nROOT {\n", line=2, column=6)
-    err = _raises_at("HIERARCHY\nROOT Bip01 L Thigh\nOFFSET 0 0 0\n", line=3, column=1)
-    assert "expected `{` after `ROOT Bip01 L Thigh`, found `OFFSET`" in str(err)
-    err = _raises_at("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nEnd Site\nTip\n{\n", line=6, column=1)
-    assert "expected `{` after `End Site`, found `Tip`" in str(err)
-    err = _raises_at("HIERARCHY\nROOT \t\n", line=3, column=1)
-    assert "unexpected end of file: expected a joint name after `ROOT`" in str(err)
+@pytest.mark.parametrize("case", fixture_json("malformed.json")["cases"], ids=lambda c: repr(c["text"])[:40])
+def test_malformed_texts_keep_line_column_and_message(case):
+    """The table shared with the Rust tests: names in the wrong place, empty or cut
+    headers, values without channels."""
+    err = _raises_at(case["text"], line=case["line"], column=case["column"])
+    assert case["message"] in str(err)
 
 
 def test_end_site_names():
@@ -1051,52 +1029,24 @@ def test_end_site_names():
     assert "\t\tEnd Site\n" in m.to_bvh()
 
 
-# `Chest_end` is a real joint (after the end site) and `Chest_end_2` a named end site
-# under another joint: the plain end sites under Chest get `_3` and `_4`.
-COLLIDING = """HIERARCHY
-ROOT Hips
-{
-\tOFFSET 0 0 0
-\tCHANNELS 3 Zrotation Xrotation Yrotation
-\tJOINT Chest
-\t{
-\t\tOFFSET 0 1 0
-\t\tEnd Site
-\t\t{
-\t\t\tOFFSET 0 1 0
-\t\t}
-\t\tEnd Site
-\t\t{
-\t\t\tOFFSET 0 2 0
-\t\t}
-\t}
-\tEnd Site Chest_end_2
-\t{
-\t\tOFFSET 0 3 0
-\t}
-\tJOINT Chest_end
-\t{
-\t\tOFFSET 0 4 0
-\t}
-}
-MOTION
-Frames: 1
-Frame Time: 0.5
-1 2 3
-"""
+END_SITE_NAMES = fixture_json("end_site_names.json")["files"]
 
 
-def test_generated_end_site_names_never_collide(tmp_path):
-    m = kinemath.parse_bvh(COLLIDING)
+@pytest.mark.parametrize("file", sorted(END_SITE_NAMES))
+def test_generated_end_site_names_never_collide(file, tmp_path):
+    """Files (shared with the Rust tests) where a plain End Site's ``<parent>_end`` is
+    taken by a real joint or a named end site: the generated names step over it."""
+    text, want = fixture(file), END_SITE_NAMES[file]
+    m = kinemath.parse_bvh(text)
     names = m.skeleton.names
-    assert names == ["Hips", "Chest", "Chest_end_3", "Chest_end_4", "Chest_end_2", "Chest_end"]
+    assert names == want["names"]
     assert len(set(names)) == len(names)
-    np.testing.assert_array_equal(m.skeleton.end_site, [False, False, True, True, True, False])
+    np.testing.assert_array_equal(m.skeleton.end_site, want["end_site"])
     # generated names are written as plain End Sites: byte-identical
-    assert m.to_bvh() == COLLIDING
+    assert m.to_bvh() == text
     p = tmp_path / "c.bvh"
     m.write_bvh(p)
-    assert p.read_bytes() == COLLIDING.encode()
+    assert p.read_bytes() == text.encode()
 
 
 def test_duplicate_names_are_kept_and_index_refuses_them():

@@ -274,6 +274,24 @@ where
     .map(|_| ())
 }
 
+/// A call of a map of this module with the element function `f` (a path) wrapped in
+/// an `#[inline(always)]` closure, `|x| f(x)` for one operand ([`map`],
+/// [`map_scalar`]) or `|x, y| f(x, y)` for two ([`map2`]): the closure, unlike `f`
+/// passed by name, gets `f` inlined into the vectorised loop (passing
+/// `quaternion::rotate` by name measured 2x slower at N = 1,000,000).
+///
+/// `inline_map!(map2::<4, 3, 3>(q, v, out, f))` is
+/// `map2::<4, 3, 3, _>(q, v, out, #[inline(always)] |x, y| f(x, y))`.
+macro_rules! inline_map {
+    ($map:ident::<$($n:literal),+>($input:expr, $out:expr, $f:path)) => {
+        $crate::batch::$map::<$($n,)+ _>($input, $out, #[inline(always)] |x| $f(x))
+    };
+    ($map:ident::<$($n:literal),+>($p:expr, $q:expr, $out:expr, $f:path)) => {
+        $crate::batch::$map::<$($n,)+ _>($p, $q, $out, #[inline(always)] |x, y| $f(x, y))
+    };
+}
+pub(crate) use inline_map;
+
 #[inline(always)]
 fn has_nan<const N: usize>(v: &[f64; N]) -> bool {
     v.iter().fold(false, |acc, x| acc | x.is_nan())

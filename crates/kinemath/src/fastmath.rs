@@ -282,6 +282,28 @@ pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
     select(inf, f64::INFINITY, s.sqrt() * g)
 }
 
+/// `(a / |a|, a == 0)` for an `N`-vector, scale-invariant and branch-free: `a` is
+/// first scaled by the exact power of two of [`rescale`], so a subnormal or huge `a`
+/// gives the same unit vector as `2^k a`; the zero vector gives NaN (flagged `true`),
+/// and NaN propagates.
+#[must_use]
+#[inline(always)]
+pub fn normalize_flagged<const N: usize>(a: &[f64; N]) -> ([f64; N], bool) {
+    let (f, _) = rescale(max_abs(a));
+    let mut u = *a;
+    let mut s = 0.0;
+    for x in &mut u {
+        *x *= f;
+        s += *x * *x;
+    }
+    let n = s.sqrt();
+    let inv = 1.0 / n;
+    for x in &mut u {
+        *x *= inv;
+    }
+    (u, n == 0.0)
+}
+
 /// [`norm`] of a 3-vector.
 #[must_use]
 #[inline(always)]
@@ -319,27 +341,24 @@ pub struct Fast;
 /// Every input (see [`Flavour`]).
 pub struct Full;
 
-impl Flavour for Fast {
-    #[inline(always)]
-    fn sin_cos(x: f64) -> (f64, f64) {
-        sin_cos_or_nan(x)
-    }
-    #[inline(always)]
-    fn norm3(a: &[f64; 3]) -> f64 {
-        norm3_or_nan(a)
-    }
+/// `impl Flavour for $flavour` with the methods calling the functions named.
+macro_rules! impl_flavour {
+    ($flavour:ty: sin_cos = $sin_cos:path, norm3 = $norm3:path) => {
+        impl Flavour for $flavour {
+            #[inline(always)]
+            fn sin_cos(x: f64) -> (f64, f64) {
+                $sin_cos(x)
+            }
+            #[inline(always)]
+            fn norm3(a: &[f64; 3]) -> f64 {
+                $norm3(a)
+            }
+        }
+    };
 }
 
-impl Flavour for Full {
-    #[inline(always)]
-    fn sin_cos(x: f64) -> (f64, f64) {
-        sin_cos(x)
-    }
-    #[inline(always)]
-    fn norm3(a: &[f64; 3]) -> f64 {
-        norm3(a)
-    }
-}
+impl_flavour!(Fast: sin_cos = sin_cos_or_nan, norm3 = norm3_or_nan);
+impl_flavour!(Full: sin_cos = sin_cos, norm3 = norm3);
 
 #[cfg(test)]
 mod tests {

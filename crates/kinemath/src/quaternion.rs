@@ -10,7 +10,7 @@
 //! by the maps of [`crate::batch`]; binary kernels broadcast an operand of one
 //! element against `n`.
 
-use crate::batch::{check_len, map, map2, map_scalar, try_map};
+use crate::batch::{check_len, inline_map, map, map2, try_map};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::vector;
@@ -122,15 +122,13 @@ pub fn normalize(q: &Quat) -> Result<Quat> {
     Ok(u)
 }
 
-/// [`normalize`] without the error, branch-free (vectorizes): `(q / |q|, q == 0)`;
+/// [`normalize`] without the error ([`fastmath::normalize_flagged`]), branch-free
+/// (vectorizes): `(q / |q|, q == 0)`;
 /// the zero quaternion gives NaN.
 #[must_use]
 #[inline(always)]
 pub fn normalize_flagged(q: &Quat) -> (Quat, bool) {
-    let (f, _) = fastmath::rescale(fastmath::max_abs(q));
-    let s = scale(q, f);
-    let n = norm_squared(&s).sqrt();
-    (scale(&s, 1.0 / n), n == 0.0)
+    fastmath::normalize_flagged(q)
 }
 
 /// The multiplicative inverse `q^-1 = q* / |q|^2`, with `q q^-1 = q^-1 q = 1`.
@@ -336,15 +334,8 @@ pub fn from_matrix(m: &Mat3) -> Quat {
 // ------------------------------------------- batch kernels of `kinemath.quat`
 
 /// `out[i] = mul(p[i], q[i])` (broadcasting): the Hamilton products.
-#[allow(clippy::redundant_closure)] // the `#[inline(always)]` closure keeps the loop vectorised
 pub fn mul_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 4, _>(
-        p,
-        q,
-        out,
-        #[inline(always)]
-        |a, b| mul(a, b),
-    )
+    inline_map!(map2::<4, 4, 4>(p, q, out, mul))
 }
 
 /// `out[i] = dot(p[i], q[i])` (broadcasting), one number each.
@@ -359,14 +350,8 @@ pub fn dot_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
 }
 
 /// The conjugates [`conj`].
-#[allow(clippy::redundant_closure)] // as in `mul_batch`
 pub fn conj_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| conj(q),
-    )
+    inline_map!(map::<4, 4>(input, out, conj))
 }
 
 /// The inverses [`inv`]; the first zero quaternion is an error at its index.
@@ -375,14 +360,8 @@ pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
 }
 
 /// The norms [`norm`], one number each.
-#[allow(clippy::redundant_closure)] // as in `mul_batch`
 pub fn norm_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map_scalar::<4, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| norm(q),
-    )
+    inline_map!(map_scalar::<4>(input, out, norm))
 }
 
 /// The unit quaternions [`normalize`]; the first zero quaternion is an error at its

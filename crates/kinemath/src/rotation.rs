@@ -3,7 +3,8 @@
 //! (`align_vectors`) and reduction by symmetry groups.
 
 use crate::batch::{
-    arr, check_len, map, map2, map_checked, map_count, map_count_up_to, try_map, UP_TO_AVX512,
+    arr, check_len, inline_map, map, map2, map_checked, map_count, map_count_up_to, try_map,
+    UP_TO_AVX512,
 };
 use crate::eigen;
 use crate::error::{Error, Result};
@@ -420,25 +421,13 @@ pub fn to_rotvec_batch(input: &[f64], out: &mut [f64], scale: f64) -> Result<()>
 }
 
 /// Modified Rodrigues parameters to quaternions.
-#[allow(clippy::redundant_closure)] // see `compose_batch`
 pub fn from_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<3, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        |p| rotvec::mrp_to_quat(p),
-    )
+    inline_map!(map::<3, 4>(input, out, rotvec::mrp_to_quat))
 }
 
 /// Quaternions to modified Rodrigues parameters (`|p| <= 1`).
-#[allow(clippy::redundant_closure)] // see `compose_batch`
 pub fn to_mrp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 3, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| rotvec::quat_to_mrp(q),
-    )
+    inline_map!(map::<4, 3>(input, out, rotvec::quat_to_mrp))
 }
 
 /// Euler angles (`seq.len` per rotation, times `scale`) to quaternions.
@@ -549,52 +538,21 @@ pub fn to_davenport_batch(
 // ------------------------------------------------------------------ operations
 
 /// `out = normalize(p * q)` element-wise with broadcasting (composition of rotations).
-// The `#[inline(always)]` closures here and below keep the element functions inlined
-// into the vectorised loops (see `apply_batch`).
-#[allow(clippy::redundant_closure)]
 pub fn compose_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> {
-    map2::<4, 4, 4, _>(
-        p,
-        q,
-        out,
-        #[inline(always)]
-        |a, b| quaternion::mul_normalized(a, b),
-    )
+    inline_map!(map2::<4, 4, 4>(p, q, out, quaternion::mul_normalized))
 }
 
 /// The inverse rotations (conjugates of unit quaternions).
-#[allow(clippy::redundant_closure)]
 pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| quaternion::conj(q),
-    )
+    inline_map!(map::<4, 4>(input, out, quaternion::conj))
 }
 
 /// Rotates vectors by unit quaternions (or by their inverses), with broadcasting.
-// The `#[inline(always)]` closures (rather than the functions themselves) are what
-// gets the rotation inlined into the vectorised loop: passing `quaternion::rotate`
-// directly measured 2x slower at N = 1,000,000.
-#[allow(clippy::redundant_closure)]
 pub fn apply_batch(q: &[f64], v: &[f64], out: &mut [f64], inverse: bool) -> Result<()> {
     if inverse {
-        map2::<4, 3, 3, _>(
-            q,
-            v,
-            out,
-            #[inline(always)]
-            |a, b| quaternion::rotate_inverse(a, b),
-        )
+        inline_map!(map2::<4, 3, 3>(q, v, out, quaternion::rotate_inverse))
     } else {
-        map2::<4, 3, 3, _>(
-            q,
-            v,
-            out,
-            #[inline(always)]
-            |a, b| quaternion::rotate(a, b),
-        )
+        inline_map!(map2::<4, 3, 3>(q, v, out, quaternion::rotate))
     }
 }
 

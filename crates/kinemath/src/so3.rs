@@ -21,6 +21,17 @@ pub(crate) fn poly(c: &[f64], x2: f64) -> f64 {
 /// closed forms lose at most ~60 ulp to cancellation above it.
 pub(crate) const SERIES_BELOW: f64 = 1.0;
 
+/// The series `sum c[k] x^(2k)` ([`poly`]) for `|x|` below [`SERIES_BELOW`], the closed
+/// form `closed(x)` above.
+#[inline(always)]
+fn series_or(x: f64, c: &[f64], closed: impl FnOnce(f64) -> f64) -> f64 {
+    if x.abs() < SERIES_BELOW {
+        poly(c, x * x)
+    } else {
+        closed(x)
+    }
+}
+
 /// Series of `(x - sin x) / x^3` in `x^2`.
 const K_SIN: [f64; 9] = [
     1.0 / 6.0,
@@ -64,11 +75,7 @@ pub fn k_cos(x: f64) -> f64 {
 #[must_use]
 #[inline(always)]
 pub fn k_sin(x: f64) -> f64 {
-    if x.abs() < SERIES_BELOW {
-        poly(&K_SIN, x * x)
-    } else {
-        (x - x.sin()) / (x * x * x)
-    }
+    series_or(x, &K_SIN, |x| (x - x.sin()) / (x * x * x))
 }
 
 /// `(1 - (x/2) cot(x/2)) / x^2`; `k_cot(0) = 1/12`, `k_cot(pi) = 1/pi^2`, poles at
@@ -77,12 +84,10 @@ pub fn k_sin(x: f64) -> f64 {
 #[must_use]
 #[inline(always)]
 pub fn k_cot(x: f64) -> f64 {
-    if x.abs() < SERIES_BELOW {
-        poly(&K_COT, x * x)
-    } else {
+    series_or(x, &K_COT, |x| {
         let h = 0.5 * x;
         (1.0 - h * h.cos() / h.sin()) / (x * x)
-    }
+    })
 }
 
 /// `(a k_cos(a), a^2 k_sin(a)) = ((1 - cos a) / a, 1 - sin(a) / a)` for `a >= 0`: the

@@ -63,14 +63,12 @@ pub fn normalize(a: &Vec3) -> Result<Vec3> {
     Ok(u)
 }
 
-/// [`normalize`] without the error, branch-free: `(a / |a|, a == 0)` (NaN for zero).
+/// [`normalize`] without the error ([`fastmath::normalize_flagged`]), branch-free:
+/// `(a / |a|, a == 0)` (NaN for zero).
 #[must_use]
 #[inline(always)]
 pub fn normalize_flagged(a: &Vec3) -> (Vec3, bool) {
-    let (f, _) = fastmath::rescale(fastmath::max_abs(a));
-    let s = scale(a, f);
-    let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-    (scale(&s, 1.0 / n), n == 0.0)
+    fastmath::normalize_flagged(a)
 }
 
 /// The skew-symmetric matrix `[a]x` with `[a]x b = a x b` and `[a]x^T = -[a]x`.

@@ -21,6 +21,17 @@ fn data(name: &str) -> Vec<u8> {
     std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
+/// A file of `tests/data/bvh_fixtures/`, shared with the Python tests.
+fn fixture(name: &str) -> String {
+    let path = format!("{}/../../tests/data/bvh_fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The `about` and the table of a JSON file of `tests/data/bvh_fixtures/`.
+fn fixture_json(name: &str) -> serde_json::Value {
+    serde_json::from_str(&fixture(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
@@ -70,6 +81,18 @@ fn assert_err(text: &str, line: usize, column: usize, needle: &str) {
     let (l, c, m) = err(text);
     assert_eq!((l, c), (line, column), "position of `{m}`\n{text}");
     assert!(m.contains(needle), "`{m}` does not contain `{needle}`");
+}
+
+/// A malformed variant of [`SMALL`]: every `old` replaced by `new`, then the line,
+/// column and a part of the message of the error it must give.
+type Edit = (&'static str, &'static str, usize, usize, &'static str);
+
+/// [`assert_err`] for each edit of [`SMALL`].
+fn assert_edit_errors(edits: &[Edit]) {
+    for &(old, new, line, column, needle) in edits {
+        assert!(SMALL.contains(old), "`{old}` is not in SMALL");
+        assert_err(&SMALL.replace(old, new), line, column, needle);
+    }
 }
 
 const SMALL: &str = "HIERARCHY
@@ -566,147 +589,115 @@ fn deep_nesting_has_no_recursion() {
 
 #[test]
 fn error_positions_and_messages() {
-    assert_err("", 1, 1, "unexpected end of file: expected `HIERARCHY`");
-    assert_err("  \n\n", 3, 1, "unexpected end of file: expected `HIERARCHY`");
-    assert_err("HIERARCHI", 1, 1, "expected `HIERARCHY`, found `HIERARCHI`");
-    assert_err("HIERARCHY\nMOTION", 2, 1, "expected `ROOT`, found `MOTION`");
-    assert_err("HIERARCHY\nROOT {", 2, 6, "expected a joint name after `ROOT`, found `{`");
-    assert_err(
-        "HIERARCHY\nROOT Hips\nOFFSET",
-        3,
-        1,
-        "expected `{` after `ROOT Hips`, found `OFFSET`",
-    );
-    assert_err(
-        &SMALL.replace("5.21", "abc"),
-        8,
-        14,
-        "expected a number after `OFFSET`, found `abc`",
-    );
-    assert_err(
-        &SMALL.replace("3.87", "nan"),
-        12,
-        16,
-        "expected a number after `OFFSET`, found `nan`",
-    );
-    assert_err(
-        &SMALL.replace("OFFSET 0 5.21 0", "OFFSET 0 5.21"),
-        9,
-        5,
-        "expected a number after `OFFSET`, found `CHANNELS`",
-    );
-    assert_err(
-        &SMALL.replace("OFFSET 0 5.21 0\n", ""),
-        9,
-        5,
-        "expected `OFFSET` in joint `Chest`, found `End`",
-    );
-    assert_err(
-        &SMALL.replace(
+    // Texts of their own, shared with the Python tests.
+    for c in fixture_json("malformed.json")["cases"].as_array().unwrap() {
+        let n = |k: &str| c[k].as_u64().unwrap() as usize;
+        let (text, message) = (c["text"].as_str().unwrap(), c["message"].as_str().unwrap());
+        assert_err(text, n("line"), n("column"), message);
+    }
+    assert_edit_errors(&[
+        ("5.21", "abc", 8, 14, "expected a number after `OFFSET`, found `abc`"),
+        ("3.87", "nan", 12, 16, "expected a number after `OFFSET`, found `nan`"),
+        (
+            "OFFSET 0 5.21 0",
+            "OFFSET 0 5.21",
+            9,
+            5,
+            "expected a number after `OFFSET`, found `CHANNELS`",
+        ),
+        ("OFFSET 0 5.21 0\n", "", 9, 5, "expected `OFFSET` in joint `Chest`, found `End`"),
+        (
             "CHANNELS 3 Zrotation Xrotation Yrotation",
             "CHANNELS 3 Zrotation Xrotation Yrotation Xposition",
+            9,
+            46,
+            "declares 3 channels but another channel label follows: `Xposition`",
         ),
-        9,
-        46,
-        "declares 3 channels but another channel label follows: `Xposition`",
-    );
-    assert_err(
-        &SMALL
-            .replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Xrotation"),
-        10,
-        5,
-        "expected channel label 3 of 3 after `CHANNELS 3`",
-    );
-    assert_err(
-        &SMALL.replace("CHANNELS 3 Zrotation", "CHANNELS 7 Zrotation"),
-        9,
-        14,
-        "expected a channel count from 0 to 6 after `CHANNELS`, found `7`",
-    );
-    assert_err(
-        &SMALL.replace("CHANNELS 3 Zrotation", "CHANNELS -1 Zrotation"),
-        9,
-        14,
-        "found `-1`",
-    );
-    assert_err(
-        &SMALL.replace(
+        (
+            "CHANNELS 3 Zrotation Xrotation Yrotation",
+            "CHANNELS 3 Zrotation Xrotation",
+            10,
+            5,
+            "expected channel label 3 of 3 after `CHANNELS 3`",
+        ),
+        (
+            "CHANNELS 3 Zrotation",
+            "CHANNELS 7 Zrotation",
+            9,
+            14,
+            "expected a channel count from 0 to 6 after `CHANNELS`, found `7`",
+        ),
+        ("CHANNELS 3 Zrotation", "CHANNELS -1 Zrotation", 9, 14, "found `-1`"),
+        (
             "Zrotation Xrotation Yrotation\n    End",
             "Zrotation Zrotation Yrotation\n    End",
+            9,
+            26,
+            "duplicate channel `Zrotation`",
         ),
-        9,
-        26,
-        "duplicate channel `Zrotation`",
-    );
-    assert_err(
-        &SMALL.replace("Xrotation Yrotation\n    End", "Xrotation Wrotation\n    End"),
-        9,
-        36,
-        "found `Wrotation`",
-    );
-    assert_err(
-        &SMALL.replace("    End Site", "    End Sight"),
-        10,
-        9,
-        "expected `Site` after `End`, found `Sight`",
-    );
-    assert_err(
-        &SMALL.replace("      OFFSET 0 3.87 0", "      CHANNELS 1 Xrotation"),
-        12,
-        7,
-        "expected `OFFSET` in `End Site`, found `CHANNELS`",
-    );
-    assert_err(
-        &SMALL.replace("OFFSET 0 3.87 0", "OFFSET 0 3.87 0 0"),
-        12,
-        23,
-        "expected `}` closing `End Site`, found `0`",
-    );
-    assert_err(
-        &SMALL.replace("OFFSET 0 5.21 0", "OFFSET 0 5.21 0 OFFSET 1 1 1"),
-        8,
-        21,
-        "duplicate `OFFSET` in joint `Chest`",
-    );
-    assert_err(
-        &SMALL.replace("  JOINT Chest", "  BONE Chest"),
-        6,
-        3,
-        "expected `}` closing joint `Hips`, or `JOINT` or `End Site`, found `BONE`",
-    );
-    assert_err(
-        &SMALL.replace("MOTION", "MOTOIN"),
-        16,
-        1,
-        "expected `ROOT` or `MOTION`, found `MOTOIN`",
-    );
-    assert_err(
-        &SMALL.replace("Frames: 2", "Frames 2"),
-        17,
-        1,
-        "expected `Frames:`, found `Frames`",
-    );
-    assert_err(
-        &SMALL.replace("Frames: 2", "Frames: 2.0"),
-        17,
-        9,
-        "expected a non-negative integer frame count after `Frames:`, found `2.0`",
-    );
-    assert_err(&SMALL.replace("Frames: 2", "Frames: -2"), 17, 9, "found `-2`");
-    assert_err(
-        &SMALL.replace("Frame Time: 0.033333", "Frame Time: -1"),
-        18,
-        13,
-        "expected a finite non-negative number after `Frame Time:`, found `-1`",
-    );
-    assert_err(&SMALL.replace("Frame Time: 0.033333", "Frame Time: inf"), 18, 13, "found `inf`");
-    assert_err(
-        &SMALL.replace("Frame Time: 0.033333", "FrameTime: 0.1"),
-        18,
-        1,
-        "expected `Frame Time:`, found `FrameTime:`",
-    );
-    assert_err(&SMALL.replace("Frame Time: 0.033333", "Frame: 0.1"), 18, 1, "found `Frame:`");
+        (
+            "Xrotation Yrotation\n    End",
+            "Xrotation Wrotation\n    End",
+            9,
+            36,
+            "found `Wrotation`",
+        ),
+        ("    End Site", "    End Sight", 10, 9, "expected `Site` after `End`, found `Sight`"),
+        (
+            "      OFFSET 0 3.87 0",
+            "      CHANNELS 1 Xrotation",
+            12,
+            7,
+            "expected `OFFSET` in `End Site`, found `CHANNELS`",
+        ),
+        (
+            "OFFSET 0 3.87 0",
+            "OFFSET 0 3.87 0 0",
+            12,
+            23,
+            "expected `}` closing `End Site`, found `0`",
+        ),
+        (
+            "OFFSET 0 5.21 0",
+            "OFFSET 0 5.21 0 OFFSET 1 1 1",
+            8,
+            21,
+            "duplicate `OFFSET` in joint `Chest`",
+        ),
+        (
+            "  JOINT Chest",
+            "  BONE Chest",
+            6,
+            3,
+            "expected `}` closing joint `Hips`, or `JOINT` or `End Site`, found `BONE`",
+        ),
+        ("MOTION", "MOTOIN", 16, 1, "expected `ROOT` or `MOTION`, found `MOTOIN`"),
+        ("Frames: 2", "Frames 2", 17, 1, "expected `Frames:`, found `Frames`"),
+        (
+            "Frames: 2",
+            "Frames: 2.0",
+            17,
+            9,
+            "expected a non-negative integer frame count after `Frames:`, found `2.0`",
+        ),
+        ("Frames: 2", "Frames: -2", 17, 9, "found `-2`"),
+        (
+            "Frame Time: 0.033333",
+            "Frame Time: -1",
+            18,
+            13,
+            "expected a finite non-negative number after `Frame Time:`, found `-1`",
+        ),
+        ("Frame Time: 0.033333", "Frame Time: inf", 18, 13, "found `inf`"),
+        (
+            "Frame Time: 0.033333",
+            "FrameTime: 0.1",
+            18,
+            1,
+            "expected `Frame Time:`, found `FrameTime:`",
+        ),
+        ("Frame Time: 0.033333", "Frame: 0.1", 18, 1, "found `Frame:`"),
+    ]);
     assert_err(
         &SMALL[..SMALL.find("}\nMOTION").unwrap()],
         15,
@@ -717,57 +708,45 @@ fn error_positions_and_messages() {
 
 #[test]
 fn row_errors_name_their_line() {
-    // Too short: reported at the end of the row.
-    assert_err(
-        &SMALL.replace("1 2 3 4 5 6 7 8 9\n", "1 2 3 4 5 6 7 8\n"),
-        19,
-        16,
-        "frame row 1 has 8 values, expected 9",
-    );
-    assert_err(&SMALL.replace("8.5 9.25", "8.5"), 20, 32, "frame row 2 has 8 values, expected 9");
-    // Too long: reported at the first extra value.
-    assert_err(
-        &SMALL.replace("7 8 9\n", "7 8 9 10\n"),
-        19,
-        19,
-        "frame row 1 has more than 9 values (one per channel): found `10`",
-    );
-    // A frame split over two lines is two short rows.
-    assert_err(&SMALL.replace("5 6 7", "5\n6 7"), 19, 10, "frame row 1 has 5 values");
-    // Not a number.
-    assert_err(
-        &SMALL.replace("4.5", "4.5x"),
-        20,
-        13,
-        "expected a number in frame row 2, found `4.5x`",
-    );
-    assert_err(&SMALL.replace("4.5", "NaN"), 20, 13, "found `NaN`");
-    assert_err(&SMALL.replace("4.5", "-inf"), 20, 13, "found `-inf`");
-    assert_err(&SMALL.replace("4.5", "1e400"), 20, 13, "found `1e400`");
-    assert_err(&SMALL.replace("4.5", "4,5"), 20, 13, "found `4,5`");
-    // Too many rows: reported at the first extra row.
-    assert_err(
-        &format!("{SMALL}\n\n1 2 3 4 5 6 7 8 9\n"),
-        23,
-        1,
-        "unexpected frame row 3: `Frames:` on line 17 declares 2 frames",
-    );
-    // Too few rows: reported at the declaration.
-    assert_err(
-        &SMALL.replace("Frames: 2", "Frames: 3"),
-        17,
-        9,
-        "`Frames:` declares 3 frames but 2 frame rows follow",
-    );
-    // Values without channels.
-    assert_err(
-        "HIERARCHY ROOT R { OFFSET 0 0 0 }\nMOTION Frames: 1 Frame Time: 1\n0\n",
-        3,
-        1,
-        "the hierarchy has no channels",
-    );
-    // Garbage after the rows.
-    assert_err(&format!("{SMALL}\u{1a}"), 21, 1, "unexpected frame row 3");
+    assert_edit_errors(&[
+        // Too short: reported at the end of the row.
+        (
+            "1 2 3 4 5 6 7 8 9\n",
+            "1 2 3 4 5 6 7 8\n",
+            19,
+            16,
+            "frame row 1 has 8 values, expected 9",
+        ),
+        ("8.5 9.25", "8.5", 20, 32, "frame row 2 has 8 values, expected 9"),
+        // Too long: reported at the first extra value.
+        (
+            "7 8 9\n",
+            "7 8 9 10\n",
+            19,
+            19,
+            "frame row 1 has more than 9 values (one per channel): found `10`",
+        ),
+        // A frame split over two lines is two short rows.
+        ("5 6 7", "5\n6 7", 19, 10, "frame row 1 has 5 values"),
+        // Not a number.
+        ("4.5", "4.5x", 20, 13, "expected a number in frame row 2, found `4.5x`"),
+        ("4.5", "NaN", 20, 13, "found `NaN`"),
+        ("4.5", "-inf", 20, 13, "found `-inf`"),
+        ("4.5", "1e400", 20, 13, "found `1e400`"),
+        ("4.5", "4,5", 20, 13, "found `4,5`"),
+        // Too many rows: reported at the first extra row.
+        (
+            "9.25\n",
+            "9.25\n\n\n1 2 3 4 5 6 7 8 9\n",
+            23,
+            1,
+            "unexpected frame row 3: `Frames:` on line 17 declares 2 frames",
+        ),
+        // Too few rows: reported at the declaration.
+        ("Frames: 2", "Frames: 3", 17, 9, "`Frames:` declares 3 frames but 2 frame rows follow"),
+        // Garbage after the rows.
+        ("9.25\n", "9.25\n\u{1a}", 21, 1, "unexpected frame row 3"),
+    ]);
 }
 
 #[test]
@@ -796,45 +775,24 @@ fn names(b: &Bvh) -> Vec<&str> {
     b.joints.iter().map(|j| j.name.as_str()).collect()
 }
 
-/// A 3ds Max Biped-style hierarchy: names with spaces, a name with a tab and
-/// trailing blanks, braces on the name lines, a named and a plain `End Site`.
-const BIPED: &str = "HIERARCHY
-ROOT Bip01
-{
-\tOFFSET 0 0 0
-\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
-\tJOINT Bip01 Pelvis
-\t{
-\t\tOFFSET 0 0 0
-\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\tJOINT Bip01 L Thigh {
-\t\t\tOFFSET 1 -2 0
-\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\t\tEnd Site Bip01 L Toe0Nub
-\t\t\t{
-\t\t\t\tOFFSET 0 -1 0
-\t\t\t}
-\t\t}
-\t\tJOINT  Bip01\tR  Thigh \t
-\t\t{
-\t\t\tOFFSET -1 -2 0
-\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation
-\t\t\tEnd Site
-\t\t\t{
-\t\t\t\tOFFSET 0 -1 0
-\t\t\t}
-\t\t}
-\t}
+/// A 3ds Max Biped-style hierarchy in the writer's own layout (`biped.bvh`, shared
+/// with the Python tests): names with spaces, a named and a plain `End Site`.
+fn biped() -> String {
+    fixture("biped.bvh")
 }
-MOTION
-Frames: 1
-Frame Time: 0.033333
-1 2 3 4 5 6 7 8 9 10 11 12 13 14 15
-";
 
 #[test]
 fn names_run_to_the_end_of_the_line() {
-    let b = ok(BIPED);
+    // Written back byte for byte.
+    let biped = biped();
+    let plain = ok(&biped);
+    assert_eq!(names(&plain)[4], "Bip01 R Thigh");
+    assert_eq!(bvh::write(&plain, &WriteOptions::default()), biped);
+    // A name with a tab and trailing blanks, and braces on the name lines.
+    let odd = biped
+        .replace("Bip01 L Thigh\n\t\t{", "Bip01 L Thigh {")
+        .replace("JOINT Bip01 R Thigh\n", "JOINT  Bip01\tR  Thigh \t\n");
+    let b = ok(&odd);
     assert_eq!(
         names(&b),
         [
@@ -860,10 +818,10 @@ fn names_run_to_the_end_of_the_line() {
     // The same file with CRLF and CR-only line ends, and with a trailing `{` or `}`
     // on the name lines.
     for variant in [
-        BIPED.replace('\n', "\r\n"),
-        BIPED.replace('\n', "\r"),
-        BIPED.replace("Pelvis\n\t{", "Pelvis{"),
-        BIPED.replace("Toe0Nub\n\t\t\t{", "Toe0Nub \t{"),
+        odd.replace('\n', "\r\n"),
+        odd.replace('\n', "\r"),
+        odd.replace("Pelvis\n\t{", "Pelvis{"),
+        odd.replace("Toe0Nub\n\t\t\t{", "Toe0Nub \t{"),
     ] {
         assert_identical(&b, &ok(&variant));
     }
@@ -900,93 +858,27 @@ fn one_line_hierarchies_keep_their_tokens() {
     let b = ok("HIERARCHY\nROOT\n  Hips\n{\nOFFSET 0 0 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n\
                 MOTION\nFrames: 0\nFrame Time: 1\n");
     assert_eq!(names(&b), ["Hips", "Hips_end"]);
-    assert_err(
-        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nEnd Site\nTip\n{",
-        6,
-        1,
-        "expected `{` after `End Site`, found `Tip`",
-    );
-    assert_err(
-        "HIERARCHY\nROOT \t \n",
-        3,
-        1,
-        "unexpected end of file: expected a joint name after `ROOT`",
-    );
-    assert_err(
-        "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nJOINT }",
-        5,
-        7,
-        "expected a joint name after `JOINT`, found `}`",
-    );
-    assert_err("HIERARCHY\nROOT Hips } {", 2, 11, "expected `{` after `ROOT Hips`, found `}`");
+    // The errors of names in the wrong place are in `malformed.json`
+    // (`error_positions_and_messages`).
 }
 
 #[test]
 fn generated_end_site_names_are_unique() {
-    // `Head_end` is a real joint (after the end sites in the file) and the end site
-    // under `Neck` is named `Head_end_2`: the plain end sites under `Head` get `_3`
-    // and `_4`.
-    let text = "HIERARCHY
-ROOT Head
-{
-\tOFFSET 0 0 0
-\tCHANNELS 1 Xrotation
-\tEnd Site
-\t{
-\t\tOFFSET 0 1 0
-\t}
-\tJOINT Neck
-\t{
-\t\tOFFSET 0 2 0
-\t\tEnd Site Head_end_2
-\t\t{
-\t\t\tOFFSET 0 3 0
-\t\t}
-\t\tEnd Site
-\t\t{
-\t\t\tOFFSET 0 4 0
-\t\t}
-\t}
-\tEnd Site
-\t{
-\t\tOFFSET 0 5 0
-\t}
-\tJOINT Head_end
-\t{
-\t\tOFFSET 0 6 0
-\t\tEnd Site
-\t\t{
-\t\t\tOFFSET 0 7 0
-\t\t}
-\t}
-}
-MOTION
-Frames: 1
-Frame Time: 0.5
-7
-";
-    let b = ok(text);
-    assert_eq!(
-        names(&b),
-        [
-            "Head",
-            "Head_end_3",
-            "Neck",
-            "Head_end_2",
-            "Neck_end",
-            "Head_end_4",
-            "Head_end",
-            "Head_end_end"
-        ]
-    );
-    assert_eq!(
-        b.joints.iter().map(|j| j.is_end_site).collect::<Vec<_>>(),
-        [false, true, false, true, true, true, false, true]
-    );
-    check_consistent(&b);
-    // Written back byte for byte: the generated names as plain `End Site`s.
-    assert_eq!(bvh::write(&b, &WriteOptions::default()), text);
-    assert_eq!(bvh::write_bytes(&b, &WriteOptions::default()), text.as_bytes());
+    let table = fixture_json("end_site_names.json");
+    for (file, want) in table["files"].as_object().unwrap() {
+        let text = fixture(file);
+        let b = ok(&text);
+        let list = |k: &str| want[k].as_array().unwrap().clone();
+        let want_names: Vec<String> =
+            list("names").iter().map(|n| n.as_str().unwrap().to_owned()).collect();
+        let flags: Vec<bool> = list("end_site").iter().map(|f| f.as_bool().unwrap()).collect();
+        assert_eq!(names(&b), want_names, "{file}");
+        assert_eq!(b.joints.iter().map(|j| j.is_end_site).collect::<Vec<_>>(), flags, "{file}");
+        check_consistent(&b);
+        // Written back byte for byte: the generated names as plain `End Site`s.
+        assert_eq!(bvh::write(&b, &WriteOptions::default()), text, "{file}");
+        assert_eq!(bvh::write_bytes(&b, &WriteOptions::default()), text.as_bytes(), "{file}");
+    }
 }
 
 #[test]
@@ -1669,25 +1561,17 @@ fn motion_throughput() {
     big.frames = clip.frames * copies;
     big.motion = clip.motion.iter().copied().cycle().take(clip.motion.len() * copies).collect();
     let text = bvh::write(&big, &WriteOptions { decimals: Some(4) });
+    let rate = |what: &str, bytes: usize, start: Instant| {
+        let (mb, secs) = (bytes as f64 / 1e6, start.elapsed().as_secs_f64());
+        println!("{what}: {mb:.1} MB in {secs:.3} s = {:.0} MB/s", mb / secs);
+    };
     let start = Instant::now();
     let parsed = bvh::parse(text.as_bytes()).unwrap();
-    let secs = start.elapsed().as_secs_f64();
+    rate("parse", text.len(), start);
     assert_eq!(parsed.frames, big.frames);
-    println!(
-        "parse: {:.1} MB in {:.3} s = {:.0} MB/s",
-        text.len() as f64 / 1e6,
-        secs,
-        text.len() as f64 / 1e6 / secs
-    );
     let start = Instant::now();
     let out = bvh::write(&parsed, &WriteOptions::default());
-    let secs = start.elapsed().as_secs_f64();
-    println!(
-        "write: {:.1} MB in {:.3} s = {:.0} MB/s",
-        out.len() as f64 / 1e6,
-        secs,
-        out.len() as f64 / 1e6 / secs
-    );
+    rate("write", out.len(), start);
     let start = Instant::now();
     let (rot, _) = parsed.local_pose();
     println!("local_pose: {} rotations in {:.3} s", rot.len(), start.elapsed().as_secs_f64());

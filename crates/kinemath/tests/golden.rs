@@ -14,10 +14,15 @@ use support::rotation_angle;
 const FROM_MATRIX_TOL: f64 = 4.5e-16;
 const FROM_ROTVEC_TOL: f64 = 2.0 * 4.5e-16;
 
-fn cases() -> Vec<Value> {
+/// Each golden case: its name, its quaternion and the whole record.
+fn cases() -> Vec<(String, Quat, Value)> {
     let path = format!("{}/../../tests/python/golden/rotations.json", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).expect("golden file");
-    serde_json::from_str::<Vec<Value>>(&text).expect("golden JSON")
+    let cases = serde_json::from_str::<Vec<Value>>(&text).expect("golden JSON");
+    cases
+        .into_iter()
+        .map(|c| (c["name"].as_str().unwrap().to_owned(), quat_of(&c["quat"]), c))
+        .collect()
 }
 
 fn vec_of(v: &Value) -> Vec<f64> {
@@ -40,9 +45,7 @@ fn mat_of(v: &Value) -> Mat3 {
 
 #[test]
 fn matrix_and_quaternion_agree_with_golden() {
-    for c in cases() {
-        let name = c["name"].as_str().unwrap();
-        let q = quat_of(&c["quat"]);
+    for (name, q, c) in cases() {
         let m = mat_of(&c["matrix"]);
         let got = quaternion::to_matrix(&q);
         for i in 0..3 {
@@ -59,9 +62,7 @@ fn matrix_and_quaternion_agree_with_golden() {
 
 #[test]
 fn rotation_vectors_and_mrp_agree_with_golden() {
-    for c in cases() {
-        let name = c["name"].as_str().unwrap();
-        let q = quat_of(&c["quat"]);
+    for (name, q, c) in cases() {
         let r = vec_of(&c["rotvec"]);
         let got = rotvec::from_quat(&q);
         for i in 0..3 {
@@ -85,9 +86,7 @@ fn rotation_vectors_and_mrp_agree_with_golden() {
 
 #[test]
 fn euler_angles_agree_with_golden() {
-    for c in cases() {
-        let name = c["name"].as_str().unwrap();
-        let q = quat_of(&c["quat"]);
+    for (name, q, c) in cases() {
         let locked: Vec<&str> =
             c["gimbal_lock"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
         for (seq, angles) in c["euler"].as_object().unwrap() {

@@ -51,12 +51,24 @@ pub fn quat_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
     [lerp1(p[0], q[0], t), lerp1(p[1], q[1], t), lerp1(p[2], q[2], t), lerp1(p[3], q[3], t)]
 }
 
+/// The frame of [`nlerp`] and [`slerp`]: with `shortest`, `q` is replaced by `-q`
+/// when `p . q < 0` (the same rotation); then the result is exactly `p` at `t = 0`,
+/// exactly that `q` at `t = 1`, and `between(q)` for every other `t`.
 #[inline(always)]
-fn hemisphere(p: &Quat, q: &Quat, shortest: bool) -> Quat {
-    if shortest && quaternion::dot(p, q) < 0.0 {
-        quaternion::scale(q, -1.0)
+fn exact_ends(
+    p: &Quat,
+    q: &Quat,
+    t: f64,
+    shortest: bool,
+    between: impl FnOnce(&Quat) -> Quat,
+) -> Quat {
+    let q = if shortest && quaternion::dot(p, q) < 0.0 { quaternion::scale(q, -1.0) } else { *q };
+    if t == 0.0 {
+        *p
+    } else if t == 1.0 {
+        q
     } else {
-        *q
+        between(&q)
     }
 }
 
@@ -68,19 +80,14 @@ fn hemisphere(p: &Quat, q: &Quat, shortest: bool) -> Quat {
 #[must_use]
 #[inline]
 pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
-    let q = hemisphere(p, q, shortest);
-    if t == 0.0 {
-        return *p;
-    }
-    if t == 1.0 {
-        return q;
-    }
-    let r = quat_lerp(p, &q, t);
-    let n = quaternion::norm(&r);
-    if n == 0.0 {
-        return slerp(p, &q, t, false);
-    }
-    quaternion::scale(&r, 1.0 / n)
+    exact_ends(p, q, t, shortest, |q| {
+        let r = quat_lerp(p, q, t);
+        let n = quaternion::norm(&r);
+        if n == 0.0 {
+            return slerp(p, q, t, false);
+        }
+        quaternion::scale(&r, 1.0 / n)
+    })
 }
 
 /// Spherical linear interpolation of unit quaternions: the great-circle arc from
@@ -111,36 +118,31 @@ pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
 #[must_use]
 #[inline]
 pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
-    let q = hemisphere(p, q, shortest);
-    if t == 0.0 {
-        return *p;
-    }
-    if t == 1.0 {
-        return q;
-    }
-    let theta = 2.0
-        * quaternion::norm(&quaternion::sub(&q, p))
-            .atan2(quaternion::norm(&quaternion::add(&q, p)));
-    let d = quaternion::dot(p, &q);
-    let w = quaternion::sub(&q, &quaternion::scale(p, d));
-    let wn = quaternion::norm(&w);
-    let u = if wn > 1e-3 {
-        quaternion::scale(&w, 1.0 / wn)
-    } else if wn > 0.0 && d > -1.0 + 1e-15 {
-        // Re-orthogonalise: rounding in `w` is amplified by 1 / |w|. Both
-        // normalisations rescale by a power of two first, so a subnormal `w` (an
-        // angle below 1e-308) still gives a unit direction.
-        let (u, _) = quaternion::normalize_flagged(&w);
-        let u = quaternion::sub(&u, &quaternion::scale(p, quaternion::dot(&u, p)));
-        quaternion::normalize_flagged(&u).0
-    } else if d > 0.0 || theta == 0.0 {
-        return *p;
-    } else {
-        // p * i
-        [p[3], p[2], -p[1], -p[0]]
-    };
-    let (s, c) = (t * theta).sin_cos();
-    [c * p[0] + s * u[0], c * p[1] + s * u[1], c * p[2] + s * u[2], c * p[3] + s * u[3]]
+    exact_ends(p, q, t, shortest, |q| {
+        let theta = 2.0
+            * quaternion::norm(&quaternion::sub(q, p))
+                .atan2(quaternion::norm(&quaternion::add(q, p)));
+        let d = quaternion::dot(p, q);
+        let w = quaternion::sub(q, &quaternion::scale(p, d));
+        let wn = quaternion::norm(&w);
+        let u = if wn > 1e-3 {
+            quaternion::scale(&w, 1.0 / wn)
+        } else if wn > 0.0 && d > -1.0 + 1e-15 {
+            // Re-orthogonalise: rounding in `w` is amplified by 1 / |w|. Both
+            // normalisations rescale by a power of two first, so a subnormal `w` (an
+            // angle below 1e-308) still gives a unit direction.
+            let (u, _) = quaternion::normalize_flagged(&w);
+            let u = quaternion::sub(&u, &quaternion::scale(p, quaternion::dot(&u, p)));
+            quaternion::normalize_flagged(&u).0
+        } else if d > 0.0 || theta == 0.0 {
+            return *p;
+        } else {
+            // p * i
+            [p[3], p[2], -p[1], -p[0]]
+        };
+        let (s, c) = (t * theta).sin_cos();
+        [c * p[0] + s * u[0], c * p[1] + s * u[1], c * p[2] + s * u[2], c * p[3] + s * u[3]]
+    })
 }
 
 /// Linear interpolation of the rotation vectors (angles in `[0, pi]`) of `p` and `q`,

@@ -391,6 +391,16 @@ mod tests {
     use super::*;
     use crate::support::{close, rotation_angle};
 
+    /// The rotations, rates and accelerations of `sp` at the times `t`.
+    fn eval_all(sp: &RotationSplineTable, t: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (mut q, mut w, mut a) =
+            (vec![0.0; 4 * t.len()], vec![0.0; 3 * t.len()], vec![0.0; 3 * t.len()]);
+        sp.eval(t, SplineOrder::Rotation, &mut q).unwrap();
+        sp.eval(t, SplineOrder::Rate, &mut w).unwrap();
+        sp.eval(t, SplineOrder::Acceleration, &mut a).unwrap();
+        (q, w, a)
+    }
+
     #[test]
     fn rate_maps_are_inverse_and_tables_are_sync() {
         fn is_sync<T: Sync + Send>() {}
@@ -445,13 +455,7 @@ mod tests {
         // Rate and acceleration continuous at interior knots; the rotation too.
         for (i, &ti) in times.iter().enumerate().take(times.len() - 1).skip(1) {
             let h = 1e-7;
-            let t = [ti - h, ti + h];
-            let mut q = vec![0.0; 8];
-            let mut w = vec![0.0; 6];
-            let mut a = vec![0.0; 6];
-            sp.eval(&t, SplineOrder::Rotation, &mut q).unwrap();
-            sp.eval(&t, SplineOrder::Rate, &mut w).unwrap();
-            sp.eval(&t, SplineOrder::Acceleration, &mut a).unwrap();
+            let (q, w, a) = eval_all(&sp, &[ti - h, ti + h]);
             assert!(rotation_angle(arr::<4>(&q[..4]), arr::<4>(&q[4..])) < 1e-5);
             // Rates are in the body frame of the interpolated rotation, continuous too.
             assert!(close(&w[..3], &w[3..], 1e-5), "rate {i}: {w:?}");
@@ -517,13 +521,7 @@ mod tests {
             0.5963678105290181,
         ];
         let sp = RotationSplineTable::new(&times, &quats).unwrap();
-        let t = [0.0, 5.0, 10.0, 17.5, 33.0, 40.0, -3.0, 45.0];
-        let mut q = vec![0.0; 32];
-        let mut w = vec![0.0; 24];
-        let mut a = vec![0.0; 24];
-        sp.eval(&t, SplineOrder::Rotation, &mut q).unwrap();
-        sp.eval(&t, SplineOrder::Rate, &mut w).unwrap();
-        sp.eval(&t, SplineOrder::Acceleration, &mut a).unwrap();
+        let (q, w, a) = eval_all(&sp, &[0.0, 5.0, 10.0, 17.5, 33.0, 40.0, -3.0, 45.0]);
         let q_ref = [
             -0.038134576474850156,
             0.189307857412,
