@@ -1016,6 +1016,19 @@ def test_malformed_texts_keep_line_column_and_message(case):
     assert case["message"] in str(err)
 
 
+SMALL = fixture("small.bvh")
+
+
+@pytest.mark.parametrize("case", fixture_json("small_edits.json")["cases"],
+                         ids=lambda c: f"{c['old']!r}->{c['new']!r}"[:50])
+def test_malformed_edits_of_small_keep_line_column_and_message(case):
+    """The table shared with the Rust tests: every ``old`` of ``small.bvh`` replaced by
+    ``new`` (hierarchy, header and frame rows)."""
+    assert case["old"] in SMALL
+    err = _raises_at(SMALL.replace(case["old"], case["new"]), line=case["line"], column=case["column"])
+    assert case["message"] in str(err)
+
+
 def test_end_site_names():
     text = BASE.replace("    End Site\n", "    End Site Chest Nub\n")
     m = kinemath.parse_bvh(text)

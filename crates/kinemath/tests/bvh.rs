@@ -83,39 +83,22 @@ fn assert_err(text: &str, line: usize, column: usize, needle: &str) {
     assert!(m.contains(needle), "`{m}` does not contain `{needle}`");
 }
 
-/// A malformed variant of [`SMALL`]: every `old` replaced by `new`, then the line,
-/// column and a part of the message of the error it must give.
-type Edit = (&'static str, &'static str, usize, usize, &'static str);
-
-/// [`assert_err`] for each edit of [`SMALL`].
-fn assert_edit_errors(edits: &[Edit]) {
-    for &(old, new, line, column, needle) in edits {
-        assert!(SMALL.contains(old), "`{old}` is not in SMALL");
-        assert_err(&SMALL.replace(old, new), line, column, needle);
+/// [`assert_err`] for each case of the table `table` of `tests/data/bvh_fixtures/`
+/// (shared with the Python tests): on the text `text_of(case)`, the case's `line`,
+/// `column` and `message`.
+fn assert_table_errors(table: &str, text_of: impl Fn(&serde_json::Value) -> String) {
+    let cases = fixture_json(table)["cases"].as_array().unwrap().clone();
+    assert!(!cases.is_empty(), "{table}");
+    for c in &cases {
+        let n = |k: &str| c[k].as_u64().unwrap() as usize;
+        assert_err(&text_of(c), n("line"), n("column"), c["message"].as_str().unwrap());
     }
 }
 
-const SMALL: &str = "HIERARCHY
-ROOT Hips
-{
-  OFFSET 0 0 0
-  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
-  JOINT Chest
-  {
-    OFFSET 0 5.21 0
-    CHANNELS 3 Zrotation Xrotation Yrotation
-    End Site
-    {
-      OFFSET 0 3.87 0
-    }
-  }
-}
-MOTION
-Frames: 2
-Frame Time: 0.033333
-1 2 3 4 5 6 7 8 9
-1.5 2.5 3.5 4.5 5.5 6.5 7.5 8.5 9.25
-";
+/// A root with one child and an end site, two frames (`small.bvh`, shared with the
+/// Python tests).
+const SMALL: &str =
+    include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/bvh_fixtures/small.bvh"));
 
 /// Parse-level checks every successfully parsed file must pass.
 fn check_consistent(b: &Bvh) {
@@ -589,115 +572,7 @@ fn deep_nesting_has_no_recursion() {
 
 #[test]
 fn error_positions_and_messages() {
-    // Texts of their own, shared with the Python tests.
-    for c in fixture_json("malformed.json")["cases"].as_array().unwrap() {
-        let n = |k: &str| c[k].as_u64().unwrap() as usize;
-        let (text, message) = (c["text"].as_str().unwrap(), c["message"].as_str().unwrap());
-        assert_err(text, n("line"), n("column"), message);
-    }
-    assert_edit_errors(&[
-        ("5.21", "abc", 8, 14, "expected a number after `OFFSET`, found `abc`"),
-        ("3.87", "nan", 12, 16, "expected a number after `OFFSET`, found `nan`"),
-        (
-            "OFFSET 0 5.21 0",
-            "OFFSET 0 5.21",
-            9,
-            5,
-            "expected a number after `OFFSET`, found `CHANNELS`",
-        ),
-        ("OFFSET 0 5.21 0\n", "", 9, 5, "expected `OFFSET` in joint `Chest`, found `End`"),
-        (
-            "CHANNELS 3 Zrotation Xrotation Yrotation",
-            "CHANNELS 3 Zrotation Xrotation Yrotation Xposition",
-            9,
-            46,
-            "declares 3 channels but another channel label follows: `Xposition`",
-        ),
-        (
-            "CHANNELS 3 Zrotation Xrotation Yrotation",
-            "CHANNELS 3 Zrotation Xrotation",
-            10,
-            5,
-            "expected channel label 3 of 3 after `CHANNELS 3`",
-        ),
-        (
-            "CHANNELS 3 Zrotation",
-            "CHANNELS 7 Zrotation",
-            9,
-            14,
-            "expected a channel count from 0 to 6 after `CHANNELS`, found `7`",
-        ),
-        ("CHANNELS 3 Zrotation", "CHANNELS -1 Zrotation", 9, 14, "found `-1`"),
-        (
-            "Zrotation Xrotation Yrotation\n    End",
-            "Zrotation Zrotation Yrotation\n    End",
-            9,
-            26,
-            "duplicate channel `Zrotation`",
-        ),
-        (
-            "Xrotation Yrotation\n    End",
-            "Xrotation Wrotation\n    End",
-            9,
-            36,
-            "found `Wrotation`",
-        ),
-        ("    End Site", "    End Sight", 10, 9, "expected `Site` after `End`, found `Sight`"),
-        (
-            "      OFFSET 0 3.87 0",
-            "      CHANNELS 1 Xrotation",
-            12,
-            7,
-            "expected `OFFSET` in `End Site`, found `CHANNELS`",
-        ),
-        (
-            "OFFSET 0 3.87 0",
-            "OFFSET 0 3.87 0 0",
-            12,
-            23,
-            "expected `}` closing `End Site`, found `0`",
-        ),
-        (
-            "OFFSET 0 5.21 0",
-            "OFFSET 0 5.21 0 OFFSET 1 1 1",
-            8,
-            21,
-            "duplicate `OFFSET` in joint `Chest`",
-        ),
-        (
-            "  JOINT Chest",
-            "  BONE Chest",
-            6,
-            3,
-            "expected `}` closing joint `Hips`, or `JOINT` or `End Site`, found `BONE`",
-        ),
-        ("MOTION", "MOTOIN", 16, 1, "expected `ROOT` or `MOTION`, found `MOTOIN`"),
-        ("Frames: 2", "Frames 2", 17, 1, "expected `Frames:`, found `Frames`"),
-        (
-            "Frames: 2",
-            "Frames: 2.0",
-            17,
-            9,
-            "expected a non-negative integer frame count after `Frames:`, found `2.0`",
-        ),
-        ("Frames: 2", "Frames: -2", 17, 9, "found `-2`"),
-        (
-            "Frame Time: 0.033333",
-            "Frame Time: -1",
-            18,
-            13,
-            "expected a finite non-negative number after `Frame Time:`, found `-1`",
-        ),
-        ("Frame Time: 0.033333", "Frame Time: inf", 18, 13, "found `inf`"),
-        (
-            "Frame Time: 0.033333",
-            "FrameTime: 0.1",
-            18,
-            1,
-            "expected `Frame Time:`, found `FrameTime:`",
-        ),
-        ("Frame Time: 0.033333", "Frame: 0.1", 18, 1, "found `Frame:`"),
-    ]);
+    assert_table_errors("malformed.json", |c| c["text"].as_str().unwrap().to_owned());
     assert_err(
         &SMALL[..SMALL.find("}\nMOTION").unwrap()],
         15,
@@ -707,46 +582,13 @@ fn error_positions_and_messages() {
 }
 
 #[test]
-fn row_errors_name_their_line() {
-    assert_edit_errors(&[
-        // Too short: reported at the end of the row.
-        (
-            "1 2 3 4 5 6 7 8 9\n",
-            "1 2 3 4 5 6 7 8\n",
-            19,
-            16,
-            "frame row 1 has 8 values, expected 9",
-        ),
-        ("8.5 9.25", "8.5", 20, 32, "frame row 2 has 8 values, expected 9"),
-        // Too long: reported at the first extra value.
-        (
-            "7 8 9\n",
-            "7 8 9 10\n",
-            19,
-            19,
-            "frame row 1 has more than 9 values (one per channel): found `10`",
-        ),
-        // A frame split over two lines is two short rows.
-        ("5 6 7", "5\n6 7", 19, 10, "frame row 1 has 5 values"),
-        // Not a number.
-        ("4.5", "4.5x", 20, 13, "expected a number in frame row 2, found `4.5x`"),
-        ("4.5", "NaN", 20, 13, "found `NaN`"),
-        ("4.5", "-inf", 20, 13, "found `-inf`"),
-        ("4.5", "1e400", 20, 13, "found `1e400`"),
-        ("4.5", "4,5", 20, 13, "found `4,5`"),
-        // Too many rows: reported at the first extra row.
-        (
-            "9.25\n",
-            "9.25\n\n\n1 2 3 4 5 6 7 8 9\n",
-            23,
-            1,
-            "unexpected frame row 3: `Frames:` on line 17 declares 2 frames",
-        ),
-        // Too few rows: reported at the declaration.
-        ("Frames: 2", "Frames: 3", 17, 9, "`Frames:` declares 3 frames but 2 frame rows follow"),
-        // Garbage after the rows.
-        ("9.25\n", "9.25\n\u{1a}", 21, 1, "unexpected frame row 3"),
-    ]);
+fn edits_of_small_give_their_errors() {
+    // Hierarchy, header and frame rows: each `old` of `SMALL` replaced by `new`.
+    assert_table_errors("small_edits.json", |c| {
+        let (old, new) = (c["old"].as_str().unwrap(), c["new"].as_str().unwrap());
+        assert!(SMALL.contains(old), "`{old}` is not in SMALL");
+        SMALL.replace(old, new)
+    });
 }
 
 #[test]

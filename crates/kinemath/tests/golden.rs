@@ -43,20 +43,31 @@ fn mat_of(v: &Value) -> Mat3 {
     ]
 }
 
+/// Asserts `|got[i] - want[i]| <= tol(want[i])` for every component.
+fn assert_components(what: &str, got: &[f64], want: &[f64], tol: impl Fn(f64) -> f64) {
+    assert_eq!(got.len(), want.len(), "{what}");
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() <= tol(*w), "{what}: {got:?} vs {want:?}");
+    }
+}
+
+/// Asserts that `back` is the rotation `q` to `tol` radians.
+fn assert_same_rotation(what: &str, back: &Quat, q: &Quat, tol: f64) {
+    let angle = rotation_angle(back, q);
+    assert!(angle <= tol, "{what}: {back:?} vs {q:?}: {angle:e} rad");
+}
+
 #[test]
 fn matrix_and_quaternion_agree_with_golden() {
     for (name, q, c) in cases() {
         let m = mat_of(&c["matrix"]);
         let got = quaternion::to_matrix(&q);
-        for i in 0..3 {
-            for j in 0..3 {
-                assert!((got[i][j] - m[i][j]).abs() <= 4e-16, "{name}: matrix {got:?} vs {m:?}");
-            }
-        }
+        assert_components(&format!("{name}: matrix"), got.as_flattened(), m.as_flattened(), |_| {
+            4e-16
+        });
         // The golden matrix is rounded once per entry (half an ulp, <= 1.1e-16 each).
         let back = rotation::from_matrix(&m, false).unwrap();
-        let angle = rotation_angle(&back, &q);
-        assert!(angle <= FROM_MATRIX_TOL, "{name}: from_matrix {back:?} vs {q:?}: {angle:e} rad");
+        assert_same_rotation(&format!("{name}: from_matrix"), &back, &q, FROM_MATRIX_TOL);
     }
 }
 
@@ -65,22 +76,13 @@ fn rotation_vectors_and_mrp_agree_with_golden() {
     for (name, q, c) in cases() {
         let r = vec_of(&c["rotvec"]);
         let got = rotvec::from_quat(&q);
-        for i in 0..3 {
-            assert!(
-                (got[i] - r[i]).abs() <= 1e-15 * (1.0 + r[i].abs()),
-                "{name}: rotvec {got:?} vs {r:?}"
-            );
-        }
+        assert_components(&format!("{name}: rotvec"), &got, &r, |x| 1e-15 * (1.0 + x.abs()));
         // The golden rotation vector is rounded once per component, which moves its
         // angle by up to about ulp(pi) = 4.4e-16.
         let back = rotvec::to_quat(&[r[0], r[1], r[2]]);
-        let angle = rotation_angle(&back, &q);
-        assert!(angle <= FROM_ROTVEC_TOL, "{name}: from_rotvec {back:?} vs {q:?}: {angle:e} rad");
-        let p = vec_of(&c["mrp"]);
+        assert_same_rotation(&format!("{name}: from_rotvec"), &back, &q, FROM_ROTVEC_TOL);
         let gp = rotvec::quat_to_mrp(&quaternion::canonical(&q));
-        for i in 0..3 {
-            assert!((gp[i] - p[i]).abs() <= 1e-15, "{name}: mrp {gp:?} vs {p:?}");
-        }
+        assert_components(&format!("{name}: mrp"), &gp, &vec_of(&c["mrp"]), |_| 1e-15);
     }
 }
 
@@ -96,10 +98,13 @@ fn euler_angles_agree_with_golden() {
             assert_eq!(lock, locked.contains(&seq.as_str()), "{name} {seq}: lock flag");
             // the recovered angles reproduce the rotation; within the lock tolerance
             // the part about the dropped third axis is lost
-            let back = euler::to_quat(&s, &got);
             let tol = if lock { euler::GIMBAL_EPS } else { 1e-15 };
-            let angle = rotation_angle(&back, &q);
-            assert!(angle <= tol, "{name} {seq}: {got:?}: {angle:e} rad");
+            assert_same_rotation(
+                &format!("{name} {seq}: {got:?}"),
+                &euler::to_quat(&s, &got),
+                &q,
+                tol,
+            );
             if !lock {
                 for i in 0..3 {
                     let d = (got[i] - want[i]).abs();
