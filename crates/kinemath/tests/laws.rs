@@ -15,6 +15,13 @@ const SEQS: [&str; 24] = [
     "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
 ];
 
+/// Fails the case unless `p` and `q` are the same rotation to `tol` radians.
+fn same_rotation(p: &[f64; 4], q: &[f64; 4], tol: f64) -> Result<(), TestCaseError> {
+    let angle = rotation_angle(p, q);
+    prop_assert!(angle <= tol, "angle {:e}", angle);
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(512))]
 
@@ -54,10 +61,8 @@ proptest! {
     fn matrix_roundtrip(a in unit_quat()) {
         let m = q::to_matrix(&a);
         prop_assert!(matrix::is_rotation(&m, 1e-13));
-        let angle = rotation_angle(&q::from_matrix(&m), &a);
-        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
-        let angle = rotation_angle(&rotation::from_matrix(&m, false).unwrap(), &a);
-        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+        same_rotation(&q::from_matrix(&m), &a, 1e-15)?;
+        same_rotation(&rotation::from_matrix(&m, false).unwrap(), &a, 1e-15)?;
     }
 
     #[test]
@@ -73,8 +78,7 @@ proptest! {
         let r = rotvec::from_quat(&a);
         prop_assert!(vector::norm(&r) <= std::f64::consts::PI + 1e-15);
         // from_quat's angle is within about 3 ulp of pi (1.3e-15) near the half turn.
-        let angle = rotation_angle(&rotvec::to_quat(&r), &a);
-        prop_assert!(angle <= 1.5e-15, "angle {:e}", angle);
+        same_rotation(&rotvec::to_quat(&r), &a, 1.5e-15)?;
     }
 
     #[test]
@@ -83,8 +87,7 @@ proptest! {
         let a = rotvec::to_quat(&r);
         let back = rotvec::from_quat(&a);
         prop_assert!(vector::norm(&back) <= std::f64::consts::PI * (1.0 + 4.0 * f64::EPSILON));
-        let angle = rotation_angle(&rotvec::to_quat(&back), &a);
-        prop_assert!(angle <= 1.5e-15, "angle {:e}", angle);
+        same_rotation(&rotvec::to_quat(&back), &a, 1.5e-15)?;
     }
 
     #[test]
@@ -97,8 +100,7 @@ proptest! {
         let s = EulerSeq::parse(SEQS[k]).unwrap();
         let (angles, locked) = euler::from_quat(&s, &a);
         let tol = if locked { euler::GIMBAL_EPS } else { 2e-15 };
-        let angle = rotation_angle(&euler::to_quat(&s, &angles), &a);
-        prop_assert!(angle <= tol, "angle {:e}", angle);
+        same_rotation(&euler::to_quat(&s, &angles), &a, tol)?;
     }
 
     #[test]
@@ -109,8 +111,7 @@ proptest! {
         let s = EulerSeq::parse(SEQS[k]).unwrap();
         let a = euler::to_quat(&s, &angles);
         let (back, _locked) = euler::from_quat(&s, &a);
-        let angle = rotation_angle(&euler::to_quat(&s, &back), &a);
-        prop_assert!(angle <= 2e-15, "angle {:e}", angle);
+        same_rotation(&euler::to_quat(&s, &back), &a, 2e-15)?;
     }
 
     #[test]
@@ -120,8 +121,7 @@ proptest! {
         let lower = EulerSeq::parse(&rev).unwrap();
         let p = euler::to_quat(&upper, &[x, y, z]);
         let r = euler::to_quat(&lower, &[z, y, x]);
-        let angle = rotation_angle(&p, &r);
-        prop_assert!(angle <= 1e-15, "angle {:e}", angle);
+        same_rotation(&p, &r, 1e-15)?;
     }
 
     #[test]
@@ -139,8 +139,7 @@ proptest! {
     fn nearest_rotation_of_a_rotation_is_itself(a in unit_quat(), s in 0.1f64..10.0) {
         let mut m = q::to_matrix(&a);
         for row in m.iter_mut() { for x in row.iter_mut() { *x *= s; } }
-        let angle = rotation_angle(&matrix::nearest_rotation(&m), &a);
-        prop_assert!(angle <= 1e-14, "angle {:e}", angle);
+        same_rotation(&matrix::nearest_rotation(&m), &a, 1e-14)?;
     }
 
     #[test]
