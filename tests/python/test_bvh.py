@@ -48,7 +48,9 @@ def fixture(name: str) -> str:
 
 
 def fixture_json(name: str):
+    """A JSON table of ``tests/data/bvh_fixtures``."""
     return json.loads(fixture(name))
+
 
 # ---------------------------------------------------------------------------------------
 # Facts about the sample clips, read off the files by hand:

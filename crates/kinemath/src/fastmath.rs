@@ -291,12 +291,10 @@ pub fn norm<const N: usize>(a: &[f64; N]) -> f64 {
 pub fn normalize_flagged<const N: usize>(a: &[f64; N]) -> ([f64; N], bool) {
     let (f, _) = rescale(max_abs(a));
     let mut u = *a;
-    let mut s = 0.0;
     for x in &mut u {
         *x *= f;
-        s += *x * *x;
     }
-    let n = s.sqrt();
+    let n = u[1..].iter().fold(u[0] * u[0], |s, x| s + x * x).sqrt();
     let inv = 1.0 / n;
     for x in &mut u {
         *x *= inv;

@@ -1,6 +1,7 @@
 //! Integration tests of the BVH reader and writer: the sample clips in `python/kinemath/data/bvh/`,
 //! hand-made edge cases, malformed input (with the reported positions), truncation,
 //! random bytes and mutations, local-pose decoding and a round-trip property test.
+//! The files and tables of `tests/data/bvh_fixtures/` are shared with the Python tests.
 
 use std::time::{Duration, Instant};
 
