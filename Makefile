@@ -8,7 +8,7 @@
 # make fuzz  - libFuzzer targets in fuzz/ (FUZZ_SECONDS each, default 300) and the mutation
 #              fuzzer of the BVH reader (FUZZ_MUTATION_SECONDS, default 30); not part of test
 # make browser - Debian's chromium for the viewer's browser tests (run by test-python)
-# make vendor-three - refresh python/kinemath/_vendor/three from the npm package three
+# make vendor-three - refresh python/kinemath/vendor/three from the npm package three
 # Every target installs what it needs into .venv by itself and is idempotent.
 
 PYTHON ?= python3
@@ -67,7 +67,7 @@ browser:
 	  echo "!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!!"; \
 	fi
 
-THREE_VERSION ?= $(shell cat python/kinemath/_vendor/three/VERSION)
+THREE_VERSION ?= $(shell cat python/kinemath/vendor/three/VERSION)
 vendor-three:
 	tools/vendor_three.sh $(THREE_VERSION)
 

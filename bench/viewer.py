@@ -66,7 +66,7 @@ def loader_page(bvh_text: str, folder: str) -> str | None:
     version, fetched with ``npm pack``) parsing the BVH text in the page, with a
     SkeletonHelper and an AnimationMixer at frame 0, on the same vendored three.js and
     the same import map. None when npm is missing or cannot fetch the package."""
-    version = (resources.files("kinemath") / "_vendor" / "three" / "VERSION").read_text().strip()
+    version = (resources.files("kinemath") / "vendor" / "three" / "VERSION").read_text().strip()
     try:
         subprocess.run(["npm", "pack", "--silent", f"three@{version}"], cwd=folder, check=True,
                        capture_output=True, timeout=300)

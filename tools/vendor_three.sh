@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Refresh python/kinemath/_vendor/three/ from the npm package `three`.
+# Refresh python/kinemath/vendor/three/ from the npm package `three`.
 #
 #   tools/vendor_three.sh [THREE_VERSION]     (default: the version in VERSION)
 #
@@ -11,7 +11,7 @@
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-dest="$here/python/kinemath/_vendor/three"
+dest="$here/python/kinemath/vendor/three"
 version="${1:-$(cat "$dest/VERSION" 2>/dev/null || echo 0.187.0)}"
 esbuild_version="0.28.2"
 

@@ -8,7 +8,7 @@ side by side.
 
 The joint positions come from :meth:`Motion.fk <kinemath.Motion.fk>`, embedded as
 little-endian float32 in base64 with the parents, joint names, frame time and up
-axis. three.js (MIT, vendored in ``kinemath/_vendor/three`` with its licence) is
+axis. three.js (MIT, vendored in ``kinemath/vendor/three`` with its licence) is
 inlined as ES modules behind an import map of ``data:`` URLs, so the page opens from
 a file, a notebook or a local server with no network.
 
@@ -137,7 +137,7 @@ def inline_step(motions, budget: int = INLINE_VALUES) -> int:
 
 
 def _vendor(name: str) -> str:
-    return (resources.files("kinemath") / "_vendor" / "three" / name).read_text(encoding="utf-8")
+    return (resources.files("kinemath") / "vendor" / "three" / name).read_text(encoding="utf-8")
 
 
 def _module_url(source: str) -> str:

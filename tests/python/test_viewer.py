@@ -101,7 +101,7 @@ def test_page_needs_no_network():
 
 
 def test_vendored_three_is_the_version_it_says():
-    folder = os.path.join(os.path.dirname(viewer.__file__), "_vendor", "three")
+    folder = os.path.join(os.path.dirname(viewer.__file__), "vendor", "three")
     version = open(os.path.join(folder, "VERSION")).read().strip()
     assert re.fullmatch(r"0\.\d+\.\d+", version)
     source = open(os.path.join(folder, "three.module.min.js")).read()
