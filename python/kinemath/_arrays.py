@@ -13,6 +13,8 @@ import warnings
 
 import numpy as np
 
+from kinemath import _core
+
 _REAL_KINDS = frozenset("fiub")
 
 
@@ -78,9 +80,11 @@ def call(kernel, x, name: str, *args):
 def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, message):
     """Arrays ``a``, ``b`` whose leading shapes the kernels can pair directly.
 
-    Kernels pair equal leading shapes, or one single element against many. Any other
-    numpy-compatible pair is broadcast (copied) here; incompatible shapes raise
-    ``ValueError(message())`` (a callable, so the text is only built on failure).
+    Needed because the kernels pair only equal leading shapes or a single element
+    against many (no strides, no copies), while scipy broadcasts numpy-style
+    (``(2, 1)`` against ``(3,)``): such pairs are broadcast (copied) here, the rare
+    case; incompatible shapes raise ``ValueError(message())`` (a callable, so the
+    text is only built on failure).
     """
     if lead_a == lead_b or math.prod(lead_a) == 1 or math.prod(lead_b) == 1:
         return a, b
@@ -91,6 +95,19 @@ def broadcast_pair(a: np.ndarray, lead_a: tuple, b: np.ndarray, lead_b: tuple, m
     a = np.ascontiguousarray(np.broadcast_to(a, shape + a.shape[len(lead_a) :]))
     b = np.ascontiguousarray(np.broadcast_to(b, shape + b.shape[len(lead_b) :]))
     return a, b
+
+
+def paired(kernel, a: np.ndarray, b: np.ndarray, message: str):
+    """``kernel(a, b)`` of two ``(..., n)`` arrays whose leading shapes broadcast:
+    straight away when the kernel pairs them, through :func:`broadcast_pair` when
+    it raises ``ShapeMismatch``; ``message.format(lead_a, lead_b)`` is the error of
+    leading shapes that do not broadcast (a template: nothing is built on success)."""
+    try:
+        return kernel(a, b)
+    except _core.ShapeMismatch:
+        pass
+    la, lb = a.shape[:-1], b.shape[:-1]
+    return kernel(*broadcast_pair(a, la, b, lb, lambda: message.format(la, lb)))
 
 
 def exponent(n, modulus=None) -> float:

@@ -1,4 +1,5 @@
-"""The container protocol shared by ``Rotation`` and ``RigidTransform``.
+"""The container protocol shared by ``Rotation`` and ``RigidTransform``, and the
+grouping of their elements for a mean over some axes.
 
 Both hold one C-contiguous float64 array whose last axis is one element (4 numbers
 for a rotation, 7 for a transform) and whose leading axes are the batch ``shape``; a
@@ -7,6 +8,7 @@ for a rotation, 7 for a transform) and whose leading axes are the batch ``shape`
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -86,8 +88,52 @@ class Batched:
         for i in range(data.shape[0]):
             yield self._wrap(data[i].copy())
 
+    @classmethod
+    def _concatenate(cls, items):
+        """``items`` (one object, copied, or an iterable of them) joined along the first
+        axis; anything but objects of this class raises TypeError (scipy's message)."""
+        if isinstance(items, cls):
+            return cls._wrap(items._data.copy())
+        items = list(items)
+        if not all(isinstance(x, cls) for x in items):
+            raise TypeError(f"input must contain {cls.__name__} objects only")
+        return cls._wrap(np.concatenate([np.atleast_2d(x._data) for x in items]))
+
     def __copy__(self):
         return self._wrap(self._data.copy())
 
     def __deepcopy__(self, memo):
         return self._wrap(self._data.copy())
+
+
+def mean_groups(data: np.ndarray, axis, noun: str) -> tuple[np.ndarray, tuple, tuple]:
+    """The elements of ``data`` ``(..., n)`` (at least 2-D) regrouped for means over
+    ``axis`` (None: all leading axes, an int, or a tuple of ints; scipy's checks and
+    messages, naming ``noun``).
+
+    Returns ``(groups, order, kept)``: ``groups`` of shape ``(G, K, n)`` holds the
+    ``K`` elements of each of the ``G`` means (a new array), ``order`` is the
+    permutation of the leading axes that puts the reduced ones last (for weights),
+    ``kept`` the leading shape of the result.
+
+    >>> g, order, kept = mean_groups(np.zeros((2, 3, 4)), 0, "rotation")
+    >>> g.shape, order, kept
+    ((3, 2, 4), (1, 0), (3,))
+    """
+    nd = data.ndim - 1
+    all_axes = tuple(range(nd))
+    if axis is None:
+        axis = all_axes
+    elif isinstance(axis, (int, np.integer)):
+        axis = (int(axis),)
+    if not isinstance(axis, tuple):
+        raise ValueError("`axis` must be None, int, or tuple of ints.")
+    if axis != () and (min(axis) < -nd or max(axis) > nd - 1):
+        raise ValueError(f"axis {axis} is out of bounds for {noun} with shape {data.shape[:-1]}.")
+    axis = tuple(sorted({x % nd for x in axis}))
+    keep = tuple(i for i in all_axes if i not in axis)
+    order = keep + axis
+    kept = tuple(data.shape[i] for i in keep)
+    k = math.prod(data.shape[i] for i in axis)
+    moved = np.ascontiguousarray(np.transpose(data, order + (nd,)))
+    return moved.reshape(math.prod(kept), k, data.shape[-1]), order, kept

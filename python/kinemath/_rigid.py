@@ -13,9 +13,9 @@ import operator
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
-from kinemath._batch import Batched
-from kinemath._rotation import EMPTY_MEAN, Rotation, _raw
+from kinemath._arrays import as_float_array, broadcast_pair, call, exponent, paired
+from kinemath._batch import Batched, mean_groups
+from kinemath._rotation import Rotation, _raw
 
 __all__ = ["RigidTransform"]
 
@@ -175,12 +175,7 @@ class RigidTransform(Batched):
     @staticmethod
     def concatenate(transforms) -> RigidTransform:
         """Join transforms along the first axis."""
-        if isinstance(transforms, RigidTransform):
-            return _tf(transforms._tf.copy())
-        transforms = list(transforms)
-        if not all(isinstance(x, RigidTransform) for x in transforms):
-            raise TypeError("input must contain RigidTransform objects only")
-        return _tf(np.concatenate([np.atleast_2d(x._tf) for x in transforms]))
+        return RigidTransform._concatenate(transforms)
 
     # ------------------------------------------------------------- conversions
 
@@ -262,14 +257,8 @@ class RigidTransform(Batched):
             other = RigidTransform.from_rotation(other)
         if not isinstance(other, RigidTransform):
             return NotImplemented
-        a, b = self._tf, other._tf
-        try:
-            return _tf(_core.rigid_compose(a, b))
-        except _core.ShapeMismatch:
-            pass
-        a, b = broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: (
-            f"Cannot broadcast {a.shape[:-1]} transforms in first to {b.shape[:-1]} transforms in second object."))
-        return _tf(_core.rigid_compose(a, b))
+        return _tf(paired(_core.rigid_compose, self._tf, other._tf,
+                          "Cannot broadcast {} transforms in first to {} transforms in second object."))
 
     def __rmul__(self, other):
         """``rotation * transform`` for a Rotation on the left."""
@@ -286,11 +275,18 @@ class RigidTransform(Batched):
         return _tf(_core.rigid_inv(self._tf))
 
     def mean(self, weights=None, axis=None) -> RigidTransform:
-        """Chordal mean of the rotations and (weighted) mean of the translations."""
+        """The chordal mean of the rotations (as ``Rotation.mean``) and the weighted
+        mean of the translations over ``axis``.
+
+        Examples
+        --------
+        >>> T = RigidTransform.from_translation([[0, 0, 0], [2, 0, 0], [4, 0, 3]])
+        >>> T.mean(weights=[1, 1, 2]).translation
+        array([2.5, 0. , 1.5])
+        """
         tf = np.atleast_2d(self._tf)
         if tf.shape[0] == 0:
             raise ValueError("Mean of an empty transform set is undefined.")
-        rot = _raw(np.ascontiguousarray(tf[..., :4]))
         if weights is not None:
             w = as_float_array(weights, "weights")
             if np.any(w < 0):
@@ -299,26 +295,15 @@ class RigidTransform(Batched):
                 raise ValueError(
                     f"Expected `weights` to match transform shape, got shape {w.shape} for {tf.shape[:-1]} transformations."
                 )
-        try:
-            r_mean = rot.mean(weights=weights, axis=axis)  # also validates `axis`
-        except ValueError as e:
-            if str(e) == EMPTY_MEAN:  # a group with no transforms, e.g. shape (2, 0)
-                raise ValueError("Mean of an empty transform set is undefined.") from None
-            raise
-        nd = tf.ndim - 1
-        ax = tuple(range(nd)) if axis is None else ((int(axis),) if isinstance(axis, (int, np.integer)) else axis)
-        ax = tuple(sorted({a % nd for a in ax}))
-        if weights is not None and np.any(np.sum(w, axis=ax) == 0):
-            raise ZeroDivisionError("Weights sum to zero, can't be normalized")
-        t = tf[..., 4:]
+        # an empty group (e.g. shape (2, 0) over all axes) raises in the core
+        groups, order, kept = mean_groups(tf, axis, "transform")
         if weights is None:
-            t_mean = np.mean(t, axis=ax)
-        else:
-            t_mean = np.sum(t * w[..., None], axis=ax) / np.sum(w[..., None], axis=ax)
-        out = np.empty(r_mean._quat.shape[:-1] + (7,))
-        out[..., :4] = r_mean._quat
-        out[..., 4:] = t_mean
-        return _tf(out)
+            return _tf(_core.rigid_mean(groups).reshape(kept + (7,)))
+        w = np.ascontiguousarray(np.transpose(w, order)).reshape(groups.shape[:2])
+        out = _core.rigid_mean(groups, w)  # first: an empty group is that error, not this one
+        if np.any(np.sum(w, axis=1) == 0):
+            raise ZeroDivisionError("Weights sum to zero, can't be normalized")
+        return _tf(out.reshape(kept + (7,)))
 
     # -------------------------------------------------------- container protocol
 

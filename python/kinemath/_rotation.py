@@ -17,8 +17,8 @@ import warnings
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, broadcast_pair, call, exponent
-from kinemath._batch import Batched
+from kinemath._arrays import as_float_array, broadcast_pair, call, exponent, paired
+from kinemath._batch import Batched, mean_groups
 
 __all__ = ["Rotation"]
 
@@ -85,14 +85,13 @@ def _batch_shape(num, shape) -> tuple:
 
 
 def _davenport_axes(axes) -> np.ndarray:
-    """Davenport axes as an array of shape ``(..., k, 3)``, ``k`` from 1 to 3."""
+    """Davenport axes as an array of shape ``(..., k, 3)``; the core checks the rest
+    (``k`` from 1 to 3, no zero axis, consecutive axes orthogonal)."""
     ax = as_float_array(axes, "axes")
     if ax.ndim == 0 or ax.shape[-1] != 3:
         raise ValueError("Axes must be vectors of length 3.")
     if ax.ndim == 1:
         ax = ax.reshape(1, 3)
-    if not 1 <= ax.shape[-2] <= 3:
-        raise ValueError(f"Expected up to 3 axes, got {ax.shape[-2]}")
     return ax
 
 
@@ -272,10 +271,12 @@ class Rotation(Batched):
         a = as_float_array(angles, "angles")
         scale = _DEG if degrees else 1.0
         k = ax.shape[-2]
-        if not (a.ndim == 0 and k == 1) and (a.ndim == 0 or a.shape[-1] != k):
-            raise ValueError(f"Expected `angles` to match number of axes, got {a.shape} angles and {ax.shape} axes.")
-        if ax.ndim == 2:
+        matched = (a.ndim == 0 and k == 1) or (a.ndim != 0 and a.shape[-1] == k)
+        if matched and ax.ndim == 2:  # one set of axes, which the kernel checks
             return _raw(_core.rotation_from_davenport(ax, extrinsic, a, scale))
+        _core.rotation_check_davenport_axes(ax)  # every set, before the angles (scipy's order)
+        if not matched:
+            raise ValueError(f"Expected `angles` to match number of axes, got {a.shape} angles and {ax.shape} axes.")
         return _raw(_per_axes_set(ax, a, lambda s, x: _core.rotation_from_davenport(s, extrinsic, x, scale), 4))
 
     @staticmethod
@@ -337,12 +338,7 @@ class Rotation(Batched):
         >>> Rotation.concatenate([Rotation.identity(), Rotation.identity(2)]).shape
         (3,)
         """
-        if isinstance(rotations, Rotation):
-            return _raw(rotations._quat.copy())
-        rotations = list(rotations)
-        if not all(isinstance(x, Rotation) for x in rotations):
-            raise TypeError("input must contain Rotation objects only")
-        return _raw(np.concatenate([np.atleast_2d(x._quat) for x in rotations]))
+        return Rotation._concatenate(rotations)
 
     @staticmethod
     def align_vectors(a, b, weights=None, return_sensitivity: bool = False):
@@ -556,16 +552,8 @@ class Rotation(Batched):
         """Composition ``self * other``: apply ``other`` first, then ``self``."""
         if not isinstance(other, Rotation):
             return NotImplemented
-        p, q = self._quat, other._quat
-        try:
-            return _raw(_core.rotation_compose(p, q))
-        except _core.ShapeMismatch:
-            pass
-        p, q = broadcast_pair(
-            p, p.shape[:-1], q, q.shape[:-1],
-            lambda: f"Cannot broadcast {p.shape[:-1]} rotations in first to {q.shape[:-1]} rotations in second object.",
-        )
-        return _raw(_core.rotation_compose(p, q))
+        return _raw(paired(_core.rotation_compose, self._quat, other._quat,
+                           "Cannot broadcast {} rotations in first to {} rotations in second object."))
 
     def __pow__(self, n, modulus=None) -> Rotation:
         """``n``-fold composition; fractional ``n`` interpolates along the geodesic.
@@ -636,24 +624,8 @@ class Rotation(Batched):
         q = np.atleast_2d(self._quat)
         if q.shape[0] == 0:
             raise ValueError(EMPTY_MEAN)
-        nd = q.ndim - 1
-        all_axes = tuple(range(nd))
-        if axis is None:
-            axis = all_axes
-        elif isinstance(axis, (int, np.integer)):
-            axis = (int(axis),)
-        if not isinstance(axis, tuple):
-            raise ValueError("`axis` must be None, int, or tuple of ints.")
-        if axis != () and (min(axis) < -nd or max(axis) > nd - 1):
-            raise ValueError(f"axis {axis} is out of bounds for rotation with shape {q.shape[:-1]}.")
-        axis = tuple(sorted({x % nd for x in axis}))
-        keep = tuple(i for i in all_axes if i not in axis)
-        order = keep + axis
-        kept_shape = tuple(q.shape[i] for i in keep)
-        moved = np.ascontiguousarray(np.transpose(q, order + (nd,)))
-        k = int(np.prod([q.shape[i] for i in axis], dtype=np.int64))
-        # k == 0 (every group empty, e.g. shape (2, 0) over all axes) raises in the core
-        groups = moved.reshape(math.prod(kept_shape), k, 4)
+        # an empty group (e.g. shape (2, 0) over all axes) raises in the core
+        groups, order, kept = mean_groups(q, axis, "rotation")
         w = None
         if weights is not None:
             w = as_float_array(weights, "weights")
@@ -666,9 +638,8 @@ class Rotation(Batched):
                     f"Expected `weights` to be broadcastable to rotation shape, got shape {w.shape} "
                     f"for {q.shape[:-1]} rotations."
                 ) from None
-            w = np.ascontiguousarray(np.transpose(w, order)).reshape(-1, k)
-        out = _core.rotation_mean(groups, w)
-        return _raw(out.reshape(kept_shape + (4,)))
+            w = np.ascontiguousarray(np.transpose(w, order)).reshape(groups.shape[:2])
+        return _raw(_core.rotation_mean(groups, w).reshape(kept + (4,)))
 
     def reduce(self, left: Rotation | None = None, right: Rotation | None = None, return_indices: bool = False):
         """Reduce by symmetry groups: the ``l * self * r`` of smallest angle.

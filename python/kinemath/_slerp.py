@@ -71,6 +71,7 @@ class Slerp:
     times : array_like, shape (N,)
         Strictly increasing keyframe times.
     rotations : Rotation, shape (N,)
+        The keyframe rotations.
 
     Attributes
     ----------
@@ -206,9 +207,8 @@ class RotationSpline:
 
     Parameters
     ----------
-    times : array_like, shape (N,)
-        Strictly increasing keyframe times.
-    rotations : Rotation, shape (N,)
+    times, rotations
+        The keyframes, as for :class:`Slerp`.
 
     Attributes
     ----------

@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinemath import _core
 from kinemath._arrays import as_vectors
 from kinemath._rigid import RigidTransform, _tf
-from kinemath._skeleton import _parents
+from kinemath._skeleton import _parents_array
 
 __all__ = ["to_global", "to_object", "direction_to_global", "direction_to_object", "chain"]
 
@@ -73,19 +74,17 @@ def chain(local: RigidTransform, parents=None) -> RigidTransform:
     Returns
     -------
     RigidTransform, shape (..., J)
+        ``G_j = G_parent(j) * local[..., j]`` (one core kernel, ``rigid::chain_batch``).
+
+    Examples
+    --------
+    >>> step = RigidTransform.from_translation([[1, 0, 0], [0, 2, 0], [0, 0, 3]])
+    >>> chain(step).translation
+    array([[1., 0., 0.],
+           [1., 2., 0.],
+           [1., 2., 3.]])
     """
     loc = _frame(local)._tf
-    if loc.ndim < 2:
-        raise ValueError("`local` must hold at least one transform along its last axis")
-    j = loc.shape[-2]
-    par = _parents(np.arange(j) - 1 if parents is None else parents)
-    if par.size != j:
-        raise ValueError(f"Expected {j} parents, got {par.size}.")
-    out = np.empty_like(loc)
-    for i in range(j):
-        if par[i] < 0:
-            out[..., i, :] = loc[..., i, :]
-        else:
-            out[..., i, :] = (_tf(np.ascontiguousarray(out[..., par[i], :])) *
-                              _tf(np.ascontiguousarray(loc[..., i, :])))._tf
-    return _tf(out)
+    if parents is None:  # a chain along the last axis (the binding checks that there is one)
+        parents = np.arange(loc.shape[-2] if loc.ndim > 1 else 0) - 1
+    return _tf(_core.rigid_chain(_parents_array(parents), loc))

@@ -36,6 +36,12 @@ def _out(q: np.ndarray, scalar_first: bool) -> np.ndarray:
     return np.ascontiguousarray(q[..., _TO_WXYZ]) if scalar_first else q
 
 
+def _unary(kernel, q, scalar_first: bool) -> np.ndarray:
+    """``kernel`` of the quaternions ``q`` ``(..., 4)``, read and written in the
+    component order ``scalar_first`` chooses."""
+    return _out(kernel(_q(q, "q", scalar_first)), scalar_first)
+
+
 def _pair(a, b, names):
     return broadcast_pair(a, a.shape[:-1], b, b.shape[:-1], lambda: f"Cannot broadcast `{names[0]}` of shape "
                           f"{a.shape} against `{names[1]}` of shape {b.shape}.")
@@ -61,7 +67,7 @@ def conj(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> conj([1, 2, 3, 4])
     array([-1., -2., -3.,  4.])
     """
-    return _out(_core.quaternion_conj(_q(q, "q", scalar_first)), scalar_first)
+    return _unary(_core.quaternion_conj, q, scalar_first)
 
 
 def inv(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -72,7 +78,7 @@ def inv(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> inv([0, 0, 0, 2])
     array([-0. , -0. , -0. ,  0.5])
     """
-    return _out(_core.quaternion_inv(_q(q, "q", scalar_first)), scalar_first)
+    return _unary(_core.quaternion_inv, q, scalar_first)
 
 
 def norm(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -94,7 +100,7 @@ def normalize(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> normalize([0, 0, 0, -3])
     array([ 0.,  0.,  0., -1.])
     """
-    return _out(_core.quaternion_normalize(_q(q, "q", scalar_first)), scalar_first)
+    return _unary(_core.quaternion_normalize, q, scalar_first)
 
 
 def dot(p, q, *, scalar_first: bool = False) -> np.ndarray:
@@ -117,7 +123,7 @@ def exp(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> exp([0, 0, np.pi / 2, 0]).round(12)
     array([0., 0., 1., 0.])
     """
-    return _out(_core.quaternion_exp(_q(q, "q", scalar_first)), scalar_first)
+    return _unary(_core.quaternion_exp, q, scalar_first)
 
 
 def log(q, *, scalar_first: bool = False) -> np.ndarray:
@@ -130,7 +136,7 @@ def log(q, *, scalar_first: bool = False) -> np.ndarray:
     >>> log([0, 0, 1, 0]).round(6)
     array([0.      , 0.      , 1.570796, 0.      ])
     """
-    return _out(_core.quaternion_log(_q(q, "q", scalar_first)), scalar_first)
+    return _unary(_core.quaternion_log, q, scalar_first)
 
 
 def pow(q, t, *, scalar_first: bool = False) -> np.ndarray:

@@ -92,22 +92,15 @@ def test_golden_quat_to_matrix(case):
     np.testing.assert_allclose(m, case["matrix"], rtol=0, atol=GOLD_ATOL)
 
 
-def test_golden_quat_to_rotvec(case):
-    rv = KR.from_quat(case["quat"]).as_rotvec()
-    g = np.asarray(case["rotvec"])
-    err = _norm_rel_err(rv, g)
+@pytest.mark.parametrize("form", ["rotvec", "mrp"])
+def test_golden_quat_to_rotvec_and_mrp(case, form):
+    """``as_rotvec`` / ``as_mrp`` against the golden values (at a half turn either sign)."""
+    got = getattr(KR.from_quat(case["quat"]), "as_" + form)()
+    g = np.asarray(case[form])
+    err = _norm_rel_err(got, g)
     if _half_turn(case):
-        err = min(err, _norm_rel_err(rv, -g))
-    assert err <= GOLD_ATOL, f"{rv} vs golden {g}"
-
-
-def test_golden_quat_to_mrp(case):
-    p = KR.from_quat(case["quat"]).as_mrp()
-    g = np.asarray(case["mrp"])
-    err = _norm_rel_err(p, g)
-    if _half_turn(case):
-        err = min(err, _norm_rel_err(p, -g))
-    assert err <= GOLD_ATOL, f"{p} vs golden {g}"
+        err = min(err, _norm_rel_err(got, -g))
+    assert err <= GOLD_ATOL, f"{form} {got} vs golden {g}"
 
 
 def test_golden_magnitude(case):

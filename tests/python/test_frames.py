@@ -174,6 +174,15 @@ def test_chain_tree_vs_hand_fk(name, lead):
     np.testing.assert_allclose(frames.to_global(got, p), ref_p, rtol=0, atol=1e-12)
 
 
+def test_chain_many_frames_vs_hand_fk():
+    # 20,000 runs of a 5-joint tree: the kernel splits them over threads
+    parents = [-1, 0, 1, 1, 3]
+    q = random_quats((20000, 5), 20)
+    t = random_vectors((20000, 5), 21)
+    got = frames.chain(KT.from_components(t, KR.from_quat(q)), parents=parents)
+    np.testing.assert_allclose(got.as_matrix(), _hand_fk(homog(q, t), parents), rtol=0, atol=1e-12)
+
+
 def test_chain_parents_as_array_and_default_equal():
     q = random_quats((3, 4), 16)
     t = random_vectors((3, 4), 17)

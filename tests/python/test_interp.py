@@ -184,27 +184,16 @@ def test_slerp_matches_scipy(qa, qb, t):
     assert_same_rotation(interp.rotvec_offset(a, b, t), ref, atol=1e-13)
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_slerp_extrapolates_along_the_geodesic(seed):
-    # t outside [0, 1]: a * (a^-1 b)^t, built with scipy
+@pytest.mark.parametrize("t", [T_GRID, np.linspace(-1.0, 2.0, 31)], ids=["inside", "extrapolated"])
+@pytest.mark.parametrize("seed", range(5))
+def test_slerp_and_rotvec_offset_follow_the_geodesic(seed, t):
+    # scipy's explicit construction a * exp(t log(a^-1 b)); t outside [0, 1] extrapolates
     q = random_quats(2, 35 + seed)
     a, b = KR.from_quat(q[0]), KR.from_quat(q[1])
-    t = np.linspace(-1.0, 2.0, 31)
     sa, sb = SR.from_quat(q[0]), SR.from_quat(q[1])
     ref = sa * SR.from_rotvec(t[:, None] * (sa.inv() * sb).as_rotvec())
     assert_same_rotation(interp.slerp(a, b, t), ref, atol=1e-14)
     assert_same_rotation(interp.rotvec_offset(a, b, t), ref, atol=1e-14)
-
-
-@pytest.mark.parametrize("seed", range(5))
-def test_rotvec_offset_equals_slerp(seed):
-    q = random_quats(2, 40 + seed)
-    a, b = KR.from_quat(q[0]), KR.from_quat(q[1])
-    assert_same_rotation(interp.rotvec_offset(a, b, T_GRID), interp.slerp(a, b, T_GRID), atol=1e-14)
-    # and scipy's explicit construction a * exp(t log(a^-1 b))
-    sa, sb = SR.from_quat(q[0]), SR.from_quat(q[1])
-    ref = sa * SR.from_rotvec(T_GRID[:, None] * (sa.inv() * sb).as_rotvec())
-    assert_same_rotation(interp.rotvec_offset(a, b, T_GRID), ref, atol=1e-14)
 
 
 def test_batched_slerp_vs_scipy_elementwise():
@@ -344,10 +333,14 @@ def transforms(n, seed, scale=3.0):
     return q, t, KT.from_components(t, KR.from_quat(q)), ST.from_components(t, SR.from_quat(q))
 
 
+def endpoints(seed):
+    """Two single transforms (as ``transforms``) to interpolate between."""
+    return transforms((), seed), transforms((), seed + 10)
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_sclerp_vs_scipy_screw(seed):
-    qa, ta, ka, sa = transforms((), 70 + seed)
-    qb, tb, kb, sb = transforms((), 80 + seed)
+    (qa, ta, ka, sa), (qb, tb, kb, sb) = endpoints(70 + seed)
     t = np.linspace(0, 1, 101)
     got = interp.sclerp(ka, kb, t)
     assert got.shape == (101,)
@@ -378,8 +371,7 @@ def test_sclerp_matches_scipy_screw(ta, tb, t):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_sclerp_endpoints(seed):
-    _, _, ka, _ = transforms((), 90 + seed)
-    _, _, kb, _ = transforms((), 95 + seed)
+    (_, _, ka, _), (_, _, kb, _) = endpoints(90 + seed)
     np.testing.assert_allclose(interp.sclerp(ka, kb, 0.0).as_matrix(), ka.as_matrix(), rtol=0, atol=1e-15)
     np.testing.assert_allclose(interp.sclerp(ka, kb, 1.0).as_matrix(), kb.as_matrix(), rtol=0, atol=1e-15)
     assert interp.sclerp(ka, kb, 0.5).single
@@ -416,8 +408,7 @@ def test_sclerp_batched_vs_scipy():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_decoupled_lerp_vs_scipy(seed):
-    qa, ta, ka, _ = transforms((), 110 + seed)
-    qb, tb, kb, _ = transforms((), 120 + seed)
+    (qa, ta, ka, _), (qb, tb, kb, _) = endpoints(110 + seed)
     t = np.linspace(0, 1, 51)
     got = interp.decoupled_lerp(ka, kb, t)
     np.testing.assert_allclose(got.translation, (1 - t)[:, None] * ta + t[:, None] * tb, rtol=0, atol=1e-14)

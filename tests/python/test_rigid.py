@@ -317,6 +317,24 @@ def test_mean_negative_axis_vs_scipy(shape, axis):
     assert_tf(k.mean(weights=w, axis=axis), s.mean(weights=w, axis=axis))
 
 
+def test_mean_many_groups_vs_scipy():
+    # 300 means of 7 transforms each: the core's groups run in parallel
+    _, t, k, s = make((300, 7), 49, scale=1e3)
+    w = np.random.default_rng(50).uniform(0.0, 3, (300, 7))
+    assert_tf(k.mean(axis=1), s.mean(axis=1), atol=1e-10)
+    assert_tf(k.mean(weights=w, axis=1), s.mean(weights=w, axis=1), atol=1e-10)
+    np.testing.assert_allclose(k.mean(weights=w, axis=1).translation,
+                               np.sum(w[..., None] * t, axis=1) / np.sum(w, axis=1)[:, None], rtol=1e-15, atol=1e-12)
+
+
+def test_mean_axis_errors_as_scipy():
+    _, _, k, s = make((3,), 51)
+    _both_raise_matching(ValueError, lambda: k.mean(axis=1), lambda: s.mean(axis=1),
+                         r"^axis \(1,\) is out of bounds for transform with shape \(3,\)\.$")
+    _both_raise_matching(ValueError, lambda: k.mean(axis=1.5), lambda: s.mean(axis=1.5),
+                         r"^`axis` must be None, int, or tuple of ints\.$")
+
+
 def test_mean_single_vs_scipy():
     _, _, k, s = make((), 27)
     assert_tf(k.mean(), s.mean())

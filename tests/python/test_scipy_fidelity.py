@@ -188,6 +188,29 @@ def test_pow_array_exponent_errors_as_scipy():
 # ------------------------------------------------------------------ Davenport
 
 
+_NOT_ORTHOGONAL = [[1.0, 0, 0], [1, 1, 0], [0, 0, 1]]
+
+
+@pytest.mark.parametrize(
+    "axes, angles",
+    [
+        (np.eye(4, 3), [1.0, 2, 3]),  # 4 axes, 3 angles: the count first
+        (np.zeros((0, 3)), [1.0, 2, 3]),
+        (np.ones((2, 5, 3)), np.ones((2, 5))),  # N-D axes sets of 5
+        (_NOT_ORTHOGONAL, [1.0, 2]),  # the orthogonality before the angles
+        (np.stack([np.eye(3), _NOT_ORTHOGONAL]), np.ones((2, 3))),
+        (np.stack([np.eye(3)] * 2), np.ones((2, 2))),  # then the angles
+    ],
+    ids=["4_axes", "no_axes", "nd_5_axes", "not_orthogonal", "nd_not_orthogonal", "angles"],
+)
+def test_davenport_errors_in_scipys_order(axes, angles):
+    with pytest.raises(ValueError) as want:
+        SR.from_davenport(axes, "e", angles)
+    with pytest.raises(ValueError) as got:
+        KR.from_davenport(axes, "e", angles)
+    assert str(got.value) == str(want.value)
+
+
 def test_davenport_nd_axes_match_scipy():
     rng = np.random.default_rng(0)
     axes = SR.from_quat(rng.normal(size=(4, 1, 4))).as_matrix()

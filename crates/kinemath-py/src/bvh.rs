@@ -1,12 +1,14 @@
 //! Bindings for reading and writing BVH files.
 
-use crate::skeleton::{frames_joints, pair, Pair};
-use crate::{leading, new_array, run, slice, to_py_err, Flag};
+use crate::skeleton::{frames_joints, joints_by_3, pair, Pair};
+use crate::{count, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
+
+type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 
 /// The parsed parts of a BVH file, in the order `bvh_write` takes them.
 type Parsed<'py> = (
@@ -95,12 +97,11 @@ fn bvh_write<'py>(
             "names, parents, channels and end_site must have one entry per joint",
         ));
     }
-    if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
-    }
+    joints_by_3(&offsets, "offsets", j)?;
     let off = slice(&offsets, "offsets")?;
+    let (chans, c) = parse_channels(&channels)?;
     let mut joints = Vec::with_capacity(j);
-    for (k, chans) in parse_channels(&channels)?.into_iter().enumerate() {
+    for (k, chans) in chans.into_iter().enumerate() {
         let parent = match parents[k] {
             p if p < 0 => None,
             p => Some(p as usize),
@@ -113,14 +114,11 @@ fn bvh_write<'py>(
             is_end_site: end_site[k],
         });
     }
-    let lead = leading(&values, "values", &[joints.iter().map(|jt| jt.channels.len()).sum()])?;
-    if lead.len() != 1 {
-        return Err(PyValueError::new_err("Expected `values` to have shape (F, C)"));
-    }
+    let frames = count(&values, "values", "F", &[c])?;
     let mut b = Bvh {
         joints,
         frame_time,
-        frames: lead[0],
+        frames,
         motion: slice(&values, "values")?.to_vec(),
         name_encoding,
     };
@@ -131,8 +129,9 @@ fn bvh_write<'py>(
     Ok(PyBytes::new(py, &bytes))
 }
 
-fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
-    channels
+/// The channels of each joint from their labels, and their total count.
+fn parse_channels(channels: &[Vec<String>]) -> PyResult<(Vec<Vec<Channel>>, usize)> {
+    let parsed: Vec<Vec<Channel>> = channels
         .iter()
         .map(|labels| {
             labels
@@ -143,7 +142,9 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
                 })
                 .collect()
         })
-        .collect()
+        .collect::<PyResult<_>>()?;
+    let total = parsed.iter().map(Vec::len).sum();
+    Ok((parsed, total))
 }
 
 /// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
@@ -152,19 +153,13 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
 fn bvh_local_pose<'py>(
     py: Python<'py>,
     channels: Vec<Vec<String>>,
-    offsets: PyReadonlyArrayDyn<'py, f64>,
-    values: PyReadonlyArrayDyn<'py, f64>,
+    offsets: Arr<'py>,
+    values: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
     let j = channels.len();
-    if leading(&offsets, "offsets", &[3])? != [j] {
-        return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
-    }
-    let chans = parse_channels(&channels)?;
-    let c: usize = chans.iter().map(|x| x.len()).sum();
-    let lead = leading(&values, "values", &[c])?;
-    if lead.len() != 1 {
-        return Err(PyValueError::new_err(format!("Expected `values` to have shape (F, {c})")));
-    }
+    joints_by_3(&offsets, "offsets", j)?;
+    let (chans, c) = parse_channels(&channels)?;
+    let f = count(&values, "values", "F", &[c])?;
     let off = slice(&offsets, "offsets")?;
     let joints: Vec<Joint> = chans
         .into_iter()
@@ -177,7 +172,6 @@ fn bvh_local_pose<'py>(
             is_end_site: false,
         })
         .collect();
-    let f = lead[0];
     let v = slice(&values, "values")?;
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
 }
@@ -188,12 +182,11 @@ fn bvh_local_pose<'py>(
 fn bvh_encode_pose<'py>(
     py: Python<'py>,
     channels: Vec<Vec<String>>,
-    rotations: PyReadonlyArrayDyn<'py, f64>,
-    translations: PyReadonlyArrayDyn<'py, f64>,
+    rotations: Arr<'py>,
+    translations: Arr<'py>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let j = channels.len();
-    let chans = parse_channels(&channels)?;
-    let c: usize = chans.iter().map(|x| x.len()).sum();
+    let (chans, c) = parse_channels(&channels)?;
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     if frames_joints(&translations, "translations", 3, j)? != f {
         return Err(PyValueError::new_err(

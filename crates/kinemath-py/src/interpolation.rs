@@ -6,7 +6,7 @@
 //! interpolation parameters `t` of shape `(...)`. Operands broadcast numpy-style
 //! over their leading shapes ([`crate::broadcast_call`]).
 
-use crate::{leading, new_array, py_shape, run, slice, ternary, to_py_err, unary, Flag};
+use crate::{count, new_array, py_shape, run, slice, to_py_err, unary, Flag};
 use kinemath::interpolation as interp;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -14,20 +14,6 @@ use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
-
-/// [`crate::ternary`] for the quaternion interpolations: `p, q (..., 4)`, `t (...)`, out `(..., 4)`.
-fn quat_pair<'py, F>(
-    py: Python<'py>,
-    p: &Arr<'py>,
-    q: &Arr<'py>,
-    t: &Arr<'py>,
-    kernel: F,
-) -> Out<'py>
-where
-    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
-{
-    ternary(py, (p, "p", &[4]), (q, "q", &[4]), (t, "t", &[]), &[4], kernel)
-}
 
 /// The length of a 1-D `times` array, with a clear error otherwise.
 fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
@@ -40,18 +26,13 @@ fn times_len(times: &Arr<'_>, name: &str) -> PyResult<usize> {
     }
 }
 
-/// Checks the shapes of keyframes `times (N,)` and `quat (M, 4)`; returns N. The
-/// core checks the rest ([`interp::SlerpTable::new`]: `M == N`, `N >= 2`, the
-/// times) with scipy's messages.
-fn keyframes_len(times: &Arr<'_>, quat: &Arr<'_>) -> PyResult<usize> {
+/// Keyframes `times (N,)` and `quat (M, 4)`: `N` and the two arrays' data, after
+/// checking their shapes. The core checks the rest ([`interp::SlerpTable::new`]:
+/// `M == N`, `N >= 2`, the times) with scipy's messages.
+fn keyframes<'a>(times: &'a Arr<'_>, quat: &'a Arr<'_>) -> PyResult<(usize, &'a [f64], &'a [f64])> {
     let n = times_len(times, "times")?;
-    if leading(quat, "quat", &[4])?.len() != 1 {
-        return Err(PyValueError::new_err(format!(
-            "Expected `quat` to have shape (N, 4), got {}.",
-            py_shape(quat.shape())
-        )));
-    }
-    Ok(n)
+    count(quat, "quat", "N", &[4])?;
+    Ok((n, slice(times, "times")?, slice(quat, "quat")?))
 }
 
 /// Marks a private array read-only before handing it to Python.
@@ -61,95 +42,55 @@ fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
 
 // ------------------------------------------------------------- interpolation
 
-/// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
-#[pyfunction]
-fn interpolation_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, (&a, "a", &[3]), (&b, "b", &[3]), (&t, "t", &[]), &[3], interp::lerp_batch)
-}
+kernel_fn!(
+    /// `(1 - t) a + t b` for vectors `a, b (..., 3)` and `t (...)`.
+    interpolation_lerp(a: [3], b: [3], t: []) -> [3], interp::lerp_batch
+);
 
-/// Binds a kernel of two quaternion operands `(..., 4)` and times `(...)`, with a
-/// `shortest` flag (default true) when the kernel takes one.
-macro_rules! quat_pair_fn {
-    ($(#[$doc:meta])* $name:ident, $kernel:path) => {
-        $(#[$doc])*
-        #[pyfunction]
-        fn $name<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-            quat_pair(py, &p, &q, &t, $kernel)
-        }
-    };
-    ($(#[$doc:meta])* $name:ident, $kernel:path, shortest) => {
-        $(#[$doc])*
-        #[pyfunction]
-        #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
-        fn $name<'py>(py: Python<'py>, p: Arr<'py>, q: Arr<'py>, t: Arr<'py>, shortest: Flag) -> Out<'py> {
-            let shortest = shortest.0;
-            quat_pair(py, &p, &q, &t, |a, b, c, o| $kernel(a, b, c, o, shortest))
-        }
-    };
-}
+kernel_fn!(
+    /// Raw 4-vector lerp of quaternions `p, q (..., 4)` at `t (...)`.
+    interpolation_quat_lerp(p: [4], q: [4], t: []) -> [4], interp::quat_lerp_batch
+);
 
-quat_pair_fn!(
-    /// Raw 4-vector lerp of quaternions `(..., 4)`.
-    interpolation_quat_lerp,
-    interp::quat_lerp_batch
+kernel_fn!(
+    /// Normalised lerp of unit quaternions (the short way with `shortest`).
+    #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+    interpolation_nlerp(p: [4], q: [4], t: []; shortest: Flag) -> [4],
+    move |a, b, c, o| interp::nlerp_batch(a, b, c, o, shortest.0)
 );
-quat_pair_fn!(
-    /// Normalised lerp of unit quaternions.
-    interpolation_nlerp,
-    interp::nlerp_batch,
-    shortest
+
+kernel_fn!(
+    /// Spherical linear interpolation of unit quaternions (the short way with `shortest`).
+    #[pyo3(signature = (p, q, t, shortest=Flag(true)))]
+    interpolation_slerp(p: [4], q: [4], t: []; shortest: Flag) -> [4],
+    move |a, b, c, o| interp::slerp_batch(a, b, c, o, shortest.0)
 );
-quat_pair_fn!(
-    /// Spherical linear interpolation of unit quaternions.
-    interpolation_slerp,
-    interp::slerp_batch,
-    shortest
-);
-quat_pair_fn!(
+
+kernel_fn!(
     /// Lerp of rotation vectors, mapped back to quaternions.
-    interpolation_rotvec_lerp,
-    interp::rotvec_lerp_batch
-);
-quat_pair_fn!(
-    /// `p exp(t log(p* q))` (scipy's Slerp construction).
-    interpolation_rotvec_offset,
-    interp::rotvec_offset_batch
+    interpolation_rotvec_lerp(p: [4], q: [4], t: []) -> [4], interp::rotvec_lerp_batch
 );
 
-/// Entry-wise lerp of matrices `(..., 3, 3)`.
-#[pyfunction]
-fn interpolation_matrix_lerp<'py>(
-    py: Python<'py>,
-    a: Arr<'py>,
-    b: Arr<'py>,
-    t: Arr<'py>,
-) -> Out<'py> {
-    ternary(
-        py,
-        (&a, "a", &[3, 3]),
-        (&b, "b", &[3, 3]),
-        (&t, "t", &[]),
-        &[3, 3],
-        interp::matrix_lerp_batch,
-    )
-}
+kernel_fn!(
+    /// `p exp(t log(p* q))` (scipy's Slerp construction).
+    interpolation_rotvec_offset(p: [4], q: [4], t: []) -> [4], interp::rotvec_offset_batch
+);
+
+kernel_fn!(
+    /// Entry-wise lerp of matrices `(..., 3, 3)`.
+    interpolation_matrix_lerp(a: [3, 3], b: [3, 3], t: []) -> [3, 3], interp::matrix_lerp_batch
+);
 
 /// Angles of `q_i* q_{i+1}` over `dt` for quaternions `(N, 4)`; returns `(N - 1,)`.
 #[pyfunction]
 fn interpolation_angular_speed<'py>(py: Python<'py>, quat: Arr<'py>, dt: f64) -> Out<'py> {
-    let lead = leading(&quat, "quat", &[4])?;
-    if lead.len() != 1 {
-        return Err(PyValueError::new_err(format!(
-            "Expected `quat` to have shape (N, 4), got {}.",
-            py_shape(quat.shape())
-        )));
-    }
+    let n = count(&quat, "quat", "N", &[4])?;
     let q = slice(&quat, "quat")?;
-    let out = new_array(py, &[lead[0].saturating_sub(1)]);
+    let out = new_array(py, &[n.saturating_sub(1)]);
     {
         let mut guard = out.readwrite();
         let o = guard.as_slice_mut().expect("fresh array is contiguous");
-        run(py, lead[0], || interp::angular_speed(q, dt, o)).map_err(to_py_err)?;
+        run(py, n, || interp::angular_speed(q, dt, o)).map_err(to_py_err)?;
     }
     Ok(out)
 }
@@ -163,8 +104,7 @@ fn interpolation_slerp_keyframes<'py>(
     quat: Arr<'py>,
     t: Arr<'py>,
 ) -> Out<'py> {
-    keyframes_len(&times, &quat)?;
-    let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+    let (_, ts, qs) = keyframes(&times, &quat)?;
     unary(py, &t, "times", &[], &[4], |i, o| interp::slerp_keyframes(ts, qs, i, o))
 }
 
@@ -183,8 +123,7 @@ struct PySlerpTable {
 impl PySlerpTable {
     #[new]
     fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
-        let n = keyframes_len(&times, &quat)?;
-        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let (n, ts, qs) = keyframes(&times, &quat)?;
         let table = new_array(py, &[n, interp::SLERP_RECORD]);
         let bins = {
             let mut g = table.readwrite();
@@ -260,8 +199,7 @@ struct PyRotationSplineTable {
 impl PyRotationSplineTable {
     #[new]
     fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
-        let n = keyframes_len(&times, &quat)?;
-        let (ts, qs) = (slice(&times, "times")?, slice(&quat, "quat")?);
+        let (n, ts, qs) = keyframes(&times, &quat)?;
         let inner = run(py, n, || interp::RotationSplineTable::new(ts, qs)).map_err(to_py_err)?;
         Ok(PyRotationSplineTable { inner })
     }
@@ -310,16 +248,11 @@ impl PyRotationSplineTable {
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SLERP_RECORD", interp::SLERP_RECORD)?;
-    m.add_function(wrap_pyfunction!(interpolation_lerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_quat_lerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_nlerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_slerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_rotvec_lerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_rotvec_offset, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_matrix_lerp, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_angular_speed, m)?)?;
-    m.add_function(wrap_pyfunction!(interpolation_slerp_keyframes, m)?)?;
     m.add_class::<PySlerpTable>()?;
     m.add_class::<PyRotationSplineTable>()?;
-    Ok(())
+    register!(
+        m: interpolation_lerp, interpolation_quat_lerp, interpolation_nlerp, interpolation_slerp,
+        interpolation_rotvec_lerp, interpolation_rotvec_offset, interpolation_matrix_lerp,
+        interpolation_angular_speed, interpolation_slerp_keyframes
+    )
 }

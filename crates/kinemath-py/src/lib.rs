@@ -10,9 +10,10 @@ use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethod
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
-/// Defines a `#[pyfunction]` that runs one batch kernel over one or two array operands,
-/// each `(..., *trailing)`, into a new `(..., *tout)` array ([`unary`], [`binary`]):
-/// `kernel_fn!(quaternion_mul(p: [4], q: [4]) -> [4], kinemath::quaternion::mul_batch)`.
+/// Defines a `#[pyfunction]` that runs one batch kernel over array operands, each
+/// `(..., *trailing)`, into a new `(..., *tout)` array: one operand through [`unary`],
+/// several through [`broadcast_call`] (the kernel takes the operands' slices, then
+/// the output): `kernel_fn!(quaternion_mul(p: [4], q: [4]) -> [4], kinemath::quaternion::mul_batch)`.
 /// Scalar arguments follow a `;` (`(quat: [4]; n: f64)`) and may be used in the
 /// kernel expression; attributes (docs, `#[pyo3(signature = ...)]`) go first. The
 /// operands' Python names are the argument names.
@@ -28,16 +29,23 @@ macro_rules! kernel_fn {
             $crate::unary(py, &$a, stringify!($a), &$ta, &$tout, $kernel)
         }
     };
-    ($(#[$attr:meta])* $name:ident($a:ident: $ta:expr, $b:ident: $tb:expr $(; $($p:ident: $pt:ty),+)?) -> $tout:expr, $kernel:expr) => {
+    ($(#[$attr:meta])* $name:ident($a:ident: $ta:expr, $($b:ident: $tb:expr),+ $(; $($p:ident: $pt:ty),+)?) -> $tout:expr, $kernel:expr) => {
         #[pyfunction]
         $(#[$attr])*
         fn $name<'py>(
             py: Python<'py>,
             $a: numpy::PyReadonlyArrayDyn<'py, f64>,
-            $b: numpy::PyReadonlyArrayDyn<'py, f64>,
+            $($b: numpy::PyReadonlyArrayDyn<'py, f64>,)+
             $($($p: $pt),+)?
         ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
-            $crate::binary(py, (&$a, stringify!($a), &$ta), (&$b, stringify!($b), &$tb), &$tout, $kernel)
+            $crate::broadcast_call(
+                py,
+                [&$a, $(&$b),+],
+                [stringify!($a), $(stringify!($b)),+],
+                [&$ta[..], $(&$tb[..]),+],
+                &$tout,
+                |[$a, $($b),+], o| ($kernel)($a, $($b,)+ o),
+            )
         }
     };
 }
@@ -116,6 +124,29 @@ pub(crate) fn leading(
         )));
     }
     Ok(shape[..shape.len() - k].to_vec())
+}
+
+/// The core's [`kinemath::Error::Shape`] as a Python exception: "Expected `what` to
+/// have shape {expected}, got {shape}." with `shape` as Python prints it.
+pub(crate) fn shape_error(what: &'static str, expected: String, shape: &[usize]) -> PyErr {
+    to_py_err(kinemath::Error::Shape { what, expected, got: py_shape(shape) })
+}
+
+/// The length `N` of an array of shape `(N, *trailing)`, `N` spelt `letter` in the
+/// message of any other shape ([`leading`], then [`shape_error`]).
+pub(crate) fn count(
+    a: &PyReadonlyArrayDyn<'_, f64>,
+    what: &'static str,
+    letter: &str,
+    trailing: &[usize],
+) -> PyResult<usize> {
+    match leading(a, what, trailing)?.as_slice() {
+        [n] => Ok(*n),
+        _ => {
+            let dims: Vec<String> = trailing.iter().map(|d| d.to_string()).collect();
+            Err(shape_error(what, format!("({letter}, {})", dims.join(", ")), a.shape()))
+        }
+    }
 }
 
 /// A contiguous view of the array's data. A non-contiguous array raises TypeError,
@@ -234,39 +265,39 @@ where
     Ok(out)
 }
 
-/// One operand of [`binary`] / [`ternary`]: the array, its name in messages and its
-/// trailing shape (`(..., *trailing)`).
-pub(crate) type Operand<'a, 'py> = (&'a PyReadonlyArrayDyn<'py, f64>, &'a str, &'a [usize]);
-
-/// [`broadcast_call`] of a binary kernel.
-pub(crate) fn binary<'py, F>(
+/// Runs a mean kernel (`rotation::mean_batch`, `rigid::mean_batch`) over `data` of
+/// shape `(G, K, width)`, with `weights (G, K)` or None: `G` means of `K` elements
+/// each, returned as `(G, width)`.
+pub(crate) fn group_means<'py, F>(
     py: Python<'py>,
-    (a, na, ta): Operand<'_, 'py>,
-    (b, nb, tb): Operand<'_, 'py>,
-    tout: &[usize],
+    data: &PyReadonlyArrayDyn<'py, f64>,
+    what: &'static str,
+    width: usize,
+    weights: Option<&PyReadonlyArrayDyn<'py, f64>>,
     kernel: F,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
 where
-    F: FnOnce(&[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+    F: FnOnce(&[f64], Option<&[f64]>, usize, &mut [f64]) -> kinemath::Result<()> + Send,
 {
-    broadcast_call(py, [a, b], [na, nb], [ta, tb], tout, |[x, y], o| kernel(x, y, o))
-}
-
-/// [`broadcast_call`] of a ternary kernel.
-pub(crate) fn ternary<'py, F>(
-    py: Python<'py>,
-    (a, na, ta): Operand<'_, 'py>,
-    (b, nb, tb): Operand<'_, 'py>,
-    (c, nc, tc): Operand<'_, 'py>,
-    tout: &[usize],
-    kernel: F,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
-where
-    F: FnOnce(&[f64], &[f64], &[f64], &mut [f64]) -> kinemath::Result<()> + Send,
-{
-    broadcast_call(py, [a, b, c], [na, nb, nc], [ta, tb, tc], tout, |[x, y, z], o| {
-        kernel(x, y, z, o)
-    })
+    let (g, k) = match leading(data, what, &[width])?.as_slice() {
+        &[g, k] => (g, k),
+        _ => return Err(shape_error(what, format!("(G, K, {width})"), data.shape())),
+    };
+    let x = slice(data, what)?;
+    let w = match weights {
+        Some(w) if w.shape() != [g, k] => {
+            return Err(shape_error("weights", format!("({g}, {k})"), w.shape()));
+        }
+        Some(w) => Some(slice(w, "weights")?),
+        None => None,
+    };
+    let out = new_array(py, &[g, width]);
+    {
+        let mut guard = out.readwrite();
+        let o = guard.as_slice_mut().expect("fresh array is contiguous");
+        run(py, g * k, || kernel(x, w, k, o)).map_err(to_py_err)?;
+    }
+    Ok(out)
 }
 
 #[pymodule]

@@ -7,9 +7,11 @@
 //! interpolation parameters `t` of shape `(...)`. Operands broadcast numpy-style
 //! over their leading shapes ([`crate::broadcast_call`]).
 
-use crate::{binary, ternary, unary, Flag};
+use crate::skeleton::parents_slice;
+use crate::{group_means, leading, unary, Flag};
 use kinemath::rigid;
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{PyArrayDyn, PyReadonlyArray1, PyReadonlyArrayDyn};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
@@ -69,17 +71,10 @@ fn rigid_from_matrix<'py>(
     })
 }
 
-/// Translations `(..., 3)` and unit quaternions `(..., 4)` to transforms `(..., 7)`.
-#[pyfunction]
-fn rigid_from_components<'py>(py: Python<'py>, translation: Arr<'py>, quat: Arr<'py>) -> Out<'py> {
-    binary(
-        py,
-        (&translation, "translation", &[3]),
-        (&quat, "quat", &[4]),
-        &[7],
-        rigid::from_components_batch,
-    )
-}
+kernel_fn!(
+    /// Translations `(..., 3)` and unit quaternions `(..., 4)` to transforms `(..., 7)`.
+    rigid_from_components(translation: [3], quat: [4]) -> [7], rigid::from_components_batch
+);
 
 kernel_fn!(
     /// The rotation parts of transforms `(..., 7)` as quaternions `(..., 4)`, with the
@@ -123,16 +118,42 @@ kernel_fn!(
     rigid_pow(tf: [7]; n: f64) -> [7], move |i, o| rigid::pow_batch(i, o, n)
 );
 
-/// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
+kernel_fn!(
+    /// Screw linear interpolation `a (a^-1 b)^t` of transforms `(..., 7)`, `t (...)`.
+    rigid_sclerp(a: [7], b: [7], t: []) -> [7], rigid::sclerp_batch
+);
+
+kernel_fn!(
+    /// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
+    rigid_decoupled_lerp(a: [7], b: [7], t: []) -> [7], rigid::decoupled_lerp_batch
+);
+
+/// Global frames `(..., J, 7)` of local ones along the tree `parents (J,)`
+/// (topological, `-1` for roots; [`rigid::chain_batch`]).
 #[pyfunction]
-fn rigid_sclerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, (&a, "a", &[7]), (&b, "b", &[7]), (&t, "t", &[]), &[7], rigid::sclerp_batch)
+fn rigid_chain<'py>(
+    py: Python<'py>,
+    parents: PyReadonlyArray1<'py, i64>,
+    local: Arr<'py>,
+) -> Out<'py> {
+    let par = parents_slice(&parents)?;
+    match leading(&local, "local", &[7])?.last() {
+        None => Err(PyValueError::new_err(
+            "`local` must hold at least one transform along its last axis",
+        )),
+        Some(&j) if j != par.len() => {
+            Err(PyValueError::new_err(format!("Expected {j} parents, got {}.", par.len())))
+        }
+        Some(_) => unary(py, &local, "local", &[7], &[7], |i, o| rigid::chain_batch(par, i, o)),
+    }
 }
 
-/// Translation lerp + rotation slerp of transforms `(..., 7)`, `t (...)`.
+/// Means of transforms `(G, K, 7)` over `K` ([`rigid::mean_batch`]); `weights` is
+/// `(G, K)` or None.
 #[pyfunction]
-fn rigid_decoupled_lerp<'py>(py: Python<'py>, a: Arr<'py>, b: Arr<'py>, t: Arr<'py>) -> Out<'py> {
-    ternary(py, (&a, "a", &[7]), (&b, "b", &[7]), (&t, "t", &[]), &[7], rigid::decoupled_lerp_batch)
+#[pyo3(signature = (tf, weights=None))]
+fn rigid_mean<'py>(py: Python<'py>, tf: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
+    group_means(py, &tf, "tf", 7, weights.as_ref(), rigid::mean_batch)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -141,6 +162,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         rigid_compose, rigid_inv, rigid_apply, rigid_apply_matrix, rigid_to_matrix,
         rigid_from_matrix, rigid_from_components, rigid_rotation, rigid_to_exp_coords,
         rigid_from_exp_coords, rigid_to_dual_quat, rigid_from_dual_quat,
-        rigid_normalize_dual_quat, rigid_pow, rigid_sclerp, rigid_decoupled_lerp
+        rigid_normalize_dual_quat, rigid_pow, rigid_sclerp, rigid_decoupled_lerp, rigid_chain,
+        rigid_mean
     )
 }

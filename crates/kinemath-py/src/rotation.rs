@@ -1,8 +1,8 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`: `rotation_op` runs
 //! `kinemath::rotation::op_batch` (or `rotation::op`).
 
-use crate::{leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
-use kinemath::euler::EulerSeq;
+use crate::{group_means, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
+use kinemath::euler::{self, EulerSeq};
 use kinemath::rotation;
 use kinemath::{Quat, Vec3};
 use numpy::ndarray::IxDyn;
@@ -85,21 +85,26 @@ fn rotation_from_euler<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale:
     angles_to_quat(py, angles, s.len, |i, o| rotation::from_euler_batch(&s, i, o, scale))
 }
 
-/// Returns `(angles, number of rotations at a gimbal lock)`.
-#[pyfunction]
-fn rotation_to_euler<'py>(
-    py: Python<'py>,
-    seq: &str,
-    quat: Arr<'py>,
-    scale: f64,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
-    let s = EulerSeq::parse_three(seq).map_err(to_py_err)?;
+/// `(angles (..., 3), number of rotations at a gimbal lock)`.
+type Angles<'py> = PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)>;
+
+/// Runs a quaternion-to-angles kernel that counts the gimbal locks over `quat (..., 4)`.
+fn quat_to_angles<'py, F>(py: Python<'py>, quat: Arr<'py>, kernel: F) -> Angles<'py>
+where
+    F: FnOnce(&[f64], &mut [f64]) -> kinemath::Result<usize> + Send,
+{
     let mut locked = 0;
     let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        locked = rotation::to_euler_batch(&s, i, o, scale)?;
+        locked = kernel(i, o)?;
         Ok(())
     })?;
     Ok((out, locked))
+}
+
+#[pyfunction]
+fn rotation_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) -> Angles<'py> {
+    let s = EulerSeq::parse_three(seq).map_err(to_py_err)?;
+    quat_to_angles(py, quat, |i, o| rotation::to_euler_batch(&s, i, o, scale))
 }
 
 /// The rows of an `(..., N)` array as fixed-size arrays (for small inputs such as
@@ -109,6 +114,22 @@ fn rows<const N: usize>(a: &Arr<'_>, name: &str) -> PyResult<Vec<[f64; N]>> {
     Ok(slice(a, name)?.chunks_exact(N).map(|c| std::array::from_fn(|i| c[i])).collect())
 }
 
+/// Checks Davenport axes `(..., k, 3)`, every set of `k` as the kernels do
+/// ([`euler::check_davenport_count`], [`euler::check_davenport_axes`]), so that
+/// `Rotation.from_davenport` reports them before the angles, in scipy's order.
+#[pyfunction]
+fn rotation_check_davenport_axes(axes: Arr<'_>) -> PyResult<()> {
+    let lead = leading(&axes, "axes", &[3])?;
+    let k = lead.last().copied().unwrap_or(1);
+    euler::check_davenport_count(k).map_err(to_py_err)?;
+    let ax: Vec<Vec3> = rows(&axes, "axes")?;
+    for set in ax.chunks_exact(k) {
+        euler::check_davenport_axes(set).map_err(to_py_err)?;
+    }
+    Ok(())
+}
+
+/// Davenport angles `(..., k)` about one set of `axes (k, 3)` to quaternions `(..., 4)`.
 #[pyfunction]
 fn rotation_from_davenport<'py>(
     py: Python<'py>,
@@ -117,14 +138,13 @@ fn rotation_from_davenport<'py>(
     angles: Arr<'py>,
     scale: f64,
 ) -> Out<'py> {
-    let extrinsic = extrinsic.0;
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
-    let k = ax.len();
-    angles_to_quat(py, angles, k, |i, o| {
-        rotation::from_davenport_batch(&ax, extrinsic, i, o, scale)
+    angles_to_quat(py, angles, ax.len(), |i, o| {
+        rotation::from_davenport_batch(&ax, extrinsic.0, i, o, scale)
     })
 }
 
+/// Quaternions `(..., 4)` to Davenport angles about one set of `axes (3, 3)`.
 #[pyfunction]
 fn rotation_to_davenport<'py>(
     py: Python<'py>,
@@ -132,15 +152,9 @@ fn rotation_to_davenport<'py>(
     extrinsic: Flag,
     quat: Arr<'py>,
     scale: f64,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, usize)> {
-    let extrinsic = extrinsic.0;
+) -> Angles<'py> {
     let ax: Vec<Vec3> = rows(&axes, "axes")?;
-    let mut locked = 0;
-    let out = unary(py, &quat, "quat", &[4], &[3], |i, o| {
-        locked = rotation::to_davenport_batch(&ax, extrinsic, i, o, scale)?;
-        Ok(())
-    })?;
-    Ok((out, locked))
+    quat_to_angles(py, quat, |i, o| rotation::to_davenport_batch(&ax, extrinsic.0, i, o, scale))
 }
 
 kernel_fn!(rotation_compose(p: [4], q: [4]) -> [4], rotation::compose_batch);
@@ -162,26 +176,7 @@ kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between
 #[pyfunction]
 #[pyo3(signature = (quat, weights=None))]
 fn rotation_mean<'py>(py: Python<'py>, quat: Arr<'py>, weights: Option<Arr<'py>>) -> Out<'py> {
-    let lead = leading(&quat, "quat", &[4])?;
-    if lead.len() != 2 {
-        return Err(PyValueError::new_err("mean expects quaternions of shape (G, K, 4)"));
-    }
-    let (g, k) = (lead[0], lead[1]);
-    let q = slice(&quat, "quat")?;
-    let w = match &weights {
-        Some(w) => Some(slice(w, "weights")?),
-        None => None,
-    };
-    if w.is_some_and(|w| w.len() != g * k) {
-        return Err(PyValueError::new_err("`weights` must have one value per rotation"));
-    }
-    let out = new_array(py, &[g, 4]);
-    {
-        let mut guard = out.readwrite();
-        let o = guard.as_slice_mut().expect("fresh array");
-        run(py, g * k, || rotation::mean_batch(q, w, k, o)).map_err(to_py_err)?;
-    }
-    Ok(out)
+    group_means(py, &quat, "quat", 4, weights.as_ref(), rotation::mean_batch)
 }
 
 #[pyfunction]
@@ -265,7 +260,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m:
         rotation_from_quat, rotation_to_quat, rotation_to_matrix, rotation_from_matrix,
         rotation_from_rotvec, rotation_to_rotvec, rotation_from_mrp, rotation_to_mrp,
-        rotation_from_euler, rotation_to_euler, rotation_from_davenport,
+        rotation_from_euler, rotation_to_euler, rotation_check_davenport_axes, rotation_from_davenport,
         rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply,
         rotation_magnitude, rotation_pow, rotation_angle_between, rotation_mean,
         rotation_reduce, rotation_align_vectors, rotation_group

@@ -1,7 +1,7 @@
 //! Bindings of the rotation-vector functions not used by `Rotation`: `rotvec_op` runs
 //! `kinemath::rotvec::op_batch` (`kinemath.vec.rodrigues`).
 
-use crate::binary;
+use crate::broadcast_call;
 use kinemath::rotvec;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
@@ -13,7 +13,8 @@ type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 /// packed as `(..., 4)` (`[kx, ky, kz, angle]`).
 #[pyfunction]
 fn rotvec_rodrigues<'py>(py: Python<'py>, axis_angle: Arr<'py>, v: Arr<'py>) -> Out<'py> {
-    binary(py, (&axis_angle, "axis", &[4]), (&v, "v", &[3]), &[3], rotvec::rodrigues_batch)
+    let kernel = |[k, x]: [&[f64]; 2], o: &mut [f64]| rotvec::rodrigues_batch(k, x, o);
+    broadcast_call(py, [&axis_angle, &v], ["axis", "v"], [&[4], &[3]], &[3], kernel)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -237,14 +237,20 @@ pub fn from_quat(seq: &EulerSeq, q: &Quat) -> ([f64; 3], bool) {
     m.angles(q[3], q[m.i], q[m.j], q[m.k])
 }
 
-/// Checks Davenport axes: 1 to 3 of them, normalised (a zero axis is an error) and
-/// consecutive axes orthogonal within 1e-7. `kinemath.Rotation` checks the count of
-/// `axes` itself (scipy checks it before the angles' shape, which the Python layer
-/// checks too); here it guards the Rust API.
-pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
-    if axes.is_empty() || axes.len() > 3 {
-        return Err(Error::InvalidSequence(format!("Expected up to 3 axes, got {}", axes.len())));
+/// Checks the number of Davenport axes: 1 to 3 (scipy's message otherwise).
+pub fn check_davenport_count(k: usize) -> Result<()> {
+    if k == 0 || k > 3 {
+        return Err(Error::InvalidSequence(format!("Expected up to 3 axes, got {k}")));
     }
+    Ok(())
+}
+
+/// Checks Davenport axes: 1 to 3 of them ([`check_davenport_count`]), normalised (a
+/// zero axis is an error) and consecutive axes orthogonal within 1e-7; returns the
+/// unit axes. `kinemath.Rotation.from_davenport` runs it through the bindings before
+/// looking at the angles (scipy's order).
+pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
+    check_davenport_count(axes.len())?;
     let mut out = Vec::with_capacity(axes.len());
     for a in axes {
         out.push(
@@ -319,6 +325,21 @@ mod tests {
         "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX", "XYX", "XZX", "YXY", "YZY", "ZXZ", "ZYZ", "xyz",
         "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz",
     ];
+
+    #[test]
+    fn davenport_axes_are_checked_in_scipys_order() {
+        let x = [1.0, 0.0, 0.0];
+        let msg = |e: Error| e.to_string();
+        for k in [0, 4] {
+            let want = format!("Expected up to 3 axes, got {k}");
+            assert_eq!(check_davenport_count(k).map_err(msg), Err(want.clone()));
+            assert_eq!(check_davenport_axes(&vec![x; k]).map_err(msg), Err(want));
+        }
+        // the count before the orthogonality of (x, x)
+        assert!(check_davenport_axes(&[x, x]).unwrap_err().to_string().contains("orthogonal"));
+        assert!(check_davenport_axes(&[x; 4]).unwrap_err().to_string().contains("up to 3"));
+        assert_eq!(check_davenport_axes(&[[0.0, 0.0, 2.0]]).unwrap(), vec![[0.0, 0.0, 1.0]]);
+    }
 
     #[test]
     fn parse_rejects_bad_sequences() {

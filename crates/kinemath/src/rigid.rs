@@ -15,7 +15,7 @@
 //! [`decoupled_lerp`] uses [`crate::interpolation`] (which does not depend on this
 //! module).
 
-use crate::batch::{map, map2, map3, try_map};
+use crate::batch::{arr, check_len, check_out, for_pieces, map, map2, map3, try_map};
 use crate::error::{Error, Result};
 use crate::interpolation;
 use crate::quaternion::{self, IDENTITY};
@@ -504,6 +504,99 @@ pub fn decoupled_lerp_batch(a: &[f64], b: &[f64], t: &[f64], out: &mut [f64]) ->
     map3::<7, 7, 1, 7, _>(a, b, t, out, |x, y, s| decoupled_lerp(&tf(x), &tf(y), s[0]).to_array())
 }
 
+/// Global frames along a tree of transforms: `out_j = compose(out_p, local_j)` with
+/// `p = parents[j]`, a root's (`-1`) frame its local one, over runs of
+/// `J = parents.len()` transforms (`local` is `F * J * 7`), in parallel over runs.
+/// Each product is [`compose`] (renormalised), so a chain of `J` links drifts from
+/// the exact product by a few ulps per link, not more.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for parents out of topological order
+/// ([`crate::skeleton::check_parents`]); [`Error::Length`] when `local` is not a
+/// whole number of runs, [`Error::OutputLength`] for an output of another length.
+pub fn chain_batch(parents: &[i64], local: &[f64], out: &mut [f64]) -> Result<()> {
+    crate::skeleton::check_parents(parents)?;
+    let width = 7 * parents.len();
+    if width == 0 {
+        return check_out(out, local.len());
+    }
+    let runs = check_len("local", local.len(), width)?;
+    check_out(out, runs * width)?;
+    for_pieces(out, width, |first, o| {
+        let l = &local[first * width..first * width + o.len()];
+        for (lr, or) in l.chunks_exact(width).zip(o.chunks_exact_mut(width)) {
+            for (j, &p) in parents.iter().enumerate() {
+                let lj = tf(arr(&lr[7 * j..7 * j + 7]));
+                let g = match usize::try_from(p) {
+                    Ok(p) => compose(&tf(arr(&or[7 * p..7 * p + 7])), &lj),
+                    Err(_) => lj,
+                };
+                or[7 * j..7 * j + 7].copy_from_slice(&g.to_array());
+            }
+        }
+    });
+    Ok(())
+}
+
+/// Adds `x` to the compensated sum `(s, c)` (Neumaier's variant of Kahan's
+/// summation: the rounding error of each addition is kept in `c`).
+#[inline(always)]
+fn sum_into(s: &mut f64, c: &mut f64, x: f64) {
+    let t = *s + x;
+    *c += if s.abs() >= x.abs() { (*s - t) + x } else { (x - t) + *s };
+    *s = t;
+}
+
+/// The weighted mean of rigid transforms given as a flat 7-number buffer: the
+/// chordal mean of the rotations ([`rotation::mean`]: invariant under `q -> -q`) and
+/// the mean `sum_i w_i t_i / sum_i w_i` of the translations (unit weights without
+/// `weights`), summed with compensation so the error stays near one rounding for
+/// any count. Weights are non-negative (the caller checks); weights summing to zero
+/// give a NaN translation (`kinemath.RigidTransform.mean` raises scipy's
+/// ZeroDivisionError first). NaN in the input gives NaN.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for an empty set (scipy's message); [`Error::Length`]
+/// for a buffer that is not whole transforms, [`Error::Shape`] for weights of
+/// another count.
+pub fn mean(tfs: &[f64], weights: Option<&[f64]>) -> Result<Transform> {
+    let n = check_len("transforms", tfs.len(), 7)?;
+    if n == 0 {
+        return Err(Error::InvalidArgument("Mean of an empty transform set is undefined.".into()));
+    }
+    if let Some(w) = weights.filter(|w| w.len() != n) {
+        return Err(Error::Shape {
+            what: "weights",
+            expected: format!("({n},)"),
+            got: format!("({},)", w.len()),
+        });
+    }
+    let quats: Vec<f64> = tfs.chunks_exact(7).flat_map(|t| t[..4].iter().copied()).collect();
+    let rotation = rotation::mean(&quats, weights)?;
+    let (mut t, mut tc, mut w, mut wc) = ([0.0; 3], [0.0; 3], 0.0, 0.0);
+    for (i, x) in tfs.chunks_exact(7).enumerate() {
+        let wi = weights.map_or(1.0, |w| w[i]);
+        sum_into(&mut w, &mut wc, wi);
+        for c in 0..3 {
+            sum_into(&mut t[c], &mut tc[c], wi * x[4 + c]);
+        }
+    }
+    let total = w + wc;
+    Ok(Transform { rotation, translation: std::array::from_fn(|c| (t[c] + tc[c]) / total) })
+}
+
+/// [`mean`] over `groups` consecutive runs of `k` transforms each (`tfs` is
+/// `groups * k * 7`, `weights` has one entry per transform, `out` is `groups * 7`),
+/// in parallel over groups.
+///
+/// # Errors
+/// Those of [`mean`] (`k == 0` is an empty set), [`Error::OutputLength`].
+pub fn mean_batch(tfs: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f64]) -> Result<()> {
+    rotation::group_means::<7, 7>("transforms", tfs, weights, k, out, |x, w| {
+        mean(x, w).map(|t| t.to_array())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -814,5 +907,95 @@ mod tests {
             }
             prop_assert!(same_tf(&from_dual_quat(&to_dual_quat(&a)), &a, 1e-13));
         }
+    }
+
+    #[test]
+    fn chain_is_the_product_of_matrices_along_the_tree() {
+        let parents = [-1, 0, 1, 0, -1, 4];
+        let (runs, j) = (3, parents.len());
+        let local: Vec<Transform> = (0..runs * j)
+            .map(|i| {
+                let x = i as f64;
+                mk([0.3 * x.sin(), -0.7 + 0.1 * x, 0.5 * x.cos()], [x, 1.0 - x, 0.5 * x * x])
+            })
+            .collect();
+        let flat: Vec<f64> = local.iter().flat_map(|t| t.to_array()).collect();
+        let mut out = vec![0.0; flat.len()];
+        chain_batch(&parents, &flat, &mut out).unwrap();
+        for r in 0..runs {
+            let mut want: Vec<Mat4> = Vec::new();
+            for (i, &p) in parents.iter().enumerate() {
+                let m = to_matrix(&local[r * j + i]);
+                want.push(if p < 0 { m } else { mat4_mul(&want[p as usize], &m) });
+            }
+            for (i, w) in want.iter().enumerate() {
+                let got = tf(arr(&out[7 * (r * j + i)..7 * (r * j + i) + 7]));
+                assert!(close(to_matrix(&got).as_flattened(), w.as_flattened(), 1e-12), "{r} {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn chain_rejects_bad_parents_and_lengths() {
+        let one = Transform::IDENTITY.to_array();
+        let mut out = [0.0; 14];
+        assert!(matches!(
+            chain_batch(&[-1, 1], &[one, one].concat(), &mut out),
+            Err(Error::InvalidArgument(_))
+        ));
+        assert!(matches!(
+            chain_batch(&[-1, 0], &one, &mut out[..7]),
+            Err(Error::Length { what: "local", .. })
+        ));
+        assert!(matches!(
+            chain_batch(&[-1, 0], &[one, one].concat(), &mut out[..7]),
+            Err(Error::OutputLength { .. })
+        ));
+        assert!(chain_batch(&[], &[], &mut []).is_ok());
+    }
+
+    #[test]
+    fn mean_of_transforms_by_hand() {
+        // translations (0, 0, 0), (2, 0, 0), (4, 0, 3) with weights 1, 1, 2: (2.5, 0, 1.5).
+        // Rotations by a_i about z: the chordal mean maximises sum w_i cos(a_i - b), so it
+        // is the rotation about z by b = atan2(sum w_i sin a_i, sum w_i cos a_i).
+        let (angles, w) = ([-0.4, 0.2, 0.1], [1.0, 1.0, 2.0]);
+        let ts = [[0.0; 3], [2.0, 0.0, 0.0], [4.0, 0.0, 3.0]];
+        let flat: Vec<f64> =
+            (0..3).flat_map(|i| mk([0.0, 0.0, angles[i]], ts[i]).to_array()).collect();
+        let about_z = |w: [f64; 3]| {
+            let s: f64 = (0..3).map(|i| w[i] * angles[i].sin()).sum();
+            let c: f64 = (0..3).map(|i| w[i] * angles[i].cos()).sum();
+            mk([0.0, 0.0, s.atan2(c)], [0.0; 3]).rotation
+        };
+        let m = mean(&flat, Some(&w)).unwrap();
+        assert!(close(&m.translation, &[2.5, 0.0, 1.5], 1e-15));
+        assert!(quaternion::dot(&m.rotation, &about_z(w)).abs() > 1.0 - 1e-15);
+        let u = mean(&flat, None).unwrap();
+        assert!(close(&u.translation, &[2.0, 0.0, 1.0], 1e-15));
+        assert!(quaternion::dot(&u.rotation, &about_z([1.0; 3])).abs() > 1.0 - 1e-15);
+        // zero weights give a NaN translation; no transforms is an error
+        assert!(mean(&flat, Some(&[0.0; 3])).unwrap().translation.iter().all(|x| x.is_nan()));
+        let empty =
+            Err(Error::InvalidArgument("Mean of an empty transform set is undefined.".into()));
+        assert_eq!(mean(&[], None), empty);
+        assert_eq!(mean_batch(&[], None, 0, &mut []), empty.map(|_: Transform| ()));
+        assert!(matches!(mean(&flat, Some(&[1.0])), Err(Error::Shape { what: "weights", .. })));
+    }
+
+    #[test]
+    fn mean_batch_is_the_mean_of_each_group() {
+        let tfs: Vec<Transform> =
+            (0..6).map(|i| mk([0.1 * i as f64, 0.0, 0.2], [i as f64, 0.0, -(i as f64)])).collect();
+        let flat: Vec<f64> = tfs.iter().flat_map(|t| t.to_array()).collect();
+        let w = [1.0, 2.0, 3.0, 1.0, 0.5, 0.25];
+        let mut out = [0.0; 14];
+        mean_batch(&flat, Some(&w), 3, &mut out).unwrap();
+        for g in 0..2 {
+            let want = mean(&flat[21 * g..21 * (g + 1)], Some(&w[3 * g..3 * g + 3])).unwrap();
+            assert_eq!(tf(arr(&out[7 * g..7 * g + 7])), want);
+        }
+        // group 0 by hand: (0 + 2 + 6) / 6 along x
+        assert!((out[4] - 8.0 / 6.0).abs() < 1e-15);
     }
 }

@@ -633,22 +633,38 @@ pub fn angle_between_batch(p: &[f64], q: &[f64], out: &mut [f64]) -> Result<()> 
 /// Means over `groups` consecutive runs of `k` quaternions each (`weights` has one
 /// entry per quaternion), in parallel over groups.
 pub fn mean_batch(quats: &[f64], weights: Option<&[f64]>, k: usize, out: &mut [f64]) -> Result<()> {
+    group_means::<4, 4>("quaternions", quats, weights, k, out, mean)
+}
+
+/// The loop of the mean kernels ([`mean_batch`], [`crate::rigid::mean_batch`]):
+/// `mean` of each of `groups` consecutive runs of `k` elements of `N` numbers
+/// (`data` is `groups * k * N`, `weights` has one entry per element), written as `O`
+/// numbers per group, in parallel over groups. `k == 0` is an empty set: the error
+/// `mean` gives for one.
+pub(crate) fn group_means<const N: usize, const O: usize>(
+    what: &'static str,
+    data: &[f64],
+    weights: Option<&[f64]>,
+    k: usize,
+    out: &mut [f64],
+    mean: impl Fn(&[f64], Option<&[f64]>) -> Result<[f64; O]> + Sync,
+) -> Result<()> {
     if k == 0 {
-        return Err(empty_mean());
+        return mean(&[], None).map(|_| ());
     }
-    let groups = check_len("quaternions", quats.len(), 4 * k)?;
-    if out.len() != 4 * groups {
-        return Err(Error::OutputLength { expected: 4 * groups, got: out.len() });
+    let groups = check_len(what, data.len(), N * k)?;
+    if out.len() != O * groups {
+        return Err(Error::OutputLength { expected: O * groups, got: out.len() });
     }
     if let Some(w) = weights.filter(|w| w.len() != groups * k) {
         return Err(Error::Length { what: "weights", len: w.len(), width: groups * k });
     }
-    let results: Vec<Result<Quat>> = (0..groups)
+    let results: Vec<Result<[f64; O]>> = (0..groups)
         .into_par_iter()
         .with_min_len(64)
-        .map(|g| mean(&quats[g * 4 * k..(g + 1) * 4 * k], weights.map(|w| &w[g * k..(g + 1) * k])))
+        .map(|g| mean(&data[g * N * k..(g + 1) * N * k], weights.map(|w| &w[g * k..(g + 1) * k])))
         .collect();
-    for (o, r) in out.chunks_exact_mut(4).zip(results) {
+    for (o, r) in out.chunks_exact_mut(O).zip(results) {
         o.copy_from_slice(&r?);
     }
     Ok(())
