@@ -518,7 +518,11 @@ pub fn chain_batch(parents: &[i64], local: &[f64], out: &mut [f64]) -> Result<()
     crate::skeleton::check_parents(parents)?;
     let width = 7 * parents.len();
     if width == 0 {
-        return check_out(out, local.len());
+        // no joints: only empty runs (of which there may be any number)
+        return match local.len() {
+            0 => check_out(out, 0),
+            len => Err(Error::Length { what: "local", len, width }),
+        };
     }
     let runs = check_len("local", local.len(), width)?;
     check_out(out, runs * width)?;
@@ -952,6 +956,7 @@ mod tests {
             Err(Error::OutputLength { .. })
         ));
         assert!(chain_batch(&[], &[], &mut []).is_ok());
+        assert!(matches!(chain_batch(&[], &one, &mut out[..7]), Err(Error::Length { .. })));
     }
 
     #[test]
