@@ -361,16 +361,7 @@ def solve(
     target_positions,
     *,
     target_orientations: Rotation | None = None,
-    movable=None,
-    fixed: int | None = None,
-    method: str = "dls",
-    weights=None,
-    orientation_weights=None,
-    limits: dict | None = None,
-    tolerance: float = 1e-6,
-    angle_tolerance: float = 1e-6,
-    max_iterations: int | None = None,
-    from_previous: bool = False,
+    **problem,
 ):
     """Solves inverse kinematics for one pose or for every frame of a clip.
 
@@ -393,10 +384,11 @@ def solve(
     target_orientations : Rotation, shape (E,) or (F, E), optional
         Global orientations for the effectors; used where ``orientation_weights`` is
         positive (default 1 when orientations are given, else 0).
-    movable, fixed, method, weights, limits, tolerance, angle_tolerance, max_iterations, from_previous
-        As in :class:`Problem`.
-    orientation_weights : array_like, shape (E,), optional
-        Weights of the orientation errors (default 1 with ``target_orientations``).
+    **problem
+        The keyword arguments of :class:`Problem`: ``movable``, ``fixed``, ``method``,
+        ``weights``, ``orientation_weights`` (default 1 with ``target_orientations``,
+        else 0), ``limits``, ``tolerance``, ``angle_tolerance``, ``max_iterations``,
+        ``from_previous``.
 
     Returns
     -------
@@ -419,11 +411,7 @@ def solve(
     >>> np.abs(pos[0, 2] - [1, 1, 0]).max() < 1e-6
     np.True_
     """
-    if orientation_weights is None and target_orientations is None:
-        orientation_weights = 0.0
-    problem = Problem(
-        parents, effectors, movable=movable, fixed=fixed, method=method, weights=weights,
-        orientation_weights=orientation_weights, limits=limits, tolerance=tolerance,
-        angle_tolerance=angle_tolerance, max_iterations=max_iterations, from_previous=from_previous,
-    )
-    return problem.solve(local_rotations, local_translations, target_positions, target_orientations)
+    if problem.get("orientation_weights") is None and target_orientations is None:
+        problem["orientation_weights"] = 0.0
+    held = Problem(parents, effectors, **problem)
+    return held.solve(local_rotations, local_translations, target_positions, target_orientations)
