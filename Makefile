@@ -35,16 +35,27 @@ $(DEPS): requirements-dev.txt | $(PY)
 	$(PY) -m pip install -q -r requirements-dev.txt
 	touch $@
 
-build: $(DEPS)
-	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release -q
+# The extension is rebuilt when a Rust source or a build file is newer than the last
+# build (the Python sources are installed editable); `make build` always rebuilds.
+EXT         := $(VENV)/.extension-built
+EXT_SOURCES := $(shell find crates -name '*.rs') $(wildcard crates/*/Cargo.toml) Cargo.toml Cargo.lock pyproject.toml
+MATURIN     := VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release -q
 
-demo: build
+build: $(DEPS)
+	$(MATURIN)
+	touch $(EXT)
+
+$(EXT): $(DEPS) $(EXT_SOURCES)
+	$(MATURIN)
+	touch $@
+
+demo: $(EXT)
 	$(VENV)/bin/kinemath demo
 
 test-rust:
 	PROPTEST_RNG_SEED=$(PROPTEST_SEED) cargo test -p kinemath -q
 
-test-python: build browser
+test-python: $(EXT) browser
 	$(PY) -m pytest -p no:cacheprovider
 
 test: test-rust test-python
@@ -80,8 +91,8 @@ lint-fmt:
 lint-clippy:
 	cargo clippy --workspace --all-targets -- -D warnings
 
-# The stubs are checked against the extension as built, so this needs `build`.
-lint-stubs: build
+# The stubs are checked against the extension as built, so this needs the extension.
+lint-stubs: $(EXT)
 	$(PY) -m mypy.stubtest kinemath._core --allowlist tests/stubtest-allowlist.txt
 
 golden-check: $(DEPS)
