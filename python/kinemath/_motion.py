@@ -30,6 +30,12 @@ class Motion:
     frame_time : float
         Seconds per frame.
 
+    Notes
+    -----
+    ``values`` is the only state: local rotations and translations are decoded from it
+    on every call and never cached, so an in-place edit of ``values`` is seen by the
+    next call (CONVENTIONS.md, "Motion clips").
+
     Examples
     --------
     >>> import kinemath
@@ -85,20 +91,22 @@ class Motion:
 
     def _decode(self):
         """Local rotations ``(F, J, 4)`` and translations ``(F, J, 3)`` from the channel
-        values (decoded in the core on every call, so edits of ``values`` are seen)."""
+        values, decoded in the core on every call (nothing is cached, so edits of
+        ``values`` are always seen; see CONVENTIONS.md, "Motion clips")."""
         sk = self.skeleton
         return _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, self.values)
 
     @property
     def local_rotations(self) -> Rotation:
         """Each joint's rotation relative to its parent, a Rotation of shape (F, J)."""
-        return _raw(self._decode()[0].copy())
+        return _raw(self._decode()[0])
 
     @property
     def local_translations(self) -> np.ndarray:
         """Each joint's translation from its parent, shape (F, J, 3): the position
-        channels where the joint has them, else its offset."""
-        return self._decode()[1].copy()
+        channels where the joint has them, else its offset (no rotation is decoded)."""
+        sk = self.skeleton
+        return _core.bvh_local_translations([list(c) for c in sk.channels], sk.offsets, self.values)
 
     def write_bvh(self, path, *, decimals: int | None = None) -> None:
         """Write this motion as a BVH file; read -> write -> read is exact by default."""

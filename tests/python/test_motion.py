@@ -617,3 +617,21 @@ def test_from_local_reproduces_fk(name):
     g = Motion.from_local(m.skeleton, m.local_rotations, m.local_translations, m.frame_time)
     np.testing.assert_allclose(ref_fk(g)[0], ref_fk(m)[0], rtol=0, atol=1e-9)
     assert g.skeleton.channels == m.skeleton.channels
+
+
+def test_decoding_of_a_long_clip_of_several_orders_matches_scipy():
+    """Above the parallel threshold, joints of five rotation orders decoded in blocks of
+    frames; angles spread over many turns (the fast sine and cosine's whole range)."""
+    m = load("pybvh_humanik_test3.bvh")
+    reps = -(-_PAR_FRAMES // len(m))
+    rng = np.random.default_rng(5)
+    values = np.tile(m.values, (reps, 1)) + rng.uniform(-720, 720, (reps * len(m), m.values.shape[1]))
+    long = Motion(m.skeleton, values, m.frame_time)
+    rot, trans, shape = ref_local_rotations(long)
+    assert_same_rotation(long.local_rotations.as_quat().reshape(-1, 4), rot.as_quat(), atol=1e-13)
+    np.testing.assert_array_equal(long.local_translations, trans)
+    q, t = long.local_rotations, long.local_translations
+    assert q.shape == shape and t.shape == (*shape, 3)
+
+
+_PAR_FRAMES = kinemath._core.PAR_THRESHOLD // 60 + 17

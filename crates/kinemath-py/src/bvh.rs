@@ -146,27 +146,25 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<Vec<Vec<Channel>>> {
         .collect()
 }
 
-/// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
-/// values `(F, C)` (see `kinemath::bvh::decode_pose`), in parallel over frames.
-#[pyfunction]
-fn bvh_local_pose<'py>(
-    py: Python<'py>,
-    channels: Vec<Vec<String>>,
-    offsets: PyReadonlyArrayDyn<'py, f64>,
-    values: PyReadonlyArrayDyn<'py, f64>,
-) -> PyResult<Pair<'py>> {
+/// The joints (channels and offsets only) and the frame count of the arguments of
+/// `bvh_local_pose` / `bvh_local_translations`, checked.
+fn pose_joints(
+    channels: &[Vec<String>],
+    offsets: &PyReadonlyArrayDyn<'_, f64>,
+    values: &PyReadonlyArrayDyn<'_, f64>,
+) -> PyResult<(Vec<Joint>, usize)> {
     let j = channels.len();
-    if leading(&offsets, "offsets", &[3])? != [j] {
+    if leading(offsets, "offsets", &[3])? != [j] {
         return Err(PyValueError::new_err(format!("Expected `offsets` to have shape ({j}, 3)")));
     }
-    let chans = parse_channels(&channels)?;
+    let chans = parse_channels(channels)?;
     let c: usize = chans.iter().map(|x| x.len()).sum();
-    let lead = leading(&values, "values", &[c])?;
+    let lead = leading(values, "values", &[c])?;
     if lead.len() != 1 {
         return Err(PyValueError::new_err(format!("Expected `values` to have shape (F, {c})")));
     }
-    let off = slice(&offsets, "offsets")?;
-    let joints: Vec<Joint> = chans
+    let off = slice(offsets, "offsets")?;
+    let joints = chans
         .into_iter()
         .enumerate()
         .map(|(k, ch)| Joint {
@@ -177,9 +175,43 @@ fn bvh_local_pose<'py>(
             is_end_site: false,
         })
         .collect();
-    let f = lead[0];
+    Ok((joints, lead[0]))
+}
+
+/// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
+/// values `(F, C)` (see `kinemath::bvh::decode_pose`), in parallel over frames.
+#[pyfunction]
+fn bvh_local_pose<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: PyReadonlyArrayDyn<'py, f64>,
+    values: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Pair<'py>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let j = joints.len();
     let v = slice(&values, "values")?;
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
+}
+
+/// The local translations `(F, J, 3)` of `bvh_local_pose` alone, without decoding the
+/// rotations (see `kinemath::bvh::decode_translations`).
+#[pyfunction]
+fn bvh_local_translations<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: PyReadonlyArrayDyn<'py, f64>,
+    values: PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let j = joints.len();
+    let v = slice(&values, "values")?;
+    let out = new_array(py, &[f, j, 3]);
+    {
+        let mut g = out.readwrite();
+        let t = g.as_slice_mut().expect("fresh");
+        run(py, f * j, || bvh::decode_translations(&joints, v, t)).map_err(to_py_err)?;
+    }
+    Ok(out)
 }
 
 /// Channel values `(F, C)` encoding local rotations `(F, J, 4)` and translations
@@ -211,5 +243,5 @@ fn bvh_encode_pose<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: bvh_encode_pose, bvh_local_pose, bvh_parse, bvh_write)
+    register!(m: bvh_encode_pose, bvh_local_pose, bvh_local_translations, bvh_parse, bvh_write)
 }

@@ -397,15 +397,93 @@ impl Bvh {
     }
 }
 
+/// Joints of a pose whose rotation channels are about the same axes in the same
+/// order, for the channel codecs ([`decode_pose`], [`encode_pose`]): the axes, and
+/// per joint of the group its index and the columns of its rotation channels (in a
+/// motion row, `axes.len()` per joint).
+struct OrderGroup {
+    axes: Vec<usize>,
+    joints: Vec<usize>,
+    columns: Vec<usize>,
+}
+
+/// The joints of `channels` grouped by the axes of their rotation channels, in order
+/// of first appearance (joints without rotation channels form the group with no axes).
+fn order_groups<'a>(channels: impl Iterator<Item = &'a [Channel]>) -> Vec<OrderGroup> {
+    let mut groups: Vec<OrderGroup> = Vec::new();
+    let mut column = 0;
+    for (j, ch) in channels.enumerate() {
+        let axes: Vec<usize> = ch.iter().filter(|c| c.is_rotation()).map(|c| c.axis()).collect();
+        let g = match groups.iter().position(|g| g.axes == axes) {
+            Some(g) => g,
+            None => {
+                groups.push(OrderGroup { axes, joints: Vec::new(), columns: Vec::new() });
+                groups.len() - 1
+            }
+        };
+        groups[g].joints.push(j);
+        for c in ch {
+            if c.is_rotation() {
+                groups[g].columns.push(column);
+            }
+            column += 1;
+        }
+    }
+    groups
+}
+
+/// Frames per block of the channel codecs: blocks of about 4096 joint-frames, whose
+/// gathered angles and quaternions stay in the cache; blocks run in parallel for
+/// large inputs.
+fn block_frames(joints: usize) -> usize {
+    (4096 / joints.max(1)).max(1)
+}
+
+/// Runs `block(first_frame, out_block)` over blocks of [`block_frames`] frames of
+/// `out` (`width` numbers per frame), in parallel when `frames * joints` reaches
+/// [`PAR_THRESHOLD`].
+fn per_block<F>(out: &mut [f64], width: usize, joints: usize, block: F)
+where
+    F: Fn(usize, &mut [f64]) + Sync,
+{
+    if width == 0 {
+        return;
+    }
+    let bf = block_frames(joints);
+    let run = |(b, o): (usize, &mut [f64])| block(b * bf, o);
+    if out.len() / width * joints < PAR_THRESHOLD {
+        out.chunks_mut(bf * width).enumerate().for_each(run);
+    } else {
+        out.par_chunks_mut(bf * width).enumerate().for_each(run);
+    }
+}
+
+/// The number of frames of channel values `motion` for `nch` channels per row
+/// ([`Error::Length`] when it is not a whole number of rows); `fallback` when there are
+/// no channels.
+fn motion_frames(motion: &[f64], nch: usize, fallback: usize) -> Result<usize> {
+    if nch == 0 {
+        Ok(fallback)
+    } else if !motion.len().is_multiple_of(nch) {
+        Err(Error::Length { what: "motion", len: motion.len(), width: nch })
+    } else {
+        Ok(motion.len() / nch)
+    }
+}
+
 /// Decodes channel values (`F * C`, row-major, the channels of `joints` in order)
 /// into local joint transforms: rotations (`F * J * 4`, `[x, y, z, w]`) and
 /// translations (`F * J * 3`), frame-major.
 ///
 /// A joint's rotation is `R_c1(a1) R_c2(a2) ...` over its rotation channels in channel
 /// order (intrinsic, first channel leftmost; angles in degrees), the identity without
-/// rotation channels. Its translation is its `offset` with the components that have a
-/// position channel replaced by that channel's value. Only `channels` and `offset` of
-/// the joints are read. Runs in parallel over frames for large inputs.
+/// rotation channels: up to three channels are the intrinsic Euler sequence of their
+/// axes, decoded by the vectorised kernel of [`crate::rotation::from_euler_batch`]
+/// (half-angle sines and cosines of [`crate::fastmath::sin_cos`], within 2 ulp; the
+/// quaternion within a few ulp of the exact product). Its translation is its `offset`
+/// with the components that have a position channel replaced by that channel's value
+/// ([`decode_translations`]). Only `channels` and `offset` of the joints are read.
+/// Runs in parallel over blocks of frames for large inputs.
 ///
 /// # Errors
 /// [`Error::Length`] when `motion` is not a whole number of rows, [`Error::OutputLength`]
@@ -417,79 +495,112 @@ pub fn decode_pose(
     translations: &mut [f64],
 ) -> Result<()> {
     let nj = joints.len();
-    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
     if nj == 0 {
         return Ok(());
     }
-    let frames = if nch == 0 {
-        rotations.len() / (4 * nj)
-    } else if !motion.len().is_multiple_of(nch) {
-        return Err(Error::Length { what: "motion", len: motion.len(), width: nch });
-    } else {
-        motion.len() / nch
-    };
-    for (out, width) in [(&*rotations, 4), (&*translations, 3)] {
-        if out.len() != frames * nj * width {
-            return Err(Error::OutputLength { expected: frames * nj * width, got: out.len() });
+    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
+    let frames = motion_frames(motion, nch, rotations.len() / (4 * nj))?;
+    crate::skeleton::check_output(rotations, frames * nj * 4)?;
+    crate::skeleton::check_output(translations, frames * nj * 3)?;
+    decode_translations(joints, motion, translations)?;
+    let groups = order_groups(joints.iter().map(|j| &j.channels[..]));
+    let scale = std::f64::consts::PI / 180.0;
+    per_block(rotations, 4 * nj, nj, |f0, out| {
+        let nf = out.len() / (4 * nj);
+        let (mut angles, mut quats) = (Vec::new(), Vec::new());
+        for g in &groups {
+            let n = g.axes.len();
+            if n == 0 {
+                for f in 0..nf {
+                    for &j in &g.joints {
+                        out[4 * (f * nj + j)..4 * (f * nj + j) + 4]
+                            .copy_from_slice(&quaternion::IDENTITY);
+                    }
+                }
+                continue;
+            }
+            angles.clear();
+            for f in f0..f0 + nf {
+                let row = &motion[f * nch..(f + 1) * nch];
+                angles.extend(g.columns.iter().map(|&c| row[c]));
+            }
+            quats.resize(angles.len() / n * 4, 0.0);
+            if n <= 3 {
+                let mut axes = [0; 3];
+                axes[..n].copy_from_slice(&g.axes);
+                let seq = crate::euler::EulerSeq { axes, len: n, intrinsic: true };
+                crate::rotation::from_euler_batch(&seq, &angles, &mut quats, scale)
+                    .expect("lengths match");
+            } else {
+                // More than three rotation channels (a repeated axis, which `validate`
+                // rejects): the product of the elementary rotations.
+                for (a, q) in angles.chunks_exact(n).zip(quats.chunks_exact_mut(4)) {
+                    let mut p = quaternion::IDENTITY;
+                    for (&axis, &x) in g.axes.iter().zip(a) {
+                        let (s, c) = crate::fastmath::sin_cos(0.5 * x * scale);
+                        let mut e = [0.0, 0.0, 0.0, c];
+                        e[axis] = s;
+                        p = quaternion::mul(&p, &e);
+                    }
+                    q.copy_from_slice(&p);
+                }
+            }
+            let mut src = quats.chunks_exact(4);
+            for f in 0..nf {
+                for &j in &g.joints {
+                    let k = 4 * (f * nj + j);
+                    out[k..k + 4].copy_from_slice(src.next().expect("one per joint-frame"));
+                }
+            }
         }
+    });
+    Ok(())
+}
+
+/// The translations of [`decode_pose`] alone (`F * J * 3`), without decoding any
+/// rotation: each joint's `offset` with the components that have a position channel
+/// replaced by that channel's value. Runs in parallel over frames for large inputs.
+///
+/// # Errors
+/// [`Error::Length`] when `motion` is not a whole number of rows, [`Error::OutputLength`]
+/// for an output that does not hold its frames.
+pub fn decode_translations(
+    joints: &[Joint],
+    motion: &[f64],
+    translations: &mut [f64],
+) -> Result<()> {
+    let nj = joints.len();
+    if nj == 0 {
+        return Ok(());
     }
-    // Per joint: (axis, column) of each rotation channel, and the column of the
-    // position channel of each axis.
-    struct Decoder {
-        rotations: Vec<(usize, usize)>,
-        positions: [Option<usize>; 3],
-    }
+    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
+    let frames = motion_frames(motion, nch, translations.len() / (3 * nj))?;
+    crate::skeleton::check_output(translations, frames * nj * 3)?;
+    // Per joint: the column of the position channel of each axis.
     let mut column = 0;
-    let decoders: Vec<Decoder> = joints
+    let positions: Vec<[Option<usize>; 3]> = joints
         .iter()
         .map(|j| {
-            let mut d = Decoder { rotations: Vec::new(), positions: [None; 3] };
+            let mut p = [None; 3];
             for c in &j.channels {
-                if c.is_rotation() {
-                    d.rotations.push((c.axis(), column));
-                } else {
-                    d.positions[c.axis()] = Some(column);
+                if !c.is_rotation() {
+                    p[c.axis()] = Some(column);
                 }
                 column += 1;
             }
-            d
+            p
         })
         .collect();
-
-    let decode = |frame: usize, rots: &mut [f64], trans: &mut [f64]| {
-        let row = &motion[frame * nch..(frame + 1) * nch];
-        for (((joint, d), r), t) in joints
-            .iter()
-            .zip(&decoders)
-            .zip(rots.chunks_exact_mut(4))
-            .zip(trans.chunks_exact_mut(3))
-        {
-            let mut q = quaternion::IDENTITY;
-            for &(axis, col) in &d.rotations {
-                let (s, c) = (0.5 * row[col].to_radians()).sin_cos();
-                let mut e = [0.0, 0.0, 0.0, c];
-                e[axis] = s;
-                q = quaternion::mul(&q, &e);
-            }
-            r.copy_from_slice(&q);
-            for (axis, t) in t.iter_mut().enumerate() {
-                *t = d.positions[axis].map_or(joint.offset[axis], |col| row[col]);
+    per_block(translations, 3 * nj, nj, |f0, out| {
+        for (f, frame) in out.chunks_exact_mut(3 * nj).enumerate() {
+            let row = &motion[(f0 + f) * nch..(f0 + f + 1) * nch];
+            for ((joint, p), t) in joints.iter().zip(&positions).zip(frame.chunks_exact_mut(3)) {
+                for (axis, t) in t.iter_mut().enumerate() {
+                    *t = p[axis].map_or(joint.offset[axis], |col| row[col]);
+                }
             }
         }
-    };
-    if frames * nj < PAR_THRESHOLD {
-        rotations
-            .chunks_mut(4 * nj)
-            .zip(translations.chunks_mut(3 * nj))
-            .enumerate()
-            .for_each(|(f, (r, t))| decode(f, r, t));
-    } else {
-        rotations
-            .par_chunks_mut(4 * nj)
-            .zip(translations.par_chunks_mut(3 * nj))
-            .enumerate()
-            .for_each(|(f, (r, t))| decode(f, r, t));
-    }
+    });
     Ok(())
 }
 
@@ -499,13 +610,13 @@ pub fn decode_pose(
 /// channels are `channels[j]`.
 ///
 /// A joint's rotation channels (none or three, about distinct consecutive axes) get
-/// the intrinsic Euler angles in their order, in degrees ([`crate::euler::from_quat`]:
-/// in a gimbal lock the third angle is zero; decoding gives the rotation back to
-/// rounding, up to sign, everywhere); its position channels get the matching
-/// components of the translation. The rotation of a joint without rotation channels
-/// and the translation components without a position channel are not written (they
-/// decode to the identity and the joint's offset). Runs in parallel over frames for
-/// large inputs.
+/// the intrinsic Euler angles in their order, in degrees ([`crate::euler::from_quat`],
+/// run by the vectorised kernel of [`crate::rotation::to_euler_batch`]: in a gimbal
+/// lock the third angle is zero; decoding gives the rotation back to rounding, up to
+/// sign, everywhere); its position channels get the matching components of the
+/// translation. The rotation of a joint without rotation channels and the translation
+/// components without a position channel are not written (they decode to the identity
+/// and the joint's offset). Runs in parallel over blocks of frames for large inputs.
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
@@ -521,41 +632,34 @@ pub fn encode_pose(
 ) -> Result<()> {
     let nj = channels.len();
     let nch: usize = channels.iter().map(Vec::len).sum();
-    // Per joint: its rotation sequence (if any) with the columns of its three
-    // rotation channels, and (axis, column) of each position channel.
-    struct Encoder {
-        rotation: Option<(crate::euler::QuatToEuler, [usize; 3])>,
-        positions: Vec<(usize, usize)>,
-    }
-    let mut column = 0;
-    let mut encoders = Vec::with_capacity(nj);
-    for (j, ch) in channels.iter().enumerate() {
-        let order: String =
-            ch.iter().filter(|c| c.is_rotation()).map(|c| ['X', 'Y', 'Z'][c.axis()]).collect();
-        let mut cols = Vec::new();
-        let mut positions = Vec::new();
-        for c in ch {
-            if c.is_rotation() {
-                cols.push(column);
-            } else {
-                positions.push((c.axis(), column));
-            }
-            column += 1;
-        }
-        let rotation = match cols.len() {
+    let groups = order_groups(channels.iter().map(Vec::as_slice));
+    let mut seqs = Vec::with_capacity(groups.len());
+    for g in &groups {
+        let order: String = g.axes.iter().map(|&a| ['X', 'Y', 'Z'][a]).collect();
+        seqs.push(match g.axes.len() {
             0 => None,
-            3 => Some((
-                crate::euler::QuatToEuler::new(&crate::euler::EulerSeq::parse(&order)?),
-                [cols[0], cols[1], cols[2]],
-            )),
-            n => {
-                return Err(Error::InvalidArgument(format!(
-                    "joint {j}: {n} rotation channels ({order}); a rotation is encoded in none or three"
-                )))
-            }
-        };
-        encoders.push(Encoder { rotation, positions });
+            3 => Some(crate::euler::EulerSeq::parse(&order)?),
+            n => return Err(Error::InvalidArgument(format!(
+                "joint {}: {n} rotation channels ({order}); a rotation is encoded in none or three",
+                g.joints[0]
+            ))),
+        });
     }
+    // (axis, column) of each position channel of each joint
+    let mut column = 0;
+    let positions: Vec<Vec<(usize, usize)>> = channels
+        .iter()
+        .map(|ch| {
+            let mut p = Vec::new();
+            for c in ch {
+                if !c.is_rotation() {
+                    p.push((c.axis(), column));
+                }
+                column += 1;
+            }
+            p
+        })
+        .collect();
     if nj == 0 {
         return Ok(());
     }
@@ -569,27 +673,36 @@ pub fn encode_pose(
         return Ok(());
     }
     let degrees = 180.0 / std::f64::consts::PI;
-    let encode = |f: usize, row: &mut [f64]| {
-        for (j, e) in encoders.iter().enumerate() {
-            let k = f * nj + j;
-            if let Some((m, cols)) = &e.rotation {
-                let q = &rotations[4 * k..4 * k + 4];
-                // `euler::from_quat` with the sequence's constants computed once
-                let (angles, _) = m.angles(q[3], q[m.i], q[m.j], q[m.k]);
-                for (&c, a) in cols.iter().zip(angles) {
-                    row[c] = a * degrees;
+    per_block(values, nch, nj, |f0, out| {
+        let nf = out.len() / nch;
+        let (mut quats, mut angles) = (Vec::new(), Vec::new());
+        for (g, seq) in groups.iter().zip(&seqs) {
+            let Some(seq) = seq else { continue };
+            quats.clear();
+            for f in f0..f0 + nf {
+                for &j in &g.joints {
+                    let k = 4 * (f * nj + j);
+                    quats.extend_from_slice(&rotations[k..k + 4]);
                 }
             }
-            for &(axis, c) in &e.positions {
-                row[c] = translations[3 * k + axis];
+            angles.resize(quats.len() / 4 * 3, 0.0);
+            crate::rotation::to_euler_batch(seq, &quats, &mut angles, degrees)
+                .expect("three axes, lengths match");
+            let mut src = angles.iter();
+            for row in out.chunks_exact_mut(nch) {
+                for &c in &g.columns {
+                    row[c] = *src.next().expect("three per joint-frame");
+                }
             }
         }
-    };
-    if frames * nj < PAR_THRESHOLD {
-        values.chunks_exact_mut(nch).enumerate().for_each(|(f, row)| encode(f, row));
-    } else {
-        values.par_chunks_exact_mut(nch).enumerate().for_each(|(f, row)| encode(f, row));
-    }
+        for (f, row) in out.chunks_exact_mut(nch).enumerate() {
+            for (j, p) in positions.iter().enumerate() {
+                for &(axis, c) in p {
+                    row[c] = translations[3 * ((f0 + f) * nj + j) + axis];
+                }
+            }
+        }
+    });
     Ok(())
 }
 

@@ -1354,6 +1354,13 @@ Frame Time: 0.1
     assert_eq!(trans[1], [0.0, 1.0, 0.0]);
     assert_eq!(trans[2], [4.0, 7.0, 6.0]);
     assert_eq!(trans[3], [0.0, 1.0, 0.0]);
+    // The translations alone, without the rotations.
+    let mut alone = vec![0.0; 24];
+    bvh::decode_translations(&b.joints, &b.motion, &mut alone).unwrap();
+    assert_eq!(&alone[..12], &[10.0, 20.0, 30.0, 0.0, 1.0, 0.0, 4.0, 7.0, 6.0, 0.0, 1.0, 0.0]);
+    assert_eq!(&alone[18..21], &[4.0, -7.0, 6.0]);
+    assert!(bvh::decode_translations(&b.joints, &b.motion, &mut alone[..21]).is_err());
+    assert!(bvh::decode_translations(&b.joints, &b.motion[..9], &mut alone).is_err());
     // Second frame.
     assert!(rot[4..8].iter().all(|q| *q == [0.0, 0.0, 0.0, 1.0]));
     assert_eq!(trans[4], [0.0, 0.0, 0.0]);
