@@ -23,7 +23,9 @@
    are checked to agree before timing.
 
 Timing: ``time.perf_counter``, warmed up, round-robin samples, median (see
-``fk_bvh.timeit_group``).
+``fk_bvh.timeit_group``). By default glibc keeps freed memory mapped (``--malloc warm``,
+as in ``bench/compare.py``), so every call's fresh outputs do not pay page faults;
+``--malloc cold`` measures them.
 
 Usage::
 
@@ -41,6 +43,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare import configure_malloc  # noqa: E402
 from fk_bvh import timeit_group  # noqa: E402
 
 import kinemath  # noqa: E402
@@ -237,12 +240,15 @@ def bench_pin(frames: int, repeats: int) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller clips and fewer repeats")
+    ap.add_argument("--malloc", choices=("warm", "cold", "system"), default="warm",
+                    help="glibc allocation strategy (bench/compare.py): warm reuses mapped memory")
     args = ap.parse_args(argv)
+    malloc = configure_malloc(args.malloc)
     repeats = 3 if args.quick else 9
     fk_frames = 2_000 if args.quick else 10_000
     edit_frames = 4_000 if args.quick else EDIT_FRAMES
     print(f"kinemath {kinemath.__version__}, numpy {np.__version__}, Python {platform.python_version()},"
-          f" {os.cpu_count()} CPUs")
+          f" {os.cpu_count()} CPUs; malloc {malloc}")
     bench_decode(fk_frames, repeats)
     bench_edit(edit_frames, repeats)
     bench_pin(fk_frames, repeats)
