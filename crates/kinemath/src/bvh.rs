@@ -639,10 +639,12 @@ pub fn encode_pose(
         seqs.push(match g.axes.len() {
             0 => None,
             3 => Some(crate::euler::EulerSeq::parse(&order)?),
-            n => return Err(Error::InvalidArgument(format!(
+            n => {
+                return Err(Error::InvalidArgument(format!(
                 "joint {}: {n} rotation channels ({order}); a rotation is encoded in none or three",
                 g.joints[0]
-            ))),
+            )))
+            }
         });
     }
     // (axis, column) of each position channel of each joint

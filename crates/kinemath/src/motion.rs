@@ -90,14 +90,63 @@ pub fn swing_twist_batch(
 }
 
 /// One joint of the blend of two poses at weight `w`: the shortest-path slerp of the
-/// rotations ([`interpolation::slerp`]) and the lerp of the translations. `w = 0`
-/// gives the first pose exactly, `w = 1` the second (the rotation possibly negated).
+/// rotations ([`interpolation::slerp`]) and the lerp of the translations
+/// ([`interpolation::lerp`]). `w = 0` gives the first pose exactly, `w = 1` the second
+/// (the rotation possibly negated). The pose kernels ([`blend`], [`resample`]) compute
+/// this with the batch kernels [`interpolation::slerp_batch`] and
+/// [`interpolation::lerp_batch`].
 #[inline]
 #[must_use]
 pub fn interpolate_joint(q0: &Quat, t0: &Vec3, q1: &Quat, t1: &Vec3, w: f64) -> (Quat, Vec3) {
-    let q = interpolation::slerp(q0, q1, w, true);
-    let t = std::array::from_fn(|c| t0[c] + (t1[c] - t0[c]) * w);
-    (q, t)
+    (interpolation::slerp(q0, q1, w, true), interpolation::lerp(t0, t1, w))
+}
+
+/// Joint-frames per block of [`interpolate_frames`]: the gathered inputs of a block
+/// stay in the cache.
+const JOINT_FRAMES_PER_BLOCK: usize = 4096;
+
+/// Output frame `k` (of `q_out`: `F * J * 4`, `t_out`: `F * J * 3`) interpolates frame
+/// `i` of pose `a` and frame `j` of pose `b` at weight `w`, for `(i, j, w) = at(k)`,
+/// every joint as [`interpolate_joint`]. The frames of a block are gathered into
+/// contiguous buffers and run through [`interpolation::slerp_batch`] and
+/// [`interpolation::lerp_batch`]; blocks run in parallel for large outputs.
+fn interpolate_frames<F>(
+    a: (&[f64], &[f64]),
+    b: (&[f64], &[f64]),
+    joints: usize,
+    q_out: &mut [f64],
+    t_out: &mut [f64],
+    at: F,
+) where
+    F: Fn(usize) -> (usize, usize, f64) + Sync,
+{
+    if joints == 0 {
+        return;
+    }
+    let bf = (JOINT_FRAMES_PER_BLOCK / joints).max(1);
+    let run = |(block, (q, t)): (usize, (&mut [f64], &mut [f64]))| {
+        let nf = q.len() / (4 * joints);
+        let (mut qa, mut qb) = (Vec::with_capacity(q.len()), Vec::with_capacity(q.len()));
+        let (mut ta, mut tb) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
+        let mut w = Vec::with_capacity(nf * joints);
+        for k in block * bf..block * bf + nf {
+            let (i, j, wk) = at(k);
+            qa.extend_from_slice(&a.0[4 * joints * i..4 * joints * (i + 1)]);
+            ta.extend_from_slice(&a.1[3 * joints * i..3 * joints * (i + 1)]);
+            qb.extend_from_slice(&b.0[4 * joints * j..4 * joints * (j + 1)]);
+            tb.extend_from_slice(&b.1[3 * joints * j..3 * joints * (j + 1)]);
+            w.resize(w.len() + joints, wk);
+        }
+        interpolation::slerp_batch(&qa, &qb, &w, q, true).expect("block lengths match");
+        interpolation::lerp_batch(&ta, &tb, &w, t).expect("block lengths match");
+    };
+    let serial = q_out.len() / 4 < PAR_THRESHOLD;
+    let blocks = q_out.chunks_mut(4 * joints * bf).zip(t_out.chunks_mut(3 * joints * bf));
+    if serial {
+        blocks.enumerate().for_each(run);
+    } else {
+        batch::in_parallel(blocks.enumerate(), run);
+    }
 }
 
 /// Output frame `k` of a pose kernel, written by `frame(k, rotations, translations)`
@@ -165,15 +214,7 @@ pub fn blend(
     check_pose(("q0", "t0"), q0, t0, frames, joints)?;
     check_pose(("q1", "t1"), q1, t1, frames, joints)?;
     check_outputs(q_out, t_out, frames, joints)?;
-    per_frame(joints, q_out, t_out, |f, q, t| {
-        for i in 0..joints {
-            let k = f * joints + i;
-            let (r, p) =
-                interpolate_joint(&get(q0, k), &get(t0, k), &get(q1, k), &get(t1, k), weights[f]);
-            q[4 * i..4 * i + 4].copy_from_slice(&r);
-            t[3 * i..3 * i + 3].copy_from_slice(&p);
-        }
-    });
+    interpolate_frames((q0, t0), (q1, t1), joints, q_out, t_out, |f| (f, f, weights[f]));
     Ok(())
 }
 
@@ -217,23 +258,12 @@ pub fn resample(
         t_out.copy_from_slice(translations);
         return Ok(());
     }
-    per_frame(joints, q_out, t_out, |k, q, t| {
+    let pose = (rotations, translations);
+    interpolate_frames(pose, pose, joints, q_out, t_out, |k| {
         // frame 0 is source frame 0 even for a frame time of 0 (one output frame)
         let s = if k == 0 { 0.0 } else { k as f64 / fps / frame_time };
         let i = (s.floor() as usize).min(frames - 2);
-        let w = s - i as f64;
-        for j in 0..joints {
-            let (a, b) = (i * joints + j, (i + 1) * joints + j);
-            let (r, p) = interpolate_joint(
-                &get(rotations, a),
-                &get(translations, a),
-                &get(rotations, b),
-                &get(translations, b),
-                w,
-            );
-            q[4 * j..4 * j + 4].copy_from_slice(&r);
-            t[3 * j..3 * j + 3].copy_from_slice(&p);
-        }
+        (i, i + 1, s - i as f64)
     });
     Ok(())
 }
