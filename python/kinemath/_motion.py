@@ -56,12 +56,18 @@ class Motion:
                 f" {per_joint}, {c} in total; set them with Skeleton(names, parents, offsets, channels=[...]),"
                 " one tuple of labels such as ('Zrotation', 'Xrotation', 'Yrotation') per joint."
             )
-        frame_time = float(frame_time)
-        if not frame_time >= 0 or not np.isfinite(frame_time):
-            raise ValueError(f"`frame_time` must be a finite non-negative number, got {frame_time}")
         self.skeleton = skeleton
         self.values = v
-        self.frame_time = frame_time
+        self.frame_time = _frame_time(frame_time)
+
+    @classmethod
+    def _wrap(cls, skeleton: Skeleton, values: np.ndarray, frame_time: float) -> Motion:
+        """A Motion owning ``values``, a fresh C-contiguous float64 ``(F, C)`` array that
+        matches ``skeleton`` (made by the core or by numpy for this Motion), without the
+        checks and the copy of the constructor."""
+        m = object.__new__(cls)
+        m.skeleton, m.values, m.frame_time = skeleton, values, frame_time
+        return m
 
     # ---------------------------------------------------------------- basics
 
@@ -335,7 +341,7 @@ class Motion:
                 pos = tuple(c for c in sk.channels[i] if c.endswith("position"))
                 sk.channels[i] = pos + tuple(a + "rotation" for a in default_order)
         values = _core.bvh_encode_pose([list(c) for c in sk.channels], q, t)
-        return cls(sk, values, frame_time)
+        return cls._wrap(sk, values, _frame_time(frame_time))
 
     @classmethod
     def from_global(cls, skeleton: Skeleton, positions, rotations: Rotation, frame_time: float) -> Motion:
@@ -370,7 +376,7 @@ class Motion:
                 raise ValueError("cannot concatenate motions of different skeletons")
             if m.frame_time != first.frame_time:
                 raise ValueError(f"cannot concatenate frame times {first.frame_time} and {m.frame_time}")
-        return Motion(first.skeleton.copy(), np.concatenate([m.values for m in motions]), first.frame_time)
+        return Motion._wrap(first.skeleton.copy(), np.concatenate([m.values for m in motions]), first.frame_time)
 
     def resample(self, fps: float) -> Motion:
         """The motion at a new frame rate: slerp for rotations, lerp for translations.
@@ -415,7 +421,7 @@ class Motion:
         sk = self.skeleton.copy()
         is_position = [label.endswith("position") for ch in sk.channels for label in ch]
         sk.offsets, v = _core.motion_scale(as_float_array(sk.offsets, "offsets"), self.values, is_position, factor)
-        return Motion(sk, v, self.frame_time)
+        return Motion._wrap(sk, v, self.frame_time)
 
     def split_facing(self, up: str = "y", joint: int | str = 0):
         """Split a joint's global rotation (the joint by index or name) ``R = facing * rest`` with ``facing`` about the
@@ -546,6 +552,14 @@ class Motion:
             as_float_array(target.offsets, "offsets"), idx, pos, rot._quat, mode == "global", factor, axis,
         )
         return Motion.from_local(target, _raw(lr), lt, self.frame_time)
+
+
+def _frame_time(frame_time) -> float:
+    """``frame_time`` as a float, checked to be finite and non-negative."""
+    frame_time = float(frame_time)
+    if not frame_time >= 0 or not np.isfinite(frame_time):
+        raise ValueError(f"`frame_time` must be a finite non-negative number, got {frame_time}")
+    return frame_time
 
 
 def _retarget_map(source: Skeleton, target: Skeleton, names) -> list[int]:
