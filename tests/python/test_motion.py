@@ -635,3 +635,20 @@ def test_decoding_of_a_long_clip_of_several_orders_matches_scipy():
 
 
 _PAR_FRAMES = kinemath._core.PAR_THRESHOLD // 60 + 17
+
+
+def test_encoding_of_a_long_clip_of_several_orders_decodes_back_by_scipy():
+    """from_local above the parallel threshold, five rotation orders: scipy's decoding
+    of the written channels gives the rotations back, positions are copied exactly."""
+    m = load("pybvh_humanik_test3.bvh")
+    reps = -(-_PAR_FRAMES // len(m))
+    rng = np.random.default_rng(6)
+    q = SR.random(reps * len(m) * len(m.skeleton), rng=rng).as_quat().reshape(reps * len(m), -1, 4)
+    t = rng.normal(size=(*q.shape[:2], 3))
+    out = Motion.from_local(m.skeleton, kinemath.Rotation.from_quat(q), t, m.frame_time)
+    assert out.skeleton.channels == m.skeleton.channels
+    rot, trans, _ = ref_local_rotations(out)
+    has_rot = np.array([bool(out.skeleton.rotation_order(j)) for j in range(len(out.skeleton))])
+    assert_same_rotation(rot.as_quat().reshape(q.shape)[:, has_rot], q[:, has_rot], atol=1e-13)
+    pos = [j for j, ch in enumerate(out.skeleton.channels) if any(c.endswith("position") for c in ch)]
+    np.testing.assert_array_equal(trans[:, pos], t[:, pos])

@@ -205,11 +205,25 @@ fn bvh_local_translations<'py>(
     let (joints, f) = pose_joints(&channels, &offsets, &values)?;
     let j = joints.len();
     let v = slice(&values, "values")?;
-    let out = new_array(py, &[f, j, 3]);
+    filled(py, f * j, &[f, j, 3], |t| bvh::decode_translations(&joints, v, t))
+}
+
+/// A new array of `shape` filled by `kernel` (the GIL released for at least
+/// `elements` joint-frames, see `run`).
+fn filled<'py, F>(
+    py: Python<'py>,
+    elements: usize,
+    shape: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let out = new_array(py, shape);
     {
         let mut g = out.readwrite();
-        let t = g.as_slice_mut().expect("fresh");
-        run(py, f * j, || bvh::decode_translations(&joints, v, t)).map_err(to_py_err)?;
+        let o = g.as_slice_mut().expect("fresh");
+        run(py, elements, || kernel(o)).map_err(to_py_err)?;
     }
     Ok(out)
 }
@@ -233,13 +247,7 @@ fn bvh_encode_pose<'py>(
         ));
     }
     let (q, t) = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
-    let values = new_array(py, &[f, c]);
-    {
-        let mut g = values.readwrite();
-        let v = g.as_slice_mut().expect("fresh");
-        run(py, f * j, || bvh::encode_pose(&chans, q, t, v)).map_err(to_py_err)?;
-    }
-    Ok(values)
+    filled(py, f * j, &[f, c], |v| bvh::encode_pose(&chans, q, t, v))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -458,17 +458,30 @@ where
     }
 }
 
-/// The number of frames of channel values `motion` for `nch` channels per row
-/// ([`Error::Length`] when it is not a whole number of rows); `fallback` when there are
-/// no channels.
-fn motion_frames(motion: &[f64], nch: usize, fallback: usize) -> Result<usize> {
-    if nch == 0 {
-        Ok(fallback)
-    } else if !motion.len().is_multiple_of(nch) {
-        Err(Error::Length { what: "motion", len: motion.len(), width: nch })
-    } else {
-        Ok(motion.len() / nch)
+/// For the decoders: the joint count, the channels per row and the frame count of
+/// `motion` (without channels: of `out`), with `out` (`width` numbers per joint-frame)
+/// checked to hold those frames; `None` without joints. [`Error::Length`] when
+/// `motion` is not a whole number of rows, [`Error::OutputLength`] for `out`.
+fn decode_frames(
+    joints: &[Joint],
+    motion: &[f64],
+    out: &[f64],
+    width: usize,
+) -> Result<Option<(usize, usize, usize)>> {
+    let nj = joints.len();
+    if nj == 0 {
+        return Ok(None);
     }
+    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
+    let frames = if nch == 0 {
+        out.len() / (width * nj)
+    } else if !motion.len().is_multiple_of(nch) {
+        return Err(Error::Length { what: "motion", len: motion.len(), width: nch });
+    } else {
+        motion.len() / nch
+    };
+    crate::skeleton::check_output(out, frames * nj * width)?;
+    Ok(Some((nj, nch, frames)))
 }
 
 /// Decodes channel values (`F * C`, row-major, the channels of `joints` in order)
@@ -494,13 +507,9 @@ pub fn decode_pose(
     rotations: &mut [f64],
     translations: &mut [f64],
 ) -> Result<()> {
-    let nj = joints.len();
-    if nj == 0 {
+    let Some((nj, nch, frames)) = decode_frames(joints, motion, rotations, 4)? else {
         return Ok(());
-    }
-    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
-    let frames = motion_frames(motion, nch, rotations.len() / (4 * nj))?;
-    crate::skeleton::check_output(rotations, frames * nj * 4)?;
+    };
     crate::skeleton::check_output(translations, frames * nj * 3)?;
     decode_translations(joints, motion, translations)?;
     let groups = order_groups(joints.iter().map(|j| &j.channels[..]));
@@ -569,13 +578,9 @@ pub fn decode_translations(
     motion: &[f64],
     translations: &mut [f64],
 ) -> Result<()> {
-    let nj = joints.len();
-    if nj == 0 {
+    let Some((nj, nch, _)) = decode_frames(joints, motion, translations, 3)? else {
         return Ok(());
-    }
-    let nch: usize = joints.iter().map(|j| j.channels.len()).sum();
-    let frames = motion_frames(motion, nch, translations.len() / (3 * nj))?;
-    crate::skeleton::check_output(translations, frames * nj * 3)?;
+    };
     // Per joint: the column of the position channel of each axis.
     let mut column = 0;
     let positions: Vec<[Option<usize>; 3]> = joints
