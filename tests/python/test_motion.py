@@ -617,3 +617,38 @@ def test_from_local_reproduces_fk(name):
     g = Motion.from_local(m.skeleton, m.local_rotations, m.local_translations, m.frame_time)
     np.testing.assert_allclose(ref_fk(g)[0], ref_fk(m)[0], rtol=0, atol=1e-9)
     assert g.skeleton.channels == m.skeleton.channels
+
+
+def test_decoding_of_a_long_clip_of_several_orders_matches_scipy():
+    """Above the parallel threshold, joints of five rotation orders decoded in blocks of
+    frames; angles spread over many turns (the fast sine and cosine's whole range)."""
+    m = load("pybvh_humanik_test3.bvh")
+    reps = -(-_PAR_FRAMES // len(m))
+    rng = np.random.default_rng(5)
+    values = np.tile(m.values, (reps, 1)) + rng.uniform(-720, 720, (reps * len(m), m.values.shape[1]))
+    long = Motion(m.skeleton, values, m.frame_time)
+    rot, trans, shape = ref_local_rotations(long)
+    assert_same_rotation(long.local_rotations.as_quat().reshape(-1, 4), rot.as_quat(), atol=1e-13)
+    np.testing.assert_array_equal(long.local_translations, trans)
+    q, t = long.local_rotations, long.local_translations
+    assert q.shape == shape and t.shape == (*shape, 3)
+
+
+_PAR_FRAMES = kinemath._core.PAR_THRESHOLD // 60 + 17
+
+
+def test_encoding_of_a_long_clip_of_several_orders_decodes_back_by_scipy():
+    """from_local above the parallel threshold, five rotation orders: scipy's decoding
+    of the written channels gives the rotations back, positions are copied exactly."""
+    m = load("pybvh_humanik_test3.bvh")
+    reps = -(-_PAR_FRAMES // len(m))
+    rng = np.random.default_rng(6)
+    q = SR.random(reps * len(m) * len(m.skeleton), rng=rng).as_quat().reshape(reps * len(m), -1, 4)
+    t = rng.normal(size=(*q.shape[:2], 3))
+    out = Motion.from_local(m.skeleton, kinemath.Rotation.from_quat(q), t, m.frame_time)
+    assert out.skeleton.channels == m.skeleton.channels
+    rot, trans, _ = ref_local_rotations(out)
+    has_rot = np.array([bool(out.skeleton.rotation_order(j)) for j in range(len(out.skeleton))])
+    assert_same_rotation(rot.as_quat().reshape(q.shape)[:, has_rot], q[:, has_rot], atol=1e-13)
+    pos = [j for j, ch in enumerate(out.skeleton.channels) if any(c.endswith("position") for c in ch)]
+    np.testing.assert_array_equal(trans[:, pos], t[:, pos])

@@ -147,21 +147,18 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<(Vec<Vec<Channel>>, usiz
     Ok((parsed, total))
 }
 
-/// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
-/// values `(F, C)` (see `kinemath::bvh::decode_pose`), in parallel over frames.
-#[pyfunction]
-fn bvh_local_pose<'py>(
-    py: Python<'py>,
-    channels: Vec<Vec<String>>,
-    offsets: Arr<'py>,
-    values: Arr<'py>,
-) -> PyResult<Pair<'py>> {
-    let j = channels.len();
-    joints_by_3(&offsets, "offsets", j)?;
-    let (chans, c) = parse_channels(&channels)?;
-    let f = count(&values, "values", "F", &[c])?;
-    let off = slice(&offsets, "offsets")?;
-    let joints: Vec<Joint> = chans
+/// The joints (channels and offsets only) and the frame count of the arguments of
+/// `bvh_local_pose` / `bvh_local_translations`, checked.
+fn pose_joints(
+    channels: &[Vec<String>],
+    offsets: &Arr<'_>,
+    values: &Arr<'_>,
+) -> PyResult<(Vec<Joint>, usize)> {
+    joints_by_3(offsets, "offsets", channels.len())?;
+    let (chans, c) = parse_channels(channels)?;
+    let f = count(values, "values", "F", &[c])?;
+    let off = slice(offsets, "offsets")?;
+    let joints = chans
         .into_iter()
         .enumerate()
         .map(|(k, ch)| Joint {
@@ -172,8 +169,57 @@ fn bvh_local_pose<'py>(
             is_end_site: false,
         })
         .collect();
+    Ok((joints, f))
+}
+
+/// Local rotations `(F, J, 4)` and translations `(F, J, 3)` decoded from channel
+/// values `(F, C)` (see `kinemath::bvh::decode_pose`), in parallel over frames.
+#[pyfunction]
+fn bvh_local_pose<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: Arr<'py>,
+    values: Arr<'py>,
+) -> PyResult<Pair<'py>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let j = joints.len();
     let v = slice(&values, "values")?;
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
+}
+
+/// The local translations `(F, J, 3)` of `bvh_local_pose` alone, without decoding the
+/// rotations (see `kinemath::bvh::decode_translations`).
+#[pyfunction]
+fn bvh_local_translations<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: Arr<'py>,
+    values: Arr<'py>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let j = joints.len();
+    let v = slice(&values, "values")?;
+    filled(py, f * j, &[f, j, 3], |t| bvh::decode_translations(&joints, v, t))
+}
+
+/// A new array of `shape` filled by `kernel` (the GIL released for at least
+/// `elements` joint-frames, see `run`).
+fn filled<'py, F>(
+    py: Python<'py>,
+    elements: usize,
+    shape: &[usize],
+    kernel: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: FnOnce(&mut [f64]) -> kinemath::Result<()> + Send,
+{
+    let out = new_array(py, shape);
+    {
+        let mut g = out.readwrite();
+        let o = g.as_slice_mut().expect("fresh");
+        run(py, elements, || kernel(o)).map_err(to_py_err)?;
+    }
+    Ok(out)
 }
 
 /// Channel values `(F, C)` encoding local rotations `(F, J, 4)` and translations
@@ -194,15 +240,9 @@ fn bvh_encode_pose<'py>(
         ));
     }
     let (q, t) = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
-    let values = new_array(py, &[f, c]);
-    {
-        let mut g = values.readwrite();
-        let v = g.as_slice_mut().expect("fresh");
-        run(py, f * j, || bvh::encode_pose(&chans, q, t, v)).map_err(to_py_err)?;
-    }
-    Ok(values)
+    filled(py, f * j, &[f, c], |v| bvh::encode_pose(&chans, q, t, v))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: bvh_encode_pose, bvh_local_pose, bvh_parse, bvh_write)
+    register!(m: bvh_encode_pose, bvh_local_pose, bvh_local_translations, bvh_parse, bvh_write)
 }
