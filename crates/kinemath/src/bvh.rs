@@ -35,9 +35,11 @@
 //!   `ROOT` / `JOINT` and named `End Site` names are known). Generated names are
 //!   therefore unique; names from the file may repeat and are kept as they are.
 //! - Several `ROOT` hierarchies may follow each other; each root has no parent.
-//! - Numbers are parsed by Rust's `str::parse::<f64>`: exponents (`1E-05`), a leading
-//!   `+`, `-0`, `.5` are fine. Non-finite values are rejected: the words `nan`, `inf`,
-//!   `infinity` and literals that overflow `f64` (`1e400`).
+//! - Numbers follow the syntax of Rust's `str::parse::<f64>` and get the value it
+//!   gives (the correctly rounded one; the `fast-float2` parser computes it):
+//!   exponents (`1E-05`), a leading `+`, `-0`, `.5`, `5.` are fine. Non-finite values
+//!   are rejected: the words `nan`, `inf`, `infinity` and literals that overflow
+//!   `f64` (`1e400`).
 //! - After `MOTION` come `Frames:` (a non-negative integer), `Frame Time:` (a finite,
 //!   non-negative number, kept exactly as parsed) and the frame rows. Each non-blank
 //!   line is one frame and must hold exactly one number per channel (blank lines are
@@ -796,9 +798,11 @@ fn plain_end_sites(bvh: &Bvh, order: &[usize], as_end_site: &[bool]) -> Vec<bool
     vec![false; joints.len()]
 }
 
-/// A finite `f64` from a token, or `None`.
+/// A finite `f64` from a token, or `None`: the value and the accepted syntax of
+/// `str::parse::<f64>` (checked against it in the tests).
+#[inline]
 fn parse_f64(token: &[u8]) -> Option<f64> {
-    let v: f64 = std::str::from_utf8(token).ok()?.parse().ok()?;
+    let v: f64 = fast_float2::parse(token).ok()?;
     v.is_finite().then_some(v)
 }
 
@@ -1158,7 +1162,155 @@ impl<'a> Lexer<'a> {
 
 /// Reads the frame rows from byte `start` on: each non-blank line is one row of `nch`
 /// numbers. Returns the frame count and the values.
+///
+/// Well-formed rows take [`fast_rows`] (over pieces of the section in parallel when
+/// it is large); on anything else [`checked_rows`] reads the section again for the
+/// error (or, with a frame-count mismatch accepted, for the rows).
 fn read_rows(
+    text: &[u8],
+    start: usize,
+    nch: usize,
+    declared: usize,
+    count_at: usize,
+    opts: &ReadOptions,
+) -> Result<(usize, Vec<f64>)> {
+    if nch > 0 {
+        if let Some(read) = fast_section(&text[start..], nch, declared, opts) {
+            return Ok(read);
+        }
+    }
+    checked_rows(text, start, nch, declared, count_at, opts)
+}
+
+/// Frame sections at least this long are read in parallel pieces.
+const PAR_SECTION_BYTES: usize = 512 << 10;
+/// The bytes of one parallel piece of a frame section (about; it ends at a line end).
+const SECTION_PIECE_BYTES: usize = 256 << 10;
+
+/// The frame rows of a `section` (after the frame time) of well-formed rows: the row
+/// count and the values, or `None` when some row is not `nch` finite numbers, or the
+/// row count differs from `declared` (and that is not accepted).
+fn fast_section(
+    section: &[u8],
+    nch: usize,
+    declared: usize,
+    opts: &ReadOptions,
+) -> Option<(usize, Vec<f64>)> {
+    // Every value takes at least two bytes (digit and separator), except the last.
+    let most = section.len() / 2 + 1;
+    if section.len() < PAR_SECTION_BYTES || rayon::current_num_threads() < 2 {
+        let n = declared.checked_mul(nch).filter(|&n| n <= most)?;
+        let mut values = vec![0.0; n];
+        return (fast_rows(section, nch, &mut values)? == declared).then_some((declared, values));
+    }
+    let pieces = line_pieces(section, SECTION_PIECE_BYTES);
+    let counts = crate::batch::in_parallel(pieces.iter(), |&(a, b)| count_rows(&section[a..b]));
+    let rows: usize = counts.iter().sum();
+    if rows != declared && !opts.accept_frame_count_mismatch {
+        return None;
+    }
+    let mut values = vec![0.0; rows.checked_mul(nch).filter(|&n| n <= most)?];
+    let mut rest = values.as_mut_slice();
+    let mut work = Vec::with_capacity(pieces.len());
+    for (&(a, b), &c) in pieces.iter().zip(&counts) {
+        let (out, tail) = std::mem::take(&mut rest).split_at_mut(c * nch);
+        work.push((&section[a..b], out));
+        rest = tail;
+    }
+    let read =
+        crate::batch::in_parallel(work.into_iter(), |(piece, out)| fast_rows(piece, nch, out));
+    read.iter().all(Option::is_some).then_some((rows, values))
+}
+
+/// `text` cut into consecutive byte ranges of about `size` bytes, each ending just
+/// after a line end (`\n`, `\r\n` or `\r`; the last at the end of `text`).
+fn line_pieces(text: &[u8], size: usize) -> Vec<(usize, usize)> {
+    let mut pieces = Vec::with_capacity(text.len() / size + 1);
+    let mut a = 0;
+    while a < text.len() {
+        let target = a + size;
+        let b = match text.get(target..).and_then(|t| memchr::memchr2(b'\n', b'\r', t)) {
+            Some(i) => {
+                let e = target + i;
+                if text[e] == b'\r' && text.get(e + 1) == Some(&b'\n') {
+                    e + 2
+                } else {
+                    e + 1
+                }
+            }
+            None => text.len(),
+        };
+        pieces.push((a, b));
+        a = b;
+    }
+    pieces
+}
+
+/// The number of non-blank lines of `text` (lines that hold something other than
+/// spaces, tabs, vertical tabs and form feeds).
+fn count_rows(text: &[u8]) -> usize {
+    let mut rows = 0;
+    let mut pos = 0;
+    loop {
+        let end = memchr::memchr2(b'\n', b'\r', &text[pos..]).map_or(text.len(), |i| pos + i);
+        rows += usize::from(text[pos..end].iter().any(|&b| !is_blank(b)));
+        if end == text.len() {
+            return rows;
+        }
+        pos = end + 1;
+    }
+}
+
+/// Spaces and tabs: what separates the numbers of a frame row.
+#[inline(always)]
+fn is_blank(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | 0x0b | 0x0c)
+}
+
+/// Reads the rows of whole lines `text` into `out`, `nch` finite numbers per non-blank
+/// line; the row count if they fill `out` exactly, else `None` (a token that is not a
+/// finite number as [`parse_f64`] reads it, a row of more or fewer numbers, more or
+/// fewer rows than `out` holds).
+fn fast_rows(text: &[u8], nch: usize, out: &mut [f64]) -> Option<usize> {
+    let n = text.len();
+    let mut pos = 0;
+    let mut rows = out.chunks_exact_mut(nch);
+    let mut count = 0;
+    loop {
+        while pos < n && is_space(text[pos]) {
+            pos += 1;
+        }
+        if pos == n {
+            return rows.next().is_none().then_some(count);
+        }
+        let row = rows.next()?;
+        for (k, slot) in row.iter_mut().enumerate() {
+            if k > 0 {
+                // The previous number ended at a blank or a line end.
+                while pos < n && is_blank(text[pos]) {
+                    pos += 1;
+                }
+            }
+            let (v, used) = fast_float2::parse_partial::<f64, _>(&text[pos..]).ok()?;
+            pos += used;
+            // The token ends with the number and the number is finite.
+            if (pos < n && !is_space(text[pos])) || !v.is_finite() {
+                return None;
+            }
+            *slot = v;
+        }
+        while pos < n && is_blank(text[pos]) {
+            pos += 1;
+        }
+        if pos < n && !is_line_end(text[pos]) {
+            return None;
+        }
+        count += 1;
+    }
+}
+
+/// The reader of [`read_rows`] that checks every token and names the first problem.
+fn checked_rows(
     text: &[u8],
     start: usize,
     nch: usize,
@@ -1409,21 +1561,38 @@ pub fn write_bytes(bvh: &Bvh, opts: &WriteOptions) -> Vec<u8> {
     }
 }
 
-/// Appends `v` with `decimals` digits after the point, or (for `None`) as the shortest
-/// text that parses back to the same bits, in exponent form for very large or small
-/// magnitudes so that the text stays short.
+/// Appends `v` with `decimals` digits after the point (as `format!("{v:.d$}")`), or
+/// (for `None`) as the shortest text that parses back to the same bits: for
+/// `1e-5 <= |v| < 1e16` and zero in plain decimal form (`format!("{v}")`: `-0`, `12`,
+/// `0.00001`, `1234.5678`), else in exponent form (`format!("{v:e}")`: `1e-7`,
+/// `-2.5e-300`, `1.5e16`); `NaN`, `inf`, `-inf` for the non-finite. The digits come
+/// from the `zmij` shortest round-trip formatter, laid out as Rust's `Display` /
+/// `LowerExp` lay them out: the same text, except that where two shortest texts are
+/// equally near `v` the last digit may be the other one (both read back as `v`).
+#[inline]
 fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
-    // Writing to a `String` cannot fail.
-    let _ = match decimals {
-        Some(d) => write!(out, "{v:.d$}"),
-        None if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) => write!(out, "{v:e}"),
-        None => write!(out, "{v}"),
-    };
+    if let Some(d) = decimals {
+        // Writing to a `String` cannot fail.
+        let _ = write!(out, "{v:.d$}");
+        return;
+    }
+    let mut buf = zmij::Buffer::new();
+    let s = buf.format(v);
+    // `zmij` writes `12.0` for `12` and `1e+16` for `1e16`; the rest is as `Display`.
+    if let Some(int) = s.strip_suffix(".0") {
+        out.push_str(int);
+    } else if let Some(e) = s.find("e+") {
+        out.push_str(&s[..=e]);
+        out.push_str(&s[e + 2..]);
+    } else {
+        out.push_str(s);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn locate_counts_lines_and_characters() {
@@ -1478,6 +1647,281 @@ mod tests {
         assert_eq!(parse_f64(b"+1E-05"), Some(1e-5));
         assert_eq!(parse_f64(b"-0").map(f64::to_bits), Some((-0.0f64).to_bits()));
         assert_eq!(parse_f64(b".5"), Some(0.5));
+    }
+
+    /// What the reader took before `fast-float2`: `str::parse`, finite values only.
+    fn std_parse(token: &[u8]) -> Option<f64> {
+        let v: f64 = std::str::from_utf8(token).ok()?.parse().ok()?;
+        v.is_finite().then_some(v)
+    }
+
+    /// The writer's layout before `zmij`: `Display`, or `LowerExp` outside
+    /// `1e-5 <= |v| < 1e16`.
+    fn std_format(v: f64) -> String {
+        if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            format!("{v}")
+        }
+    }
+
+    /// `s` is `std_format(v)`, or (where two shortest texts are equally near `v`) it
+    /// differs from it in one digit only; and it reads back as `v`.
+    fn check_written(s: &str, v: f64) -> std::result::Result<(), String> {
+        let reference = std_format(v);
+        let differ = s.bytes().zip(reference.bytes()).filter(|(a, b)| a != b).count();
+        if s.len() != reference.len() || differ > 1 {
+            return Err(format!("{s} vs Display {reference}"));
+        }
+        if v.is_finite() && s.parse::<f64>().map(f64::to_bits) != Ok(v.to_bits()) {
+            return Err(format!("{s} does not read back as {v:e}"));
+        }
+        Ok(())
+    }
+
+    fn same(a: Option<f64>, b: Option<f64>) -> bool {
+        a.map(f64::to_bits) == b.map(f64::to_bits)
+    }
+
+    #[test]
+    fn parse_f64_is_str_parse_on_tricky_tokens() {
+        let tokens = [
+            "0",
+            "-0",
+            "+0",
+            "-0.0",
+            "+1",
+            "+.5",
+            "-.5",
+            ".5",
+            "5.",
+            "5.e3",
+            "1e5",
+            "1E5",
+            "1e+5",
+            "1e-5",
+            "1e",
+            "1e+",
+            "1e-",
+            "e5",
+            ".e5",
+            ".",
+            "-",
+            "+",
+            "+-1",
+            "--1",
+            "1.5.2",
+            "1..2",
+            "0x10",
+            "0X1p3",
+            "0b1",
+            "1_000",
+            "1,5",
+            " 1",
+            "1 ",
+            "1\t",
+            "١",
+            "inf",
+            "+inf",
+            "-inf",
+            "Infinity",
+            "infinity",
+            "INF",
+            "nan",
+            "NaN",
+            "-nan",
+            "nan(1)",
+            "1e400",
+            "-1e400",
+            "1e-400",
+            "2.4703282292062327e-324",
+            "2.4703282292062328e-324",
+            "4.9406564584124654e-324",
+            "2.2250738585072011e-308",
+            "2.2250738585072014e-308",
+            "1.7976931348623157e308",
+            "1.7976931348623158e308",
+            "1.7976931348623159e308",
+            "9007199254740993",
+            "9007199254740992.5",
+            "123456789012345678901234567890",
+            "0.1000000000000000055511151231257827",
+            "0.10000000000000000555111512312578270211815834045410156250000000001",
+            "3.141592653589793238462643383279502884197169399375105820974944",
+            "00000000000000000000000000001.5",
+            "1.00000000000000000000000000000e0",
+            "1e99999999999999999999",
+            "0e99999999999999999999",
+            "1e-99999999999999999999",
+            "7.038531e-26",
+            "8.98846567431158e307",
+            "1.0000000000000002",
+            "1.00000000000000011",
+            "-12.345678",
+            "  ",
+            "",
+            "1e0x",
+            "0.0000001",
+            "179.99999999999997",
+        ];
+        for t in tokens {
+            let (a, b) = (parse_f64(t.as_bytes()), std_parse(t.as_bytes()));
+            assert!(same(a, b), "{t:?}: {a:?} vs str::parse {b:?}");
+        }
+        assert_eq!(parse_f64(b"\xff1"), None);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4000))]
+
+        #[test]
+        fn parse_f64_is_str_parse_on_junk(t in "[-+0-9.eE_xXinfa ]{0,24}") {
+            let (a, b) = (parse_f64(t.as_bytes()), std_parse(t.as_bytes()));
+            prop_assert!(same(a, b), "{:?}: {:?} vs {:?}", t, a, b);
+        }
+
+        #[test]
+        fn parse_f64_is_str_parse_on_numbers(
+            bits in any::<u64>(),
+            digits in 0usize..40,
+            sign in prop::sample::select(vec!["", "+", "-"]),
+            form in 0u8..3,
+        ) {
+            let v = f64::from_bits(bits).abs();
+            prop_assume!(v.is_finite());
+            let t = match form {
+                0 => format!("{sign}{v:e}"),
+                1 => format!("{sign}{v:.digits$e}"),
+                _ => format!("{sign}{:.digits$}", v % 1e30),
+            };
+            let (a, b) = (parse_f64(t.as_bytes()), std_parse(t.as_bytes()));
+            prop_assert!(same(a, b), "{:?}: {:?} vs {:?}", t, a, b);
+        }
+
+        #[test]
+        fn push_number_is_shortest_and_round_trips(bits in any::<u64>()) {
+            let v = f64::from_bits(bits);
+            let mut s = String::new();
+            push_number(&mut s, v, None);
+            prop_assert!(check_written(&s, v).is_ok(), "{:?}", check_written(&s, v));
+        }
+
+        #[test]
+        fn push_number_round_trips_near_the_layout_bounds(
+            m in 1.0f64..10.0,
+            e in prop::sample::select(vec![-7i32, -6, -5, -4, 0, 14, 15, 16, 17, 300, -300, -320]),
+        ) {
+            for v in [m * 10f64.powi(e), -m * 10f64.powi(e), 10f64.powi(e), 10f64.powi(e).next_down()] {
+                let mut s = String::new();
+                push_number(&mut s, v, None);
+                prop_assert!(check_written(&s, v).is_ok(), "{:?}", check_written(&s, v));
+            }
+        }
+
+        #[test]
+        fn fast_rows_agree_with_checked_rows(
+            rows in prop::collection::vec(prop::collection::vec(-1e4f64..1e4, 1..5), 0..12),
+            eol in prop::sample::select(vec!["\n", "\r\n", "\r", " \n\n", "\t\r\n \r\n"]),
+            junk in prop::option::of((0usize..12, prop::sample::select(vec!["x", "1e", "nan", "1 2", ""]))),
+        ) {
+            let nch = rows.first().map_or(1, Vec::len);
+            let mut text = String::from("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS ");
+            text += &format!("{nch}");
+            for k in 0..nch {
+                text += [" Xposition", " Yposition", " Zposition", " Xrotation"][k];
+            }
+            text += "\n}\nMOTION\nFrames: ";
+            text += &format!("{}\nFrame Time: 0.1{eol}", rows.len());
+            for (r, row) in rows.iter().enumerate() {
+                let mut cells: Vec<String> = (0..nch).map(|k| row.get(k).map_or(String::from("7"), |v| v.to_string())).collect();
+                if let Some((at, j)) = junk {
+                    if at == r {
+                        cells[0] = j.to_string();
+                    }
+                }
+                text += &cells.join(" \t");
+                text += eol;
+            }
+            let fast = parse(text.as_bytes());
+            let start = text.find("0.1").unwrap() + 3;
+            let count_at = text.find("Frames: ").unwrap() + 8;
+            let checked = checked_rows(text.as_bytes(), start, nch, rows.len(), count_at, &ReadOptions::default());
+            match (&fast, &checked) {
+                (Ok(b), Ok((f, v))) => {
+                    prop_assert_eq!(b.frames, *f);
+                    prop_assert_eq!(b.motion.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), v.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+                }
+                (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+                _ => prop_assert!(false, "{:?} vs {:?}", fast.map(|b| b.frames), checked.map(|c| c.0)),
+            }
+        }
+    }
+
+    /// A file of `frames` rows of 3 channels, the rows ending in turn with `\n`,
+    /// `\r\n`, `\r` and a blank line; `(text, start of the rows, position of the count)`.
+    fn big_file(frames: usize, declared: usize) -> (String, usize, usize) {
+        let mut t = String::from(
+            "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n}\nMOTION\n",
+        );
+        t += &format!("Frames: {declared}\nFrame Time: 0.1");
+        let start = t.len();
+        let count_at = t.find("Frames: ").unwrap() + 8;
+        for f in 0..frames {
+            let eol = ["\n", "\r\n", "\r", " \t\n\n"][f % 4];
+            t += &format!("{eol}{} -{}.25 {:e}", f as f64 / 7.0, f % 360, (f as f64).sqrt() * 1e-7);
+        }
+        t += "\r\n";
+        (t, start, count_at)
+    }
+
+    #[test]
+    fn parallel_rows_agree_with_checked_rows() {
+        let frames = 40_000; // a frame section of about 1.8 MB: read in pieces
+        let (text, start, count_at) = big_file(frames, frames);
+        assert!(text.len() - start > 2 * PAR_SECTION_BYTES);
+        let opts = ReadOptions::default();
+        let (f, v) = checked_rows(text.as_bytes(), start, 3, frames, count_at, &opts).unwrap();
+        let b = parse(text.as_bytes()).unwrap();
+        assert_eq!((b.frames, f), (frames, frames));
+        assert!(b.motion.iter().zip(&v).all(|(a, c)| a.to_bits() == c.to_bits()));
+        assert_eq!(b.motion.len(), v.len());
+        // A wrong declared count: the same error, or with the mismatch accepted the rows.
+        let (text, start, count_at) = big_file(frames, frames + 1);
+        let e = parse(text.as_bytes()).unwrap_err().to_string();
+        let c = checked_rows(text.as_bytes(), start, 3, frames + 1, count_at, &opts).unwrap_err();
+        assert_eq!(e, c.to_string());
+        assert!(e.contains("declares 40001 frames but 40000 frame rows follow"), "{e}");
+        let lax = ReadOptions { accept_frame_count_mismatch: true };
+        let b = parse_with(text.as_bytes(), &lax).unwrap();
+        assert_eq!(b.frames, frames);
+        assert!(b.motion.iter().zip(&v).all(|(a, c)| a.to_bits() == c.to_bits()));
+        // A bad token deep in the section and a short row: the checked reader's error.
+        for (from, to) in [(" -100.25 ", " -100.25x "), (" -200.25 ", " ")] {
+            let (text, start, count_at) = big_file(frames, frames);
+            let at = text.rfind(from).unwrap();
+            let bad = format!("{}{to}{}", &text[..at], &text[at + from.len()..]);
+            let e = parse(bad.as_bytes()).unwrap_err().to_string();
+            let c = checked_rows(bad.as_bytes(), start, 3, frames, count_at, &opts).unwrap_err();
+            assert_eq!(e, c.to_string());
+            assert!(e.contains("frame row"), "{e}");
+        }
+    }
+
+    #[test]
+    fn line_pieces_end_at_line_ends() {
+        let text = b"1 2\r\n3 4\r5 6\n\n7 8\r\n";
+        for size in 1..text.len() + 2 {
+            let pieces = line_pieces(text, size);
+            assert_eq!(pieces.first().map(|p| p.0), Some(0));
+            assert_eq!(pieces.last().map(|p| p.1), Some(text.len()));
+            for w in pieces.windows(2) {
+                assert_eq!(w[0].1, w[1].0);
+                let end = &text[..w[0].1];
+                assert!(end.ends_with(b"\n") || (end.ends_with(b"\r") && text[w[0].1] != b'\n'));
+            }
+            let rows: usize = pieces.iter().map(|&(a, b)| count_rows(&text[a..b])).sum();
+            assert_eq!(rows, 4, "{size}");
+        }
     }
 
     #[test]
