@@ -91,6 +91,7 @@ bench: build
 	$(PY) bench/compare.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
+	$(PY) bench/bvh_io.py
 	$(PY) bench/ik.py
 	$(PY) bench/render.py
 	$(PY) bench/viewer.py

@@ -58,8 +58,13 @@ TARGETS = {"read_real_over_1mb_median": 500.0, "read_tiled": 700.0, "write": 300
 PEER_MAX_MB = 1.05
 
 
+CPU = {}  # name -> CPU seconds (all threads of the process) per call, of the last group
+
+
 def timeit_group(fns: dict, repeats: int, min_sample: float = 0.05) -> dict:
-    """Median seconds per call of each callable, timed round-robin."""
+    """Median seconds per call of each callable, timed round-robin; ``CPU`` gets the
+    process CPU time per call (all threads), a figure less sensitive to other load on
+    the machine than the wall time."""
     numbers = {}
     for name, fn in fns.items():
         t0 = time.perf_counter()
@@ -67,19 +72,24 @@ def timeit_group(fns: dict, repeats: int, min_sample: float = 0.05) -> dict:
         dt = max(time.perf_counter() - t0, 1e-6)
         numbers[name] = max(1, int(np.ceil(min_sample / dt)))
     samples = {name: [] for name in fns}
+    cpu = {name: 0.0 for name in fns}
     gc_was = gc.isenabled()
     gc.disable()
     try:
         for _ in range(repeats):
             for name, fn in fns.items():
                 n = numbers[name]
+                c0 = time.process_time()
                 t0 = time.perf_counter()
                 for _ in range(n):
                     fn()
                 samples[name].append((time.perf_counter() - t0) / n)
+                cpu[name] += (time.process_time() - c0) / n / repeats
     finally:
         if gc_was:
             gc.enable()
+    CPU.clear()
+    CPU.update(cpu)
     return {name: statistics.median(v) for name, v in samples.items()}
 
 
@@ -143,7 +153,7 @@ def bench_read(files: list[tuple[str, str, Path]], repeats: int) -> list[dict]:
                     continue
                 fns[name] = lambda p=str(path), fn=fn: fn(p)
         t = timeit_group(fns, repeats if mb > 0.2 else max(3, repeats // 2))
-        rows.append(dict(kind=kind, label=label, mb=mb, **{k: mb / v for k, v in t.items()}))
+        rows.append(dict(kind=kind, label=label, mb=mb, cpu=mb / CPU["kinemath"], **{k: mb / v for k, v in t.items()}))
     return rows
 
 
@@ -165,10 +175,10 @@ def bench_write(repeats: int, tmp: Path, mb: float) -> list[dict]:
     }
     rows = []
     t = timeit_group(fns, repeats)
-    rows.append(dict(label=f"tiled walk60, shortest ({len(exact) / 1e6:.1f} MB)", mb_s=len(exact) / 1e6 / t["exact"]))
-    rows.append(dict(label=f"random values, shortest ({len(gen_bytes) / 1e6:.1f} MB)",
-                     mb_s=len(gen_bytes) / 1e6 / t["exact_random"]))
-    rows.append(dict(label=f"tiled walk60, decimals=6 ({len(six) / 1e6:.1f} MB)", mb_s=len(six) / 1e6 / t["decimals6"]))
+    for key, label, n in (("exact", "tiled walk60, shortest", len(exact)),
+                          ("exact_random", "random values, shortest", len(gen_bytes)),
+                          ("decimals6", "tiled walk60, decimals=6", len(six))):
+        rows.append(dict(label=f"{label} ({n / 1e6:.1f} MB)", mb_s=n / 1e6 / t[key], cpu=n / 1e6 / CPU[key]))
     try:
         import bvhio
     except ImportError:
@@ -219,12 +229,13 @@ def main(argv=None) -> int:
         names = [n for n in ("bvh", "bvhio") if any(n in r for r in rows)]
         print()
         print(f"BVH reading, MB/s (median of {repeats} round-robin samples); km/x = kinemath MB/s over x's")
-        hdr = f"  {'kind':<10}{'file':<44}{'MB':>7}{'kinemath':>10}" + "".join(
+        print("  (km CPU: kinemath's MB per CPU-second, all threads summed)")
+        hdr = f"  {'kind':<10}{'file':<44}{'MB':>7}{'kinemath':>10}{'km CPU':>8}" + "".join(
             f"{n:>9}{'km/' + n:>10}" for n in names)
         print(hdr)
         print("  " + "-" * (len(hdr) - 2))
         for r in rows:
-            line = f"  {r['kind']:<10}{r['label'][:43]:<44}{r['mb']:7.2f}{r['kinemath']:10.0f}"
+            line = f"  {r['kind']:<10}{r['label'][:43]:<44}{r['mb']:7.2f}{r['kinemath']:10.0f}{r['cpu']:8.0f}"
             for n in names:
                 line += f"{r[n]:9.2f}{r['kinemath'] / r[n]:9.0f}x" if n in r else f"{'-':>9}{'-':>10}"
             print(line)
@@ -235,6 +246,7 @@ def main(argv=None) -> int:
         wrows = bench_write(repeats, tmp, tile_mb / 2)
         for r in wrows:
             extra = f"   kinemath/bvhio {r['ratio']:.0f}x" if "ratio" in r else ""
+            extra += f"   ({r['cpu']:.0f} MB per CPU-second)" if "cpu" in r else ""
             print(f"  {r['label']:<52}{r['mb_s']:10.0f}{extra}")
     print()
     print("Targets")

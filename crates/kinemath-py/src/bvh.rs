@@ -41,7 +41,7 @@ fn bvh_parse<'py>(
 ) -> PyResult<Parsed<'py>> {
     let accept_frame_count_mismatch = accept_frame_count_mismatch.0;
     let opts = ReadOptions { accept_frame_count_mismatch };
-    let b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
+    let mut b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
     let j = b.joints.len();
     let names = b.joints.iter().map(|jt| jt.name.clone()).collect();
     let parents = b.joints.iter().map(|jt| jt.parent.map_or(-1, |p| p as i64)).collect();
@@ -57,8 +57,9 @@ fn bvh_parse<'py>(
         b.joints.iter().map(|jt| jt.channels.iter().map(|c| c.label()).collect()).collect();
     let end_site = b.joints.iter().map(|jt| jt.is_end_site).collect();
     let c = b.num_channels();
-    let values = new_array(py, &[b.frames, c]);
-    values.readwrite().as_slice_mut().expect("fresh").copy_from_slice(&b.motion);
+    // The parsed values become the array's buffer: no copy (peak memory file + values).
+    let values = numpy::PyArray1::from_vec(py, std::mem::take(&mut b.motion))
+        .reshape(numpy::IxDyn(&[b.frames, c]))?;
     Ok((names, parents, offsets, channels, end_site, b.frame_time, values, codec(b.name_encoding)))
 }
 

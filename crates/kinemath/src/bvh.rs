@@ -1471,7 +1471,7 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let written: Vec<usize> = order.iter().map(|&(j, _)| j).collect();
     let plain = plain_end_sites(bvh, &written, &as_end_site);
 
-    let mut out = String::with_capacity(64 * nj + 8 * bvh.motion.len() + 64);
+    let mut out = String::with_capacity(64 * nj + 12 * bvh.motion.len() + 64);
     out.push_str("HIERARCHY\n");
     let indent = |out: &mut String, depth: usize| {
         out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)))
@@ -1529,23 +1529,54 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     out.push('\n');
 
     let nch = bvh.num_channels();
-    if nch > 0 {
+    if let Some(full_rows) = bvh.motion.len().checked_div(nch) {
         let offsets = bvh.channel_offsets();
         let columns: Vec<usize> = written
             .iter()
             .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
             .collect();
-        for row in bvh.motion.chunks_exact(nch).take(bvh.frames) {
-            for (k, &c) in columns.iter().enumerate() {
-                if k > 0 {
-                    out.push(' ');
-                }
-                push_number(&mut out, row[c], opts.decimals);
+        let rows = &bvh.motion[..bvh.frames.min(full_rows) * nch];
+        if rows.len() < 2 * WRITE_PIECE_VALUES {
+            push_rows(&mut out, rows, nch, &columns, opts.decimals);
+        } else {
+            // Pieces of whole rows written in parallel, then joined in order.
+            let per = WRITE_PIECE_VALUES.div_ceil(nch) * nch;
+            let pieces = crate::batch::in_parallel(rows.chunks(per), |piece| {
+                let mut s = String::with_capacity(12 * piece.len());
+                push_rows(&mut s, piece, nch, &columns, opts.decimals);
+                s
+            });
+            out.reserve(pieces.iter().map(String::len).sum());
+            for piece in pieces {
+                out.push_str(&piece);
             }
-            out.push('\n');
         }
     }
     out
+}
+
+/// Frame rows with at least twice this many values are written in parallel pieces of
+/// about this many values.
+const WRITE_PIECE_VALUES: usize = 1 << 16;
+
+/// Appends the frame rows `rows` (`nch` values each), each row's values in the order
+/// `columns`, one line per row.
+fn push_rows(
+    out: &mut String,
+    rows: &[f64],
+    nch: usize,
+    columns: &[usize],
+    decimals: Option<usize>,
+) {
+    for row in rows.chunks_exact(nch) {
+        for (k, &c) in columns.iter().enumerate() {
+            if k > 0 {
+                out.push(' ');
+            }
+            push_number(out, row[c], decimals);
+        }
+        out.push('\n');
+    }
 }
 
 /// The file [`write()`] describes, as bytes: the names encoded in
@@ -1579,9 +1610,13 @@ fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
     let mut buf = zmij::Buffer::new();
     let s = buf.format(v);
     // `zmij` writes `12.0` for `12` and `1e+16` for `1e16`; the rest is as `Display`.
-    if let Some(int) = s.strip_suffix(".0") {
-        out.push_str(int);
-    } else if let Some(e) = s.find("e+") {
+    let b = s.as_bytes();
+    let n = b.len();
+    if n > 2 && b[n - 2] == b'.' && b[n - 1] == b'0' {
+        out.push_str(&s[..n - 2]);
+    } else if let Some(e) =
+        b.iter().position(|&c| c == b'e').filter(|&e| b.get(e + 1) == Some(&b'+'))
+    {
         out.push_str(&s[..=e]);
         out.push_str(&s[e + 2..]);
     } else {
@@ -1905,6 +1940,33 @@ mod tests {
             assert_eq!(e, c.to_string());
             assert!(e.contains("frame row"), "{e}");
         }
+    }
+
+    #[test]
+    fn parallel_writing_round_trips() {
+        // 3 x 50,000 values: written in parallel pieces.
+        let frames = 50_000;
+        let (text, _, _) = big_file(frames, frames);
+        let b = parse(text.as_bytes()).unwrap();
+        assert!(b.motion.len() >= 2 * WRITE_PIECE_VALUES);
+        let out = write(&b, &WriteOptions::default());
+        let back = parse(out.as_bytes()).unwrap();
+        assert_eq!(back.frames, frames);
+        assert!(back.motion.iter().zip(&b.motion).all(|(a, c)| a.to_bits() == c.to_bits()));
+        // Row k is the k-th line after the frame time, each number as `Display` writes it.
+        let rows: Vec<&str> =
+            out.lines().skip_while(|l| !l.starts_with("Frame Time")).skip(1).collect();
+        assert_eq!(rows.len(), frames);
+        for k in [0, 1, 21_845, 21_846, 43_690, frames - 1] {
+            let want: Vec<String> =
+                b.motion[3 * k..3 * k + 3].iter().map(|&v| std_format(v)).collect();
+            assert_eq!(rows[k], want.join(" "), "row {k}");
+        }
+        let six = write(&b, &WriteOptions { decimals: Some(6) });
+        assert_eq!(six.lines().last().unwrap(), {
+            let v = &b.motion[3 * (frames - 1)..];
+            format!("{:.6} {:.6} {:.6}", v[0], v[1], v[2])
+        });
     }
 
     #[test]
