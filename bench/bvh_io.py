@@ -21,8 +21,10 @@ Writing (MB/s of output): ``kinemath.bvh.format_bvh_bytes(motion)`` (shortest ro
 numbers) and with ``decimals=6``, vs ``bvhio.writeBvh(path, container, 6)``. The
 output is read back and compared bit for bit before timing.
 
-Timing: ``time.perf_counter``, each callable warmed up, then timed round-robin with the
-median sample reported; the garbage collector is off while timing.
+Timing: ``fk_bvh.timeit_group`` (``time.perf_counter``, each callable warmed up, then
+timed round-robin with the median sample reported, the garbage collector off); beside
+the wall-clock MB/s, kinemath's MB per CPU-second (``time.process_time``, all threads),
+which other load on the machine disturbs less.
 
 Usage::
 
@@ -46,6 +48,9 @@ import numpy as np
 import kinemath
 from kinemath.bvh import format_bvh_bytes
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fk_bvh import timeit_group  # noqa: E402
+
 DATA = Path(kinemath.sample_bvh("GAMES-105_lab1_walk60.bvh")).parent
 EXTRA = Path(os.environ.get("KINEMATH_BVH_DIR", "/work/shared/data/bvh"))
 TILE_SOURCES = [
@@ -58,39 +63,22 @@ TARGETS = {"read_real_over_1mb_median": 500.0, "read_tiled": 700.0, "write": 300
 PEER_MAX_MB = 1.05
 
 
-CPU = {}  # name -> CPU seconds (all threads of the process) per call, of the last group
+def timeit_cpu(fns: dict, repeats: int, min_sample: float = 0.05) -> tuple[dict, dict]:
+    """``fk_bvh.timeit_group`` (median wall seconds per call, round-robin), and the
+    process CPU seconds per call (all threads summed), a figure less sensitive to
+    other load on the machine than the wall time."""
+    used = {name: [0.0, 0] for name in fns}
 
+    def counted(name, fn):
+        def run():
+            c0 = time.process_time()
+            fn()
+            used[name][0] += time.process_time() - c0
+            used[name][1] += 1
+        return run
 
-def timeit_group(fns: dict, repeats: int, min_sample: float = 0.05) -> dict:
-    """Median seconds per call of each callable, timed round-robin; ``CPU`` gets the
-    process CPU time per call (all threads), a figure less sensitive to other load on
-    the machine than the wall time."""
-    numbers = {}
-    for name, fn in fns.items():
-        t0 = time.perf_counter()
-        fn()
-        dt = max(time.perf_counter() - t0, 1e-6)
-        numbers[name] = max(1, int(np.ceil(min_sample / dt)))
-    samples = {name: [] for name in fns}
-    cpu = {name: 0.0 for name in fns}
-    gc_was = gc.isenabled()
-    gc.disable()
-    try:
-        for _ in range(repeats):
-            for name, fn in fns.items():
-                n = numbers[name]
-                c0 = time.process_time()
-                t0 = time.perf_counter()
-                for _ in range(n):
-                    fn()
-                samples[name].append((time.perf_counter() - t0) / n)
-                cpu[name] += (time.process_time() - c0) / n / repeats
-    finally:
-        if gc_was:
-            gc.enable()
-    CPU.clear()
-    CPU.update(cpu)
-    return {name: statistics.median(v) for name, v in samples.items()}
+    wall = timeit_group({name: counted(name, fn) for name, fn in fns.items()}, repeats, min_sample)
+    return wall, {name: total / max(calls, 1) for name, (total, calls) in used.items()}
 
 
 def tiled(src: Path, mb: float) -> bytes:
@@ -152,8 +140,8 @@ def bench_read(files: list[tuple[str, str, Path]], repeats: int) -> list[dict]:
                 except Exception:  # a peer that cannot read this file gets no column
                     continue
                 fns[name] = lambda p=str(path), fn=fn: fn(p)
-        t = timeit_group(fns, repeats if mb > 0.2 else max(3, repeats // 2))
-        rows.append(dict(kind=kind, label=label, mb=mb, cpu=mb / CPU["kinemath"], **{k: mb / v for k, v in t.items()}))
+        t, cpu = timeit_cpu(fns, repeats if mb > 0.2 else max(3, repeats // 2))
+        rows.append(dict(kind=kind, label=label, mb=mb, cpu=mb / cpu["kinemath"], **{k: mb / v for k, v in t.items()}))
     return rows
 
 
@@ -174,11 +162,11 @@ def bench_write(repeats: int, tmp: Path, mb: float) -> list[dict]:
         "decimals6": lambda: format_bvh_bytes(m, decimals=6),
     }
     rows = []
-    t = timeit_group(fns, repeats)
+    t, cpu = timeit_cpu(fns, repeats)
     for key, label, n in (("exact", "tiled walk60, shortest", len(exact)),
                           ("exact_random", "random values, shortest", len(gen_bytes)),
                           ("decimals6", "tiled walk60, decimals=6", len(six))):
-        rows.append(dict(label=f"{label} ({n / 1e6:.1f} MB)", mb_s=n / 1e6 / t[key], cpu=n / 1e6 / CPU[key]))
+        rows.append(dict(label=f"{label} ({n / 1e6:.1f} MB)", mb_s=n / 1e6 / t[key], cpu=n / 1e6 / cpu[key]))
     try:
         import bvhio
     except ImportError:
@@ -191,7 +179,7 @@ def bench_write(repeats: int, tmp: Path, mb: float) -> list[dict]:
     t = timeit_group({
         "kinemath": lambda: format_bvh_bytes(ms, decimals=6),
         "bvhio": lambda: bvhio.writeBvh(str(out), container, 6),
-    }, max(3, repeats // 2))
+    }, max(3, repeats // 2), min_sample=0.05)
     n_k = len(format_bvh_bytes(ms, decimals=6)) / 1e6
     n_b = out.stat().st_size / 1e6
     rows.append(dict(label="1 MB clip, 6 decimals: kinemath", mb_s=n_k / t["kinemath"]))
