@@ -54,6 +54,10 @@
 //!   leftmost), angles in degrees ([`Bvh::local_pose`]); position channels (on any
 //!   joint) replace the matching components of that joint's `OFFSET` for that frame.
 //!
+//! A frame section of 512 KiB or more is read in parallel pieces split at line ends;
+//! the values and the errors are the same as a sequential reading's (a section that
+//! is not well formed is read again sequentially for the first error).
+//!
 //! The reader never panics and never recurses (nesting depth is limited only by
 //! memory); it does not pre-allocate from the declared frame count beyond what the
 //! input size can hold. Every error is an [`Error::Bvh`] with the 1-based line and
@@ -1440,6 +1444,15 @@ fn checked_rows(
 /// is written as a root; joints are written in depth-first pre-order with the motion
 /// columns following them; rows for which `motion` lacks values are left out. Nesting
 /// deeper than 64 levels is written with 64 tabs of indentation.
+///
+/// Numbers: with [`WriteOptions::decimals`] `None`, the shortest text that reads back
+/// to the same bits (digits from the `zmij` formatter), in plain decimal form for zero
+/// and `1e-5 <= |v| < 1e16` (`-0`, `12`, `0.00001`, `-3.25`) and in exponent form
+/// otherwise (`1e-7`, `-2.5e-300`, `1.5e16`): the layout of Rust's `Display` and
+/// `LowerExp` (where two shortest texts are equally near the value the last digit may
+/// be the other one). With `Some(d)`, `d` digits after the point as
+/// `format!("{v:.d$}")` writes them. Large motions are written in pieces of rows in
+/// parallel; the text does not depend on it.
 #[must_use]
 pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let nj = bvh.joints.len();
