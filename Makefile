@@ -102,6 +102,7 @@ bench: build
 	$(PY) bench/compare.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
+	$(PY) bench/bvh_io.py
 	$(PY) bench/motion.py
 	$(PY) bench/ik.py
 	$(PY) bench/render.py
