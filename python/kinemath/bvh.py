@@ -33,7 +33,7 @@ import numpy as np
 
 from kinemath import _core
 from kinemath._core import BvhError
-from kinemath._motion import Motion
+from kinemath._motion import Motion, _frame_time
 from kinemath._skeleton import Skeleton
 
 __all__ = ["read_bvh", "parse_bvh", "write_bvh", "format_bvh", "format_bvh_bytes", "sample_bvh", "sample_bvh_names",
@@ -104,7 +104,9 @@ def parse_bvh(text: str | bytes, *, accept_frame_count_mismatch: bool = False, s
         raise err from None
     sk = Skeleton(names, np.asarray(parents, dtype=np.int64), offsets, [tuple(c) for c in channels],
                   np.asarray(end_site, dtype=bool), name_encoding=encoding)
-    return Motion(sk, values, frame_time)
+    # the parsed (F, C) array is fresh and the Motion's own: no copy (peak memory: the
+    # file and the values)
+    return Motion._wrap(sk, values, _frame_time(frame_time))
 
 
 def read_bvh(path: str | os.PathLike, *, accept_frame_count_mismatch: bool = False) -> Motion:
