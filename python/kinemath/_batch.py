@@ -73,6 +73,9 @@ class Batched:
         return (indexer, slice(None))
 
     def __getitem__(self, indexer):
+        data = getattr(self, self._field)
+        if type(indexer) is int and data.ndim > 1:  # one element (or row): a contiguous copy
+            return self._wrap(data[indexer].copy())
         return self._wrap(np.array(self._data[self._index(indexer)], copy=True, order="C"))
 
     def __setitem__(self, indexer, value) -> None:

@@ -24,6 +24,7 @@ __all__ = ["Rotation"]
 
 _DEG = np.pi / 180.0
 _RAD = 180.0 / np.pi
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])  # copied, never handed out
 _GIMBAL_MESSAGE = (
     "Gimbal lock detected. Setting third angle to zero since it is not possible "
     "to uniquely determine all angles."
@@ -289,6 +290,8 @@ class Rotation(Batched):
         array([[0., 0., 0., 1.],
                [0., 0., 0., 1.]])
         """
+        if num is None and shape is None:
+            return _raw(_IDENTITY.copy())
         shape = _batch_shape(num, shape)
         q = np.zeros(shape + (4,))
         q[..., 3] = 1.0
@@ -584,8 +587,7 @@ class Rotation(Batched):
         >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
         np.float64(3.0)
         """
-        m = _core.rotation_magnitude(self._quat)
-        return m[()] if m.ndim == 0 else m
+        return _core.rotation_magnitude(self._quat)  # a numpy.float64 for a single rotation
 
     def approx_equal(self, other: Rotation, atol: float | None = None, degrees: bool = False) -> np.ndarray:
         """Whether the rotations are within ``atol`` (radians, or degrees) of ``other``.
@@ -603,7 +605,10 @@ class Rotation(Batched):
             atol = 1e-8
         elif degrees:
             atol = atol * _DEG
-        p, q = np.atleast_2d(self._quat), np.atleast_2d(other._quat)
+        p, q = self._quat, other._quat
+        if p.ndim == 1 and q.ndim == 1:  # two single rotations: a (1,) result, as scipy's
+            return _core.rotation_angle_between(p, q).reshape(1) < atol
+        p, q = np.atleast_2d(p), np.atleast_2d(q)
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
             lambda: "Expected broadcastable shapes in both rotations, got "

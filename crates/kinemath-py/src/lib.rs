@@ -6,9 +6,12 @@
 //! Argument semantics (defaults, dtype promotion, scipy compatibility) live in the
 //! Python package.
 
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyTuple};
 
 /// Defines a `#[pyfunction]` that runs one batch kernel over array operands, each
 /// `(..., *trailing)`, into a new `(..., *tout)` array: one operand through [`unary`],
@@ -48,6 +51,49 @@ macro_rules! kernel_fn {
             )
         }
     };
+}
+
+/// [`kernel_fn!`] with a fast path for one element: when every operand is exactly
+/// its trailing shape (one rotation, one vector...), given as a float64 array or as
+/// a list of numbers, it is read with [`small`], the same batch kernel runs on that
+/// one element and the result is a new array made by [`small_array`], skipping
+/// rust-numpy's general path (borrow registry, shape vectors) and the TypeError a
+/// list would raise. Anything else goes the way of [`kernel_fn!`]. The operands'
+/// Python names are the argument names.
+macro_rules! small_kernel_fn {
+    ($(#[$attr:meta])* $name:ident($($a:ident: $ta:expr),+ $(; $($p:ident: $pt:ty),+)?) -> $tout:expr, $kernel:expr) => {
+        #[pyfunction]
+        $(#[$attr])*
+        fn $name<'py>(
+            py: Python<'py>,
+            $($a: &Bound<'py, PyAny>,)+
+            $($($p: $pt),+)?
+        ) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+            const OUT: usize = $crate::numel(&$tout);
+            if let ($(Some($a),)+) = ($($crate::small::<{ $crate::numel(&$ta) }>($a, &$ta),)+) {
+                let mut o = [0.0; OUT];
+                ($kernel)($(&$a[..],)+ &mut o[..]).map_err($crate::to_py_err)?;
+                return Ok($crate::small_array(py, &$tout, &o));
+            }
+            small_kernel_fn!(@general py, $kernel, $($a: $ta),+ ; $tout)
+        }
+    };
+    (@general $py:ident, $kernel:expr, $a:ident: $ta:expr ; $tout:expr) => {{
+        let $a: numpy::PyReadonlyArrayDyn<'py, f64> = $a.extract()?;
+        $crate::unary($py, &$a, stringify!($a), &$ta, &$tout, $kernel)
+    }};
+    (@general $py:ident, $kernel:expr, $a:ident: $ta:expr, $($b:ident: $tb:expr),+ ; $tout:expr) => {{
+        let $a: numpy::PyReadonlyArrayDyn<'py, f64> = $a.extract()?;
+        $(let $b: numpy::PyReadonlyArrayDyn<'py, f64> = $b.extract()?;)+
+        $crate::broadcast_call(
+            $py,
+            [&$a, $(&$b),+],
+            [stringify!($a), $(stringify!($b)),+],
+            [&$ta[..], $(&$tb[..]),+],
+            &$tout,
+            |[$a, $($b),+], o| ($kernel)($a, $($b,)+ o),
+        )
+    }};
 }
 
 /// `m.add_function` of each named `#[pyfunction]`.
@@ -195,6 +241,121 @@ where
         run(py, n, || kernel(input, o)).map_err(to_py_err)?;
     }
     Ok(out)
+}
+
+/// The number of elements of an array of `shape` (`1` for `[]`).
+pub(crate) const fn numel(shape: &[usize]) -> usize {
+    let mut n = 1;
+    let mut i = 0;
+    while i < shape.len() {
+        n *= shape[i];
+        i += 1;
+    }
+    n
+}
+
+/// A Python number as numpy converts it in a list: a float (or subclass, such as
+/// `numpy.float64`), or an exact `int` or `bool` within `i64`. None for anything else
+/// (numpy scalars of other types, big ints, strings...), which the general path
+/// converts or rejects.
+pub(crate) fn number(x: &Bound<'_, PyAny>) -> Option<f64> {
+    if let Ok(f) = x.cast::<PyFloat>() {
+        return Some(f.value());
+    }
+    if x.is_exact_instance_of::<PyInt>() || x.is_exact_instance_of::<PyBool>() {
+        return x.extract::<i64>().ok().map(|i| i as f64);
+    }
+    None
+}
+
+/// Fills `out` from `x` when it is exactly one small element of `shape` (at most 2
+/// dimensions): a C-contiguous float64 array of that shape, or a (nested) list or
+/// tuple of numbers ([`number`]) of that shape, read as `numpy.asarray` would. Returns
+/// false, with `out` unspecified, for anything else.
+pub(crate) fn read_small(x: &Bound<'_, PyAny>, shape: &[usize], out: &mut [f64]) -> bool {
+    if <PyArrayDyn<f64> as pyo3::type_object::PyTypeInfo>::is_type_of(x) {
+        // SAFETY: `x` is a float64 array (checked above).
+        let a = unsafe { x.cast_unchecked::<PyArrayDyn<f64>>() };
+        if a.shape() != shape || !a.is_c_contiguous() {
+            return false;
+        }
+        // SAFETY: the data are copied out at once, with the GIL held: no Python code
+        // runs meanwhile, so nothing can write them (the borrow registry would check
+        // the same, at a cost that matters for one element).
+        return match unsafe { a.as_slice() } {
+            Ok(s) if s.len() == out.len() => {
+                out.copy_from_slice(s);
+                true
+            }
+            _ => false,
+        };
+    }
+    let Some((&n, rest)) = shape.split_first() else {
+        return false;
+    };
+    let seq = if let Ok(l) = x.cast_exact::<PyList>() {
+        l.as_sequence().clone()
+    } else if let Ok(t) = x.cast_exact::<PyTuple>() {
+        t.as_sequence().clone()
+    } else {
+        return false;
+    };
+    if seq.len().ok() != Some(n) {
+        return false;
+    }
+    let step = numel(rest);
+    for (i, chunk) in out.chunks_exact_mut(step).enumerate() {
+        let Ok(item) = seq.get_item(i) else { return false };
+        if rest.is_empty() {
+            match number(&item) {
+                Some(v) => chunk[0] = v,
+                None => return false,
+            }
+        } else if !read_small(&item, rest, chunk) {
+            return false;
+        }
+    }
+    true
+}
+
+/// One element of exactly `shape` (`N` numbers) read from `x` by [`read_small`], or
+/// None when `x` is anything else (a batch, another dtype, a strided view...).
+pub(crate) fn small<const N: usize>(x: &Bound<'_, PyAny>, shape: &[usize]) -> Option<[f64; N]> {
+    let mut out = [0.0; N];
+    read_small(x, shape, &mut out).then_some(out)
+}
+
+/// A new float64 array of `shape` holding `data` (a few numbers: one element).
+pub(crate) fn small_array<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    data: &[f64],
+) -> Bound<'py, PyArrayDyn<f64>> {
+    let a = new_array(py, shape);
+    // SAFETY: `a` is new, C-contiguous and not yet seen by Python code: no other
+    // reference to its data exists.
+    unsafe { a.as_slice_mut() }.expect("a new array is contiguous").copy_from_slice(data);
+    a
+}
+
+/// `x` as a `numpy.float64` scalar (what numpy returns for one element of a float64
+/// array), made directly rather than through a 0-d array.
+pub(crate) fn f64_scalar(py: Python<'_>, x: f64) -> PyResult<Bound<'_, PyAny>> {
+    let descr = numpy::dtype::<f64>(py);
+    let mut x = x;
+    // SAFETY: `PyArray_Scalar` copies the 8 bytes of `x`, described by the float64
+    // descriptor (a live reference for the duration of the call); no base object is
+    // needed for a builtin numeric type. It returns a new reference or NULL with an
+    // exception set (out of memory), which becomes the error.
+    unsafe {
+        let p = numpy::PY_ARRAY_API.PyArray_Scalar(
+            py,
+            (&raw mut x).cast(),
+            descr.as_dtype_ptr(),
+            std::ptr::null_mut(),
+        );
+        Bound::from_owned_ptr_or_err(py, p)
+    }
 }
 
 /// numpy's broadcasting rule for any number of shapes (aligned at the right, each

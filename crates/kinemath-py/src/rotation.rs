@@ -1,7 +1,10 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`: `rotation_op` runs
 //! `kinemath::rotation::op_batch` (or `rotation::op`).
 
-use crate::{group_means, leading, new_array, run, slice, to_py_err, unary, with_trailing, Flag};
+use crate::{
+    f64_scalar, group_means, leading, new_array, number, read_small, run, slice, small,
+    small_array, to_py_err, unary, with_trailing, Flag,
+};
 use kinemath::euler::{self, EulerSeq};
 use kinemath::rotation;
 use kinemath::{Quat, Vec3};
@@ -15,36 +18,42 @@ use pyo3::prelude::*;
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
 
-kernel_fn!(
+small_kernel_fn!(
     rotation_from_quat(quat: [4]; scalar_first: Flag) -> [4],
     move |i, o| rotation::from_quat_batch(i, o, scalar_first.0)
 );
 
-kernel_fn!(
+small_kernel_fn!(
     rotation_to_quat(quat: [4]; canonical: Flag, scalar_first: Flag) -> [4],
     move |i, o| rotation::to_quat_batch(i, o, canonical.0, scalar_first.0)
 );
 
-kernel_fn!(rotation_to_matrix(quat: [4]) -> [3, 3], rotation::to_matrix_batch);
+small_kernel_fn!(rotation_to_matrix(quat: [4]) -> [3, 3], rotation::to_matrix_batch);
 
-kernel_fn!(
+small_kernel_fn!(
     rotation_from_matrix(matrix: [3, 3]; assume_valid: Flag) -> [4],
     move |i, o| rotation::from_matrix_batch(i, o, assume_valid.0)
 );
 
 #[pyfunction]
-fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: Arr<'py>, scale: f64) -> Out<'py> {
-    unary(py, &rotvec, "rot_vec", &[3], &[4], |i, o| rotation::from_rotvec_batch(i, o, scale))
+fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: &Bound<'py, PyAny>, scale: f64) -> Out<'py> {
+    let kernel = move |i: &[f64], o: &mut [f64]| rotation::from_rotvec_batch(i, o, scale);
+    if let Some(r) = small::<3>(rotvec, &[3]) {
+        let mut o = [0.0; 4];
+        kernel(&r, &mut o).map_err(to_py_err)?;
+        return Ok(small_array(py, &[4], &o));
+    }
+    unary(py, &rotvec.extract()?, "rot_vec", &[3], &[4], kernel)
 }
 
-kernel_fn!(
+small_kernel_fn!(
     rotation_to_rotvec(quat: [4]; scale: f64) -> [3],
     move |i, o| rotation::to_rotvec_batch(i, o, scale)
 );
 
-kernel_fn!(rotation_from_mrp(mrp: [3]) -> [4], rotation::from_mrp_batch);
+small_kernel_fn!(rotation_from_mrp(mrp: [3]) -> [4], rotation::from_mrp_batch);
 
-kernel_fn!(rotation_to_mrp(quat: [4]) -> [3], rotation::to_mrp_batch);
+small_kernel_fn!(rotation_to_mrp(quat: [4]) -> [3], rotation::to_mrp_batch);
 
 /// A 0-d angle array stands for one angle when the sequence has one axis.
 fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr<'py>> {
@@ -80,9 +89,30 @@ where
 }
 
 #[pyfunction]
-fn rotation_from_euler<'py>(py: Python<'py>, seq: &str, angles: Arr<'py>, scale: f64) -> Out<'py> {
+fn rotation_from_euler<'py>(
+    py: Python<'py>,
+    seq: &str,
+    angles: &Bound<'py, PyAny>,
+    scale: f64,
+) -> Out<'py> {
     let s = EulerSeq::parse(seq).map_err(to_py_err)?;
-    angles_to_quat(py, angles, s.len, |i, o| rotation::from_euler_batch(&s, i, o, scale))
+    let k = s.len;
+    // one rotation: `k` angles, or one number for a single axis
+    let mut a = [0.0; 3];
+    let one = match number(angles) {
+        Some(x) if k == 1 => {
+            a[0] = x;
+            true
+        }
+        Some(_) => false,
+        None => read_small(angles, &[k], &mut a[..k]),
+    };
+    if one {
+        let mut o = [0.0; 4];
+        rotation::from_euler_batch(&s, &a[..k], &mut o, scale).map_err(to_py_err)?;
+        return Ok(small_array(py, &[4], &o));
+    }
+    angles_to_quat(py, angles.extract()?, k, |i, o| rotation::from_euler_batch(&s, i, o, scale))
 }
 
 /// `(angles (..., 3), number of rotations at a gimbal lock)`.
@@ -102,9 +132,19 @@ where
 }
 
 #[pyfunction]
-fn rotation_to_euler<'py>(py: Python<'py>, seq: &str, quat: Arr<'py>, scale: f64) -> Angles<'py> {
+fn rotation_to_euler<'py>(
+    py: Python<'py>,
+    seq: &str,
+    quat: &Bound<'py, PyAny>,
+    scale: f64,
+) -> Angles<'py> {
     let s = EulerSeq::parse_three(seq).map_err(to_py_err)?;
-    quat_to_angles(py, quat, |i, o| rotation::to_euler_batch(&s, i, o, scale))
+    if let Some(q) = small::<4>(quat, &[4]) {
+        let mut o = [0.0; 3];
+        let locked = rotation::to_euler_batch(&s, &q, &mut o, scale).map_err(to_py_err)?;
+        return Ok((small_array(py, &[3], &o), locked));
+    }
+    quat_to_angles(py, quat.extract()?, |i, o| rotation::to_euler_batch(&s, i, o, scale))
 }
 
 /// The rows of an `(..., N)` array as fixed-size arrays (for small inputs such as
@@ -157,20 +197,33 @@ fn rotation_to_davenport<'py>(
     quat_to_angles(py, quat, |i, o| rotation::to_davenport_batch(&ax, extrinsic.0, i, o, scale))
 }
 
-kernel_fn!(rotation_compose(p: [4], q: [4]) -> [4], rotation::compose_batch);
+small_kernel_fn!(rotation_compose(p: [4], q: [4]) -> [4], rotation::compose_batch);
 
-kernel_fn!(rotation_inv(quat: [4]) -> [4], rotation::inv_batch);
+small_kernel_fn!(rotation_inv(quat: [4]) -> [4], rotation::inv_batch);
 
-kernel_fn!(
+small_kernel_fn!(
     rotation_apply(quat: [4], vectors: [3]; inverse: Flag) -> [3],
     move |a, b, o| rotation::apply_batch(a, b, o, inverse.0)
 );
 
-kernel_fn!(rotation_magnitude(quat: [4]) -> [], rotation::magnitude_batch);
+/// Rotation angles: `(...)` for quaternions `(..., 4)`, and for one quaternion `(4,)` a
+/// `numpy.float64` (the scalar `Rotation.magnitude` returns, without a 0-d array).
+#[pyfunction]
+fn rotation_magnitude<'py>(
+    py: Python<'py>,
+    quat: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(q) = small::<4>(quat, &[4]) {
+        let mut o = [0.0];
+        rotation::magnitude_batch(&q, &mut o).map_err(to_py_err)?;
+        return f64_scalar(py, o[0]);
+    }
+    Ok(unary(py, &quat.extract()?, "quat", &[4], &[], rotation::magnitude_batch)?.into_any())
+}
 
-kernel_fn!(rotation_pow(quat: [4]; n: f64) -> [4], move |i, o| rotation::pow_batch(i, o, n));
+small_kernel_fn!(rotation_pow(quat: [4]; n: f64) -> [4], move |i, o| rotation::pow_batch(i, o, n));
 
-kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between_batch);
+small_kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between_batch);
 
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
 #[pyfunction]
