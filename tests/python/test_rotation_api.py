@@ -766,3 +766,114 @@ def test_repr_hand_text():
         "                            [0., 1., 0.],\n"
         "                            [0., 0., 1.]]))"
     )
+
+
+# ---------------------------------------------------------------------------------------
+# One rotation given as a user writes it: lists, tuples, Python and numpy numbers
+# ---------------------------------------------------------------------------------------
+
+_Q = [0.1, -0.2, 0.3, 0.9]
+_M = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+
+SINGLE_INPUTS = {
+    "quat list": lambda R: R.from_quat(_Q),
+    "quat tuple": lambda R: R.from_quat(tuple(_Q)),
+    "quat ints": lambda R: R.from_quat([0, 0, 1, 1]),
+    "quat mixed": lambda R: R.from_quat([0, 0.5, True, 1]),
+    "quat numpy floats": lambda R: R.from_quat([np.float64(x) for x in _Q]),
+    "quat float32 elements": lambda R: R.from_quat([np.float32(x) for x in _Q]),
+    "quat int64 elements": lambda R: R.from_quat([np.int64(x) for x in (0, 0, 1, 1)]),
+    "quat scalar_first list": lambda R: R.from_quat(_Q, scalar_first=True),
+    "quat (1, 4) list": lambda R: R.from_quat([_Q]),
+    "quat float32 array": lambda R: R.from_quat(np.array(_Q, dtype=np.float32)),
+    "quat strided": lambda R: R.from_quat(np.array(_Q * 2)[::2]),
+    "matrix lists": lambda R: R.from_matrix(_M),
+    "matrix tuples": lambda R: R.from_matrix(tuple(tuple(r) for r in _M)),
+    "matrix ints": lambda R: R.from_matrix([[0, -1, 0], [1, 0, 0], [0, 0, 1]]),
+    "matrix Fortran": lambda R: R.from_matrix(np.asfortranarray(SR.from_rotvec([0.1, 0.2, 0.3]).as_matrix())),
+    "rotvec list": lambda R: R.from_rotvec([0.1, 0.2, -0.3]),
+    "rotvec degrees": lambda R: R.from_rotvec([10, 20, 30], degrees=True),
+    "mrp tuple": lambda R: R.from_mrp((0.1, 0.2, -0.3)),
+    "euler list": lambda R: R.from_euler("xyz", [0.1, 0.2, 0.3]),
+    "euler ints degrees": lambda R: R.from_euler("ZXZ", [10, 20, 30], degrees=True),
+    "euler two axes": lambda R: R.from_euler("xy", (0.5, 1)),
+    "euler one float": lambda R: R.from_euler("z", 90.0, degrees=True),
+    "euler one int": lambda R: R.from_euler("x", 1),
+    "euler one numpy float": lambda R: R.from_euler("y", np.float64(0.5)),
+    "euler one 0-d array": lambda R: R.from_euler("y", np.array(0.5)),
+    "euler one in a list": lambda R: R.from_euler("z", [0.5]),
+    "euler one bool": lambda R: R.from_euler("z", True),
+}
+
+
+@pytest.mark.parametrize("name", list(SINGLE_INPUTS))
+def test_single_inputs_vs_scipy(name):
+    make = SINGLE_INPUTS[name]
+    k, s = make(KR), make(SR)
+    assert k.single == s.single and k.shape == s.shape
+    assert_quats_equal(k.as_quat(), s.as_quat())
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda R: R.from_quat([0.0, 0.0, 1.0]),
+        lambda R: R.from_quat([0.0, 0.0, 1j, 1.0]),
+        lambda R: R.from_quat([0, 0, 0, 0]),
+        lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0]]),
+        lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0], [0, 0]]),
+        lambda R: R.from_matrix([[-1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]),
+        lambda R: R.from_rotvec([1.0, 2.0]),
+        lambda R: R.from_euler("xyz", [1.0, 2.0]),
+        lambda R: R.from_euler("xy", 1.0),
+        lambda R: R.identity().apply([1.0, 2.0]),
+    ],
+)
+def test_single_bad_inputs_raise_as_scipy(call):
+    with pytest.raises(ValueError):
+        call(SR)
+    with pytest.raises(ValueError):
+        call(KR)
+
+
+@pytest.mark.parametrize("inverse", [False, True])
+@pytest.mark.parametrize("v", [[1, 2, 3], (0.5, -1.0, 2.0), [np.float32(1), 2, 3], [[1.0, 2.0, 3.0]]], ids=repr)
+def test_single_apply_inputs_vs_scipy(v, inverse):
+    k, s = KR.from_quat(_Q).apply(v, inverse=inverse), SR.from_quat(_Q).apply(v, inverse=inverse)
+    assert k.shape == s.shape
+    np.testing.assert_allclose(k, s, rtol=0, atol=1e-15)
+
+
+def test_single_magnitude_and_approx_equal_types_as_scipy():
+    k, s = KR.from_quat(_Q), SR.from_quat(_Q)
+    assert type(k.magnitude()) is type(s.magnitude()) is np.float64
+    assert abs(k.magnitude() - s.magnitude()) <= 1e-15
+    for other in ([0.1, -0.2, 0.3, 0.9 + 1e-12], [0, 0, 0, 1]):
+        a, b = k.approx_equal(KR.from_quat(other)), s.approx_equal(SR.from_quat(other))
+        assert a.dtype == b.dtype and a.shape == b.shape and (a == b).all()
+
+
+def test_single_results_are_new_arrays():
+    a, b = KR.identity(), KR.identity()
+    a.as_quat()[:] = 7.0  # a copy
+    q = a._quat
+    q[:] = [1.0, 0.0, 0.0, 0.0]  # the state of `a` alone
+    np.testing.assert_array_equal(b.as_quat(), [0, 0, 0, 1.0])
+    np.testing.assert_array_equal(KR.identity().as_quat(), [0, 0, 0, 1.0])
+    stack = KR.from_quat(random_quats(3, seed=40))
+    before = stack.as_quat().copy()
+    one = stack[1]
+    one._quat[:] = [0.0, 0.0, 0.0, 1.0]
+    np.testing.assert_array_equal(stack.as_quat(), before)
+    assert one._quat.flags.c_contiguous and one._quat.flags.owndata
+
+
+def test_single_input_not_modified():
+    q = np.array(_Q)
+    m = np.array(_M)
+    before_q, before_m = q.copy(), m.copy()
+    KR.from_quat(q)
+    KR.from_matrix(m)
+    KR.from_euler("xyzx"[:3], q[:3])
+    np.testing.assert_array_equal(q, before_q)
+    np.testing.assert_array_equal(m, before_m)
