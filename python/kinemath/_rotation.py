@@ -24,7 +24,9 @@ __all__ = ["Rotation"]
 
 _DEG = np.pi / 180.0
 _RAD = 180.0 / np.pi
-_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])  # copied, never handed out
+# copied, never handed out
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_TRUE, _FALSE = np.array([True]), np.array([False])
 _GIMBAL_MESSAGE = (
     "Gimbal lock detected. Setting third angle to zero since it is not possible "
     "to uniquely determine all angles."
@@ -290,8 +292,10 @@ class Rotation(Batched):
         array([[0., 0., 0., 1.],
                [0., 0., 0., 1.]])
         """
-        if num is None and shape is None:
-            return _raw(_IDENTITY.copy())
+        if num is None and shape is None:  # a single identity (what _raw does, inline)
+            r = object.__new__(Rotation)
+            r._quat = _IDENTITY.copy()
+            return r
         shape = _batch_shape(num, shape)
         q = np.zeros(shape + (4,))
         q[..., 3] = 1.0
@@ -430,8 +434,6 @@ class Rotation(Batched):
         >>> Rotation.from_quat([0, 0, 0, -1]).as_quat(canonical=True)
         array([-0., -0., -0.,  1.])
         """
-        if not canonical and not scalar_first:
-            return self._quat.copy()
         return _core.rotation_to_quat(self._quat, canonical, scalar_first)
 
     def as_matrix(self) -> np.ndarray:
@@ -606,8 +608,9 @@ class Rotation(Batched):
         elif degrees:
             atol = atol * _DEG
         p, q = self._quat, other._quat
-        if p.ndim == 1 and q.ndim == 1:  # two single rotations: a (1,) result, as scipy's
-            return _core.rotation_angle_between(p, q).reshape(1) < atol
+        if p.ndim == 1 and q.ndim == 1 and type(atol) in (float, int):
+            # two single rotations: a (1,) result, as scipy's, without array arithmetic
+            return (_TRUE if _core.rotation_angle_between(p, q) < atol else _FALSE).copy()
         p, q = np.atleast_2d(p), np.atleast_2d(q)
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],

@@ -2,8 +2,8 @@
 //! `kinemath::rotation::op_batch` (or `rotation::op`).
 
 use crate::{
-    f64_scalar, group_means, leading, new_array, number, read_small, run, slice, small,
-    small_array, to_py_err, unary, with_trailing, Flag,
+    broadcast_call, f64_scalar, group_means, leading, new_array, number, read_small, run, slice,
+    small, small_array, to_py_err, unary, with_trailing, Flag,
 };
 use kinemath::euler::{self, EulerSeq};
 use kinemath::rotation;
@@ -214,16 +214,40 @@ fn rotation_magnitude<'py>(
     quat: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(q) = small::<4>(quat, &[4]) {
-        let mut o = [0.0];
-        rotation::magnitude_batch(&q, &mut o).map_err(to_py_err)?;
-        return f64_scalar(py, o[0]);
+        return one_number(py, |o| rotation::magnitude_batch(&q, o));
     }
     Ok(unary(py, &quat.extract()?, "quat", &[4], &[], rotation::magnitude_batch)?.into_any())
 }
 
+/// The one number a kernel writes for single operands, as a `numpy.float64`.
+fn one_number<'py>(
+    py: Python<'py>,
+    kernel: impl FnOnce(&mut [f64]) -> kinemath::Result<()>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut o = [0.0];
+    kernel(&mut o).map_err(to_py_err)?;
+    f64_scalar(py, o[0])
+}
+
 small_kernel_fn!(rotation_pow(quat: [4]; n: f64) -> [4], move |i, o| rotation::pow_batch(i, o, n));
 
-small_kernel_fn!(rotation_angle_between(p: [4], q: [4]) -> [], rotation::angle_between_batch);
+/// The angles between rotations `p`, `q` `(..., 4)` (broadcast as [`broadcast_call`]
+/// pairs them), and for two single quaternions `(4,)` a `numpy.float64`.
+#[pyfunction]
+fn rotation_angle_between<'py>(
+    py: Python<'py>,
+    p: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if let (Some(a), Some(b)) = (small::<4>(p, &[4]), small::<4>(q, &[4])) {
+        return one_number(py, |o| rotation::angle_between_batch(&a, &b, o));
+    }
+    let (p, q): (Arr, Arr) = (p.extract()?, q.extract()?);
+    let out = broadcast_call(py, [&p, &q], ["p", "q"], [&[4], &[4]], &[], |[p, q], o| {
+        rotation::angle_between_batch(p, q, o)
+    })?;
+    Ok(out.into_any())
+}
 
 /// Means of `quat` shaped `(G, K, 4)` over K; `weights` is `(G, K)` or None.
 #[pyfunction]
