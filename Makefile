@@ -89,6 +89,7 @@ golden-check: $(DEPS)
 
 bench: build
 	$(PY) bench/compare.py
+	$(PY) bench/single.py
 	$(PY) bench/interp_rigid.py
 	$(PY) bench/fk_bvh.py
 	$(PY) bench/ik.py
