@@ -121,6 +121,9 @@ def exponent(n, modulus=None) -> float:
     """
     if modulus is not None:
         raise NotImplementedError("modulus not supported")
+    # the common case without a numpy round trip (ints numpy holds as int64)
+    if type(n) is float or (type(n) is int and -(2**63) <= n < 2**63):
+        return float(n)
     a = np.asarray(n)
     if a.dtype.kind not in "biufc":
         raise TypeError(f"unsupported operand type(s) for ** or pow(): exponent of type {type(n).__name__}")
