@@ -24,6 +24,9 @@ __all__ = ["Rotation"]
 
 _DEG = np.pi / 180.0
 _RAD = 180.0 / np.pi
+# copied, never handed out
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_TRUE, _FALSE = np.array([True]), np.array([False])
 _GIMBAL_MESSAGE = (
     "Gimbal lock detected. Setting third angle to zero since it is not possible "
     "to uniquely determine all angles."
@@ -289,6 +292,10 @@ class Rotation(Batched):
         array([[0., 0., 0., 1.],
                [0., 0., 0., 1.]])
         """
+        if num is None and shape is None:  # a single identity (what _raw does, inline)
+            r = object.__new__(Rotation)
+            r._quat = _IDENTITY.copy()
+            return r
         shape = _batch_shape(num, shape)
         q = np.zeros(shape + (4,))
         q[..., 3] = 1.0
@@ -427,8 +434,6 @@ class Rotation(Batched):
         >>> Rotation.from_quat([0, 0, 0, -1]).as_quat(canonical=True)
         array([-0., -0., -0.,  1.])
         """
-        if not canonical and not scalar_first:
-            return self._quat.copy()
         return _core.rotation_to_quat(self._quat, canonical, scalar_first)
 
     def as_matrix(self) -> np.ndarray:
@@ -584,8 +589,7 @@ class Rotation(Batched):
         >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
         np.float64(3.0)
         """
-        m = _core.rotation_magnitude(self._quat)
-        return m[()] if m.ndim == 0 else m
+        return _core.rotation_magnitude(self._quat)  # a numpy.float64 for a single rotation
 
     def approx_equal(self, other: Rotation, atol: float | None = None, degrees: bool = False) -> np.ndarray:
         """Whether the rotations are within ``atol`` (radians, or degrees) of ``other``.
@@ -603,7 +607,11 @@ class Rotation(Batched):
             atol = 1e-8
         elif degrees:
             atol = atol * _DEG
-        p, q = np.atleast_2d(self._quat), np.atleast_2d(other._quat)
+        p, q = self._quat, other._quat
+        if p.ndim == 1 and q.ndim == 1 and type(atol) in (float, int):
+            # two single rotations: a (1,) result, as scipy's, without array arithmetic
+            return (_TRUE if _core.rotation_angle_between(p, q) < atol else _FALSE).copy()
+        p, q = np.atleast_2d(p), np.atleast_2d(q)
         p, q = broadcast_pair(
             p, p.shape[:-1], q, q.shape[:-1],
             lambda: "Expected broadcastable shapes in both rotations, got "
