@@ -4,7 +4,8 @@
 ``r.as_matrix()``. Target: each step's peak resident memory (above the interpreter's
 own, input included) at most 1.2x the bytes of its input plus its output.
 (b) Reading a ~100 MB BVH file (the frames of a sample clip repeated): target peak at
-most 2x (file size + the bytes of the motion values array).
+most 1.5x the file size plus the bytes of the motion values array (the row's budget
+is that sum, its target ratio 1).
 
 The peak is the kernel's high-water mark (``VmHWM``) minus the resident size of the
 interpreter with numpy and kinemath loaded, the mark reset just after the input is
@@ -61,8 +62,8 @@ def child(kind: str, n: int, path: str | None) -> dict:
     base = _status("VmRSS")
     if kind == "bvh":
         size = os.path.getsize(path)
-        out = _measure("read_bvh", base, size, lambda m: m.values.nbytes, lambda: kinemath.read_bvh(path))
-        out["ratio_target"] = 2.0
+        out = _measure("read_bvh", base, int(1.5 * size), lambda m: m.values.nbytes, lambda: kinemath.read_bvh(path))
+        out["ratio_target"] = 1.0
         return out
     quats = np.random.default_rng(0).random((n, 4), dtype=np.float64)
     quats += 0.1
@@ -122,7 +123,7 @@ def main() -> None:
         bvh["step"] = f"read_bvh ({os.path.getsize(path) / 1e6:.0f} MB, {frames} frames)"
         rows.append(bvh)
     print(f"\nPeak memory (N = {a.n:,} rotations; input included, the interpreter's own excluded)")
-    print(f"| {'step':<38} | {'peak GB':>8} | {'in+out GB':>9} | {'ratio':>6} | {'target':>6} | result  |")
+    print(f"| {'step':<38} | {'peak GB':>8} | {'budget GB':>9} | {'ratio':>6} | {'target':>6} | result  |")
     print(f"|{'-' * 40}|{'-' * 10}|{'-' * 11}|{'-' * 8}|{'-' * 8}|---------|")
     for r in rows:
         ratio = r["peak"] / r["budget_bytes"]
