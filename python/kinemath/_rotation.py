@@ -24,8 +24,10 @@ __all__ = ["Rotation"]
 
 _DEG = np.pi / 180.0
 _RAD = 180.0 / np.pi
-# copied, never handed out
+# read-only and shared by the single identities (no method writes into a rotation's
+# array; every output is a new one)
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+_IDENTITY.flags.writeable = False
 _TRUE, _FALSE = np.array([True]), np.array([False])
 _GIMBAL_MESSAGE = (
     "Gimbal lock detected. Setting third angle to zero since it is not possible "
@@ -294,7 +296,7 @@ class Rotation(Batched):
         """
         if num is None and shape is None:  # a single identity (what _raw does, inline)
             r = object.__new__(Rotation)
-            r._quat = _IDENTITY.copy()
+            r._quat = _IDENTITY
             return r
         shape = _batch_shape(num, shape)
         q = np.zeros(shape + (4,))
@@ -484,9 +486,12 @@ class Rotation(Batched):
         >>> Rotation.from_euler("XYZ", [10, 20, 30], degrees=True).as_euler("XYZ", degrees=True).round(6)
         array([10., 20., 30.])
         """
-        if not isinstance(seq, str):
-            raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}")
-        angles, locked = _core.rotation_to_euler(seq, self._quat, _RAD if degrees else 1.0)
+        try:
+            angles, locked = _core.rotation_to_euler(seq, self._quat, _RAD if degrees else 1.0)
+        except TypeError:  # checked only here: the call is the single-rotation hot path
+            if not isinstance(seq, str):
+                raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}") from None
+            raise
         if locked and not suppress_warnings:
             warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
         return angles

@@ -856,8 +856,8 @@ def test_single_magnitude_and_approx_equal_types_as_scipy():
 def test_single_results_are_new_arrays():
     a, b = KR.identity(), KR.identity()
     a.as_quat()[:] = 7.0  # a copy
-    q = a._quat
-    q[:] = [1.0, 0.0, 0.0, 0.0]  # the state of `a` alone
+    with pytest.raises(ValueError, match="read-only"):  # single identities share a read-only state
+        a._quat[:] = [1.0, 0.0, 0.0, 0.0]
     np.testing.assert_array_equal(b.as_quat(), [0, 0, 0, 1.0])
     np.testing.assert_array_equal(KR.identity().as_quat(), [0, 0, 0, 1.0])
     stack = KR.from_quat(random_quats(3, seed=40))
