@@ -4,9 +4,11 @@ At N = 1,000,000 (``--quick``: 100,000) elements:
 
 * ``Slerp build+eval``   ``Slerp(times, rotations)(query_times)``: N keyframes at
   uneven times, N query times in random order; kinemath vs scipy (target >= 50x).
-  The ``Slerp build`` / ``Slerp eval`` rows split it; ``even times`` uses evenly
-  spaced keyframes (times ``0, 1, ..., N-1``) and ``sorted queries`` ascending query
-  times (extra rows, no target): they show how the search cost depends on the data.
+  ``Slerp build+eval, sorted queries`` is the same with the query times in ascending
+  order (target >= 50x). The ``Slerp build`` / ``Slerp eval`` rows split it; ``even
+  times`` uses evenly spaced keyframes (times ``0, 1, ..., N-1``) and ``Slerp eval,
+  sorted queries`` evaluates ascending query times (extra rows, no target): they
+  show how the search cost depends on the data.
 * ``slerp pairwise``     ``interp.slerp(a, b, t)`` for N pairs and N parameters vs
   numpy-quaternion's ``np.slerp_vectorized(q1, q2, t)`` (its element-wise ufunc;
   ``quaternion.slerp_evaluate`` takes scalars only, so it has no N-element column)
@@ -27,6 +29,7 @@ Usage::
 
     python bench/interp_rigid.py            # N = 1,000,000 (about a minute or two)
     python bench/interp_rigid.py --quick    # N = 100,000 (< 30 s)
+    python bench/interp_rigid.py --only lerp   # the rows whose name contains "lerp"
 """
 
 from __future__ import annotations
@@ -152,6 +155,9 @@ OPS = [
     Op("Slerp build+eval", {"kinemath": lambda d: KS(d.times, d.kr1)(d.query),
                             "scipy": lambda d: SS(d.times, d.sr1)(d.query)},
        "scipy", 50.0, check=_check_slerp_keyframes),
+    Op("Slerp build+eval, sorted queries", {"kinemath": lambda d: KS(d.times, d.kr1)(d.query_sorted),
+                                            "scipy": lambda d: SS(d.times, d.sr1)(d.query_sorted)},
+       "scipy", 50.0),
     Op("Slerp build", {"kinemath": lambda d: KS(d.times, d.kr1), "scipy": lambda d: SS(d.times, d.sr1)},
        "scipy", None, extra=True),
     Op("Slerp eval", {"kinemath": lambda d: d.ks(d.query), "scipy": lambda d: d.ss(d.query)},
@@ -237,7 +243,11 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="N = 100,000 (smoke test, < 30 s)")
     p.add_argument("--repeats", type=int, default=7, help="timed repeats per operation (default 7)")
     p.add_argument("--malloc", choices=("warm", "cold", "system"), default="warm")
+    p.add_argument("--only", metavar="TEXT", help="only the rows whose name contains TEXT (case-insensitive)")
     args = p.parse_args(argv)
+    ops = [op for op in OPS if args.only is None or args.only.lower() in op.name.lower()]
+    if not ops:
+        p.error(f"no row name contains {args.only!r}")
     if args.repeats < 7:
         p.error("--repeats must be >= 7")
     malloc = configure_malloc(args.malloc)
@@ -247,8 +257,8 @@ def main(argv=None) -> int:
           f"numpy {np.__version__}; {os.cpu_count()} CPUs, load average {load[0]:.2f}, "
           f"PAR_THRESHOLD {_core.PAR_THRESHOLD:,}, RAYON_NUM_THREADS={os.environ.get('RAYON_NUM_THREADS')}")
     print(f"N = {n:,}; median of {args.repeats} round-robin repeats after warm-up; malloc: {malloc}\n", flush=True)
-    results = run(OPS, n, args.repeats)
-    print_table(OPS, results, n)
+    results = run(ops, n, args.repeats)
+    print_table(ops, results, n)
     busy = max(load[0], os.getloadavg()[0])
     if busy > 0.5 * (os.cpu_count() or 1):
         print(f"WARNING: 1-minute load average reached {busy:.2f} on {os.cpu_count()} CPUs: other processes "

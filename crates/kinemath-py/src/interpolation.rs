@@ -128,11 +128,7 @@ impl PySlerpTable {
         let bins = {
             let mut g = table.readwrite();
             let o = g.as_slice_mut().expect("fresh array is contiguous");
-            run(py, n, || {
-                interp::slerp_table_build(ts, qs, o)?;
-                Ok(interp::slerp_table_index(o))
-            })
-            .map_err(to_py_err)?
+            run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?
         };
         freeze(&table)?;
         Ok(PySlerpTable { table: table.unbind(), bins })

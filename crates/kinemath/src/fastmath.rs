@@ -320,6 +320,38 @@ pub fn norm3_or_nan(a: &[f64; 3]) -> f64 {
     select(zero | ((s > 1e-300) & (s < 1e300)), s.sqrt(), f64::NAN)
 }
 
+/// [`norm`] of an `N`-vector where its sum of squares is in `(1e-300, 1e300)` (then
+/// no scaling happens in [`norm`] and this is the same square root of the same sum,
+/// bit for bit) or it is the zero vector (0); NaN for every other input. Branch-free,
+/// for the fast flavour of a kernel whose fallback uses [`norm`].
+#[must_use]
+#[inline(always)]
+pub fn norm_or_nan<const N: usize>(a: &[f64; N]) -> f64 {
+    let mut s = 0.0;
+    let mut zero = true;
+    for x in a {
+        s += x * x;
+        zero &= *x == 0.0;
+    }
+    select(zero | ((s > 1e-300) & (s < 1e300)), s.sqrt(), f64::NAN)
+}
+
+/// `a / |a|` where the sum of squares of `a` is in `(1e-300, 1e300)`, NaN elsewhere
+/// (the zero vector included): bit for bit [`normalize_flagged`]'s unit vector on
+/// that range (no scaling happens there), branch-free, for the fast flavour of a
+/// kernel whose fallback uses [`normalize_flagged`].
+#[must_use]
+#[inline(always)]
+pub fn normalize_or_nan<const N: usize>(a: &[f64; N]) -> [f64; N] {
+    let s = a[1..].iter().fold(a[0] * a[0], |s, x| s + x * x);
+    let inv = select((s > 1e-300) & (s < 1e300), 1.0 / s.sqrt(), f64::NAN);
+    let mut u = *a;
+    for x in &mut u {
+        *x *= inv;
+    }
+    u
+}
+
 // --------------------------------------------------------------------- flavours
 
 /// The functions above that come in two flavours, for element functions written once
@@ -646,6 +678,27 @@ mod tests {
         ] {
             assert!(norm3_or_nan(&a).is_nan());
         }
+    }
+
+    #[test]
+    fn norm_and_normalize_or_nan_are_the_unscaled_case() {
+        let mut rng = seeded(6);
+        for _ in 0..100_000 {
+            let e = rng.uniform(-200.0, 200.0);
+            let a: [f64; 4] = std::array::from_fn(|_| rng.log_uniform(e - 30.0, e));
+            let (n, u) = (norm_or_nan(&a), normalize_or_nan(&a));
+            let s: f64 = a.iter().map(|x| x * x).sum();
+            if s > 1e-300 && s < 1e300 {
+                assert_eq!(n.to_bits(), norm(&a).to_bits(), "{a:?}");
+                let v = normalize_flagged(&a).0;
+                assert!(u.iter().zip(&v).all(|(x, y)| x.to_bits() == y.to_bits()), "{a:?}");
+            } else {
+                assert!(n.is_nan() && u.iter().all(|x| x.is_nan()), "{a:?}");
+            }
+        }
+        assert_eq!(norm_or_nan(&[0.0, -0.0, 0.0, 0.0]), 0.0);
+        assert!(normalize_or_nan(&[0.0; 4]).iter().all(|x| x.is_nan()));
+        assert!(norm_or_nan(&[f64::INFINITY, 0.0]).is_nan());
     }
 
     /// Writes `fn x y f(x, y)` lines (hex floats) for `tools/fit_fastmath.py check`,

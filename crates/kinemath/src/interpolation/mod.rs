@@ -8,8 +8,9 @@
 //! [`spline`]), both evaluated over query times with the segment search of
 //! [`search`] and the thread split of [`batch`] above [`batch::PAR_THRESHOLD`].
 
-use crate::batch::{self, arr, check_len, check_out, map3, mat3};
+use crate::batch::{self, arr, broadcast_count, check_len, check_out, map3, mat3};
 use crate::error::{Error, Result};
+use crate::fastmath::{self, select, Fast, Flavour, Full};
 use crate::{quaternion, rotation, rotvec, vector, Mat3, Quat, Vec3};
 
 mod search;
@@ -28,11 +29,7 @@ pub use spline::{RotationSplineTable, SplineOrder};
 /// at `t = 0`, exactly `b` at `t = 1`, and exactly `a` for all `t` when `a == b`.
 #[inline(always)]
 fn lerp1(a: f64, b: f64, t: f64) -> f64 {
-    if t < 0.5 {
-        a + t * (b - a)
-    } else {
-        b - (1.0 - t) * (b - a)
-    }
+    select(t < 0.5, a + t * (b - a), b - (1.0 - t) * (b - a))
 }
 
 /// Linear interpolation `(1 - t) a + t b` of 3-vectors; exact endpoints
@@ -51,9 +48,66 @@ pub fn quat_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
     [lerp1(p[0], q[0], t), lerp1(p[1], q[1], t), lerp1(p[2], q[2], t), lerp1(p[3], q[3], t)]
 }
 
+/// The 4-vector norms of the two [`Flavour`]s, for the element functions written once
+/// for both ([`slerp_in`], [`nlerp_in`]): [`Fast`] is branch-free and NaN where it would
+/// need to rescale (sums of squares outside `(1e-300, 1e300)`), [`Full`] covers every
+/// input, bit-identical to [`Fast`] wherever that one is not NaN.
+pub(crate) trait Norms: Flavour {
+    /// `|a|`: [`fastmath::norm_or_nan`] or [`fastmath::norm`].
+    fn norm4(a: &Quat) -> f64;
+    /// `a / |a|`: [`fastmath::normalize_or_nan`] or [`fastmath::normalize_flagged`].
+    fn unit4(a: &Quat) -> Quat;
+}
+
+impl Norms for Fast {
+    #[inline(always)]
+    fn norm4(a: &Quat) -> f64 {
+        fastmath::norm_or_nan(a)
+    }
+    #[inline(always)]
+    fn unit4(a: &Quat) -> Quat {
+        fastmath::normalize_or_nan(a)
+    }
+}
+
+impl Norms for Full {
+    #[inline(always)]
+    fn norm4(a: &Quat) -> f64 {
+        fastmath::norm(a)
+    }
+    #[inline(always)]
+    fn unit4(a: &Quat) -> Quat {
+        fastmath::normalize_flagged(a).0
+    }
+}
+
+/// `p + q`, `p - q`, `s q` of 4-vectors, always inlined (the element functions of
+/// the vectorised kernels must inline entirely to vectorise).
+#[inline(always)]
+fn add4(p: &Quat, q: &Quat) -> Quat {
+    [p[0] + q[0], p[1] + q[1], p[2] + q[2], p[3] + q[3]]
+}
+
+#[inline(always)]
+fn sub4(p: &Quat, q: &Quat) -> Quat {
+    [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3]]
+}
+
+#[inline(always)]
+fn scale4(q: &Quat, s: f64) -> Quat {
+    [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
+}
+
+/// `if c { a } else { b }` for 4-vectors, both computed (a select per component).
+#[inline(always)]
+fn select4(c: bool, a: &Quat, b: &Quat) -> Quat {
+    [select(c, a[0], b[0]), select(c, a[1], b[1]), select(c, a[2], b[2]), select(c, a[3], b[3])]
+}
+
 /// The frame of [`nlerp`] and [`slerp`]: with `shortest`, `q` is replaced by `-q`
 /// when `p . q < 0` (the same rotation); then the result is exactly `p` at `t = 0`,
-/// exactly that `q` at `t = 1`, and `between(q)` for every other `t`.
+/// exactly that `q` at `t = 1`, and `between(q)` for every other `t`. Branch-free
+/// (`between` is computed for every `t`).
 #[inline(always)]
 fn exact_ends(
     p: &Quat,
@@ -62,14 +116,10 @@ fn exact_ends(
     shortest: bool,
     between: impl FnOnce(&Quat) -> Quat,
 ) -> Quat {
-    let q = if shortest && quaternion::dot(p, q) < 0.0 { quaternion::scale(q, -1.0) } else { *q };
-    if t == 0.0 {
-        *p
-    } else if t == 1.0 {
-        q
-    } else {
-        between(&q)
-    }
+    let flip = shortest & (quaternion::dot(p, q) < 0.0);
+    let q = scale4(q, select(flip, -1.0, 1.0));
+    let r = between(&q);
+    select4(t == 0.0, p, &select4(t == 1.0, &q, &r))
 }
 
 /// Normalised lerp `normalize((1 - t) p + t q)`; with `shortest`, `q` is replaced by
@@ -80,14 +130,36 @@ fn exact_ends(
 #[must_use]
 #[inline]
 pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
-    exact_ends(p, q, t, shortest, |q| {
-        let r = quat_lerp(p, q, t);
-        let n = quaternion::norm(&r);
-        if n == 0.0 {
-            return slerp(p, q, t, false);
-        }
-        quaternion::scale(&r, 1.0 / n)
-    })
+    let r = nlerp_in::<Full>(p, q, t, shortest);
+    if r.iter().any(|x| x.is_nan()) && !has_nan(p, q, t) {
+        // the lerp vanished (or underflowed to a subnormal norm)
+        return slerp(p, q, t, false);
+    }
+    r
+}
+
+/// True if an operand holds NaN.
+#[inline(always)]
+fn has_nan(p: &Quat, q: &Quat, t: f64) -> bool {
+    p.iter().chain(q).any(|x| x.is_nan()) || t.is_nan()
+}
+
+/// [`nlerp`] in either flavour, without its fallback: NaN where the lerp vanishes
+/// (and, in [`Fast`], where its norm would need rescaling).
+#[inline(always)]
+fn nlerp_in<F: Norms>(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
+    exact_ends(
+        p,
+        q,
+        t,
+        shortest,
+        #[inline(always)]
+        |q| {
+            let r = quat_lerp(p, q, t);
+            let n = F::norm4(&r);
+            scale4(&r, select(n == 0.0, f64::NAN, 1.0 / n))
+        },
+    )
 }
 
 /// Spherical linear interpolation of unit quaternions: the great-circle arc from
@@ -105,6 +177,10 @@ pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
 /// Endpoints are exact: `p` at `t = 0` and (the possibly flipped) `q` at `t = 1`;
 /// `t` outside `[0, 1]` extrapolates along the circle.
 ///
+/// `atan2` and `sin_cos` are [`fastmath`]'s (at most 2 ulp; libm's `sin_cos` only for
+/// `|t th|` beyond [`fastmath::SIN_COS_MAX`]); the function is branch-free but for
+/// that, and [`slerp_batch`] runs it vectorised.
+///
 /// # Examples
 ///
 /// ```
@@ -118,31 +194,52 @@ pub fn nlerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
 #[must_use]
 #[inline]
 pub fn slerp(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
-    exact_ends(p, q, t, shortest, |q| {
-        let theta = 2.0
-            * quaternion::norm(&quaternion::sub(q, p))
-                .atan2(quaternion::norm(&quaternion::add(q, p)));
-        let d = quaternion::dot(p, q);
-        let w = quaternion::sub(q, &quaternion::scale(p, d));
-        let wn = quaternion::norm(&w);
-        let u = if wn > 1e-3 {
-            quaternion::scale(&w, 1.0 / wn)
-        } else if wn > 0.0 && d > -1.0 + 1e-15 {
-            // Re-orthogonalise: rounding in `w` is amplified by 1 / |w|. Both
-            // normalisations rescale by a power of two first, so a subnormal `w` (an
-            // angle below 1e-308) still gives a unit direction.
-            let (u, _) = quaternion::normalize_flagged(&w);
-            let u = quaternion::sub(&u, &quaternion::scale(p, quaternion::dot(&u, p)));
-            quaternion::normalize_flagged(&u).0
-        } else if d > 0.0 || theta == 0.0 {
-            return *p;
-        } else {
-            // p * i
-            [p[3], p[2], -p[1], -p[0]]
-        };
-        let (s, c) = (t * theta).sin_cos();
-        [c * p[0] + s * u[0], c * p[1] + s * u[1], c * p[2] + s * u[2], c * p[3] + s * u[3]]
-    })
+    slerp_in::<Full>(p, q, t, shortest)
+}
+
+/// [`slerp`] in either flavour: [`slerp_batch`] runs [`Fast`] (fully branch-free,
+/// NaN where a norm would need rescaling or `|t th|` exceeds
+/// [`fastmath::SIN_COS_MAX`]) and redoes its NaN results with [`Full`] (which is
+/// [`slerp`]).
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(wn > 1e-3)` holds for NaN, on purpose
+fn slerp_in<F: Norms>(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
+    exact_ends(
+        p,
+        q,
+        t,
+        shortest,
+        #[inline(always)]
+        |q| {
+            let theta = 2.0 * fastmath::atan2(F::norm4(&sub4(q, p)), F::norm4(&add4(q, p)));
+            let d = quaternion::dot(p, q);
+            let w = sub4(q, &scale4(p, d));
+            let wn = F::norm4(&w);
+            let direct = scale4(&w, 1.0 / wn);
+            // Small |w|: re-orthogonalise, as rounding in `w` is amplified by 1 / |w|.
+            // Both normalisations rescale by a power of two first (in `Full`), so a
+            // subnormal `w` (an angle below 1e-308) still gives a unit direction.
+            let u = F::unit4(&w);
+            let reorth = F::unit4(&sub4(&u, &scale4(p, quaternion::dot(&u, p))));
+            // Degenerate: q = p (to rounding: the result is p), or q = -p (the arc through
+            // p i). A NaN `wn` (`Fast` beyond its range, where `Full`'s is tiny) counts as
+            // small: it is degenerate where `Full`'s is, elsewhere `reorth` and the result
+            // are NaN, redone with `Full`.
+            let small = !(wn > 1e-3);
+            let degenerate = small & ((wn == 0.0) | !(d > -1.0 + 1e-15));
+            let stay = degenerate & ((d > 0.0) | (theta == 0.0));
+            let p_i = [p[3], p[2], -p[1], -p[0]];
+            let u = select4(small, &select4(degenerate, &p_i, &reorth), &direct);
+            let (s, c) = F::sin_cos(t * theta);
+            let r = [
+                c * p[0] + s * u[0],
+                c * p[1] + s * u[1],
+                c * p[2] + s * u[2],
+                c * p[3] + s * u[3],
+            ];
+            select4(stay, p, &r)
+        },
+    )
 }
 
 /// Linear interpolation of the rotation vectors (angles in `[0, pi]`) of `p` and `q`,
@@ -218,14 +315,98 @@ pub fn quat_lerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64]) -> Resu
     map3::<4, 4, 1, 4, _>(p, q, t, out, |x, y, s| quat_lerp(x, y, s[0]))
 }
 
-/// [`nlerp`] with broadcasting.
-pub fn nlerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: bool) -> Result<()> {
-    map3::<4, 4, 1, 4, _>(p, q, t, out, |x, y, s| nlerp(x, y, s[0], shortest))
+/// Elements per block of the packed operands of [`map_pqt_checked`] (36 KB).
+const PACK_BLOCK: usize = 512;
+
+/// `out[i] = f(p[i or 0], q[i or 0], t[i or 0])` for quaternions `p`, `q` and
+/// parameters `t` broadcast as by [`map3`], for an element function with a fast and
+/// an exact flavour (`[p, q, t]`, 9 numbers, to a quaternion): per block of
+/// [`PACK_BLOCK`] elements the operands are packed side by side and run through
+/// [`batch::map_checked`] (vectorised up to AVX-512; the elements that come out NaN
+/// are redone with `exact`), the blocks split over threads by [`batch::for_pieces`].
+fn map_pqt_checked<F, G>(
+    p: &[f64],
+    q: &[f64],
+    t: &[f64],
+    out: &mut [f64],
+    fast: F,
+    exact: G,
+) -> Result<()>
+where
+    F: Fn(&[f64; 9]) -> Quat + Sync + Copy,
+    G: Fn(&[f64; 9]) -> Quat + Sync + Copy,
+{
+    let counts = [
+        check_len("first operand", p.len(), 4)?,
+        check_len("second operand", q.len(), 4)?,
+        t.len(),
+    ];
+    let n = broadcast_count(&counts)?;
+    check_out(out, 4 * n)?;
+    // stride 0 for a single element, 1 for one element per output
+    let [sp, sq, st] = counts.map(|c| (c != 1) as usize);
+    batch::for_pieces(out, 4, |start, o| -> Result<()> {
+        let mut packed = vec![0.0; 9 * PACK_BLOCK.min(o.len() / 4)];
+        for (b, ob) in o.chunks_mut(4 * PACK_BLOCK).enumerate() {
+            let first = start + b * PACK_BLOCK;
+            let pk = &mut packed[..9 * (ob.len() / 4)];
+            for (k, e) in pk.as_chunks_mut::<9>().0.iter_mut().enumerate() {
+                let (i, j, l) = (sp * (first + k), sq * (first + k), st * (first + k));
+                e[..4].copy_from_slice(&p[4 * i..4 * i + 4]);
+                e[4..8].copy_from_slice(&q[4 * j..4 * j + 4]);
+                e[8] = t[l];
+            }
+            // by value: through a reference the closure would not be inlined in the loop
+            batch::map_checked::<9, 4, _, _>(pk, ob, fast, exact)?;
+        }
+        Ok(())
+    })
+    .into_iter()
+    .collect()
 }
 
-/// [`slerp`] with broadcasting.
+/// The operands of [`map_pqt_checked`]'s element functions.
+#[inline(always)]
+fn pqt(e: &[f64; 9]) -> (Quat, Quat, f64) {
+    ([e[0], e[1], e[2], e[3]], [e[4], e[5], e[6], e[7]], e[8])
+}
+
+/// [`nlerp`] with broadcasting, vectorised ([`map_pqt_checked`]).
+pub fn nlerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: bool) -> Result<()> {
+    map_pqt_checked(
+        p,
+        q,
+        t,
+        out,
+        #[inline(always)]
+        move |e| {
+            let (a, b, s) = pqt(e);
+            nlerp_in::<Fast>(&a, &b, s, shortest)
+        },
+        move |e| {
+            let (a, b, s) = pqt(e);
+            nlerp(&a, &b, s, shortest)
+        },
+    )
+}
+
+/// [`slerp`] with broadcasting, vectorised ([`map_pqt_checked`]).
 pub fn slerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: bool) -> Result<()> {
-    map3::<4, 4, 1, 4, _>(p, q, t, out, |x, y, s| slerp(x, y, s[0], shortest))
+    map_pqt_checked(
+        p,
+        q,
+        t,
+        out,
+        #[inline(always)]
+        move |e| {
+            let (a, b, s) = pqt(e);
+            slerp_in::<Fast>(&a, &b, s, shortest)
+        },
+        move |e| {
+            let (a, b, s) = pqt(e);
+            slerp(&a, &b, s, shortest)
+        },
+    )
 }
 
 /// [`rotvec_lerp`] with broadcasting.
@@ -306,7 +487,9 @@ fn conj_mul(p: &Quat, q: &Quat) -> Quat {
 /// scale of the product: it equals `rotvec::from_quat(normalize(p* q))` (scipy's
 /// `(p.inv() * q).as_rotvec()`, which normalises) to a few ulp, without the
 /// normalisation, the `sin` and the `hypot`s. `|v|` by `sqrt` of squares is exact for
-/// unit-scale quaternions; if it underflows to 0 the limit `2 v / w` is used.
+/// unit-scale quaternions; if it underflows to 0 the limit `2 v / w` is used. The
+/// `atan2` is libm's (correctly rounded in practice), not [`fastmath::atan2`]: the
+/// stored rotation vectors of a [`SlerpTable`] round-trip exactly where libm's do.
 #[must_use]
 #[inline(always)]
 pub(crate) fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
@@ -442,6 +625,87 @@ pub(crate) mod tests {
         assert!(slerp_batch(&p, &q, &[0.1, 0.2, 0.3], &mut out, true).is_err());
         let mut empty: Vec<f64> = vec![];
         slerp_batch(&p, &[], &[0.5], &mut empty, true).unwrap();
+    }
+
+    /// Pairs that take every path of [`slerp_in`] and [`nlerp_in`]: random, equal,
+    /// opposite, a tiny and a subnormal angle apart, nearly opposite, the edge
+    /// rotations of the test support; parameters at the ends, inside, beyond
+    /// (extrapolating past `SIN_COS_MAX`) and NaN.
+    fn edge_pairs() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut rng = crate::support::XorShift(0x5eed_1e55);
+        let mut pairs: Vec<(Quat, Quat)> = Vec::new();
+        let edges = crate::support::edge_unit_quats();
+        for a in &edges {
+            for b in &edges {
+                pairs.push((*a, *b));
+            }
+        }
+        for _ in 0..2_000 {
+            let p =
+                quaternion::normalize(&std::array::from_fn(|_| rng.uniform(-1.0, 1.0))).unwrap();
+            let q =
+                quaternion::normalize(&std::array::from_fn(|_| rng.uniform(-1.0, 1.0))).unwrap();
+            let e = 10f64.powf(rng.uniform(-320.0, -1.0));
+            let near = quaternion::normalize(&quaternion::add(&p, &[e, -e, 0.5 * e, 0.0])).unwrap();
+            let mp = quaternion::scale(&p, -1.0);
+            pairs.extend([(p, q), (p, p), (p, mp), (p, near), (p, quaternion::scale(&near, -1.0))]);
+            pairs.push((p, [p[0] + 5e-324, p[1], p[2], p[3]]));
+        }
+        let ts = [0.0, 1.0, 0.5, 0.25, -0.3, 1.7, 3e4, f64::NAN];
+        let (mut p, mut q, mut t) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, (a, b)) in pairs.iter().enumerate() {
+            p.extend(a);
+            q.extend(b);
+            t.push(if k % 3 == 0 { ts[k % ts.len()] } else { rng.unit() });
+        }
+        (p, q, t)
+    }
+
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+    }
+
+    /// The vectorised kernels (fast flavour, exact fallback) give the per-element
+    /// functions' results bit for bit, broadcasting included.
+    #[test]
+    fn slerp_and_nlerp_batch_match_element_functions() {
+        let (p, q, t) = edge_pairs();
+        let n = t.len();
+        let mut out = vec![0.0; 4 * n];
+        for shortest in [true, false] {
+            slerp_batch(&p, &q, &t, &mut out, shortest).unwrap();
+            for i in 0..n {
+                let want =
+                    slerp(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i], shortest);
+                assert!(
+                    same_bits(&out[4 * i..4 * i + 4], &want),
+                    "slerp {i} {shortest}: {:?} {:?} {} -> {:?} {want:?}",
+                    &p[4 * i..4 * i + 4],
+                    &q[4 * i..4 * i + 4],
+                    t[i],
+                    &out[4 * i..4 * i + 4]
+                );
+                if !t[i].is_nan() {
+                    assert!(out[4 * i..4 * i + 4].iter().all(|x| x.is_finite()), "slerp {i}");
+                }
+            }
+            nlerp_batch(&p, &q, &t, &mut out, shortest).unwrap();
+            for i in 0..n {
+                let want =
+                    nlerp(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i], shortest);
+                assert!(same_bits(&out[4 * i..4 * i + 4], &want), "nlerp {i} {shortest}");
+            }
+        }
+        // one p against many q, one t
+        slerp_batch(&p[..4], &q, &t[2..3], &mut out, true).unwrap();
+        for i in (0..n).step_by(7) {
+            let want = slerp(arr(&p[..4]), arr(&q[4 * i..4 * i + 4]), t[2], true);
+            assert!(same_bits(&out[4 * i..4 * i + 4], &want), "broadcast {i}");
+        }
+        assert!(matches!(
+            slerp_batch(&p[..8], &q[..12], &t[..1], &mut out[..12], true),
+            Err(Error::Broadcast { .. })
+        ));
     }
 
     /// `n` unevenly spaced keyframes of a smooth motion: `(times, quats)`.

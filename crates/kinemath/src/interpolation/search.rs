@@ -1,7 +1,8 @@
 //! The segment search of the keyframe interpolators: knot sequences with prefetch
 //! hints ([`Knots`]), a galloping search ([`partition_from`]), a per-chunk search
 //! state ([`Cursor`]), a bucket index over the knots ([`segment_index`]) and the
-//! query loop with the thread split of [`crate::batch`] ([`for_queries`]).
+//! query loops with the thread split of [`crate::batch`] ([`for_queries`], and
+//! [`for_queries_staged`] for a search followed by a vectorised computation).
 
 use crate::batch;
 use crate::error::Result;
@@ -264,15 +265,45 @@ impl<'a> Cursor<'a> {
     }
 }
 
-/// Queries ahead whose data [`for_queries`] prefetches once queries stop ascending.
+/// Queries ahead whose data [`scan`] prefetches once queries stop ascending.
 const PREFETCH_AHEAD: usize = 8;
+
+/// Queries per block of [`for_queries_staged`] (their staged numbers stay in L1).
+const STAGE_BLOCK: usize = 256;
+
+/// `f(k, ts[k], cursor)` for `k` in `range`, in order. For non-ascending queries the
+/// keyframe data of the query [`PREFETCH_AHEAD`] places ahead (at its
+/// uniform-spacing guess) is prefetched: random queries are otherwise bound by one
+/// memory latency each, as a query's work is too long for the CPU to overlap the
+/// next one's misses by itself.
+#[inline(always)]
+fn scan<K: Knots + ?Sized>(
+    times: &K,
+    ts: &[f64],
+    range: std::ops::Range<usize>,
+    cur: &mut Cursor,
+    mut f: impl FnMut(usize, f64, &mut Cursor) -> Result<()>,
+) -> Result<()> {
+    for k in range {
+        if !cur.ascending {
+            // two stages: the bucket of a query far ahead, then (its bucket now
+            // cached) the keyframe data of a nearer one
+            if let Some(&y) = ts.get(k + 2 * PREFETCH_AHEAD) {
+                cur.prefetch_bucket(y);
+            }
+            if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
+                times.prefetch(cur.guess(y));
+            }
+        }
+        f(k, ts[k], cur)?;
+    }
+    Ok(())
+}
 
 /// Runs `f(index, t, cursor)` for every query time, writing `O` numbers each, in
 /// pieces of [`batch::CHUNK`] queries, in parallel above [`batch::PAR_THRESHOLD`]
-/// ([`batch::for_pieces`]); returns the error of the lowest failing index. For non-ascending queries the keyframe data of the query
-/// [`PREFETCH_AHEAD`] places ahead (at its uniform-spacing guess) is prefetched:
-/// random queries are otherwise bound by one memory latency each, as a query's
-/// work is too long for the CPU to overlap the next one's misses by itself.
+/// ([`batch::for_pieces`]); returns the error of the lowest failing index. The
+/// search state and prefetching are [`scan`]'s.
 pub(super) fn for_queries<const O: usize, K: Knots + ?Sized, F>(
     times: &K,
     bins: &[u32],
@@ -286,18 +317,48 @@ where
     batch::check_out(out, O * t.len())?;
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
         let mut cur = Cursor::new(times, bins);
-        for (k, (&x, r)) in ts.iter().zip(o.chunks_exact_mut(O)).enumerate() {
-            if !cur.ascending {
-                // two stages: the bucket of a query far ahead, then (its bucket now
-                // cached) the keyframe data of a nearer one
-                if let Some(&y) = ts.get(k + 2 * PREFETCH_AHEAD) {
-                    cur.prefetch_bucket(y);
-                }
-                if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
-                    times.prefetch(cur.guess(y));
-                }
-            }
-            r.copy_from_slice(&f(start + k, x, &mut cur)?);
+        scan(times, ts, 0..ts.len(), &mut cur, |k, x, cur| {
+            o[O * k..O * k + O].copy_from_slice(&f(start + k, x, cur)?);
+            Ok(())
+        })
+    };
+    batch::for_pieces(out, O, |start, o| run(start, &t[start..start + o.len() / O], o))
+        .into_iter()
+        .collect()
+}
+
+/// [`for_queries`] in two stages per block of [`STAGE_BLOCK`] queries: the search,
+/// `gather(index, t, cursor)`, stages `S` numbers per query (what the second stage
+/// needs of the query's segment), then `compute(staged, out)` turns the block's
+/// staged numbers into its `O` outputs per query. The search is sequential (each
+/// query starts from the last one's segment) and bound by memory; `compute` is a
+/// vectorised map over the staged numbers (e.g. [`batch::map_checked`]).
+pub(super) fn for_queries_staged<const S: usize, const O: usize, K: Knots + ?Sized, F, G>(
+    times: &K,
+    bins: &[u32],
+    t: &[f64],
+    out: &mut [f64],
+    gather: F,
+    compute: G,
+) -> Result<()>
+where
+    F: Fn(usize, f64, &mut Cursor) -> Result<[f64; S]> + Sync,
+    G: Fn(&[f64], &mut [f64]) -> Result<()> + Sync,
+{
+    batch::check_out(out, O * t.len())?;
+    let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
+        let mut cur = Cursor::new(times, bins);
+        let mut staged = vec![0.0; S * STAGE_BLOCK.min(ts.len())];
+        for (b, ob) in o.chunks_mut(O * STAGE_BLOCK).enumerate() {
+            let first = b * STAGE_BLOCK;
+            let m = ob.len() / O;
+            let st = &mut staged[..S * m];
+            scan(times, ts, first..first + m, &mut cur, |k, x, cur| {
+                let j = k - first;
+                st[S * j..S * j + S].copy_from_slice(&gather(start + k, x, cur)?);
+                Ok(())
+            })?;
+            compute(st, ob)?;
         }
         Ok(())
     };

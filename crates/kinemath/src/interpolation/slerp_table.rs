@@ -2,11 +2,12 @@
 //! over caller-provided buffers ([`slerp_table_build`], [`slerp_table_eval`]) and
 //! the one-shot evaluation without a table ([`slerp_keyframes`]).
 
-use super::search::{for_queries, segment_index, Keyed, Knots, Strided};
+use super::search::{for_queries_staged, segment_index, Cursor, Keyed, Knots, Strided};
 use super::{check_keyframes, quat_at, relative_rotvec};
 use crate::batch::{self, arr};
 use crate::error::{Error, Result};
-use crate::{quaternion, rotvec, vector, Quat, Vec3};
+use crate::fastmath::{Fast, Flavour, Full};
+use crate::{quaternion, rotvec, Quat, Vec3};
 
 /// The error of query `index` at time `t` outside the keyframe range `[lo, hi]`.
 fn out_of_range(lo: f64, hi: f64, t: f64, index: usize) -> Error {
@@ -21,10 +22,11 @@ fn out_of_range(lo: f64, hi: f64, t: f64, index: usize) -> Error {
 pub const SLERP_RECORD: usize = 8;
 
 /// Builds the records of a slerp table over borrowed keyframes (see
-/// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`] and writes `8 n`
-/// numbers into `table`, in parallel. With [`slerp_table_eval`] this is
-/// [`SlerpTable`] over a caller-provided buffer (e.g. a numpy array).
-pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
+/// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`], writes `8 n`
+/// numbers into `table` (in parallel) and returns the table's bucket
+/// index ([`slerp_table_index`], computed from `times`). With [`slerp_table_eval`]
+/// this is [`SlerpTable`] over a caller-provided buffer (e.g. a numpy array).
+pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<Vec<u32>> {
     let n = check_keyframes(times, quats)?;
     if table.len() != SLERP_RECORD * n {
         return Err(Error::InvalidArgument(format!(
@@ -33,21 +35,43 @@ pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Res
             table.len()
         )));
     }
-    fill_table(times, quats, table);
-    Ok(())
+    fill_table(times, quats, table)?;
+    Ok(segment_index(times))
 }
 
-fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) {
+/// The records of checked keyframes, in pieces of [`batch::CHUNK`] records over the
+/// threads: per piece, the relative rotation vectors of its segments by
+/// [`batch::map2`] over the overlapping windows `q_i`, `q_{i+1}`, then the times,
+/// while the piece is in cache.
+fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
     let n = times.len();
-    let fill = |start: usize, r: &mut [f64]| {
-        for (k, rec) in r.chunks_exact_mut(SLERP_RECORD).enumerate() {
-            let i = start + k;
-            let p = quat_at(quats, i);
-            let v = if i + 1 < n { relative_rotvec(&p, &quat_at(quats, i + 1)) } else { [0.0; 3] };
-            rec.copy_from_slice(&[p[0], p[1], p[2], p[3], v[0], v[1], v[2], times[i]]);
+    let fill = |start: usize, r: &mut [f64]| -> Result<()> {
+        let m = r.len() / SLERP_RECORD;
+        let segs = m.min(n - 1 - start); // all but the last keyframe start a segment
+        let (p, q) = (
+            &quats[4 * start..4 * (start + segs)],
+            &quats[4 * (start + 1)..4 * (start + 1 + segs)],
+        );
+        batch::map2::<4, 4, SLERP_RECORD, _>(
+            p,
+            q,
+            &mut r[..SLERP_RECORD * segs],
+            #[inline(always)]
+            |p, q| {
+                let v = relative_rotvec(p, q);
+                [p[0], p[1], p[2], p[3], v[0], v[1], v[2], 0.0]
+            },
+        )?;
+        if segs < m {
+            let p = quat_at(quats, n - 1);
+            r[SLERP_RECORD * segs..].copy_from_slice(&[p[0], p[1], p[2], p[3], 0.0, 0.0, 0.0, 0.0]);
         }
+        for (rec, &t) in r.chunks_exact_mut(SLERP_RECORD).zip(&times[start..start + m]) {
+            rec[7] = t;
+        }
+        Ok(())
     };
-    batch::for_pieces(table, SLERP_RECORD, fill);
+    batch::for_pieces(table, SLERP_RECORD, fill).into_iter().collect()
 }
 
 /// A bucket index over the keyframe times of a slerp table (one bucket per
@@ -73,16 +97,39 @@ pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64])
     }
     let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
     let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
-    for_queries::<4, _, _>(&knots, bins, t, out, |k, x, cur| {
+    let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
         }
         let i = cur.left(&knots, x);
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
         let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
-        let r = [rec[4] * alpha, rec[5] * alpha, rec[6] * alpha];
-        Ok(quaternion::mul_normalized(&[rec[0], rec[1], rec[2], rec[3]], &rotvec::to_quat(&r)))
-    })
+        Ok(staged(arr::<4>(&rec[..4]), &[rec[4], rec[5], rec[6]], alpha))
+    };
+    for_queries_staged::<STAGED, 4, _, _, _>(&knots, bins, t, out, gather, offset_block)
+}
+
+/// Numbers staged per query by the searches of [`slerp_table_eval`] and
+/// [`slerp_keyframes`]: `[q_i, alpha r_i, 0]`.
+const STAGED: usize = 8;
+
+#[inline(always)]
+fn staged(q: &Quat, r: &Vec3, alpha: f64) -> [f64; STAGED] {
+    [q[0], q[1], q[2], q[3], alpha * r[0], alpha * r[1], alpha * r[2], 0.0]
+}
+
+/// `normalize(q exp(v))` for the staged `[q, v, 0]` of a block of queries:
+/// [`batch::map_checked`] of [`rotvec::to_quat_in`] (vectorised, redone with
+/// [`Full`] for the rare NaN) and [`quaternion::mul_normalized`].
+fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
+    #[inline(always)]
+    fn offset<F: Flavour>(s: &[f64; STAGED]) -> Quat {
+        quaternion::mul_normalized(
+            &[s[0], s[1], s[2], s[3]],
+            &rotvec::to_quat_in::<F>(&[s[4], s[5], s[6]]),
+        )
+    }
+    batch::map_checked::<STAGED, 4, _, _>(staged, out, offset::<Fast>, offset::<Full>)
 }
 
 /// Piecewise slerp between keyframes, as scipy's `Slerp`: for a query `t` in
@@ -107,10 +154,8 @@ impl SlerpTable {
     /// unit quaternions (`4n` numbers, `[x, y, z, w]`, used as given). The records
     /// are computed in parallel for long sequences.
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
-        let n = check_keyframes(times, quats)?;
-        let mut records = vec![[0.0; SLERP_RECORD]; n];
-        fill_table(times, quats, records.as_flattened_mut());
-        let bins = slerp_table_index(records.as_flattened());
+        let mut records = vec![[0.0; SLERP_RECORD]; times.len()];
+        let bins = slerp_table_build(times, quats, records.as_flattened_mut())?;
         Ok(SlerpTable { records, bins })
     }
 
@@ -169,18 +214,16 @@ pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64])
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let knots = Keyed { times, payload: [(quats, 4)] };
-    for_queries::<4, _, _>(&knots, &[], t, out, |k, x, cur| {
+    let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
         }
         let i = cur.left(times, x);
         let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
         let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(quaternion::mul_normalized(
-            &p,
-            &rotvec::to_quat(&vector::scale(&relative_rotvec(&p, &q), alpha)),
-        ))
-    })
+        Ok(staged(&p, &relative_rotvec(&p, &q), alpha))
+    };
+    for_queries_staged::<STAGED, 4, _, _, _>(&knots, &[], t, out, gather, offset_block)
 }
 
 #[cfg(test)]
@@ -252,7 +295,7 @@ mod tests {
         let rev: Vec<f64> = sorted.iter().rev().copied().collect();
         let mut c = vec![0.0; 4 * m];
         let mut rec = vec![0.0; SLERP_RECORD * n];
-        slerp_table_build(&times, &quats, &mut rec).unwrap();
+        assert_eq!(slerp_table_build(&times, &quats, &mut rec).unwrap(), slerp_table_index(&rec));
         assert_eq!(rec.as_slice(), table.records().as_flattened());
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
