@@ -176,7 +176,7 @@ def motion_retarget(
 # bvh_parse -> (names, parents, offsets, channels, end_site, frame_time, values, name_encoding)
 # with name_encoding "utf-8" or "latin-1"; bvh_write returns the file's bytes.
 def bvh_parse(
-    data: bytes, accept_frame_count_mismatch: bool = False
+    data: bytes | NDArray[np.uint8], accept_frame_count_mismatch: bool = False
 ) -> tuple[list[str], list[int], _F64, list[list[str]], list[bool], float, _F64, str]: ...
 def bvh_write(
     names: list[str], parents: list[int], offsets: _F64, channels: list[list[str]], end_site: list[bool],

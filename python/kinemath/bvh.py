@@ -94,6 +94,11 @@ def parse_bvh(text: str | bytes, *, accept_frame_count_mismatch: bool = False, s
         t = type(text)
         raise TypeError(f"`text` must be str or bytes, got {t.__module__}.{t.__qualname__}"
                         + ("; use kinemath.read_bvh for a path" if isinstance(text, os.PathLike) else ""))
+    return _parse(data, accept_frame_count_mismatch, source)
+
+
+def _parse(data: bytes | np.ndarray, accept_frame_count_mismatch: bool, source: str) -> Motion:
+    """:func:`parse_bvh` of the file's bytes (``bytes`` or a uint8 array)."""
     try:
         names, parents, offsets, channels, end_site, frame_time, values, encoding = _core.bvh_parse(
             data, accept_frame_count_mismatch
@@ -112,9 +117,26 @@ def parse_bvh(text: str | bytes, *, accept_frame_count_mismatch: bool = False, s
 def read_bvh(path: str | os.PathLike, *, accept_frame_count_mismatch: bool = False) -> Motion:
     """Read a BVH file into a :class:`Motion` (see :func:`parse_bvh`; the file's bytes
     are parsed, so Latin-1 names are detected)."""
+    return _parse(_read_file(path), accept_frame_count_mismatch, os.fspath(path))
+
+
+def _read_file(path) -> bytes | np.ndarray:
+    """The bytes of the file at ``path``; a large regular file is read into a uint8
+    array (numpy backs large arrays with huge pages: reading a 40 MB file into one
+    takes a fifth of the time ``f.read()`` takes to fill a ``bytes``)."""
     with open(path, "rb") as f:
-        data = f.read()
-    return parse_bvh(data, accept_frame_count_mismatch=accept_frame_count_mismatch, source=os.fspath(path))
+        size = os.fstat(f.fileno()).st_size
+        if size < _ARRAY_READ_BYTES:  # small, or not a regular file (size 0)
+            return f.read()
+        buf = np.empty(size + 1, dtype=np.uint8)  # a byte to spare: a file that grew fills it
+        got = f.readinto(buf)
+        if got <= size:
+            return buf[:got]
+        return buf.tobytes() + f.read()  # the file grew while it was read
+
+
+# files from this size on are read into a numpy array (see _read_file)
+_ARRAY_READ_BYTES = 1 << 20
 
 
 def format_bvh_bytes(motion: Motion, *, decimals: int | None = None) -> bytes:

@@ -641,6 +641,50 @@ def test_read_bvh_option(tmp_path):
     assert len(kinemath.read_bvh(str(p), accept_frame_count_mismatch=True)) == 2
 
 
+def _large_file(tmp_path, frames=12_000, bad_row=None):
+    """A file of about 2 MB (read into a numpy array, see ``kinemath.bvh._read_file``)
+    and the values written into it, each in its exact (repr) form."""
+    values = np.random.default_rng(9).uniform(-180, 180, (frames, 12))
+    rows = [" ".join(repr(float(v)) for v in row) for row in values]
+    if bad_row is not None:
+        rows[bad_row] = rows[bad_row].replace(" ", " x", 1)
+    head = BASE.split("Frames:")[0] + f"Frames: {frames}\nFrame Time: 0.0333333\n"
+    p = tmp_path / "large.bvh"
+    p.write_bytes((head + "\n".join(rows) + "\n").encode())
+    assert p.stat().st_size > kinemath.bvh._ARRAY_READ_BYTES
+    return p, values, head.count("\n")
+
+
+def test_read_bvh_large_file(tmp_path):
+    p, values, _ = _large_file(tmp_path)
+    m = kinemath.read_bvh(p)
+    assert m.values.view(np.uint64).tolist() == values.view(np.uint64).tolist()
+    assert m.skeleton.names == ["Hips", "Chest", "Chest_end", "Leg"]
+
+
+def test_read_bvh_large_malformed_file_names_path_and_line(tmp_path):
+    p, _, header_lines = _large_file(tmp_path, bad_row=7_000)
+    with pytest.raises(BvhError) as e:
+        kinemath.read_bvh(p)
+    assert e.value.line == header_lines + 7_001
+    assert e.value.source == str(p)
+    assert str(e.value).startswith(f"{p}: line {header_lines + 7_001}, column ")
+
+
+def test_read_bvh_file_that_grew_while_read(tmp_path, monkeypatch):
+    # the size seen before reading is short of the file: the rest is read too
+    p, values, _ = _large_file(tmp_path)
+    real = kinemath.bvh.os.fstat
+
+    class Shorter:
+        def __init__(self, st):
+            self.st_size = st.st_size - 1000
+
+    monkeypatch.setattr(kinemath.bvh.os, "fstat", lambda fd: Shorter(real(fd)))
+    m = kinemath.read_bvh(p)
+    assert m.values.view(np.uint64).tolist() == values.view(np.uint64).tolist()
+
+
 # ---------------------------------------------------------------------------------------
 # Malformed input
 # ---------------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 use crate::skeleton::{frames_joints, joints_by_3, pair, Pair};
 use crate::{count, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
-use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
@@ -30,17 +30,26 @@ fn codec(e: NameEncoding) -> &'static str {
     }
 }
 
-/// Parses BVH bytes: `(names, parents, offsets (J, 3), channels, end_site, frame_time,
-/// values (F, C), name_encoding)` with `name_encoding` `"utf-8"` or `"latin-1"` (the
-/// file's names are not UTF-8). Malformed input raises `BvhError` with `line` and
-/// `column`.
+/// Parses BVH bytes (a `bytes` object, or the contiguous uint8 array `read_bvh` reads
+/// a large file into): `(names, parents, offsets (J, 3), channels, end_site,
+/// frame_time, values (F, C), name_encoding)` with `name_encoding` `"utf-8"` or
+/// `"latin-1"` (the file's names are not UTF-8). Malformed input raises `BvhError`
+/// with `line` and `column`.
 #[pyfunction]
 #[pyo3(signature = (data, accept_frame_count_mismatch=Flag(false)))]
 fn bvh_parse<'py>(
     py: Python<'py>,
-    data: &[u8],
+    data: &Bound<'py, PyAny>,
     accept_frame_count_mismatch: Flag,
 ) -> PyResult<Parsed<'py>> {
+    let array: PyReadonlyArray1<'py, u8>;
+    let data = match data.cast::<PyBytes>() {
+        Ok(b) => b.as_bytes(),
+        Err(_) => {
+            array = data.extract()?;
+            array.as_slice()?
+        }
+    };
     let accept_frame_count_mismatch = accept_frame_count_mismatch.0;
     let opts = ReadOptions { accept_frame_count_mismatch };
     let mut b = py.detach(|| bvh::parse_with(data, &opts)).map_err(to_py_err)?;
