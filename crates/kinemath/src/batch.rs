@@ -20,8 +20,11 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Mutex;
 
 /// Element count from which kernels run in parallel. Measured with
-/// `bench/threshold.py`: below a few thousand elements the cost of waking the
-/// pool exceeds the work for the cheapest kernels.
+/// `bench/threshold.py` on an idle 2-core machine (one thread against two, best of 3
+/// rounds): at 16,384 elements two threads break even on the cheapest kernel
+/// (`from_quat`'s normalisation, 1.00x) and gain 1.07-1.5x on `as_matrix`, compose
+/// and `as_euler`; from 20,480 on every kernel gains 1.4x or more. Below 16,384
+/// waking the pool costs more than it saves for the cheap kernels.
 pub const PAR_THRESHOLD: usize = 16_384;
 /// Elements per parallel task.
 pub const CHUNK: usize = 4_096;
