@@ -320,10 +320,10 @@ const PACK_BLOCK: usize = 512;
 
 /// `out[i] = f(p[i or 0], q[i or 0], t[i or 0])` for quaternions `p`, `q` and
 /// parameters `t` broadcast as by [`map3`], for an element function with a fast and
-/// an exact flavour (`[p, q, t]`, 9 numbers, to a quaternion): per block of
-/// [`PACK_BLOCK`] elements the operands are packed side by side and run through
-/// [`batch::map_checked`] (vectorised up to AVX-512; the elements that come out NaN
-/// are redone with `exact`), the blocks split over threads by [`batch::for_pieces`].
+/// an exact flavour: per block of [`PACK_BLOCK`] elements the operands are packed
+/// side by side (9 numbers each) and run through [`batch::map_checked`] (vectorised
+/// up to AVX-512; the elements that come out NaN are redone with `exact`), the
+/// blocks split over threads by [`batch::for_pieces`].
 fn map_pqt_checked<F, G>(
     p: &[f64],
     q: &[f64],
@@ -333,8 +333,8 @@ fn map_pqt_checked<F, G>(
     exact: G,
 ) -> Result<()>
 where
-    F: Fn(&[f64; 9]) -> Quat + Sync + Copy,
-    G: Fn(&[f64; 9]) -> Quat + Sync + Copy,
+    F: Fn(&Quat, &Quat, f64) -> Quat + Sync + Copy,
+    G: Fn(&Quat, &Quat, f64) -> Quat + Sync + Copy,
 {
     let counts = [
         check_len("first operand", p.len(), 4)?,
@@ -357,7 +357,13 @@ where
                 e[8] = t[l];
             }
             // by value: through a reference the closure would not be inlined in the loop
-            batch::map_checked::<9, 4, _, _>(pk, ob, fast, exact)?;
+            batch::map_checked::<9, 4, _, _>(
+                pk,
+                ob,
+                #[inline(always)]
+                move |e| f9(e, fast),
+                move |e| f9(e, exact),
+            )?;
         }
         Ok(())
     })
@@ -365,47 +371,37 @@ where
     .collect()
 }
 
-/// The operands of [`map_pqt_checked`]'s element functions.
+/// `f` of the packed operands `[p, q, t]` of [`map_pqt_checked`].
 #[inline(always)]
-fn pqt(e: &[f64; 9]) -> (Quat, Quat, f64) {
-    ([e[0], e[1], e[2], e[3]], [e[4], e[5], e[6], e[7]], e[8])
+fn f9<G: Fn(&Quat, &Quat, f64) -> Quat>(e: &[f64; 9], f: G) -> Quat {
+    f(&[e[0], e[1], e[2], e[3]], &[e[4], e[5], e[6], e[7]], e[8])
 }
 
 /// [`nlerp`] with broadcasting, vectorised ([`map_pqt_checked`]).
 pub fn nlerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: bool) -> Result<()> {
+    let exact = move |a: &Quat, b: &Quat, s| nlerp(a, b, s, shortest);
     map_pqt_checked(
         p,
         q,
         t,
         out,
         #[inline(always)]
-        move |e| {
-            let (a, b, s) = pqt(e);
-            nlerp_in::<Fast>(&a, &b, s, shortest)
-        },
-        move |e| {
-            let (a, b, s) = pqt(e);
-            nlerp(&a, &b, s, shortest)
-        },
+        move |a, b, s| nlerp_in::<Fast>(a, b, s, shortest),
+        exact,
     )
 }
 
 /// [`slerp`] with broadcasting, vectorised ([`map_pqt_checked`]).
 pub fn slerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: bool) -> Result<()> {
+    let exact = move |a: &Quat, b: &Quat, s| slerp(a, b, s, shortest);
     map_pqt_checked(
         p,
         q,
         t,
         out,
         #[inline(always)]
-        move |e| {
-            let (a, b, s) = pqt(e);
-            slerp_in::<Fast>(&a, &b, s, shortest)
-        },
-        move |e| {
-            let (a, b, s) = pqt(e);
-            slerp(&a, &b, s, shortest)
-        },
+        move |a, b, s| slerp_in::<Fast>(a, b, s, shortest),
+        exact,
     )
 }
 
