@@ -484,13 +484,15 @@ class _Demo:
         self.stem = os.path.splitext(_DEMO_CLIP)[0]
         self.motion = self.resampled = None
         self.written: list[str] = []
+        self.pending: list[str] = []  # the files of the step that runs
         self.notes: list[str] = []
 
     def file(self, name: str) -> str:
-        """A path in the output directory (created on first use), listed at the end."""
+        """A path in the output directory (created on first use); listed at the end
+        when the step that asked for it succeeds."""
         os.makedirs(self.out, exist_ok=True)
         path = os.path.join(self.out, name)
-        self.written.append(path)
+        self.pending.append(path)
         return path
 
 
@@ -602,8 +604,10 @@ def _demo(args) -> int:
         start = time.perf_counter()
         try:
             run(demo)
+            demo.written += demo.pending
         except ImportError as e:  # matplotlib (or Pillow) missing: the pictures are left out
             print(f"  (no {name}: {e})")
+        demo.pending = []
         times.append((name, time.perf_counter() - start))
     print(f"Wrote into {demo.out}:")
     for p in demo.written:

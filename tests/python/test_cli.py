@@ -586,6 +586,10 @@ def test_demo_without_matplotlib(capsys, monkeypatch, tmp_path):
     # the clip and the browser viewer need no matplotlib
     assert sorted(p.name for p in tmp_path.iterdir()) == ["GAMES-105_lab1_walk60_30fps.bvh", "viewer.html"]
     assert "(no stills: kinemath's plotting needs matplotlib" in out and "(no motion.gif:" in out
+    # the listing names what was written, nothing else
+    listed = out.split("Wrote into")[1].split("Time per step")[0]
+    listed = [line.strip() for line in listed.splitlines()[1:] if line.startswith("  ") and not line.startswith("  (")]
+    assert sorted(Path(p).name for p in listed) == ["GAMES-105_lab1_walk60_30fps.bvh", "viewer.html"]
 
 
 # ------------------------------------------------------------------------------------
