@@ -3,7 +3,8 @@ grouping of their elements for a mean over some axes.
 
 Both hold one C-contiguous float64 array whose last axis is one element (4 numbers
 for a rotation, 7 for a transform) and whose leading axes are the batch ``shape``; a
-1-D array is a single element. Indexing copies, so no two objects share memory.
+1-D array is a single element. Indexing copies, so no two objects share writable
+memory (the single identities share one read-only array).
 """
 
 from __future__ import annotations

@@ -10,7 +10,6 @@ axes of a mean, one kernel call per distinct set of Davenport axes).
 
 from __future__ import annotations
 
-import math
 import operator
 import warnings
 

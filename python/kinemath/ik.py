@@ -32,6 +32,7 @@ new Motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -165,6 +166,15 @@ class Report:
         return bool(np.all(self.converged))
 
 
+def _tolerance(value, name: str) -> float:
+    """A tolerance: a finite number >= 0 (0 iterates to ``max_iterations``)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"`{name}` must be a number, got {type(value).__name__}.")
+    if not (0 <= value < math.inf):
+        raise ValueError(f"`{name}` must be a finite number >= 0, got {value}.")
+    return float(value)
+
+
 def _mask(movable, n: int) -> np.ndarray:
     if movable is None:
         return np.ones(n, dtype=bool)
@@ -294,8 +304,9 @@ class Problem:
             fixed_index = int(fixed)
             if not (0 <= fixed_index < n):
                 raise ValueError(f"`fixed` = {fixed}: not a joint index in [0, {n}).")
+        tolerance, angle_tolerance = _tolerance(tolerance, "tolerance"), _tolerance(angle_tolerance, "angle_tolerance")
         self._core = _core.IkProblem(
-            par, _mask(movable, n), fixed_index, eff, w, lim, method, float(tolerance), float(angle_tolerance),
+            par, _mask(movable, n), fixed_index, eff, w, lim, method, tolerance, angle_tolerance,
             iters, bool(from_previous),
         )
         self.joints = n
@@ -383,11 +394,10 @@ def solve(
         One target per effector (and frame); a single set is used for every frame.
     target_orientations : Rotation, shape (E,) or (F, E), optional
         Global orientations for the effectors; used where ``orientation_weights`` is
-        positive (default 1 when orientations are given, else 0).
+        positive (without them, only positions count).
     **problem
         The keyword arguments of :class:`Problem`: ``movable``, ``fixed``, ``method``,
-        ``weights``, ``orientation_weights`` (default 1 with ``target_orientations``,
-        else 0), ``limits``, ``tolerance``, ``angle_tolerance``, ``max_iterations``,
+        ``weights``, ``orientation_weights`` (default 1), ``limits``, ``tolerance``, ``angle_tolerance``, ``max_iterations``,
         ``from_previous``.
 
     Returns
@@ -411,7 +421,5 @@ def solve(
     >>> np.abs(pos[0, 2] - [1, 1, 0]).max() < 1e-6
     np.True_
     """
-    if problem.get("orientation_weights") is None and target_orientations is None:
-        problem["orientation_weights"] = 0.0
     held = Problem(parents, effectors, **problem)
     return held.solve(local_rotations, local_translations, target_positions, target_orientations)

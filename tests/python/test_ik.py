@@ -234,8 +234,10 @@ def test_inputs_are_not_mutated():
         (dict(target_positions=[[np.nan, 0, 0]]), r"IK targets must be finite \(target_positions\)"),
         (dict(fixed=7), r"`fixed` = 7: not a joint index in \[0, 4\)"),
         (dict(movable=[True, False]), r"Expected `movable` as a boolean mask to have shape \(4,\), got \(2,\)"),
-        (dict(weights=[-1.0]), r"effector 0: weights must be finite and non-negative, got -1 and 0"),
+        (dict(weights=[-1.0]), r"effector 0: weights must be finite and non-negative, got -1 and 1"),
         (dict(local_translations=np.zeros((3, 3))), r"Expected `local_translations` to have shape \(4, 3\) or \(F, 4, 3\), got \(3, 3\)"),
+        (dict(tolerance=-1.0), r"^`tolerance` must be a finite number >= 0, got -1.0\.$"),
+        (dict(angle_tolerance=np.nan), r"^`angle_tolerance` must be a finite number >= 0, got nan\.$"),
     ],
 )
 def test_bad_arguments(kwargs, message):
@@ -245,6 +247,12 @@ def test_bad_arguments(kwargs, message):
     args.update(kwargs)
     with pytest.raises(ValueError, match=message):
         ik.solve(**args)
+
+
+def test_tolerance_must_be_a_number():
+    parents, off = ARM
+    with pytest.raises(TypeError, match=r"^`tolerance` must be a number, got str\.$"):
+        ik.Problem(parents, [3], tolerance="1e-6")
 
 
 @pytest.mark.parametrize("method", METHODS)

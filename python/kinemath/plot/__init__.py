@@ -8,8 +8,8 @@ matplotlib is imported only when a function here draws something.
 
 - Stills: :func:`plot_skeleton` (one pose into any axes), :func:`plot_motion`
   (poses and the root's path).
-- Motion: :class:`MotionAnimation` (a clip in 3D, frame by frame, into your own 3D
-  axes or its own figure), :func:`render` (GIF, MP4, PNG contact sheet).
+- Motion: :class:`MotionAnimation` (a clip in 3D, frame by frame, projected into
+  your own 2D axes or its own figure), :func:`render` (GIF, MP4, PNG contact sheet).
 - The lecture's figures and their numbers: :func:`plot_interpolation_comparison`
   (:func:`interpolation_speeds`, :func:`matrix_lerp_determinant`) and
   :func:`plot_gimbal_lock` (:func:`gimbal_axes`, :func:`gimbal_family`).

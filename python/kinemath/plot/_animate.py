@@ -1,5 +1,6 @@
-"""Motion in 3D, frame by frame: a clip's skeleton on a ground grid in one reused
-matplotlib 3D axes, and renders of its frames to GIF, MP4 and a PNG contact sheet.
+"""Motion in 3D, frame by frame: a clip's skeleton on a ground grid, projected by
+its own camera into one reused 2D matplotlib axes, and renders of its frames to GIF,
+MP4 and a PNG contact sheet.
 
 Speed: one figure and one set of artists serve every frame; a frame only replaces the
 line data (and moves the camera), draws the canvas and reads its RGBA buffer. A GIF
