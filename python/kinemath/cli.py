@@ -31,6 +31,7 @@ import warnings
 import numpy as np
 
 from kinemath import Rotation
+from kinemath._files import check_suffix
 from kinemath.bvh import BvhError, read_bvh, sample_bvh
 from kinemath.plot import guess_units
 from kinemath.plot._base import _matplotlib
@@ -104,13 +105,6 @@ def _read(args):
 def _write_bvh(motion, args) -> None:
     motion.write_bvh(args.output, decimals=args.decimals)
     print(f"wrote {args.output}: {len(motion)} frames at {motion.fps:.6g} fps")
-
-
-def _suffix(path: str, allowed) -> str:
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in allowed:
-        raise ValueError(f"{path}: unsupported output format {ext or '(none)'!r}; use one of {', '.join(allowed)}")
-    return ext
 
 
 def _number(text: str) -> float:
@@ -282,7 +276,7 @@ def _write_fk_csv(path: str, names, positions) -> None:
 
 
 def _bvh_fk(args) -> int:
-    ext = _suffix(args.output, _FK_FORMATS)
+    ext = check_suffix(args.output, _FK_FORMATS)
     with _Stages(args, 3) as step:
         step("read")
         motion = _read(args)
@@ -332,7 +326,7 @@ def _plot_format(path: str) -> None:
     _matplotlib()
     from matplotlib.backend_bases import FigureCanvasBase
 
-    _suffix(path, ["." + e for e in FigureCanvasBase.get_supported_filetypes()])
+    check_suffix(path, ["." + e for e in FigureCanvasBase.get_supported_filetypes()])
 
 
 def _bvh_plot(args) -> int:
@@ -356,7 +350,7 @@ def _bvh_render(args) -> int:
     from kinemath.plot import RENDER_FORMATS, mp4_encoder, render
     from kinemath.plot._animate import MP4_HINT
 
-    ext = _suffix(args.output, RENDER_FORMATS)
+    ext = check_suffix(args.output, RENDER_FORMATS)
     _matplotlib()
     if ext == ".mp4" and mp4_encoder() is None:
         raise ImportError(MP4_HINT)

@@ -31,14 +31,13 @@ import base64
 import html as _html
 import json
 import math
-import os
 import re
-import tempfile
 from collections.abc import Iterable
 from importlib import resources
 
 import numpy as np
 
+from kinemath import _files
 from kinemath._motion import Motion
 
 __all__ = ["html", "write_html", "serve", "View", "inline_step", "check_suffix", "SUFFIXES", "INLINE_VALUES"]
@@ -294,27 +293,14 @@ def check_suffix(path) -> None:
     ...
     ValueError: clip.gif: unsupported output format '.gif'; use one of .html, .htm
     """
-    ext = os.path.splitext(os.fspath(path))[1].lower()
-    if ext not in SUFFIXES:
-        raise ValueError(f"{os.fspath(path)}: unsupported output format {ext or '(none)'!r}; "
-                         f"use one of {', '.join(SUFFIXES)}")
+    _files.check_suffix(path, SUFFIXES)
 
 
-def _write_atomic(path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder, so a
-    failure never leaves a half-written page."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".kinemath-", suffix=".html.tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def _write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` (UTF-8, ``\\n`` line ends) without ever leaving a
+    half-written page (:func:`kinemath._files.replaced`)."""
+    with _files.replaced(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
+        f.write(text)
 
 
 def write_html(path, motions, **options) -> None:
@@ -341,7 +327,7 @@ def write_html(path, motions, **options) -> None:
     True
     """
     check_suffix(path)
-    _write_atomic(path, html(motions, **options))
+    _write_text(path, html(motions, **options))
 
 
 def serve(page: str, *, port: int = 8000, host: str = "127.0.0.1", announce=print) -> None:
@@ -439,7 +425,7 @@ class View:
     def save(self, path) -> None:
         """Write the page (as shown, with its frame step) to ``path``, ``.html`` or ``.htm``."""
         check_suffix(path)
-        _write_atomic(path, self.html)
+        _write_text(path, self.html)
 
     def __repr__(self) -> str:
         return f"View({len(self.html) / 1e6:.2f} MB page, every {self.step} frame(s))"

@@ -18,6 +18,7 @@ import subprocess
 
 import numpy as np
 
+from kinemath import _files
 from kinemath.plot._base import _matplotlib, joint_sides, view_axes
 
 RENDER_FORMATS = (".gif", ".mp4", ".png")
@@ -576,10 +577,7 @@ def render(motion, path, *, start: int = 0, stop: int | None = None, fps: float 
     (20, 29.999, 2)
     """
     path = os.fspath(path)
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in RENDER_FORMATS:
-        raise ValueError(f"{path}: unsupported output format {ext or '(none)'!r}; use one of "
-                         f"{', '.join(RENDER_FORMATS)}")
+    ext = _files.check_suffix(path, RENDER_FORMATS)
     size = _size(size)
     encoder = None
     if ext == ".mp4":
@@ -601,7 +599,7 @@ def render(motion, path, *, start: int = 0, stop: int | None = None, fps: float 
     anim = MotionAnimation(motion, frames=frames, up=up, camera=camera, azim=azim, elev=elev, labels=labels,
                            size=size)
     images = _frames(anim, progress)
-    with _atomic(path) as tmp:
+    with _files.replaced(path) as tmp:
         if ext == ".gif":
             _write_gif(tmp, images, gif_durations(len(frames), rate))
         elif ext == ".mp4":
@@ -618,30 +616,6 @@ def _frames(anim: MotionAnimation, progress):
         if progress is not None:
             progress(k + 1, total)
         yield image
-
-
-class _atomic:
-    """``with _atomic(path) as tmp:`` write ``tmp``; renamed to ``path`` on success,
-    removed on failure."""
-
-    def __init__(self, path: str):
-        head, tail = os.path.split(path)
-        root, ext = os.path.splitext(tail)
-        self.path = path
-        self.tmp = os.path.join(head, f".{root}.{os.getpid()}.part{ext}")
-
-    def __enter__(self) -> str:
-        return self.tmp
-
-    def __exit__(self, exc_type, *_):
-        if exc_type is None:
-            os.replace(self.tmp, self.path)
-        else:
-            try:
-                os.unlink(self.tmp)
-            except FileNotFoundError:
-                pass
-        return False
 
 
 def _write_gif(path: str, images, durations: list[int]) -> None:
