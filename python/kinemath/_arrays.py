@@ -64,6 +64,18 @@ def real_scalar(x, name: str) -> float:
     return float(a)
 
 
+def whole_number(x, name: str, least: int) -> int:
+    """``x`` as an int: a Python or numpy integer (not a bool) of at least ``least``;
+    ValueError naming ``name`` otherwise.
+
+    >>> whole_number(np.int64(3), "step", 1)
+    3
+    """
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)) or x < least:
+        raise ValueError(f"`{name}` must be a whole number of at least {least}, got {x!r}")
+    return int(x)
+
+
 def call(kernel, x, name: str, *args):
     """``kernel(x, *args)``, converting ``x`` with :func:`as_float_array` only when needed.
 

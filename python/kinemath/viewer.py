@@ -38,6 +38,7 @@ from importlib import resources
 import numpy as np
 
 from kinemath import _files
+from kinemath._arrays import whole_number
 from kinemath._motion import Motion
 
 __all__ = ["html", "write_html", "serve", "View", "inline_step", "check_suffix", "SUFFIXES", "INLINE_VALUES"]
@@ -99,12 +100,6 @@ def _colour(c, n: int) -> str:
     return "#" + "".join(f"{round(255 * v):02x}" for v in rgb)
 
 
-def _check_step(step) -> int:
-    if isinstance(step, (bool, np.bool_)) or not isinstance(step, (int, np.integer)) or step < 1:
-        raise ValueError(f"`step` must be a whole number of at least 1, got {step!r}")
-    return int(step)
-
-
 def inline_step(motions, budget: int = INLINE_VALUES) -> int:
     """The frame step that keeps a page within ``budget`` embedded coordinates.
 
@@ -126,8 +121,7 @@ def inline_step(motions, budget: int = INLINE_VALUES) -> int:
     >>> inline_step(walk), inline_step(walk, budget=3000)
     (1, 5)
     """
-    if isinstance(budget, (bool, np.bool_)) or not isinstance(budget, (int, np.integer)) or budget < 1:
-        raise ValueError(f"`budget` must be a whole number of at least 1, got {budget!r}")
+    budget = whole_number(budget, "budget", 1)
     total = sum(len(m) * len(m.skeleton) * 3 for m in _as_motions(motions))
     return max(1, math.ceil(total / budget))
 
@@ -274,7 +268,7 @@ def html(motions, *, labels=None, colors=None, layout: str = "overlay", title: s
         raise ValueError(f"`layout` must be one of {', '.join(map(repr, _LAYOUTS))}, got {layout!r}")
     if not isinstance(up, str) or up.lower() not in ("x", "y", "z"):
         raise ValueError(f"`up` must be one of 'x', 'y', 'z', got {up!r}")
-    step = _check_step(step)
+    step = whole_number(step, "step", 1)
     clips = [_clip(m, names[k], colours[k], step, k) for k, m in enumerate(items)]
     note = ""
     if step > 1:
@@ -411,7 +405,7 @@ class View:
     """
 
     def __init__(self, motions, *, step: int | None = None, height: int = 480, **options):
-        self.step = inline_step(motions) if step is None else _check_step(step)
+        self.step = inline_step(motions) if step is None else whole_number(step, "step", 1)
         self.html = html(motions, step=self.step, **options)
         self.height = int(height)
 

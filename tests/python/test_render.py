@@ -316,6 +316,12 @@ def test_render_errors_write_nothing(tmp_path, monkeypatch):
         plot.render(WALK, tmp_path / "x.gif", fps=60)
     with pytest.raises(ValueError, match=r"`tiles` must be a whole number from 1 to 400, got 0"):
         plot.render(WALK, tmp_path / "x.png", tiles=0)
+    with pytest.raises(TypeError, match=r"^`fps` must be a real number, got str$"):
+        plot.render(WALK, tmp_path / "x.gif", fps="10")
+    with pytest.raises(ValueError, match=r"^`start` must be a whole number of at least 0, got 'a'$"):
+        plot.render(WALK, tmp_path / "x.gif", start="a")
+    with pytest.raises(ValueError, match=r"^`stop` must be a whole number of at least 0, got 2.5$"):
+        plot.render(WALK, tmp_path / "x.gif", stop=2.5)
     assert not any(tmp_path.iterdir())
     # a failure half-way leaves neither the output nor its temporary file
     calls = []

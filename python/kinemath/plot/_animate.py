@@ -19,6 +19,7 @@ import subprocess
 import numpy as np
 
 from kinemath import _files
+from kinemath._arrays import real_scalar, whole_number
 from kinemath.plot._base import _matplotlib, joint_sides, view_axes
 
 RENDER_FORMATS = (".gif", ".mp4", ".png")
@@ -579,6 +580,9 @@ def render(motion, path, *, start: int = 0, stop: int | None = None, fps: float 
     path = os.fspath(path)
     ext = _files.check_suffix(path, RENDER_FORMATS)
     size = _size(size)
+    start = whole_number(start, "start", 0)
+    stop = None if stop is None else whole_number(stop, "stop", 0)
+    fps = None if fps is None else real_scalar(fps, "fps")
     encoder = None
     if ext == ".mp4":
         encoder = mp4_encoder()

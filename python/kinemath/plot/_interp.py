@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinemath._arrays import whole_number
 from kinemath.plot._base import _matplotlib
 
 # The methods in the order they are drawn; the Euler lerp is the lecture's XYZ one.
@@ -27,9 +28,7 @@ def _pair(a, b):
 
 
 def _samples(samples) -> np.ndarray:
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"`samples` must be a whole number of at least 2, got {samples!r}")
-    return np.linspace(0.0, 1.0, int(samples))
+    return np.linspace(0.0, 1.0, whole_number(samples, "samples", 2))
 
 
 def interpolation_speeds(a=None, b=None, *, samples: int = 201):
