@@ -8,10 +8,12 @@ never changes its input.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array
+from kinemath._arrays import as_float_array, real_scalar
 from kinemath._rotation import Rotation, _raw
 from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
 
@@ -542,8 +544,10 @@ class Motion:
             if scale != "auto":
                 raise ValueError(f"`scale` must be None, 'auto' or a number, got {scale!r}")
             factor = None  # the core's leg-length ratio
+        elif isinstance(scale, (bool, np.bool_)):
+            raise TypeError(f"`scale` must be None, 'auto' or a number, got {scale!r}")
         else:
-            factor = float(scale)
+            factor = real_scalar(scale, "scale")  # the core checks it is positive and finite
         idx = _retarget_map(self.skeleton, target, names)
         src = self.skeleton
         pos, rot = self.fk()
@@ -565,6 +569,9 @@ def _frame_time(frame_time) -> float:
 def _retarget_map(source: Skeleton, target: Skeleton, names) -> list[int]:
     """The source joint of each target joint by the rule of :meth:`Motion.retarget`;
     one ValueError listing every joint that cannot be matched."""
+    if names is not None and not isinstance(names, Mapping):
+        raise TypeError(f"`names` must be a mapping of source joint names to target joint names, "
+                        f"got {type(names).__name__}")
     names = {} if names is None else dict(names)
     for k, v in names.items():
         if not isinstance(k, str) or not isinstance(v, str):

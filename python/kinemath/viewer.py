@@ -384,7 +384,7 @@ class View:
         Keep every ``step``-th frame; by default the smallest step that keeps the
         page within :data:`INLINE_VALUES` coordinates (:func:`inline_step`).
     height : int
-        Height in pixels of the inline frame.
+        Height in pixels of the inline frame (at least 1).
     **options
         Those of :func:`html`.
 
@@ -405,9 +405,9 @@ class View:
     """
 
     def __init__(self, motions, *, step: int | None = None, height: int = 480, **options):
+        self.height = whole_number(height, "height", 1)
         self.step = inline_step(motions) if step is None else whole_number(step, "step", 1)
         self.html = html(motions, step=self.step, **options)
-        self.height = int(height)
 
     def _repr_html_(self) -> str:
         # A sandboxed frame runs the page's scripts in every notebook front end, apart

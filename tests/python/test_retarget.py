@@ -258,6 +258,13 @@ def test_scale_errors(walk):
         walk.retarget(sk, scale=float("nan"))
     with pytest.raises(ValueError, match=r"^`scale` must be None, 'auto' or a number, got 'big'$"):
         walk.retarget(sk, scale="big")
+    with pytest.raises(TypeError, match=r"^`scale` must be None, 'auto' or a number, got True$"):
+        walk.retarget(sk, scale=True)
+    with pytest.raises(ValueError, match=r"^`scale` must be a scalar, got an array of shape \(2,\)$"):
+        walk.retarget(sk, scale=[1, 2])
+    with pytest.raises(TypeError, match=r"^`names` must be a mapping of source joint names to target joint names, "
+                                        r"got str$"):
+        walk.retarget(sk, names="ab")
     with pytest.raises(ValueError, match=r"^`up` must be 'x', 'y' or 'z', got 'w'$"):
         walk.retarget(sk, scale="auto", up="w")
     # a skeleton standing on its root (every bone pointing up or sideways) has no

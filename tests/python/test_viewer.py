@@ -159,6 +159,8 @@ def test_failed_write_leaves_the_old_file(tmp_path):
     (lambda m: viewer.html(m, up="w"), ValueError, r"`up` must be one of 'x', 'y', 'z', got 'w'"),
     (lambda m: viewer.html(m, step=0), ValueError, r"`step` must be a whole number of at least 1, got 0"),
     (lambda m: show(m, step=1.5), ValueError, r"`step` must be a whole number"),
+    (lambda m: show(m, height=-5), ValueError, r"^`height` must be a whole number of at least 1, got -5$"),
+    (lambda m: show(m, height="big"), ValueError, r"^`height` must be a whole number of at least 1, got 'big'$"),
 ])
 def test_bad_arguments(call, error, message):
     m = kinemath.read_bvh(WALK)
