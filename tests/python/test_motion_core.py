@@ -190,7 +190,7 @@ def test_retarget_matches_numpy_scipy_reference(walk):
     target.offsets = SR.from_rotvec(rng.normal(scale=0.4, size=(len(target), 3))).apply(target.offsets) * 1.3
     out = m.retarget(target)
     local, roots = ref_retarget(m, target)
-    # three joints with several children (the root, the torso's top) fit by Kabsch
+    # two joints with several children (the root, the torso's top) fit by Kabsch
     assert sum(np.count_nonzero(target.parents == i) > 1 for i in range(len(target))) == 2
     # end sites, without channels, keep the identity: their parents' correction
     assert_same_rotation(out.local_rotations, local, atol=1e-9)  # via Euler channels

@@ -5,7 +5,6 @@ this fast."""
 
 from __future__ import annotations
 
-import math
 import subprocess
 
 import numpy as np
@@ -367,8 +366,7 @@ def test_render_z_up_clip_is_upright(tmp_path):
     w, h = drawn_box("z")
     assert h > 1.5 * w
     w, h = drawn_box("y")
-    assert not h > 1.5 * w
-    assert math.isfinite(w)
+    assert w > h
 
 
 def test_missing_samples_and_tiny_clips_render(tmp_path):

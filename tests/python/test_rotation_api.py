@@ -836,6 +836,23 @@ def test_single_bad_inputs_raise_as_scipy(call):
         call(KR)
 
 
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda R: R.from_quat([0.0, 0, 0, 0]),
+        lambda R: R.from_euler("xyz", [1.0, 2.0]),
+        lambda R: R.from_euler("xy", 1.0),
+        lambda R: R.identity().apply([1.0, 2.0]),
+    ],
+)
+def test_single_bad_input_messages_are_scipys(call):
+    with pytest.raises(ValueError) as theirs:
+        call(SR)
+    with pytest.raises(ValueError) as ours:
+        call(KR)
+    assert str(ours.value) == str(theirs.value)
+
+
 @pytest.mark.parametrize("inverse", [False, True])
 @pytest.mark.parametrize("v", [[1, 2, 3], (0.5, -1.0, 2.0), [np.float32(1), 2, 3], [[1.0, 2.0, 3.0]]], ids=repr)
 def test_single_apply_inputs_vs_scipy(v, inverse):

@@ -75,7 +75,7 @@ where
 {
     let single = angles.ndim() == 0;
     let angles = angles_view(py, angles, k)?;
-    let last = angles.shape().last().copied().unwrap_or(0);
+    let last = angles.shape().last().copied().unwrap_or(1); // a 0-d array is one angle
     if angles.ndim() == 0 || last != k {
         return Err(PyValueError::new_err(format!(
             "Expected last dimension of `angles` to match number of sequence axes specified, got {last}."
