@@ -64,6 +64,18 @@ def real_scalar(x, name: str) -> float:
     return float(a)
 
 
+def axis_index(up, name: str = "up") -> int:
+    """The index (0, 1, 2) of the axis named ``"x"``, ``"y"`` or ``"z"`` (either case);
+    ValueError naming ``name`` otherwise.
+
+    >>> axis_index("Y")
+    1
+    """
+    if not isinstance(up, str) or up.lower() not in ("x", "y", "z"):
+        raise ValueError(f"`{name}` must be one of 'x', 'y', 'z', got {up!r}")
+    return "xyz".index(up.lower())
+
+
 def whole_number(x, name: str, least: int) -> int:
     """``x`` as an int: a Python or numpy integer (not a bool) of at least ``least``;
     ValueError naming ``name`` otherwise.

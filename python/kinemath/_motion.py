@@ -13,7 +13,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array, real_scalar
+from kinemath._arrays import as_float_array, axis_index, real_scalar
 from kinemath._rotation import Rotation, _raw
 from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
 
@@ -533,11 +533,8 @@ class Motion:
             raise TypeError(f"`target` must be a Skeleton, got {type(target).__name__}")
         if mode not in ("directions", "global"):
             raise ValueError(f"`mode` must be 'directions' or 'global', got {mode!r}")
-        if isinstance(up, str) and up.lower() in ("x", "y", "z"):
-            axis = [0.0, 0.0, 0.0]
-            axis["xyz".index(up.lower())] = 1.0
-        else:
-            raise ValueError(f"`up` must be 'x', 'y' or 'z', got {up!r}")
+        axis = [0.0, 0.0, 0.0]
+        axis[axis_index(up)] = 1.0
         if scale is None:
             factor = 1.0
         elif isinstance(scale, str):

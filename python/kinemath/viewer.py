@@ -38,7 +38,7 @@ from importlib import resources
 import numpy as np
 
 from kinemath import _files
-from kinemath._arrays import whole_number
+from kinemath._arrays import axis_index, whole_number
 from kinemath._motion import Motion
 
 __all__ = ["html", "write_html", "serve", "View", "inline_step", "check_suffix", "SUFFIXES", "INLINE_VALUES"]
@@ -266,8 +266,7 @@ def html(motions, *, labels=None, colors=None, layout: str = "overlay", title: s
         _per_clip(colors, len(items), "colors", lambda k: _PALETTE[k % len(_PALETTE)]))]
     if layout not in _LAYOUTS:
         raise ValueError(f"`layout` must be one of {', '.join(map(repr, _LAYOUTS))}, got {layout!r}")
-    if not isinstance(up, str) or up.lower() not in ("x", "y", "z"):
-        raise ValueError(f"`up` must be one of 'x', 'y', 'z', got {up!r}")
+    axis_index(up)
     step = whole_number(step, "step", 1)
     clips = [_clip(m, names[k], colours[k], step, k) for k, m in enumerate(items)]
     note = ""

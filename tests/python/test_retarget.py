@@ -265,7 +265,7 @@ def test_scale_errors(walk):
     with pytest.raises(TypeError, match=r"^`names` must be a mapping of source joint names to target joint names, "
                                         r"got str$"):
         walk.retarget(sk, names="ab")
-    with pytest.raises(ValueError, match=r"^`up` must be 'x', 'y' or 'z', got 'w'$"):
+    with pytest.raises(ValueError, match=r"^`up` must be one of 'x', 'y', 'z', got 'w'$"):
         walk.retarget(sk, scale="auto", up="w")
     # a skeleton standing on its root (every bone pointing up or sideways) has no
     # leg length

@@ -7,6 +7,8 @@ import re
 
 import numpy as np
 
+from kinemath._arrays import axis_index
+
 _AXIS_NAMES = "xyz"
 _VIEWS = ("side", "front", "top")
 
@@ -32,9 +34,7 @@ def view_axes(up: str = "y") -> tuple[int, int, int]:
     >>> view_axes("y"), view_axes("z")
     ((2, 0, 1), (0, 1, 2))
     """
-    if not isinstance(up, str) or up.lower() not in _AXIS_NAMES:
-        raise ValueError(f"`up` must be one of 'x', 'y', 'z', got {up!r}")
-    k = _AXIS_NAMES.index(up.lower())
+    k = axis_index(up)
     return (k + 1) % 3, (k + 2) % 3, k
 
 
