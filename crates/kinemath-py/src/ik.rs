@@ -1,7 +1,7 @@
 //! Bindings for inverse kinematics (`kinemath::ik`): a problem built once, solved
 //! for any number of poses.
 
-use crate::{new_array, py_shape, run, slice, to_py_err};
+use crate::{new_array, py_shape, run, slice, small_array, to_py_err};
 use kinemath::ik::{Effector, Limit, Method, Options, Problem};
 use kinemath::Error;
 use numpy::{
@@ -70,14 +70,16 @@ fn fill(out: &mut [f64], a: &[f64], per: usize) {
     }
 }
 
-/// The data of an array made by [`new_array`] in this call, to fill.
+/// The data of an array made by [`new_array`] in this call, to fill (without the
+/// borrow registry of `readwrite`, whose cost matters for one-frame solves).
+///
+/// # Safety
+/// `a` must not have been seen by Python code yet, and no other reference to its
+/// data may exist while the returned slice lives: call it once per array.
 #[allow(clippy::mut_from_ref)]
-fn fresh<'a>(a: &'a Out<'_>) -> &'a mut [f64] {
-    // SAFETY: `a` is new, C-contiguous and not yet seen by Python code, and each
-    // caller takes its slice once: no other reference to its data exists (which is
-    // what the borrow registry of `readwrite` would check, at a cost that matters
-    // for one-frame solves).
-    unsafe { a.as_slice_mut().expect("a new array is contiguous") }
+unsafe fn fresh<'a>(a: &'a Out<'_>) -> &'a mut [f64] {
+    // SAFETY: the caller guarantees the slice is the only reference to the data.
+    unsafe { a.as_slice_mut() }.expect("a new array is contiguous")
 }
 
 /// `a` (`frames` frames of `per` numbers, or one to repeat) as `frames` frames.
@@ -211,18 +213,16 @@ impl PyIkProblem {
         let rot = new_array(py, &shape(&[n, 4]));
         let tr = new_array(py, &shape(&[n, 3]));
         let reports = {
-            let (r, t) = (fresh(&rot), fresh(&tr));
+            // SAFETY: `rot` and `tr` were just made by `new_array` and not yet
+            // returned to Python; these are the only slices of their data.
+            let (r, t) = unsafe { (fresh(&rot), fresh(&tr)) };
             fill(r, lr, 4 * n);
             fill(t, lt, 3 * n);
             let (tp, to) = (&*tp, to.as_deref());
             run(py, frames * n, || self.problem.solve_batch(&self.options, r, t, tp, to))
                 .map_err(to_py_err)?
         };
-        let errors = |v: &[f64]| -> Out<'py> {
-            let a = new_array(py, &shape(&[ne]));
-            fresh(&a).copy_from_slice(v);
-            a
-        };
+        let errors = |v: &[f64]| -> Out<'py> { small_array(py, &shape(&[ne]), v) };
         let (pos_err, ang_err) = (errors(&reports.position_error), errors(&reports.angle_error));
         let (iterations, converged) = if single {
             (
