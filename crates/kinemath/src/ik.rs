@@ -404,11 +404,13 @@ impl Problem {
     /// `translations` `F * J * 3` (the local translations; only the fixed joint's root
     /// changes, and only when a moving joint swings it), with targets `F * E * 3` and,
     /// optionally, `F * E * 4` (used where the effector's orientation weight is
-    /// positive); one report per frame. Frames are solved in parallel, each thread
-    /// with one workspace it reuses (nothing is allocated per frame or per
-    /// iteration); with [`Options::from_previous`] each frame starts from the
-    /// previous frame's solution (re-anchored at its own fixed joint), so frames are
-    /// split into one contiguous run per thread.
+    /// positive); one report per frame. Frames are solved in parallel in pieces of
+    /// 16 frames (one piece on the calling thread when the frames times the moving
+    /// joints are fewer than 64), each piece with one workspace it allocates and
+    /// reuses for its frames (nothing is allocated per iteration); with
+    /// [`Options::from_previous`] each frame starts from the previous frame's
+    /// solution (re-anchored at its own fixed joint), so frames are split into one
+    /// contiguous piece per thread.
     pub fn solve_batch(
         &self,
         options: &Options,
