@@ -223,6 +223,35 @@ pub(crate) fn for_ranges<R: Send>(n: usize, run: impl Fn(usize, usize) -> R + Sy
     in_parallel((0..n).step_by(CHUNK), |a| run(a, (a + CHUNK).min(n)))
 }
 
+/// Joint-frames per block of [`for_frame_blocks`]: the data a pose kernel gathers for
+/// a block stay in the cache.
+const JOINT_FRAMES_PER_BLOCK: usize = 4096;
+
+/// The block split of the pose kernels that gather a block of frames into contiguous
+/// buffers (`motion`'s interpolation, the BVH channel codecs): `cut(bf)` cuts the
+/// outputs into blocks of `bf` frames (about [`JOINT_FRAMES_PER_BLOCK`] joint-frames
+/// of `joints` joints, at least one frame), and `run(first_frame, block)` runs on each,
+/// on the calling thread below [`PAR_THRESHOLD`] joint-frames in all (`joint_frames`)
+/// and in parallel ([`in_parallel`]) above.
+pub(crate) fn for_frame_blocks<I, B>(
+    joints: usize,
+    joint_frames: usize,
+    cut: impl FnOnce(usize) -> I,
+    run: impl Fn(usize, B) + Sync,
+) where
+    I: Iterator<Item = B> + Send,
+    B: Send,
+{
+    let bf = (JOINT_FRAMES_PER_BLOCK / joints.max(1)).max(1);
+    let blocks = cut(bf).enumerate();
+    let run = |(b, block): (usize, B)| run(b * bf, block);
+    if joint_frames < PAR_THRESHOLD {
+        blocks.for_each(run);
+    } else {
+        in_parallel(blocks, run);
+    }
+}
+
 /// `run` on every item of `pieces`, in parallel; the results in item order. The
 /// calling thread takes items too, alongside the pool's threads: a rayon parallel
 /// iterator would park it (it is usually not a pool thread) and leave its CPU idle,

@@ -84,9 +84,7 @@
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 
-use rayon::prelude::*;
-
-use crate::batch::PAR_THRESHOLD;
+use crate::batch;
 use crate::error::{Error, Result};
 use crate::{quaternion, Quat, Vec3};
 
@@ -438,16 +436,10 @@ fn order_groups<'a>(channels: impl Iterator<Item = &'a [Channel]>) -> Vec<OrderG
     groups
 }
 
-/// Frames per block of the channel codecs: blocks of about 4096 joint-frames, whose
-/// gathered angles and quaternions stay in the cache; blocks run in parallel for
-/// large inputs.
-fn block_frames(joints: usize) -> usize {
-    (4096 / joints.max(1)).max(1)
-}
-
-/// Runs `block(first_frame, out_block)` over blocks of [`block_frames`] frames of
-/// `out` (`width` numbers per frame), in parallel when `frames * joints` reaches
-/// [`PAR_THRESHOLD`].
+/// Runs `block(first_frame, out_block)` over blocks of frames of `out` (`width`
+/// numbers per frame) for a skeleton of `joints` joints: [`batch::for_frame_blocks`],
+/// blocks whose gathered angles and quaternions stay in the cache, in parallel when
+/// `frames * joints` reaches [`batch::PAR_THRESHOLD`].
 fn per_block<F>(out: &mut [f64], width: usize, joints: usize, block: F)
 where
     F: Fn(usize, &mut [f64]) + Sync,
@@ -455,13 +447,12 @@ where
     if width == 0 {
         return;
     }
-    let bf = block_frames(joints);
-    let run = |(b, o): (usize, &mut [f64])| block(b * bf, o);
-    if out.len() / width * joints < PAR_THRESHOLD {
-        out.chunks_mut(bf * width).enumerate().for_each(run);
-    } else {
-        out.par_chunks_mut(bf * width).enumerate().for_each(run);
-    }
+    batch::for_frame_blocks(
+        joints,
+        out.len() / width * joints,
+        |bf| out.chunks_mut(bf * width),
+        block,
+    );
 }
 
 /// For the decoders: the joint count, the channels per row and the frame count of

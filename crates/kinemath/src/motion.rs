@@ -101,15 +101,12 @@ pub fn interpolate_joint(q0: &Quat, t0: &Vec3, q1: &Quat, t1: &Vec3, w: f64) -> 
     (interpolation::slerp(q0, q1, w, true), interpolation::lerp(t0, t1, w))
 }
 
-/// Joint-frames per block of [`interpolate_frames`]: the gathered inputs of a block
-/// stay in the cache.
-const JOINT_FRAMES_PER_BLOCK: usize = 4096;
-
 /// Output frame `k` (of `q_out`: `F * J * 4`, `t_out`: `F * J * 3`) interpolates frame
 /// `i` of pose `a` and frame `j` of pose `b` at weight `w`, for `(i, j, w) = at(k)`,
 /// every joint as [`interpolate_joint`]. The frames of a block are gathered into
 /// contiguous buffers and run through [`interpolation::slerp_batch`] and
-/// [`interpolation::lerp_batch`]; blocks run in parallel for large outputs.
+/// [`interpolation::lerp_batch`]; blocks ([`batch::for_frame_blocks`]) run in
+/// parallel for large outputs.
 fn interpolate_frames<F>(
     a: (&[f64], &[f64]),
     b: (&[f64], &[f64]),
@@ -123,30 +120,27 @@ fn interpolate_frames<F>(
     if joints == 0 {
         return;
     }
-    let bf = (JOINT_FRAMES_PER_BLOCK / joints).max(1);
-    let run = |(block, (q, t)): (usize, (&mut [f64], &mut [f64]))| {
-        let nf = q.len() / (4 * joints);
-        let (mut qa, mut qb) = (Vec::with_capacity(q.len()), Vec::with_capacity(q.len()));
-        let (mut ta, mut tb) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
-        let mut w = Vec::with_capacity(nf * joints);
-        for k in block * bf..block * bf + nf {
-            let (i, j, wk) = at(k);
-            qa.extend_from_slice(&a.0[4 * joints * i..4 * joints * (i + 1)]);
-            ta.extend_from_slice(&a.1[3 * joints * i..3 * joints * (i + 1)]);
-            qb.extend_from_slice(&b.0[4 * joints * j..4 * joints * (j + 1)]);
-            tb.extend_from_slice(&b.1[3 * joints * j..3 * joints * (j + 1)]);
-            w.resize(w.len() + joints, wk);
-        }
-        interpolation::slerp_batch(&qa, &qb, &w, q, true).expect("block lengths match");
-        interpolation::lerp_batch(&ta, &tb, &w, t).expect("block lengths match");
-    };
-    let serial = q_out.len() / 4 < PAR_THRESHOLD;
-    let blocks = q_out.chunks_mut(4 * joints * bf).zip(t_out.chunks_mut(3 * joints * bf));
-    if serial {
-        blocks.enumerate().for_each(run);
-    } else {
-        batch::in_parallel(blocks.enumerate(), run);
-    }
+    batch::for_frame_blocks(
+        joints,
+        q_out.len() / 4,
+        |bf| q_out.chunks_mut(4 * joints * bf).zip(t_out.chunks_mut(3 * joints * bf)),
+        |first, (q, t): (&mut [f64], &mut [f64])| {
+            let nf = q.len() / (4 * joints);
+            let (mut qa, mut qb) = (Vec::with_capacity(q.len()), Vec::with_capacity(q.len()));
+            let (mut ta, mut tb) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
+            let mut w = Vec::with_capacity(nf * joints);
+            for k in first..first + nf {
+                let (i, j, wk) = at(k);
+                qa.extend_from_slice(&a.0[4 * joints * i..4 * joints * (i + 1)]);
+                ta.extend_from_slice(&a.1[3 * joints * i..3 * joints * (i + 1)]);
+                qb.extend_from_slice(&b.0[4 * joints * j..4 * joints * (j + 1)]);
+                tb.extend_from_slice(&b.1[3 * joints * j..3 * joints * (j + 1)]);
+                w.resize(w.len() + joints, wk);
+            }
+            interpolation::slerp_batch(&qa, &qb, &w, q, true).expect("block lengths match");
+            interpolation::lerp_batch(&ta, &tb, &w, t).expect("block lengths match");
+        },
+    );
 }
 
 /// Output frame `k` of a pose kernel, written by `frame(k, rotations, translations)`
