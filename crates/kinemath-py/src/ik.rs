@@ -1,7 +1,7 @@
 //! Bindings for inverse kinematics (`kinemath::ik`): a problem built once, solved
 //! for any number of poses.
 
-use crate::{new_array, py_shape, run, slice, small_array, to_py_err};
+use crate::{filled_array, new_array, py_shape, run, slice, to_py_err};
 use kinemath::ik::{Effector, Limit, Method, Options, Problem};
 use kinemath::Error;
 use numpy::{
@@ -222,7 +222,7 @@ impl PyIkProblem {
             run(py, frames * n, || self.problem.solve_batch(&self.options, r, t, tp, to))
                 .map_err(to_py_err)?
         };
-        let errors = |v: &[f64]| -> Out<'py> { small_array(py, &shape(&[ne]), v) };
+        let errors = |v: &[f64]| -> Out<'py> { filled_array(py, &shape(&[ne]), v) };
         let (pos_err, ang_err) = (errors(&reports.position_error), errors(&reports.angle_error));
         let (iterations, converged) = if single {
             (

@@ -6,7 +6,7 @@
 //! interpolation parameters `t` of shape `(...)`. Operands broadcast numpy-style
 //! over their leading shapes ([`crate::broadcast_call`]).
 
-use crate::{count, new_array, py_shape, run, slice, to_py_err, unary, Flag};
+use crate::{count, filled_array, new_array, py_shape, run, slice, to_py_err, unary, Flag};
 use kinemath::interpolation as interp;
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -176,13 +176,6 @@ impl PySlerpTable {
 
 type Out2<'py> = Bound<'py, PyArrayDyn<f64>>;
 
-/// A new float64 array of `shape` holding `data`.
-fn array_from<'py>(py: Python<'py>, shape: &[usize], data: &[f64]) -> Out2<'py> {
-    let a = new_array(py, shape);
-    a.readwrite().as_slice_mut().expect("fresh").copy_from_slice(data);
-    a
-}
-
 /// scipy's `RotationSpline`: `RotationSplineTable(times (N,), quat (N, 4))`, called
 /// with query times `(...)` and `order` 0, 1 or 2 to give quaternions `(..., 4)`,
 /// angular rates or angular accelerations `(..., 3)`.
@@ -211,14 +204,14 @@ impl PyRotationSplineTable {
     #[getter]
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let ts = self.inner.times();
-        array_from(py, &[ts.len()], ts)
+        filled_array(py, &[ts.len()], ts)
     }
 
     /// The keyframe quaternions `(N, 4)` as given (a copy).
     #[getter]
     fn quats<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let qs = self.inner.quats();
-        array_from(py, &[qs.len(), 4], qs.as_flattened())
+        filled_array(py, &[qs.len(), 4], qs.as_flattened())
     }
 
     /// The cubic coefficients `(N - 1, 3, 3)`: per segment `[c0, c1, c2]` with the
@@ -226,7 +219,7 @@ impl PyRotationSplineTable {
     #[getter]
     fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         let c = self.inner.coefficients();
-        array_from(py, &[c.len(), 3, 3], c.as_flattened().as_flattened())
+        filled_array(py, &[c.len(), 3, 3], c.as_flattened().as_flattened())
     }
 
     fn __len__(&self) -> usize {

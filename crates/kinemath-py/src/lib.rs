@@ -56,7 +56,7 @@ macro_rules! kernel_fn {
 /// [`kernel_fn!`] with a fast path for one element: when every operand is exactly
 /// its trailing shape (one rotation, one vector...), given as a float64 array or as
 /// a list of numbers, it is read with [`small`], the same batch kernel runs on that
-/// one element and the result is a new array made by [`small_array`], skipping
+/// one element and the result is a new array made by [`filled_array`], skipping
 /// rust-numpy's general path (borrow registry, shape vectors) and the TypeError a
 /// list would raise. Anything else goes the way of [`kernel_fn!`]. The operands'
 /// Python names are the argument names.
@@ -73,7 +73,7 @@ macro_rules! small_kernel_fn {
             if let ($(Some($a),)+) = ($($crate::small::<{ $crate::numel(&$ta) }>($a, &$ta),)+) {
                 let mut o = [0.0; OUT];
                 ($kernel)($(&$a[..],)+ &mut o[..]).map_err($crate::to_py_err)?;
-                return Ok($crate::small_array(py, &$tout, &o));
+                return Ok($crate::filled_array(py, &$tout, &o));
             }
             small_kernel_fn!(@general py, $kernel, $($a: $ta),+ ; $tout)
         }
@@ -325,8 +325,9 @@ pub(crate) fn small<const N: usize>(x: &Bound<'_, PyAny>, shape: &[usize]) -> Op
     read_small(x, shape, &mut out).then_some(out)
 }
 
-/// A new float64 array of `shape` holding `data` (a few numbers: one element).
-pub(crate) fn small_array<'py>(
+/// A new float64 array of `shape` holding a copy of `data`, filled without the
+/// borrow registry of `readwrite` (whose cost matters for one-element calls).
+pub(crate) fn filled_array<'py>(
     py: Python<'py>,
     shape: &[usize],
     data: &[f64],

@@ -2,8 +2,8 @@
 //! `kinemath::rotation::op_batch` (or `rotation::op`).
 
 use crate::{
-    broadcast_call, f64_scalar, group_means, leading, new_array, number, read_small, run, slice,
-    small, small_array, to_py_err, unary, with_trailing, Flag,
+    broadcast_call, f64_scalar, filled_array, group_means, leading, new_array, number, read_small,
+    run, slice, small, to_py_err, unary, with_trailing, Flag,
 };
 use kinemath::euler::{self, EulerSeq};
 use kinemath::rotation;
@@ -41,7 +41,7 @@ fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: &Bound<'py, PyAny>, scale:
     if let Some(r) = small::<3>(rotvec, &[3]) {
         let mut o = [0.0; 4];
         kernel(&r, &mut o).map_err(to_py_err)?;
-        return Ok(small_array(py, &[4], &o));
+        return Ok(filled_array(py, &[4], &o));
     }
     unary(py, &rotvec.extract()?, "rot_vec", &[3], &[4], kernel)
 }
@@ -110,7 +110,7 @@ fn rotation_from_euler<'py>(
     if one {
         let mut o = [0.0; 4];
         rotation::from_euler_batch(&s, &a[..k], &mut o, scale).map_err(to_py_err)?;
-        return Ok(small_array(py, &[4], &o));
+        return Ok(filled_array(py, &[4], &o));
     }
     angles_to_quat(py, angles.extract()?, k, |i, o| rotation::from_euler_batch(&s, i, o, scale))
 }
@@ -142,7 +142,7 @@ fn rotation_to_euler<'py>(
     if let Some(q) = small::<4>(quat, &[4]) {
         let mut o = [0.0; 3];
         let locked = rotation::to_euler_batch(&s, &q, &mut o, scale).map_err(to_py_err)?;
-        return Ok((small_array(py, &[3], &o), locked));
+        return Ok((filled_array(py, &[3], &o), locked));
     }
     quat_to_angles(py, quat.extract()?, |i, o| rotation::to_euler_batch(&s, i, o, scale))
 }

@@ -309,17 +309,6 @@ pub fn norm3(a: &[f64; 3]) -> f64 {
     norm(a)
 }
 
-/// [`norm3`] for the zero vector and where the sum of squares is in `(1e-300, 1e300)`
-/// (then it is its square root, with no scaling), NaN for every other input: shorter
-/// and cheaper, for the fast flavour of [`Flavour`].
-#[must_use]
-#[inline(always)]
-pub fn norm3_or_nan(a: &[f64; 3]) -> f64 {
-    let s = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    let zero = (a[0] == 0.0) & (a[1] == 0.0) & (a[2] == 0.0);
-    select(zero | ((s > 1e-300) & (s < 1e300)), s.sqrt(), f64::NAN)
-}
-
 /// [`norm`] of an `N`-vector where its sum of squares is in `(1e-300, 1e300)` (then
 /// no scaling happens in [`norm`] and this is the same square root of the same sum,
 /// bit for bit) or it is the zero vector (0); NaN for every other input. Branch-free,
@@ -361,7 +350,7 @@ pub fn normalize_or_nan<const N: usize>(a: &[f64; N]) -> [f64; N] {
 pub trait Flavour {
     /// `(sin x, cos x)`: [`sin_cos_or_nan`] or [`sin_cos`].
     fn sin_cos(x: f64) -> (f64, f64);
-    /// `|a|`: [`norm3_or_nan`] or [`norm3`].
+    /// `|a|`: [`norm_or_nan`] or [`norm3`].
     fn norm3(a: &[f64; 3]) -> f64;
 }
 
@@ -387,7 +376,7 @@ macro_rules! impl_flavour {
     };
 }
 
-impl_flavour!(Fast: sin_cos = sin_cos_or_nan, norm3 = norm3_or_nan);
+impl_flavour!(Fast: sin_cos = sin_cos_or_nan, norm3 = norm_or_nan);
 impl_flavour!(Full: sin_cos = sin_cos, norm3 = norm3);
 
 #[cfg(test)]
@@ -667,7 +656,7 @@ mod tests {
             [1e-140, 0.0, 0.0],
             [1e140, 1.0, 0.0],
         ] {
-            assert_eq!(norm3_or_nan(&a), norm3(&a));
+            assert_eq!(norm_or_nan(&a), norm3(&a));
         }
         for a in [
             [1e-160, 0.0, 0.0],
@@ -676,7 +665,7 @@ mod tests {
             [f64::INFINITY, 0.0, 0.0],
             [f64::NAN, 0.0, 0.0],
         ] {
-            assert!(norm3_or_nan(&a).is_nan());
+            assert!(norm_or_nan(&a).is_nan());
         }
     }
 

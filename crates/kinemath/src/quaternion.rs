@@ -26,21 +26,21 @@ fn vec_part(q: &Quat) -> Vec3 {
 
 /// `p + q`.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn add(p: &Quat, q: &Quat) -> Quat {
     [p[0] + q[0], p[1] + q[1], p[2] + q[2], p[3] + q[3]]
 }
 
 /// `p - q`.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn sub(p: &Quat, q: &Quat) -> Quat {
     [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3]]
 }
 
 /// `s * q`.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn scale(q: &Quat, s: f64) -> Quat {
     [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
 }

@@ -81,23 +81,6 @@ impl Norms for Full {
     }
 }
 
-/// `p + q`, `p - q`, `s q` of 4-vectors, always inlined (the element functions of
-/// the vectorised kernels must inline entirely to vectorise).
-#[inline(always)]
-fn add4(p: &Quat, q: &Quat) -> Quat {
-    [p[0] + q[0], p[1] + q[1], p[2] + q[2], p[3] + q[3]]
-}
-
-#[inline(always)]
-fn sub4(p: &Quat, q: &Quat) -> Quat {
-    [p[0] - q[0], p[1] - q[1], p[2] - q[2], p[3] - q[3]]
-}
-
-#[inline(always)]
-fn scale4(q: &Quat, s: f64) -> Quat {
-    [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
-}
-
 /// `if c { a } else { b }` for 4-vectors, both computed (a select per component).
 #[inline(always)]
 fn select4(c: bool, a: &Quat, b: &Quat) -> Quat {
@@ -117,7 +100,7 @@ fn exact_ends(
     between: impl FnOnce(&Quat) -> Quat,
 ) -> Quat {
     let flip = shortest & (quaternion::dot(p, q) < 0.0);
-    let q = scale4(q, select(flip, -1.0, 1.0));
+    let q = quaternion::scale(q, select(flip, -1.0, 1.0));
     let r = between(&q);
     select4(t == 0.0, p, &select4(t == 1.0, &q, &r))
 }
@@ -157,7 +140,7 @@ fn nlerp_in<F: Norms>(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
         |q| {
             let r = quat_lerp(p, q, t);
             let n = F::norm4(&r);
-            scale4(&r, select(n == 0.0, f64::NAN, 1.0 / n))
+            quaternion::scale(&r, select(n == 0.0, f64::NAN, 1.0 / n))
         },
     )
 }
@@ -211,16 +194,21 @@ fn slerp_in<F: Norms>(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
         shortest,
         #[inline(always)]
         |q| {
-            let theta = 2.0 * fastmath::atan2(F::norm4(&sub4(q, p)), F::norm4(&add4(q, p)));
+            let theta = 2.0
+                * fastmath::atan2(
+                    F::norm4(&quaternion::sub(q, p)),
+                    F::norm4(&quaternion::add(q, p)),
+                );
             let d = quaternion::dot(p, q);
-            let w = sub4(q, &scale4(p, d));
+            let w = quaternion::sub(q, &quaternion::scale(p, d));
             let wn = F::norm4(&w);
-            let direct = scale4(&w, 1.0 / wn);
+            let direct = quaternion::scale(&w, 1.0 / wn);
             // Small |w|: re-orthogonalise, as rounding in `w` is amplified by 1 / |w|.
             // Both normalisations rescale by a power of two first (in `Full`), so a
             // subnormal `w` (an angle below 1e-308) still gives a unit direction.
             let u = F::unit4(&w);
-            let reorth = F::unit4(&sub4(&u, &scale4(p, quaternion::dot(&u, p))));
+            let reorth =
+                F::unit4(&quaternion::sub(&u, &quaternion::scale(p, quaternion::dot(&u, p))));
             // Degenerate: q = p (to rounding: the result is p), or q = -p (the arc through
             // p i). A NaN `wn` (`Fast` beyond its range, where `Full`'s is tiny) counts as
             // small: it is degenerate where `Full`'s is, elsewhere `reorth` and the result
