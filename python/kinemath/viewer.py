@@ -405,6 +405,7 @@ class View:
 
     def __init__(self, motions, *, step: int | None = None, height: int = 480, **options):
         self.height = whole_number(height, "height", 1)
+        motions = _as_motions(motions)  # once: an iterator of clips is read once
         self.step = inline_step(motions) if step is None else whole_number(step, "step", 1)
         self.html = html(motions, step=self.step, **options)
 

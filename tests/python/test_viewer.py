@@ -124,6 +124,13 @@ def test_inline_view_is_bounded_and_decimates_long_clips():
     assert show(long_clip(1064)).step == 1
 
 
+def test_view_reads_an_iterator_of_clips_once():
+    walk = kinemath.read_bvh(WALK)
+    view = viewer.View(m for m in (walk, walk[:50]))
+    clips = decode_page(view.html)["clips"]
+    assert [c["frames"] for c in clips] == [182, 50]
+
+
 def test_save_and_write_html(tmp_path):
     m = kinemath.read_bvh(WALK)
     view = show(m, title="walk")
