@@ -34,6 +34,7 @@ from kinemath import Rotation
 from kinemath._files import check_suffix
 from kinemath.bvh import BvhError, read_bvh, sample_bvh
 from kinemath.plot import guess_units
+from kinemath.plot._animate import frame_size
 from kinemath.plot._base import _matplotlib
 
 _REPRESENTATIONS = ("quat (x y z w), quat:wxyz, matrix (9 numbers, row-major), rotvec, mrp, "
@@ -174,9 +175,10 @@ def _frame_size(text: str) -> tuple[int, int]:
         size = (int(w), int(h or w))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels like 320x240, got {text!r}") from None
-    if not all(16 <= v <= 4096 for v in size):
-        raise argparse.ArgumentTypeError(f"width and height must be from 16 to 4096 pixels, got {text!r}")
-    return size
+    try:
+        return frame_size(size)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def _frame_list(text: str) -> list[int]:

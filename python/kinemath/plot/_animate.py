@@ -307,7 +307,7 @@ class MotionAnimation:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
 
-            w, h = _size(size)
+            w, h = frame_size(size)
             fig = Figure(figsize=(w / _DPI, h / _DPI), dpi=_DPI)
             FigureCanvasAgg(fig)
             ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
@@ -483,7 +483,8 @@ def _font(size: int):
     return _FONTS[size]
 
 
-def _size(size) -> tuple[int, int]:
+def frame_size(size) -> tuple[int, int]:
+    """``size`` as ``(width, height)`` in whole pixels, each from 16 to 4096, or ValueError."""
     try:
         w, h = (int(v) for v in size)
     except (TypeError, ValueError):
@@ -579,7 +580,7 @@ def render(motion, path, *, start: int = 0, stop: int | None = None, fps: float 
     """
     path = os.fspath(path)
     ext = _files.check_suffix(path, RENDER_FORMATS)
-    size = _size(size)
+    size = frame_size(size)
     start = whole_number(start, "start", 0)
     stop = None if stop is None else whole_number(stop, "stop", 0)
     fps = None if fps is None else real_scalar(fps, "fps")
