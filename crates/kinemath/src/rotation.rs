@@ -355,19 +355,29 @@ pub fn to_quat_batch(
     canonical: bool,
     scalar_first: bool,
 ) -> Result<()> {
-    map::<4, 4, _>(
-        input,
-        out,
-        #[inline(always)]
-        move |q| {
-            let q = if canonical { quaternion::canonical(q) } else { *q };
-            if scalar_first {
-                [q[3], q[0], q[1], q[2]]
-            } else {
-                q
-            }
-        },
-    )
+    #[inline(always)]
+    fn wxyz(q: &Quat) -> Quat {
+        [q[3], q[0], q[1], q[2]]
+    }
+    // One loop per flag pair, so that the flags are constants inside it: a flag
+    // tested in the loop keeps it from vectorising (measured 2.5x slower than a
+    // copy at N = 100,000).
+    match (canonical, scalar_first) {
+        (false, false) => map::<4, 4, _>(
+            input,
+            out,
+            #[inline(always)]
+            |q| *q,
+        ),
+        (true, false) => inline_map!(map::<4, 4>(input, out, quaternion::canonical)),
+        (false, true) => inline_map!(map::<4, 4>(input, out, wxyz)),
+        (true, true) => map::<4, 4, _>(
+            input,
+            out,
+            #[inline(always)]
+            |q| wxyz(&quaternion::canonical(q)),
+        ),
+    }
 }
 
 /// Quaternions to row-major rotation matrices (9 numbers each).
