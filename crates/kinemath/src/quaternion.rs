@@ -10,7 +10,7 @@
 //! by the maps of [`crate::batch`]; binary kernels broadcast an operand of one
 //! element against `n`.
 
-use crate::batch::{check_len, inline_map, map, map2, try_map};
+use crate::batch::{check_len, inline_map, map2};
 use crate::error::{Error, Result};
 use crate::fastmath;
 use crate::vector;
@@ -356,7 +356,7 @@ pub fn conj_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
 
 /// The inverses [`inv`]; the first zero quaternion is an error at its index.
 pub fn inv_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    try_map::<4, 4, _>(input, out, inv)
+    inline_map!(try_map::<4, 4>(input, out, inv))
 }
 
 /// The norms [`norm`], one number each.
@@ -367,17 +367,17 @@ pub fn norm_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
 /// The unit quaternions [`normalize`]; the first zero quaternion is an error at its
 /// index.
 pub fn normalize_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    try_map::<4, 4, _>(input, out, normalize)
+    inline_map!(try_map::<4, 4>(input, out, normalize))
 }
 
 /// The exponentials [`exp`].
 pub fn exp_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 4, _>(input, out, exp)
+    inline_map!(map::<4, 4>(input, out, exp))
 }
 
 /// The logarithms [`log`]; the first zero quaternion is an error at its index.
 pub fn log_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    try_map::<4, 4, _>(input, out, log)
+    inline_map!(try_map::<4, 4>(input, out, log))
 }
 
 /// The index of the first zero quaternion (all four components `== 0`) of a flat

@@ -15,7 +15,7 @@
 //! [`decoupled_lerp`] uses [`crate::interpolation`] (which does not depend on this
 //! module).
 
-use crate::batch::{arr, check_len, check_out, for_pieces, map, map2, map3, try_map};
+use crate::batch::{arr, check_len, check_out, for_pieces, inline_map, map, map2, map3, try_map};
 use crate::error::{Error, Result};
 use crate::interpolation;
 use crate::quaternion::{self, IDENTITY};
@@ -480,11 +480,14 @@ pub fn from_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) 
 /// [`normalize_dual_quat`] of every dual quaternion, keeping the component order.
 pub fn normalize_dual_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Result<()> {
     if scalar_first {
-        map::<8, 8, _>(input, out, |d| {
-            swap_scalar(&normalize_dual_quat(&swap_scalar(d, false)), true)
-        })
+        map::<8, 8, _>(
+            input,
+            out,
+            #[inline(always)]
+            |d| swap_scalar(&normalize_dual_quat(&swap_scalar(d, false)), true),
+        )
     } else {
-        map::<8, 8, _>(input, out, normalize_dual_quat)
+        inline_map!(map::<8, 8>(input, out, normalize_dual_quat))
     }
 }
 

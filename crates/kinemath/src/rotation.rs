@@ -338,7 +338,7 @@ pub fn from_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Re
             |q| unit(&[q[1], q[2], q[3], q[0]]),
         )?
     } else {
-        map_count::<4, 4, _>(input, out, unit)?
+        inline_map!(map_count::<4, 4>(input, out, unit))?
     };
     if zeros > 0 {
         let i = input.chunks_exact(4).position(|q| q.iter().all(|&x| x == 0.0)).unwrap_or(0);
