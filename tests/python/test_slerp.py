@@ -675,4 +675,4 @@ def test_two_keyframe_slerp_attributes_are_writable_copies():
     v[...] = 5.0
     r[0] = KR.from_rotvec([1.0, 0, 0])
     np.testing.assert_allclose(k(0.5).as_rotvec(), [0, 0, 0.5], atol=1e-16)
-    np.testing.assert_array_equal(k.rotvecs, [[0, 0, 1.0]])
+    np.testing.assert_allclose(k.rotvecs, [[0, 0, 1.0]], rtol=0, atol=4.5e-16)  # atan2 within 2 ulp
