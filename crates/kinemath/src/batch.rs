@@ -252,6 +252,30 @@ pub(crate) fn for_frame_blocks<I, B>(
     }
 }
 
+/// Frame `k` of a pose kernel, written by `frame(k, a, b)` into the `k`-th frames of
+/// two outputs of `joints` joints (`a`: 4, `b`: 3 numbers per joint, e.g. rotations
+/// and translations), over the blocks of frames of [`for_frame_blocks`]. Frames are
+/// independent; joints within one are not.
+pub(crate) fn per_frame<F>(joints: usize, a: &mut [f64], b: &mut [f64], frame: F)
+where
+    F: Fn(usize, &mut [f64], &mut [f64]) + Sync,
+{
+    if joints == 0 {
+        return;
+    }
+    for_frame_blocks(
+        joints,
+        a.len() / 4,
+        |bf| a.chunks_mut(4 * joints * bf).zip(b.chunks_mut(3 * joints * bf)),
+        |first, (a, b): (&mut [f64], &mut [f64])| {
+            let frames = a.chunks_exact_mut(4 * joints).zip(b.chunks_exact_mut(3 * joints));
+            for (n, (a, b)) in frames.enumerate() {
+                frame(first + n, a, b);
+            }
+        },
+    );
+}
+
 /// `run` on every item of `pieces`, in parallel; the results in item order. The
 /// calling thread takes items too, alongside the pool's threads: a rayon parallel
 /// iterator would park it (it is usually not a pool thread) and leave its CPU idle,

@@ -10,10 +10,6 @@ use crate::batch::{self, CHUNK, PAR_THRESHOLD};
 use crate::error::{Error, Result};
 use crate::skeleton::{self, check_output, check_parents, check_shape};
 use crate::{interpolation, quaternion, rotation, vector, Quat, Vec3};
-use rayon::prelude::*;
-
-/// Frames per parallel task of the per-frame kernels.
-const FRAMES_PER_TASK: usize = 64;
 
 /// The element `i` of a flat buffer of `N`-vectors.
 #[inline(always)]
@@ -80,11 +76,11 @@ pub fn swing_twist_batch(
     if quats.len() / 4 < PAR_THRESHOLD {
         run(quats, twist, swing);
     } else {
-        quats
-            .par_chunks(4 * CHUNK)
-            .zip(twist.par_chunks_mut(4 * CHUNK))
-            .zip(swing.par_chunks_mut(4 * CHUNK))
-            .for_each(|((q, t), s)| run(q, t, s));
+        let pieces = quats
+            .chunks(4 * CHUNK)
+            .zip(twist.chunks_mut(4 * CHUNK))
+            .zip(swing.chunks_mut(4 * CHUNK));
+        batch::in_parallel(pieces, |((q, t), s)| run(q, t, s));
     }
     Ok(())
 }
@@ -141,32 +137,6 @@ fn interpolate_frames<F>(
             interpolation::lerp_batch(&ta, &tb, &w, t).expect("block lengths match");
         },
     );
-}
-
-/// Output frame `k` of a pose kernel, written by `frame(k, rotations, translations)`
-/// over all frames (`J * 4` and `J * 3` numbers per frame), in pieces of
-/// [`FRAMES_PER_TASK`] frames on all threads ([`batch::in_parallel`]) for large
-/// inputs.
-fn per_frame<F>(joints: usize, q_out: &mut [f64], t_out: &mut [f64], frame: F)
-where
-    F: Fn(usize, &mut [f64], &mut [f64]) + Sync,
-{
-    if joints == 0 {
-        return;
-    }
-    let run = |first: usize, q: &mut [f64], t: &mut [f64]| {
-        let frames = q.chunks_exact_mut(4 * joints).zip(t.chunks_exact_mut(3 * joints));
-        for (n, (q, t)) in frames.enumerate() {
-            frame(first + n, q, t);
-        }
-    };
-    if q_out.len() / 4 < PAR_THRESHOLD {
-        return run(0, q_out, t_out);
-    }
-    let pieces = q_out
-        .chunks_mut(4 * joints * FRAMES_PER_TASK)
-        .zip(t_out.chunks_mut(3 * joints * FRAMES_PER_TASK));
-    batch::in_parallel(pieces.enumerate(), |(c, (q, t))| run(c * FRAMES_PER_TASK, q, t));
 }
 
 /// Checks a pose of `frames` frames of `joints` joints: rotations `F * J * 4` and
@@ -292,7 +262,7 @@ pub fn mirror(
     let frames = rotations.len() / (4 * joints);
     check_pose(("rotations", "translations"), rotations, translations, frames, joints)?;
     check_outputs(q_out, t_out, frames, joints)?;
-    per_frame(joints, q_out, t_out, |f, q, t| {
+    batch::per_frame(joints, q_out, t_out, |f, q, t| {
         for (i, &s) in swap.iter().enumerate() {
             let mut r: Quat = get(rotations, f * joints + s);
             let mut p: Vec3 = get(translations, f * joints + s);
@@ -644,7 +614,7 @@ pub fn retarget(
     let parents = target.parents;
     let offsets = target.offsets;
     let corr = &corr;
-    per_frame(j, local_rotations, local_translations, |f, lr, lt| {
+    batch::per_frame(j, local_rotations, local_translations, |f, lr, lt| {
         let global = |i: usize| -> Quat {
             quaternion::mul_normalized(&get(rotations, f * js + map[i]), &get(corr, i))
         };

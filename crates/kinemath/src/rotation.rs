@@ -15,7 +15,6 @@ use crate::quaternion::{self, IDENTITY};
 use crate::rotvec;
 use crate::vector;
 use crate::{Mat3, Quat, Vec3};
-use rayon::prelude::*;
 
 mod groups;
 pub use groups::{group, Group};
@@ -627,15 +626,18 @@ pub(crate) fn group_means<const N: usize, const O: usize>(
     if let Some(w) = weights.filter(|w| w.len() != groups * k) {
         return Err(Error::Length { what: "weights", len: w.len(), width: groups * k });
     }
-    let results: Vec<Result<[f64; O]>> = (0..groups)
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|g| mean(&data[g * N * k..(g + 1) * N * k], weights.map(|w| &w[g * k..(g + 1) * k])))
-        .collect();
-    for (o, r) in out.chunks_exact_mut(O).zip(results) {
-        o.copy_from_slice(&r?);
-    }
-    Ok(())
+    // Groups in pieces of 64 on all threads: a mean is expensive (an eigenvector).
+    let group =
+        |g: usize| mean(&data[g * N * k..(g + 1) * N * k], weights.map(|w| &w[g * k..(g + 1) * k]));
+    let pieces = out.chunks_mut(64 * O).enumerate();
+    crate::batch::in_parallel(pieces, |(c, o)| -> Result<()> {
+        for (i, o) in o.chunks_exact_mut(O).enumerate() {
+            o.copy_from_slice(&group(64 * c + i)?);
+        }
+        Ok(())
+    })
+    .into_iter()
+    .collect()
 }
 
 /// [`reduce`] for every quaternion; writes the reduced quaternions and

@@ -16,7 +16,6 @@
 use crate::error::{Error, Result};
 use crate::quaternion;
 use crate::Quat;
-use rayon::prelude::*;
 
 /// Checks that `parents` is in topological order with roots marked `-1`: the one
 /// check of a parent list (the Python layer calls it through the bindings too).
@@ -144,9 +143,6 @@ pub fn subtree(parents: &[i64], j: usize) -> Result<Vec<bool>> {
     Ok(mask)
 }
 
-/// Frames per parallel task: frames are independent, joints within one are not.
-const FRAMES_PER_TASK: usize = 64;
-
 /// Checks that a flat buffer of `len` numbers holds an array of `shape`; otherwise
 /// [`Error::Shape`] with the shape as Python prints it and the count received.
 pub(crate) fn check_shape(what: &'static str, len: usize, shape: &[usize]) -> Result<()> {
@@ -177,7 +173,7 @@ pub(crate) fn check_output(out: &[f64], expected: usize) -> Result<()> {
 /// global rotations (`F * J * 4`). The result is exactly the chain of products above
 /// ([`quaternion::mul`], no normalisation other than that of the inputs: unit local
 /// rotations give global ones of unit norm to a few ulps per level), in parallel
-/// over frames. NaN in a joint's input propagates to it and its descendants only.
+/// over blocks of frames ([`crate::batch::per_frame`]). NaN in a joint's input propagates to it and its descendants only.
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] for parents out of order ([`check_parents`]);
@@ -247,21 +243,7 @@ pub fn forward_kinematics(
             }
         }
     };
-    let run = |first: usize, pos: &mut [f64], rot: &mut [f64]| {
-        for (n, (p, r)) in pos.chunks_exact_mut(3 * j).zip(rot.chunks_exact_mut(4 * j)).enumerate()
-        {
-            frame(first + n, p, r);
-        }
-    };
-    if f * j < crate::batch::PAR_THRESHOLD {
-        run(0, positions, rotations);
-    } else {
-        positions
-            .par_chunks_mut(3 * j * FRAMES_PER_TASK)
-            .zip(rotations.par_chunks_mut(4 * j * FRAMES_PER_TASK))
-            .enumerate()
-            .for_each(|(c, (p, r))| run(c * FRAMES_PER_TASK, p, r));
-    }
+    crate::batch::per_frame(j, rotations, positions, |k, rot, pos| frame(k, pos, rot));
     Ok(())
 }
 
@@ -294,7 +276,9 @@ pub fn local_from_global(
     check_shape("positions", positions.len(), &[f, j, 3])?;
     check_output(local_rotations, 4 * j * f)?;
     check_output(local_translations, 3 * j * f)?;
-    let frame = |gr: &[f64], gp: &[f64], lr: &mut [f64], lt: &mut [f64]| {
+    let frame = |k: usize, lr: &mut [f64], lt: &mut [f64]| {
+        let gr = &rotations[4 * j * k..4 * j * (k + 1)];
+        let gp = &positions[3 * j * k..3 * j * (k + 1)];
         for i in 0..j {
             let g: Quat = [gr[4 * i], gr[4 * i + 1], gr[4 * i + 2], gr[4 * i + 3]];
             let p = parents[i];
@@ -315,12 +299,7 @@ pub fn local_from_global(
             }
         }
     };
-    rotations
-        .par_chunks(4 * j)
-        .zip(positions.par_chunks(3 * j))
-        .zip(local_rotations.par_chunks_mut(4 * j).zip(local_translations.par_chunks_mut(3 * j)))
-        .with_min_len(FRAMES_PER_TASK)
-        .for_each(|((gr, gp), (lr, lt))| frame(gr, gp, lr, lt));
+    crate::batch::per_frame(j, local_rotations, local_translations, frame);
     Ok(())
 }
 
