@@ -14,7 +14,7 @@ _F64: TypeAlias = NDArray[np.float64]
 # The extension's names, grouped by the prefix of their core module (ARCHITECTURE.md).
 __all__ = [
     "BvhError", "IkProblem", "PAR_THRESHOLD", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
-    "SlerpTable", "bvh_encode_pose", "bvh_local_pose", "bvh_local_translations", "bvh_parse", "bvh_write",
+    "SlerpTable", "bvh_encode_pose", "bvh_forward_kinematics", "bvh_local_pose", "bvh_local_translations", "bvh_parse", "bvh_write",
     "interpolation_angular_speed", "interpolation_lerp",
     "interpolation_matrix_lerp", "interpolation_nlerp", "interpolation_quat_lerp",
     "interpolation_rotvec_lerp", "interpolation_rotvec_offset", "interpolation_slerp",
@@ -183,6 +183,9 @@ def bvh_write(
     frame_time: float, values: _F64, decimals: int | None = None, name_encoding: str = "utf-8",
 ) -> bytes: ...
 def bvh_encode_pose(channels: list[list[str]], rotations: _F64, translations: _F64) -> _F64: ...
+def bvh_forward_kinematics(
+    channels: list[list[str]], offsets: _F64, parents: NDArray[np.int64], values: _F64
+) -> tuple[_F64, _F64]: ...
 def bvh_local_pose(channels: list[list[str]], offsets: _F64, values: _F64) -> tuple[_F64, _F64]: ...
 def bvh_local_translations(channels: list[list[str]], offsets: _F64, values: _F64) -> _F64: ...
 

@@ -15,7 +15,7 @@ import numpy as np
 from kinemath import _core
 from kinemath._arrays import as_float_array, axis_index, real_scalar
 from kinemath._rotation import Rotation, _raw
-from kinemath._skeleton import Skeleton, forward_kinematics, local_from_global
+from kinemath._skeleton import Skeleton, local_from_global
 
 __all__ = ["Motion"]
 
@@ -152,7 +152,7 @@ class Motion:
         """
         sk = self.skeleton
         if frames is None:
-            q, t = self._decode()
+            v, single = self.values, False
         else:
             if isinstance(frames, (bool, np.bool_)):
                 raise TypeError("`frames` must be an int, a slice or an index array, got bool")
@@ -166,10 +166,9 @@ class Motion:
                 raise ValueError(f"`frames` {frames!r} does not index {len(self)} frames: {e}") from None
             single = v.ndim == 1
             v = np.ascontiguousarray(np.atleast_2d(v))
-            q, t = _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, v)
-            if single:
-                q, t = q[0], t[0]
-        return forward_kinematics(sk.parents, sk.offsets, _raw(q), t)
+        # decoding and forward kinematics in one core call, block by block
+        p, r = _core.bvh_forward_kinematics([list(c) for c in sk.channels], sk.offsets, sk.parents, v)
+        return (p[0], _raw(r[0])) if single else (p, _raw(r))
 
     # -------------------------------------------------- inverse kinematics
 

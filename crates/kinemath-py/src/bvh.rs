@@ -1,6 +1,6 @@
 //! Bindings for reading and writing BVH files.
 
-use crate::skeleton::{frames_joints, joints_by_3, pair, Pair};
+use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{count, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
@@ -197,6 +197,23 @@ fn bvh_local_pose<'py>(
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
 }
 
+/// `(positions (F, J, 3), rotations (F, J, 4))` of forward kinematics straight from
+/// channel values `(F, C)`, without the local pose in between (see
+/// `kinemath::bvh::forward_kinematics`).
+#[pyfunction]
+fn bvh_forward_kinematics<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: Arr<'py>,
+    parents: PyReadonlyArray1<'py, i64>,
+    values: Arr<'py>,
+) -> PyResult<Pair<'py>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let (par, j) = (parents_slice(&parents)?, joints.len());
+    let v = slice(&values, "values")?;
+    pair(py, f * j, (&[f, j, 3], &[f, j, 4]), |p, r| bvh::forward_kinematics(&joints, par, v, p, r))
+}
+
 /// The local translations `(F, J, 3)` of `bvh_local_pose` alone, without decoding the
 /// rotations (see `kinemath::bvh::decode_translations`).
 #[pyfunction]
@@ -254,5 +271,12 @@ fn bvh_encode_pose<'py>(
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    register!(m: bvh_encode_pose, bvh_local_pose, bvh_local_translations, bvh_parse, bvh_write)
+    register!(
+        m: bvh_encode_pose,
+        bvh_forward_kinematics,
+        bvh_local_pose,
+        bvh_local_translations,
+        bvh_parse,
+        bvh_write
+    )
 }

@@ -563,6 +563,46 @@ pub fn decode_pose(
     Ok(())
 }
 
+/// Forward kinematics straight from channel values (`F * C`): [`decode_pose`] and
+/// then [`crate::skeleton::forward_kinematics`] with `parents` (`J`), one block of
+/// frames at a time, so the decoded local pose of a block stays in the cache instead
+/// of going through memory. The same numbers as the two calls, bit for bit: global
+/// positions (`F * J * 3`) and rotations (`F * J * 4`). Blocks run in parallel for
+/// large inputs ([`batch::for_frame_blocks`]).
+///
+/// # Errors
+/// Those of [`decode_pose`] and of the parents' check ([`crate::skeleton::check_parents`]);
+/// [`Error::Shape`] when `parents` and `joints` differ in length.
+pub fn forward_kinematics(
+    joints: &[Joint],
+    parents: &[i64],
+    motion: &[f64],
+    positions: &mut [f64],
+    rotations: &mut [f64],
+) -> Result<()> {
+    crate::skeleton::check_parents(parents)?;
+    crate::skeleton::check_shape("parents", parents.len(), &[joints.len()])?;
+    let Some((nj, nch, frames)) = decode_frames(joints, motion, rotations, 4)? else {
+        return Ok(());
+    };
+    crate::skeleton::check_output(positions, frames * nj * 3)?;
+    let offsets: Vec<f64> = joints.iter().flat_map(|j| j.offset).collect();
+    batch::for_frame_blocks(
+        nj,
+        frames * nj,
+        |bf| positions.chunks_mut(3 * nj * bf).zip(rotations.chunks_mut(4 * nj * bf)),
+        |first, (p, r): (&mut [f64], &mut [f64])| {
+            let nf = r.len() / (4 * nj);
+            let rows = &motion[first * nch..(first + nf) * nch];
+            let (mut q, mut t) = (vec![0.0; 4 * nj * nf], vec![0.0; 3 * nj * nf]);
+            decode_pose(joints, rows, &mut q, &mut t).expect("block lengths match");
+            crate::skeleton::forward_kinematics(parents, &offsets, &q, Some(&t), p, r)
+                .expect("parents and block lengths checked");
+        },
+    );
+    Ok(())
+}
+
 /// The translations of [`decode_pose`] alone (`F * J * 3`), without decoding any
 /// rotation: each joint's `offset` with the components that have a position channel
 /// replaced by that channel's value. Runs in parallel over frames for large inputs.
@@ -2014,6 +2054,60 @@ mod tests {
                 _ => prop_assert!(false, "{:?} vs {:?}", fast.map(|b| b.frames), checked.map(|c| c.0)),
             }
         }
+    }
+
+    #[test]
+    fn forward_kinematics_from_channels_is_decode_then_fk() {
+        // A root with 6 channels, a ZXY joint, a joint with 2 rotation channels, an
+        // end site; frames on both sides of the parallel threshold.
+        let head = "HIERARCHY\nROOT a\n{\nOFFSET 1 2 3\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT b\n{\nOFFSET 0 1.5 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0.5 0 -0.25\nCHANNELS 2 Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\n}\n}\nMOTION\n";
+        for frames in [1, 7, batch::PAR_THRESHOLD / 4 + 3] {
+            let mut text = format!("{head}Frames: {frames}\nFrame Time: 0.1\n");
+            for f in 0..frames {
+                let row: Vec<String> = (0..11)
+                    .map(|c| format!("{}", ((f * 11 + c) * 7919 % 3600) as f64 / 10.0 - 180.0))
+                    .collect();
+                text += &row.join(" ");
+                text += "\n";
+            }
+            let b = parse(text.as_bytes()).unwrap();
+            let j = b.joints.len();
+            let parents: Vec<i64> =
+                b.joints.iter().map(|x| x.parent.map_or(-1, |p| p as i64)).collect();
+            let offsets: Vec<f64> = b.joints.iter().flat_map(|x| x.offset).collect();
+            let (mut q, mut t) = (vec![0.0; 4 * j * frames], vec![0.0; 3 * j * frames]);
+            decode_pose(&b.joints, &b.motion, &mut q, &mut t).unwrap();
+            let (mut p1, mut r1) = (vec![0.0; 3 * j * frames], vec![0.0; 4 * j * frames]);
+            crate::skeleton::forward_kinematics(&parents, &offsets, &q, Some(&t), &mut p1, &mut r1)
+                .unwrap();
+            let (mut p2, mut r2) = (vec![f64::NAN; 3 * j * frames], vec![f64::NAN; 4 * j * frames]);
+            forward_kinematics(&b.joints, &parents, &b.motion, &mut p2, &mut r2).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&p1), bits(&p2), "{frames} frames");
+            assert_eq!(bits(&r1), bits(&r2), "{frames} frames");
+        }
+        let b =
+            parse(format!("{head}Frames: 1\nFrame Time: 0.1\n1 2 3 90 0 0 0 0 0 0 0\n").as_bytes())
+                .unwrap();
+        let (mut p, mut r) = (vec![0.0; 12], vec![0.0; 16]);
+        assert!(matches!(
+            forward_kinematics(&b.joints, &[-1, 0, 1], &b.motion, &mut p, &mut r),
+            Err(Error::Shape { what: "parents", .. })
+        ));
+        assert!(forward_kinematics(&b.joints, &[-1, 2, 0, 1], &b.motion, &mut p, &mut r).is_err());
+        assert!(matches!(
+            forward_kinematics(&b.joints, &[-1, 0, 1, 2], &b.motion[..10], &mut p, &mut r),
+            Err(Error::Length { .. })
+        ));
+        assert!(matches!(
+            forward_kinematics(&b.joints, &[-1, 0, 1, 2], &b.motion, &mut p[..9], &mut r),
+            Err(Error::OutputLength { .. })
+        ));
+        forward_kinematics(&b.joints, &[-1, 0, 1, 2], &b.motion, &mut p, &mut r).unwrap();
+        // by hand: the root at its position channels (1, 2, 3), turned 90 degrees about
+        // z, which takes the offsets (x, y, z) below it to (-y, x, z)
+        let want = [1.0, 2.0, 3.0, -0.5, 2.0, 3.0, -0.5, 2.5, 2.75, -0.5, 2.5, 3.75];
+        assert!(p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15), "{p:?}");
     }
 
     /// A file of `frames` rows of 3 channels, the rows ending in turn with `\n`,
