@@ -10,7 +10,6 @@
 use crate::error::{Error, Result};
 use crate::fastmath::{self, select, Flavour, Full};
 use crate::quaternion;
-use crate::rotvec;
 use crate::vector;
 use crate::{Quat, Vec3};
 use std::f64::consts::PI;
@@ -267,12 +266,14 @@ pub fn check_davenport_axes(axes: &[Vec3]) -> Result<Vec<Vec3>> {
 
 /// The rotation of Davenport angles about unit, consecutively orthogonal `axes`
 /// (checked by [`check_davenport_axes`]): intrinsic `R_1 R_2 R_3`, extrinsic
-/// `R_3 R_2 R_1`, each `R_i` by `angles[i]` about `axes[i]`.
+/// `R_3 R_2 R_1`, each `R_i` by `angles[i]` about `axes[i]`: `[sin(a/2) n, cos(a/2)]`
+/// straight from the unit axis (no rotation vector to normalise back).
 #[must_use]
 pub fn davenport_to_quat(axes: &[Vec3], extrinsic: bool, angles: &[f64]) -> Quat {
     let mut q = quaternion::IDENTITY;
     for (axis, &angle) in axes.iter().zip(angles) {
-        let qi = rotvec::to_quat(&vector::scale(axis, angle));
+        let (s, c) = (0.5 * angle).sin_cos();
+        let qi = [s * axis[0], s * axis[1], s * axis[2], c];
         q = if extrinsic { quaternion::mul(&qi, &q) } else { quaternion::mul(&q, &qi) };
     }
     q
