@@ -815,42 +815,28 @@ def test_single_inputs_vs_scipy(name):
 
 
 @pytest.mark.parametrize(
-    "call",
+    "call, same_message",
     [
-        lambda R: R.from_quat([0.0, 0.0, 1.0]),
-        lambda R: R.from_quat([0.0, 0.0, 1j, 1.0]),
-        lambda R: R.from_quat([0, 0, 0, 0]),
-        lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0]]),
-        lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0], [0, 0]]),
-        lambda R: R.from_matrix([[-1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]),
-        lambda R: R.from_rotvec([1.0, 2.0]),
-        lambda R: R.from_euler("xyz", [1.0, 2.0]),
-        lambda R: R.from_euler("xy", 1.0),
-        lambda R: R.identity().apply([1.0, 2.0]),
+        (lambda R: R.from_quat([0.0, 0.0, 1.0]), False),
+        (lambda R: R.from_quat([0.0, 0.0, 1j, 1.0]), False),
+        (lambda R: R.from_quat([0, 0, 0, 0]), True),
+        (lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0]]), False),
+        (lambda R: R.from_matrix([[1.0, 0, 0], [0, 1.0, 0], [0, 0]]), False),
+        (lambda R: R.from_matrix([[-1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]]), False),
+        (lambda R: R.from_rotvec([1.0, 2.0]), False),
+        (lambda R: R.from_euler("xyz", [1.0, 2.0]), True),
+        (lambda R: R.from_euler("xy", 1.0), True),
+        (lambda R: R.identity().apply([1.0, 2.0]), True),
     ],
 )
-def test_single_bad_inputs_raise_as_scipy(call):
-    with pytest.raises(ValueError):
-        call(SR)
-    with pytest.raises(ValueError):
-        call(KR)
-
-
-@pytest.mark.parametrize(
-    "call",
-    [
-        lambda R: R.from_quat([0.0, 0, 0, 0]),
-        lambda R: R.from_euler("xyz", [1.0, 2.0]),
-        lambda R: R.from_euler("xy", 1.0),
-        lambda R: R.identity().apply([1.0, 2.0]),
-    ],
-)
-def test_single_bad_input_messages_are_scipys(call):
+def test_single_bad_inputs_raise_as_scipy(call, same_message):
+    # a ValueError from both; where the message is shared with scipy, the same text
     with pytest.raises(ValueError) as theirs:
         call(SR)
     with pytest.raises(ValueError) as ours:
         call(KR)
-    assert str(ours.value) == str(theirs.value)
+    if same_message:
+        assert str(ours.value) == str(theirs.value)
 
 
 @pytest.mark.parametrize("inverse", [False, True])
