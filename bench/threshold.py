@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 
-from kinemath import _core
+from kinemath import Rotation, _core
 
 PAR = _core.PAR_THRESHOLD
 DEFAULT_SIZES = sorted({256, 1024, 4096, 8192, PAR - 1, PAR, 32768, 65536, 262144})
@@ -43,9 +43,9 @@ DEFAULT_SIZES = sorted({256, 1024, 4096, 8192, PAR - 1, PAR, 32768, 65536, 26214
 # name -> callable(q, q2) running one kernel on (N, 4) unit quaternions
 KERNELS = {
     "from_quat (normalize)": lambda q, q2: _core.rotation_from_quat(q, False),
-    "as_matrix": lambda q, q2: _core.rotation_to_matrix(q),
+    "as_matrix": lambda q, q2: Rotation._wrap(q).as_matrix(),
     "r1 * r2 (compose)": lambda q, q2: _core.rotation_compose(q, q2),
-    "as_euler('XYZ')": lambda q, q2: _core.rotation_to_euler("XYZ", q, 1.0),
+    "as_euler('XYZ')": lambda q, q2: Rotation._wrap(q).as_euler("XYZ"),
 }
 
 

@@ -10,6 +10,7 @@ axes of a mean, one kernel call per distinct set of Davenport axes).
 
 from __future__ import annotations
 
+import copyreg
 import operator
 import warnings
 
@@ -32,13 +33,6 @@ _GIMBAL_MESSAGE = (
     "Gimbal lock detected. Setting third angle to zero since it is not possible "
     "to uniquely determine all angles."
 )
-
-
-def _raw(quat: np.ndarray) -> Rotation:
-    """Wrap an owned, normalised ``(..., 4)`` quaternion array without copying."""
-    r = object.__new__(Rotation)
-    r._quat = quat
-    return r
 
 
 def _legacy_random_state(seed) -> np.random.RandomState:
@@ -130,7 +124,7 @@ def _davenport_order(order: str) -> bool:
 # The error of a mean over no rotations (scipy's message).
 EMPTY_MEAN = "Mean of an empty rotation set is undefined."
 
-class Rotation(Batched):
+class Rotation(_core.RotationBase, Batched):
     """Rotations in 3 dimensions, compatible with ``scipy.spatial.transform.Rotation``.
 
     Construct with the ``from_*`` class methods, convert with ``as_*``. A rotation
@@ -145,7 +139,7 @@ class Rotation(Batched):
     array([0., 1., 0.])
     """
 
-    __slots__ = ("_quat", "__weakref__")
+    __slots__ = ()
     _field = "_quat"
     _noun = "rotation"
     _empty_take = "cannot do a non-empty take from an empty axes."
@@ -293,10 +287,8 @@ class Rotation(Batched):
         array([[0., 0., 0., 1.],
                [0., 0., 0., 1.]])
         """
-        if num is None and shape is None:  # a single identity (what _raw does, inline)
-            r = object.__new__(Rotation)
-            r._quat = _IDENTITY
-            return r
+        if num is None and shape is None:
+            return _raw(_IDENTITY)
         shape = _batch_shape(num, shape)
         q = np.zeros(shape + (4,))
         q[..., 3] = 1.0
@@ -425,76 +417,6 @@ class Rotation(Batched):
 
     # ------------------------------------------------------------- conversions
 
-    def as_quat(self, canonical: bool = False, *, scalar_first: bool = False) -> np.ndarray:
-        """The unit quaternions, shape ``(..., 4)``.
-
-        ``canonical=True`` picks the one of ``q, -q`` with ``w >= 0``.
-
-        Examples
-        --------
-        >>> Rotation.from_quat([0, 0, 0, -1]).as_quat(canonical=True)
-        array([-0., -0., -0.,  1.])
-        """
-        return _core.rotation_to_quat(self._quat, canonical, scalar_first)
-
-    def as_matrix(self) -> np.ndarray:
-        """The rotation matrices, shape ``(..., 3, 3)`` (act on column vectors).
-
-        Examples
-        --------
-        >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix().round(6)
-        array([[ 0., -1.,  0.],
-               [ 1.,  0.,  0.],
-               [ 0.,  0.,  1.]])
-        """
-        return _core.rotation_to_matrix(self._quat)
-
-    def as_rotvec(self, degrees: bool = False) -> np.ndarray:
-        """Rotation vectors (angle in ``[0, pi]`` times unit axis), shape ``(..., 3)``.
-
-        Exact near angle 0 (series) and at angle pi (atan2, no acos).
-
-        Examples
-        --------
-        >>> Rotation.from_euler("x", 90, degrees=True).as_rotvec(degrees=True).round(6)
-        array([90.,  0.,  0.])
-        """
-        return _core.rotation_to_rotvec(self._quat, _RAD if degrees else 1.0)
-
-    def as_mrp(self) -> np.ndarray:
-        """Modified Rodrigues parameters with ``|p| <= 1``, shape ``(..., 3)``.
-
-        Examples
-        --------
-        >>> Rotation.from_rotvec([np.pi, 0, 0]).as_mrp().round(6)
-        array([1., 0., 0.])
-        """
-        return _core.rotation_to_mrp(self._quat)
-
-    def as_euler(self, seq: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
-        """Euler angles in a 3-axis sequence, shape ``(..., 3)``.
-
-        First and third angle in ``[-pi, pi]``, the middle in ``[-pi/2, pi/2]``
-        (Tait-Bryan) or ``[0, pi]`` (proper Euler). At a gimbal lock the third angle
-        is set to 0 and a UserWarning is issued (unless ``suppress_warnings``); the
-        angles still reproduce the rotation (exactly at an exact lock, to 1e-7 rad
-        inside the lock tolerance).
-
-        Examples
-        --------
-        >>> Rotation.from_euler("XYZ", [10, 20, 30], degrees=True).as_euler("XYZ", degrees=True).round(6)
-        array([10., 20., 30.])
-        """
-        try:
-            angles, locked = _core.rotation_to_euler(seq, self._quat, _RAD if degrees else 1.0)
-        except TypeError:  # checked only here: the call is the single-rotation hot path
-            if not isinstance(seq, str):
-                raise TypeError(f"Expected `seq` to be a string, got {type(seq).__name__}") from None
-            raise
-        if locked and not suppress_warnings:
-            warnings.warn(_GIMBAL_MESSAGE, UserWarning, stacklevel=2)
-        return angles
-
     def as_davenport(self, axes, order: str, degrees: bool = False, *, suppress_warnings: bool = False) -> np.ndarray:
         """Davenport angles about three consecutively orthogonal axes, shape ``(..., 3)``.
 
@@ -585,16 +507,6 @@ class Rotation(Batched):
         """
         return _raw(_core.rotation_inv(self._quat))
 
-    def magnitude(self):
-        """Rotation angles in ``[0, pi]`` radians; a float for a single rotation.
-
-        Examples
-        --------
-        >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
-        np.float64(3.0)
-        """
-        return _core.rotation_magnitude(self._quat)  # a numpy.float64 for a single rotation
-
     def approx_equal(self, other: Rotation, atol: float | None = None, degrees: bool = False) -> np.ndarray:
         """Whether the rotations are within ``atol`` (radians, or degrees) of ``other``.
 
@@ -678,6 +590,11 @@ class Rotation(Batched):
         # caller could otherwise write into it)
         return (self._quat.copy(), self._quat.ndim == 1)
 
+    def __reduce__(self):
+        # the state goes through __getstate__ / __setstate__ for every pickle protocol
+        # (protocols 0 and 1 could not rebuild the compiled base class by themselves)
+        return (copyreg.__newobj__, (type(self),), self.__getstate__())
+
     def __setstate__(self, state) -> None:
         quat, single = state
         q = np.array(quat, dtype=np.float64, copy=True, order="C")
@@ -689,3 +606,8 @@ class Rotation(Batched):
         m = f"{self.as_matrix()!r}".splitlines()
         m[1:] = [" " * 21 + line for line in m[1:]]
         return "Rotation.from_matrix(" + "\n".join(m) + ")"
+
+
+# Wraps an owned, normalised, C-contiguous ``(..., 4)`` quaternion array in a new
+# Rotation without copying or checking it.
+_raw = Rotation._wrap

@@ -700,7 +700,7 @@ PICKLE_CASES = {
 
 
 @pytest.mark.parametrize("make", list(PICKLE_CASES.values()), ids=list(PICKLE_CASES))
-@pytest.mark.parametrize("protocol", [2, pickle.HIGHEST_PROTOCOL])
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
 def test_pickle_roundtrip(make, protocol):
     r = make()
     r2 = pickle.loads(pickle.dumps(r, protocol=protocol))
@@ -723,7 +723,62 @@ def test_copy_and_deepcopy(make):
         np.testing.assert_array_equal(r.as_quat(), before)
 
 
+def test_compiled_base_class():
+    """The state lives in the compiled base ``_core.RotationBase``: subclasses, weak
+    references and an instance without state behave as for a Python class."""
+    import weakref
+
+    class Sub(KR):
+        pass
+
+    s = Sub([0.0, 0.0, 1.0, 1.0])
+    assert type(s) is Sub and isinstance(s, KR)
+    np.testing.assert_allclose(s.as_rotvec(), [0.0, 0.0, np.pi / 2], rtol=0, atol=1e-15)
+    assert type(copy.copy(s)) is Sub
+    s.note = "a subclass has a __dict__"
+    assert weakref.ref(s)() is s
+    r = KR.identity()
+    assert weakref.ref(r)() is r
+    with pytest.raises(AttributeError):
+        KR.__new__(KR).as_quat()
+    with pytest.raises(TypeError, match="Expected `seq` to be a string, got int"):
+        r.as_euler(3)
+
+
+def test_gimbal_warning_points_at_the_caller():
+    r = KR.from_euler("xyz", [0.1, np.pi / 2, 0.2])
+    with pytest.warns(UserWarning, match="Gimbal lock detected") as caught:
+        r.as_euler("xyz")
+    assert caught[0].filename == __file__
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(UserWarning):
+            r.as_euler("xyz")
+        r.as_euler("xyz", suppress_warnings=True)
+
+
+def test_compiled_methods_examples():
+    """The numpydoc examples of the conversions written in Rust (not collected by
+    ``--doctest-modules``, which reads Python files) run and give their output."""
+    import doctest
+
+    from kinemath import _core
+
+    finder = doctest.DocTestFinder()
+    tests = [t for t in finder.find(_core.RotationBase, "RotationBase", module=False) if t.examples]
+    assert {t.name.rsplit(".", 1)[-1] for t in tests} >= {
+        "as_quat", "as_matrix", "as_rotvec", "as_mrp", "as_euler", "magnitude"
+    }
+    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+    for t in tests:
+        runner.run(t)
+    assert runner.failures == 0 and runner.tries >= 6
+
+
 def test_as_quat_returns_copy():
+    single = KR.identity().as_quat()
+    single[:] = 5.0  # the single identities share one read-only array; this is a copy
+    np.testing.assert_array_equal(KR.identity().as_quat(), [0.0, 0.0, 0.0, 1.0])
     r = KR.from_quat(random_quats(3, seed=26))
     before = r.as_quat().copy()
     out = r.as_quat()

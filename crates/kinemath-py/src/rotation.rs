@@ -12,8 +12,9 @@ use numpy::ndarray::IxDyn;
 use numpy::{
     IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyAttributeError, PyTypeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString, PyTuple, PyType};
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 type Out<'py> = PyResult<Bound<'py, PyArrayDyn<f64>>>;
@@ -129,22 +130,6 @@ where
         Ok(())
     })?;
     Ok((out, locked))
-}
-
-#[pyfunction]
-fn rotation_to_euler<'py>(
-    py: Python<'py>,
-    seq: &str,
-    quat: &Bound<'py, PyAny>,
-    scale: f64,
-) -> Angles<'py> {
-    let s = EulerSeq::parse_three(seq).map_err(to_py_err)?;
-    if let Some(q) = small::<4>(quat, &[4]) {
-        let mut o = [0.0; 3];
-        let locked = rotation::to_euler_batch(&s, &q, &mut o, scale).map_err(to_py_err)?;
-        return Ok((filled_array(py, &[3], &o), locked));
-    }
-    quat_to_angles(py, quat.extract()?, |i, o| rotation::to_euler_batch(&s, i, o, scale))
 }
 
 /// The rows of an `(..., N)` array as fixed-size arrays (for small inputs such as
@@ -333,13 +318,225 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<RotationBase>()?;
     register!(
         m:
-        rotation_from_quat, rotation_to_quat, rotation_to_matrix, rotation_from_matrix,
-        rotation_from_rotvec, rotation_to_rotvec, rotation_from_mrp, rotation_to_mrp,
-        rotation_from_euler, rotation_to_euler, rotation_check_davenport_axes, rotation_from_davenport,
-        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply,
-        rotation_magnitude, rotation_pow, rotation_angle_between, rotation_mean,
+        rotation_from_quat, rotation_from_matrix, rotation_from_rotvec, rotation_from_mrp,
+        rotation_from_euler, rotation_check_davenport_axes, rotation_from_davenport,
+        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_pow, rotation_angle_between, rotation_mean,
         rotation_reduce, rotation_align_vectors, rotation_group
     )
+}
+
+/// The state of `kinemath.Rotation` and its conversions to the other representations.
+///
+/// `kinemath.Rotation` (Python) subclasses this class. The quaternion array `_quat`
+/// (`(4,)` for one rotation, `(..., 4)` for a batch; C-contiguous float64, unit,
+/// owned by the rotation) lives here, so that a conversion is one method call of a
+/// compiled class: for a single rotation it reads the four numbers, runs the
+/// element function and fills a new array, with no Python frame, argument parsing
+/// in Python or general array path in between. A new instance has no `_quat` until
+/// `__init__`, `_wrap` or `__setstate__` sets it.
+#[pyclass(subclass, weakref, module = "kinemath._core", name = "RotationBase")]
+pub(crate) struct RotationBase {
+    quat: Option<Py<PyArrayDyn<f64>>>,
+}
+
+/// Degrees per radian.
+const RAD: f64 = 180.0 / std::f64::consts::PI;
+
+/// scipy's warning at a gimbal lock.
+const GIMBAL_MESSAGE: &std::ffi::CStr = c"Gimbal lock detected. Setting third angle to zero since it is not possible to uniquely determine all angles.";
+
+impl RotationBase {
+    fn quat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.quat {
+            Some(q) => Ok(q.bind(py).clone().into_any()),
+            None => Err(PyAttributeError::new_err("_quat")),
+        }
+    }
+
+    /// The quaternion of a single rotation, or None for a batch.
+    fn single(&self, py: Python<'_>) -> Option<Quat> {
+        small::<4>(self.quat.as_ref()?.bind(py), &[4])
+    }
+}
+
+#[pymethods]
+impl RotationBase {
+    /// An instance without state (the arguments are `__init__`'s).
+    #[new]
+    #[pyo3(signature = (*_args, **_kwargs))]
+    fn new(_args: &Bound<'_, PyTuple>, _kwargs: Option<&Bound<'_, PyDict>>) -> Self {
+        RotationBase { quat: None }
+    }
+
+    /// A new `cls` holding `quat` as it is: an owned, normalised, C-contiguous
+    /// float64 array `(..., 4)` (not copied or checked).
+    #[classmethod]
+    fn _wrap<'py>(
+        cls: &Bound<'py, PyType>,
+        quat: Bound<'py, PyArrayDyn<f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = cls.py();
+        // SAFETY: `cls` is a type object; its `tp_new` slot (this class's `__new__`,
+        // inherited, unless a subclass defines its own) is called as `type.__call__`
+        // calls it, with a live empty argument tuple and no keywords. It returns a
+        // new reference, or NULL with an exception set, which becomes the error.
+        let obj = unsafe {
+            let slot = pyo3::ffi::PyType_GetSlot(cls.as_type_ptr(), pyo3::ffi::Py_tp_new);
+            if slot.is_null() {
+                return Err(PyTypeError::new_err("cannot create instances of this type"));
+            }
+            let tp_new: pyo3::ffi::newfunc = std::mem::transmute(slot);
+            let args = PyTuple::empty(py);
+            let p = tp_new(cls.as_type_ptr(), args.as_ptr(), std::ptr::null_mut());
+            Bound::from_owned_ptr_or_err(py, p)?
+        };
+        obj.cast::<RotationBase>()?.borrow_mut().quat = Some(quat.unbind());
+        Ok(obj)
+    }
+
+    /// The unit quaternions `[x, y, z, w]`, `(4,)` or `(..., 4)`.
+    #[getter(_quat)]
+    fn get_quat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.quat(py)
+    }
+
+    #[setter(_quat)]
+    fn set_quat(&mut self, quat: Py<PyArrayDyn<f64>>) {
+        self.quat = Some(quat);
+    }
+
+    /// The unit quaternions, shape ``(..., 4)``.
+    ///
+    /// ``canonical=True`` picks the one of ``q, -q`` with ``w >= 0`` (the first
+    /// nonzero of ``w, x, y, z`` positive); ``scalar_first=True`` orders the
+    /// components ``[w, x, y, z]``. A new array.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from kinemath import Rotation
+    /// >>> Rotation.from_quat([0, 0, 0, -1]).as_quat(canonical=True)
+    /// array([-0., -0., -0.,  1.])
+    #[pyo3(signature = (canonical=Flag(false), *, scalar_first=Flag(false)))]
+    #[pyo3(text_signature = "(self, canonical=False, *, scalar_first=False)")]
+    fn as_quat<'py>(&self, py: Python<'py>, canonical: Flag, scalar_first: Flag) -> Out<'py> {
+        if let Some(q) = self.single(py) {
+            return Ok(filled_array(py, &[4], &rotation::to_quat(&q, canonical.0, scalar_first.0)));
+        }
+        rotation_to_quat(py, &self.quat(py)?, canonical, scalar_first)
+    }
+
+    /// The rotation matrices, shape ``(..., 3, 3)`` (acting on column vectors).
+    ///
+    /// Examples
+    /// --------
+    /// >>> import numpy as np
+    /// >>> from kinemath import Rotation
+    /// >>> Rotation.from_rotvec([0, 0, np.pi / 2]).as_matrix().round(6)
+    /// array([[ 0., -1.,  0.],
+    ///        [ 1.,  0.,  0.],
+    ///        [ 0.,  0.,  1.]])
+    #[pyo3(text_signature = "(self)")]
+    fn as_matrix<'py>(&self, py: Python<'py>) -> Out<'py> {
+        rotation_to_matrix(py, &self.quat(py)?)
+    }
+
+    /// Rotation vectors (angle in ``[0, pi]`` times the unit axis), shape ``(..., 3)``;
+    /// in degrees with ``degrees=True``.
+    ///
+    /// Exact near angle 0 (series) and at angle pi (atan2, no acos).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from kinemath import Rotation
+    /// >>> Rotation.from_euler("x", 90, degrees=True).as_rotvec(degrees=True).round(6)
+    /// array([90.,  0.,  0.])
+    #[pyo3(signature = (degrees=Flag(false)))]
+    #[pyo3(text_signature = "(self, degrees=False)")]
+    fn as_rotvec<'py>(&self, py: Python<'py>, degrees: Flag) -> Out<'py> {
+        let scale = if degrees.0 { RAD } else { 1.0 };
+        if let Some(q) = self.single(py) {
+            let r = kinemath::rotvec::from_quat(&q);
+            return Ok(filled_array(py, &[3], &[r[0] * scale, r[1] * scale, r[2] * scale]));
+        }
+        rotation_to_rotvec(py, &self.quat(py)?, scale)
+    }
+
+    /// Modified Rodrigues parameters ``n tan(angle / 4)`` with ``|p| <= 1``, shape
+    /// ``(..., 3)``.
+    ///
+    /// Examples
+    /// --------
+    /// >>> import numpy as np
+    /// >>> from kinemath import Rotation
+    /// >>> Rotation.from_rotvec([np.pi, 0, 0]).as_mrp().round(6)
+    /// array([1., 0., 0.])
+    #[pyo3(text_signature = "(self)")]
+    fn as_mrp<'py>(&self, py: Python<'py>) -> Out<'py> {
+        rotation_to_mrp(py, &self.quat(py)?)
+    }
+
+    /// Euler angles in a 3-axis sequence, shape ``(..., 3)``.
+    ///
+    /// Uppercase ``seq`` is intrinsic, lowercase extrinsic. The first and third
+    /// angles are in ``[-pi, pi]``, the middle one in ``[-pi/2, pi/2]`` (Tait-Bryan)
+    /// or ``[0, pi]`` (proper Euler). At a gimbal lock the third angle is set to 0
+    /// and a UserWarning is issued (unless ``suppress_warnings``); the angles still
+    /// reproduce the rotation (exactly at an exact lock, to 1e-7 rad inside the
+    /// lock tolerance).
+    ///
+    /// Examples
+    /// --------
+    /// >>> from kinemath import Rotation
+    /// >>> r = Rotation.from_euler("XYZ", [10, 20, 30], degrees=True)
+    /// >>> r.as_euler("XYZ", degrees=True).round(6)
+    /// array([10., 20., 30.])
+    #[pyo3(signature = (seq, degrees=Flag(false), *, suppress_warnings=Flag(false)))]
+    #[pyo3(text_signature = "(self, seq, degrees=False, *, suppress_warnings=False)")]
+    fn as_euler<'py>(
+        slf: PyRef<'py, Self>,
+        seq: &Bound<'py, PyAny>,
+        degrees: Flag,
+        suppress_warnings: Flag,
+    ) -> Out<'py> {
+        let py = slf.py();
+        let Ok(seq) = seq.cast::<PyString>() else {
+            let name = seq.get_type().name()?;
+            return Err(PyTypeError::new_err(format!("Expected `seq` to be a string, got {name}")));
+        };
+        let s = EulerSeq::parse_three(seq.to_str()?).map_err(to_py_err)?;
+        let scale = if degrees.0 { RAD } else { 1.0 };
+        let (angles, locked) = match slf.single(py) {
+            Some(q) => {
+                let (a, locked) = euler::from_quat(&s, &q);
+                (filled_array(py, &[3], &[a[0] * scale, a[1] * scale, a[2] * scale]), locked)
+            }
+            None => {
+                let quat: Arr = slf.quat(py)?.extract()?;
+                let (a, n) =
+                    quat_to_angles(py, quat, |i, o| rotation::to_euler_batch(&s, i, o, scale))?;
+                (a, n > 0)
+            }
+        };
+        drop(slf); // a warning filter may run Python code, which may set `_quat`
+        if locked && !suppress_warnings.0 {
+            PyErr::warn(py, &py.get_type::<PyUserWarning>(), GIMBAL_MESSAGE, 1)?;
+        }
+        Ok(angles)
+    }
+
+    /// Rotation angles in ``[0, pi]`` radians, shape ``(...)``; a ``numpy.float64``
+    /// for a single rotation.
+    ///
+    /// Examples
+    /// --------
+    /// >>> from kinemath import Rotation
+    /// >>> Rotation.from_rotvec([0, 0, 3.0]).magnitude()
+    /// np.float64(3.0)
+    #[pyo3(text_signature = "(self)")]
+    fn magnitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        rotation_magnitude(py, &self.quat(py)?)
+    }
 }

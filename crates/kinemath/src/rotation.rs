@@ -346,36 +346,45 @@ pub fn from_quat_batch(input: &[f64], out: &mut [f64], scalar_first: bool) -> Re
     Ok(())
 }
 
-/// Copies `[x, y, z, w]` quaternions out, optionally canonical (`w >= 0`) and/or
-/// reordered to `[w, x, y, z]`.
+/// The quaternion `q` (`[x, y, z, w]`) as `Rotation.as_quat` gives it: the one of
+/// `q, -q` with `w >= 0` if `canonical` ([`quaternion::canonical`]), in the order
+/// `[w, x, y, z]` if `scalar_first`.
+#[must_use]
+#[inline(always)]
+pub fn to_quat(q: &Quat, canonical: bool, scalar_first: bool) -> Quat {
+    let q = if canonical { quaternion::canonical(q) } else { *q };
+    if scalar_first {
+        [q[3], q[0], q[1], q[2]]
+    } else {
+        q
+    }
+}
+
+/// [`to_quat`] of every quaternion.
 pub fn to_quat_batch(
     input: &[f64],
     out: &mut [f64],
     canonical: bool,
     scalar_first: bool,
 ) -> Result<()> {
-    #[inline(always)]
-    fn wxyz(q: &Quat) -> Quat {
-        [q[3], q[0], q[1], q[2]]
-    }
     // One loop per flag pair, so that the flags are constants inside it: a flag
     // tested in the loop keeps it from vectorising (measured 2.5x slower than a
     // copy at N = 100,000).
+    macro_rules! run {
+        ($c:literal, $s:literal) => {
+            map::<4, 4, _>(
+                input,
+                out,
+                #[inline(always)]
+                |q| to_quat(q, $c, $s),
+            )
+        };
+    }
     match (canonical, scalar_first) {
-        (false, false) => map::<4, 4, _>(
-            input,
-            out,
-            #[inline(always)]
-            |q| *q,
-        ),
-        (true, false) => inline_map!(map::<4, 4>(input, out, quaternion::canonical)),
-        (false, true) => inline_map!(map::<4, 4>(input, out, wxyz)),
-        (true, true) => map::<4, 4, _>(
-            input,
-            out,
-            #[inline(always)]
-            |q| wxyz(&quaternion::canonical(q)),
-        ),
+        (false, false) => run!(false, false),
+        (true, false) => run!(true, false),
+        (false, true) => run!(false, true),
+        (true, true) => run!(true, true),
     }
 }
 
