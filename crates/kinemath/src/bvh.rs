@@ -1774,12 +1774,14 @@ fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
     let mut buf = zmij::Buffer::new();
     let s = buf.format(v);
     // `zmij` writes `12.0` for `12` and `1e+16` for `1e16`; the rest is as `Display`.
+    // (The exponent form, and so a `+` to drop, appears only outside the plain range.)
     let b = s.as_bytes();
     let n = b.len();
     if n > 2 && b[n - 2] == b'.' && b[n - 1] == b'0' {
         out.push_str(&s[..n - 2]);
-    } else if let Some(e) =
-        b.iter().position(|&c| c == b'e').filter(|&e| b.get(e + 1) == Some(&b'+'))
+    } else if let Some(e) = (v.abs() >= 1e16)
+        .then(|| b.iter().position(|&c| c == b'e').filter(|&e| b.get(e + 1) == Some(&b'+')))
+        .flatten()
     {
         out.push_str(&s[..=e]);
         out.push_str(&s[e + 2..]);
@@ -1829,6 +1831,12 @@ mod tests {
             let back = parse_f64(s.as_bytes()).unwrap();
             assert_eq!(back.to_bits(), v.to_bits(), "{v} -> {s}");
             assert!(s.len() < 30, "{s}");
+            assert_eq!(s, std_format(v));
+        }
+        for (v, text) in [(1e16, "1e16"), (-1.5e300, "-1.5e300"), (2.5e-7, "2.5e-7"), (12.0, "12")] {
+            let mut s = String::new();
+            push_number(&mut s, v, None);
+            assert_eq!(s, text);
         }
         let mut s = String::new();
         push_number(&mut s, -0.0, None);
