@@ -16,6 +16,9 @@ import numpy as np
 from kinemath import _core
 
 _REAL_KINDS = frozenset("fiub")
+# numpy's native float64 descriptor, a singleton: `x.dtype is _FLOAT64` is the fast
+# test (another byte order or metadata takes the general path)
+_FLOAT64 = np.dtype(np.float64)
 
 
 def as_float_array(x, name: str) -> np.ndarray:
@@ -24,7 +27,7 @@ def as_float_array(x, name: str) -> np.ndarray:
     Integers, booleans and float32 are promoted to float64 (as scipy does). Complex
     numbers, strings and object arrays are rejected.
     """
-    if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
+    if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.flags.c_contiguous:
         return x
     try:
         a = np.asarray(x)

@@ -22,9 +22,14 @@ from kinemath._rotation import Rotation, _raw
 __all__ = ["Skeleton", "forward_kinematics", "local_from_global"]
 
 
+_INT64 = np.dtype(np.int64)
+
+
 def _parents_array(parents) -> np.ndarray:
     """``parents`` as a contiguous int64 array, for the kernels that check its order
     themselves (``skeleton::check_parents`` in the core)."""
+    if type(parents) is np.ndarray and parents.dtype is _INT64 and parents.ndim == 1 and parents.flags.c_contiguous:
+        return parents
     p = np.asarray(parents)
     if p.ndim != 1 or (p.size and p.dtype.kind not in "iu"):
         raise ValueError(f"Expected `parents` to be a 1-D integer array, got shape {p.shape} and dtype {p.dtype}.")
@@ -83,16 +88,10 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
             raise ValueError(
                 f"Expected `local_rotations` to have shape ({par.size},) or (F, {par.size}), got {local_rotations.shape}."
             )
-        q = q[None]
-        if lt is not None:
-            if lt.ndim != 2:
-                raise ValueError(
-                    f"Expected `local_translations` to have shape (J, 3) for a single pose, got {lt.shape}."
-                )
-            lt = lt[None]
-    pos, rot = _core.skeleton_forward_kinematics(par, off, np.ascontiguousarray(q), lt)
-    if single:
-        return pos[0], _raw(rot[0])
+        if lt is not None and lt.ndim != 2:
+            raise ValueError(f"Expected `local_translations` to have shape (J, 3) for a single pose, got {lt.shape}.")
+    # a single pose (J, 4) / (J, 3) gives (J, 3) / (J, 4) straight from the core
+    pos, rot = _core.skeleton_forward_kinematics(par, off, q, lt)
     return pos, _raw(rot)
 
 
@@ -204,7 +203,7 @@ class Skeleton:
 
     def __post_init__(self):
         self.names = [str(n) for n in self.names]
-        self.parents = _parents(self.parents)
+        self.parents = _parents(self.parents).copy()  # owned, as the offsets are
         j = self.parents.size
         self.offsets = np.array(as_float_array(self.offsets, "offsets"), copy=True)
         if self.offsets.shape != (j, 3):

@@ -258,3 +258,21 @@ def test_motion_methods_take_joint_names(walk):
     np.testing.assert_array_equal(facing_by_name.as_quat(), facing.as_quat())
     pairs = {"lHip": "rHip"}
     np.testing.assert_array_equal(walk.mirror(pairs).values, walk.mirror({1: 20}).values)
+
+
+def test_skeleton_owns_its_arrays():
+    """A Skeleton copies what it is given: changing the caller's arrays afterwards
+    changes nothing (and the single-pose FK reads the caller's arrays unchanged)."""
+    parents = np.array([-1, 0, 1], dtype=np.int64)
+    offsets = np.array([[0.0, 0, 0], [1, 0, 0], [0, 2, 0]])
+    sk = Skeleton(["a", "b", "c"], parents, offsets)
+    parents[1], offsets[1, 0] = -1, 9.0
+    np.testing.assert_array_equal(sk.parents, [-1, 0, 1])
+    np.testing.assert_array_equal(sk.offsets[1], [1.0, 0, 0])
+    p0, o0 = sk.parents.copy(), sk.offsets.copy()
+    pos, rot = km.forward_kinematics(sk.parents, sk.offsets, Rotation.from_rotvec([[0, 0, np.pi / 2]] * 3))
+    assert pos.shape == (3, 3) and rot.shape == (3,)
+    # by hand: joint b one unit along the rotated x (= y), c two along the twice-rotated y (= -y)
+    np.testing.assert_allclose(pos, [[0, 0, 0], [0, 1, 0], [0, -1, 0]], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(sk.parents, p0)
+    np.testing.assert_array_equal(sk.offsets, o0)

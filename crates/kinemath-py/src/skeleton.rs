@@ -61,15 +61,31 @@ where
     F: FnOnce(&mut [f64], &mut [f64]) -> kinemath::Result<()> + Send,
 {
     let (x, y) = (new_array(py, a), new_array(py, b));
-    {
-        let (mut xg, mut yg) = (x.readwrite(), y.readwrite());
-        let (xs, ys) = (xg.as_slice_mut().expect("fresh"), yg.as_slice_mut().expect("fresh"));
-        run(py, elements, || kernel(xs, ys)).map_err(to_py_err)?;
-    }
+    // SAFETY: both arrays are new, C-contiguous and not yet seen by Python code or
+    // other threads: these are the only references to their data (so the borrow
+    // registry of `readwrite`, whose cost matters for one pose, is not needed).
+    let (xs, ys) = unsafe { (x.as_slice_mut(), y.as_slice_mut()) };
+    let (xs, ys) = (xs.expect("a new array is contiguous"), ys.expect("a new array is contiguous"));
+    run(py, elements, || kernel(xs, ys)).map_err(to_py_err)?;
     Ok((x, y))
 }
 
-/// `(positions (F, J, 3), rotations (F, J, 4))` of forward kinematics.
+/// The frame count of a pose array `(F, joints, width)`, or `(1, true)` for a single
+/// pose `(joints, width)`.
+fn pose_frames(
+    a: &Arr<'_>,
+    name: &'static str,
+    width: usize,
+    joints: usize,
+) -> PyResult<(usize, bool)> {
+    if a.ndim() == 2 && a.shape() == [joints, width] {
+        return Ok((1, true));
+    }
+    Ok((frames_joints(a, name, width, joints)?, false))
+}
+
+/// `(positions (F, J, 3), rotations (F, J, 4))` of forward kinematics; for a single
+/// pose (`local_rotations (J, 4)`, `local_translations (J, 3)`) `(J, 3)` and `(J, 4)`.
 #[pyfunction]
 #[pyo3(signature = (parents, offsets, local_rotations, local_translations=None))]
 fn skeleton_forward_kinematics<'py>(
@@ -82,9 +98,9 @@ fn skeleton_forward_kinematics<'py>(
     let par = parents_slice(&parents)?;
     let j = par.len();
     joints_by_3(&offsets, "offsets", j)?;
-    let f = frames_joints(&local_rotations, "local_rotations", 4, j)?;
+    let (f, single) = pose_frames(&local_rotations, "local_rotations", 4, j)?;
     if let Some(t) = &local_translations {
-        if frames_joints(t, "local_translations", 3, j)? != f {
+        if pose_frames(t, "local_translations", 3, j)? != (f, single) {
             return Err(PyValueError::new_err(
                 "`local_translations` must have as many frames as `local_rotations`",
             ));
@@ -95,9 +111,9 @@ fn skeleton_forward_kinematics<'py>(
         Some(t) => Some(slice(t, "local_translations")?),
         None => None,
     };
-    pair(py, f * j, (&[f, j, 3], &[f, j, 4]), |p, r| {
-        kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
-    })
+    let shapes: (&[usize], &[usize]) =
+        if single { (&[j, 3], &[j, 4]) } else { (&[f, j, 3], &[f, j, 4]) };
+    pair(py, f * j, shapes, |p, r| kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r))
 }
 
 /// `(local_rotations (F, J, 4), local_translations (F, J, 3))` from global positions

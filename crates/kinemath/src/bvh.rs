@@ -1833,7 +1833,8 @@ mod tests {
             assert!(s.len() < 30, "{s}");
             assert_eq!(s, std_format(v));
         }
-        for (v, text) in [(1e16, "1e16"), (-1.5e300, "-1.5e300"), (2.5e-7, "2.5e-7"), (12.0, "12")] {
+        for (v, text) in [(1e16, "1e16"), (-1.5e300, "-1.5e300"), (2.5e-7, "2.5e-7"), (12.0, "12")]
+        {
             let mut s = String::new();
             push_number(&mut s, v, None);
             assert_eq!(s, text);
