@@ -15,7 +15,7 @@ _F64: TypeAlias = NDArray[np.float64]
 
 # The extension's names, grouped by the prefix of their core module (ARCHITECTURE.md).
 __all__ = [
-    "BvhError", "IkProblem", "PAR_THRESHOLD", "RotationBase", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
+    "BvhError", "GIMBAL_MESSAGE", "IkProblem", "PAR_THRESHOLD", "RotationBase", "RotationSplineTable", "SLERP_RECORD", "ShapeMismatch",
     "SlerpTable", "bvh_encode_pose", "bvh_forward_kinematics", "bvh_local_pose", "bvh_local_translations", "bvh_parse", "bvh_write",
     "interpolation_angular_speed", "interpolation_lerp",
     "interpolation_matrix_lerp", "interpolation_nlerp", "interpolation_quat_lerp",
@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 PAR_THRESHOLD: int
+GIMBAL_MESSAGE: str
 
 class BvhError(ValueError): ...
 

@@ -1,8 +1,11 @@
 """``kinemath.Rotation``: a drop-in replacement for scipy's ``Rotation``.
 
 A rotation holds unit quaternions ``[x, y, z, w]`` in a C-contiguous float64 array
-``_quat`` of shape ``(4,)`` (a single rotation) or ``(*shape, 4)``. Every computation
-is a call into the Rust core (``kinemath._core.rotation_*``); this module only
+``_quat`` of shape ``(4,)`` (a single rotation) or ``(*shape, 4)``, kept by the
+compiled base class ``kinemath._core.RotationBase``, which also provides the
+conversions ``as_quat``, ``as_matrix``, ``as_rotvec``, ``as_mrp``, ``as_euler`` and
+``magnitude``. Every computation is a call into the Rust core
+(``kinemath._core.rotation_*`` or a method of the base class); this module only
 validates arguments and shapes and arranges arrays (the identity's
 ``[0, 0, 0, 1]``, concatenation, indexing, the ``scalar_first`` component order, the
 axes of a mean, one kernel call per distinct set of Davenport axes).
@@ -29,10 +32,7 @@ _RAD = 180.0 / np.pi
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 _IDENTITY.flags.writeable = False
 _TRUE, _FALSE = np.array([True]), np.array([False])
-_GIMBAL_MESSAGE = (
-    "Gimbal lock detected. Setting third angle to zero since it is not possible "
-    "to uniquely determine all angles."
-)
+_GIMBAL_MESSAGE = _core.GIMBAL_MESSAGE  # scipy's text, shared with as_euler
 
 
 def _legacy_random_state(seed) -> np.random.RandomState:

@@ -24,6 +24,9 @@ small_kernel_fn!(
     move |i, o| rotation::from_quat_batch(i, o, scalar_first.0)
 );
 
+// `rotation_to_quat`, `rotation_to_matrix`, `rotation_to_rotvec`, `rotation_to_mrp` and
+// `rotation_magnitude` are the general paths of the conversions of [`RotationBase`]
+// (its methods call them; they are not registered in the module).
 small_kernel_fn!(
     rotation_to_quat(quat: [4]; canonical: Flag, scalar_first: Flag) -> [4],
     move |i, o| rotation::to_quat_batch(i, o, canonical.0, scalar_first.0)
@@ -193,7 +196,6 @@ small_kernel_fn!(
 
 /// Rotation angles: `(...)` for quaternions `(..., 4)`, and for one quaternion `(4,)` a
 /// `numpy.float64` (the scalar `Rotation.magnitude` returns, without a 0-d array).
-#[pyfunction]
 fn rotation_magnitude<'py>(
     py: Python<'py>,
     quat: &Bound<'py, PyAny>,
@@ -319,12 +321,14 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RotationBase>()?;
+    m.add("GIMBAL_MESSAGE", GIMBAL_MESSAGE.to_str().expect("ASCII"))?;
     register!(
         m:
         rotation_from_quat, rotation_from_matrix, rotation_from_rotvec, rotation_from_mrp,
         rotation_from_euler, rotation_check_davenport_axes, rotation_from_davenport,
-        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_pow, rotation_angle_between, rotation_mean,
-        rotation_reduce, rotation_align_vectors, rotation_group
+        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_pow,
+        rotation_angle_between, rotation_mean, rotation_reduce, rotation_align_vectors,
+        rotation_group
     )
 }
 
