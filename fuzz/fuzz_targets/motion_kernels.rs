@@ -162,9 +162,9 @@ fuzz_target!(|data: &[u8]| {
                     interp::slerp_table_build(&ts, &q, &mut buf).expect("table over a buffer");
                     let bins = interp::slerp_table_index(&buf);
                     let mut out3 = vec![0.0; lay.out_len(nq, 4)];
-                    let via_buf = interp::slerp_table_eval(&buf, &bins, &query, &mut out3);
+                    let via_buf = interp::slerp_table_eval(&buf, &ts, &bins, &query, &mut out3);
                     let mut out4 = vec![0.0; lay.out_len(nq, 4)];
-                    let no_index = interp::slerp_table_eval(&buf, &[], &query, &mut out4);
+                    let no_index = interp::slerp_table_eval(&buf, &ts, &[], &query, &mut out4);
                     assert_eq!(one_shot.is_ok(), via_table.is_ok());
                     assert_eq!(one_shot.is_ok(), via_buf.is_ok());
                     assert_eq!(one_shot.is_ok(), no_index.is_ok());

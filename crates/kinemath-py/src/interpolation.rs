@@ -116,6 +116,8 @@ fn interpolation_slerp_keyframes<'py>(
 #[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
 struct PySlerpTable {
     table: Py<PyArrayDyn<f64>>,
+    /// The keyframe times (`table[:, 7]`), which the search reads.
+    times: Vec<f64>,
     bins: Vec<u32>,
 }
 
@@ -131,7 +133,7 @@ impl PySlerpTable {
             run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?
         };
         freeze(&table)?;
-        Ok(PySlerpTable { table: table.unbind(), bins })
+        Ok(PySlerpTable { table: table.unbind(), times: ts.to_vec(), bins })
     }
 
     /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
@@ -139,7 +141,9 @@ impl PySlerpTable {
     fn __call__<'py>(&self, py: Python<'py>, times: Arr<'py>) -> Out<'py> {
         let tb = self.table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
-        unary(py, &times, "times", &[], &[4], |i, o| interp::slerp_table_eval(rs, &self.bins, i, o))
+        unary(py, &times, "times", &[], &[4], |i, o| {
+            interp::slerp_table_eval(rs, &self.times, &self.bins, i, o)
+        })
     }
 
     /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).

@@ -75,6 +75,35 @@ impl Knots for Strided<'_> {
     }
 }
 
+/// Plain keyframe times with one record of `stride` numbers per keyframe, of which
+/// a query in segment `i` reads record `i` only (its times come from `times`): the
+/// search runs over the compact times, and a random query misses the cache on its
+/// record and the times around it, not on a second record.
+pub(super) struct TimedRecords<'a> {
+    pub(super) times: &'a [f64],
+    pub(super) records: &'a [f64],
+    pub(super) stride: usize,
+}
+
+impl Knots for TimedRecords<'_> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.times.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> f64 {
+        self.times[i]
+    }
+    #[inline(always)]
+    fn prefetch(&self, i: usize) {
+        // t_i, t_{i+1} and record i (which may straddle two lines)
+        let a = i * self.stride;
+        prefetch(&self.times[i]);
+        prefetch(&self.records[a]);
+        prefetch(&self.records[a + self.stride - 1]);
+    }
+}
+
 /// Plain keyframe times with per-keyframe payload arrays (`(data, width)`) that a
 /// query in segment `i` reads at `i` (and `i + 1`), for prefetching.
 pub(super) struct Keyed<'a, const P: usize> {

@@ -2,7 +2,7 @@
 //! over caller-provided buffers ([`slerp_table_build`], [`slerp_table_eval`]) and
 //! the one-shot evaluation without a table ([`slerp_keyframes`]).
 
-use super::search::{for_queries_staged, segment_index, Cursor, Keyed, Knots, Strided};
+use super::search::{for_queries_staged, segment_index, Cursor, Keyed, Strided, TimedRecords};
 use super::{check_keyframes, quat_at, relative_rotvec};
 use crate::batch::{self, arr};
 use crate::error::{Error, Result};
@@ -16,9 +16,11 @@ fn out_of_range(lo: f64, hi: f64, t: f64, index: usize) -> Error {
 
 /// Numbers per keyframe record of a slerp table: `[qx, qy, qz, qw, rx, ry, rz, t]`,
 /// the keyframe quaternion `q_i`, the rotation vector `r_i` of `q_i* q_{i+1}` (zero
-/// for the last keyframe) and the keyframe time `t_i`. A record is one 64-byte
-/// cache line and holds everything a query in segment `i` reads besides `t_{i+1}`
-/// (the next record), so a random query costs about one cache miss.
+/// for the last keyframe) and the keyframe time `t_i`. A record is 64 bytes and
+/// holds everything a query in segment `i` reads besides the times, which the
+/// search reads from the compact keyframe times kept beside the table (8 bytes per
+/// keyframe, more of them cached than of the records): a random query misses the
+/// cache on its one record, not on the next record's time too.
 pub const SLERP_RECORD: usize = 8;
 
 /// Builds the records of a slerp table over borrowed keyframes (see
@@ -85,25 +87,37 @@ pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
     segment_index(&knots)
 }
 
-/// Evaluates the slerp table of [`slerp_table_build`] (only its length is checked
-/// here: the records are trusted to be a built table), with the bucket index of
-/// [`slerp_table_index`] (or an empty one). See [`SlerpTable::eval`].
-pub fn slerp_table_eval(table: &[f64], bins: &[u32], t: &[f64], out: &mut [f64]) -> Result<()> {
-    if !table.len().is_multiple_of(SLERP_RECORD) || table.len() < 2 * SLERP_RECORD {
+/// Evaluates the slerp table of [`slerp_table_build`] over its keyframe `times`
+/// (the records' times, kept beside them: the search reads these, and a query its
+/// one record), with the bucket index of [`slerp_table_index`] (or an empty one).
+/// Only the lengths are checked here: the records are trusted to be a built table
+/// of these times. See [`SlerpTable::eval`].
+pub fn slerp_table_eval(
+    table: &[f64],
+    times: &[f64],
+    bins: &[u32],
+    t: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    if !table.len().is_multiple_of(SLERP_RECORD)
+        || table.len() < 2 * SLERP_RECORD
+        || times.len() != table.len() / SLERP_RECORD
+    {
         return Err(Error::InvalidArgument(format!(
-            "slerp table: {} numbers is not a table of at least 2 records of {SLERP_RECORD}",
-            table.len()
+            "slerp table: {} numbers and {} times is not a table of at least 2 records of {SLERP_RECORD}",
+            table.len(),
+            times.len()
         )));
     }
-    let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
-    let (lo, hi) = (knots.at(0), knots.at(knots.count() - 1));
+    let knots = TimedRecords { times, records: table, stride: SLERP_RECORD };
+    let (lo, hi) = (times[0], times[times.len() - 1]);
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
         }
         let i = cur.left(&knots, x);
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
-        let alpha = (x - rec[7]) / (knots.at(i + 1) - rec[7]);
+        let alpha = (x - times[i]) / (times[i + 1] - times[i]);
         Ok(staged(arr::<4>(&rec[..4]), &[rec[4], rec[5], rec[6]], alpha))
     };
     for_queries_staged::<STAGED, 4, _, _, _>(&knots, bins, t, out, gather, offset_block)
@@ -155,6 +169,7 @@ fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
 #[derive(Debug, Clone)]
 pub struct SlerpTable {
     records: Vec<[f64; SLERP_RECORD]>,
+    times: Vec<f64>,
     bins: Vec<u32>,
 }
 
@@ -165,7 +180,7 @@ impl SlerpTable {
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
         let mut records = vec![[0.0; SLERP_RECORD]; times.len()];
         let bins = slerp_table_build(times, quats, records.as_flattened_mut())?;
-        Ok(SlerpTable { records, bins })
+        Ok(SlerpTable { records, times: times.to_vec(), bins })
     }
 
     /// The number of keyframes.
@@ -183,7 +198,7 @@ impl SlerpTable {
     /// Keyframe time `i`.
     #[must_use]
     pub fn time(&self, i: usize) -> f64 {
-        self.records[i][7]
+        self.times[i]
     }
 
     /// Keyframe quaternion `i` (as given to [`SlerpTable::new`]).
@@ -211,7 +226,7 @@ impl SlerpTable {
     /// a galloping search from their bucket in the segment index. Parallel over
     /// queries above [`batch::PAR_THRESHOLD`].
     pub fn eval(&self, t: &[f64], out: &mut [f64]) -> Result<()> {
-        slerp_table_eval(self.records.as_flattened(), &self.bins, t, out)
+        slerp_table_eval(self.records.as_flattened(), &self.times, &self.bins, t, out)
     }
 }
 
@@ -309,11 +324,11 @@ mod tests {
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
         assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
-        slerp_table_eval(&rec, &[], &rev, &mut c).unwrap();
+        slerp_table_eval(&rec, &times, &[], &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
-        slerp_table_eval(&rec, &slerp_table_index(&rec), &rev, &mut c).unwrap();
+        slerp_table_eval(&rec, &times, &slerp_table_index(&rec), &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
