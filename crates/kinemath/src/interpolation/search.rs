@@ -75,40 +75,13 @@ impl Knots for Strided<'_> {
     }
 }
 
-/// Plain keyframe times with one record of `stride` numbers per keyframe, of which
-/// a query in segment `i` reads record `i` only (its times come from `times`): the
-/// search runs over the compact times, and a random query misses the cache on its
-/// record and the times around it, not on a second record.
-pub(super) struct TimedRecords<'a> {
-    pub(super) times: &'a [f64],
-    pub(super) records: &'a [f64],
-    pub(super) stride: usize,
-}
-
-impl Knots for TimedRecords<'_> {
-    #[inline(always)]
-    fn count(&self) -> usize {
-        self.times.len()
-    }
-    #[inline(always)]
-    fn at(&self, i: usize) -> f64 {
-        self.times[i]
-    }
-    #[inline(always)]
-    fn prefetch(&self, i: usize) {
-        // t_i, t_{i+1} and record i (which may straddle two lines)
-        let a = i * self.stride;
-        prefetch(&self.times[i]);
-        prefetch(&self.records[a]);
-        prefetch(&self.records[a + self.stride - 1]);
-    }
-}
-
-/// Plain keyframe times with per-keyframe payload arrays (`(data, width)`) that a
-/// query in segment `i` reads at `i` (and `i + 1`), for prefetching.
+/// Plain keyframe times with per-keyframe payload arrays `(data, width, rows)`:
+/// a query in segment `i` reads `rows` rows of `width` numbers from row `i` (for
+/// prefetching). The search reads the compact times only, so a random query misses
+/// the cache on the rows it uses, not on other rows' times.
 pub(super) struct Keyed<'a, const P: usize> {
     pub(super) times: &'a [f64],
-    pub(super) payload: [(&'a [f64], usize); P],
+    pub(super) payload: [(&'a [f64], usize, usize); P],
 }
 
 impl<const P: usize> Knots for Keyed<'_, P> {
@@ -123,9 +96,9 @@ impl<const P: usize> Knots for Keyed<'_, P> {
     #[inline(always)]
     fn prefetch(&self, i: usize) {
         prefetch(&self.times[i]);
-        for (data, w) in self.payload {
+        for (data, w, rows) in self.payload {
             let a = i * w;
-            let b = ((i + 2) * w).min(data.len()) - 1;
+            let b = ((i + rows) * w).min(data.len()) - 1;
             prefetch(&data[a]);
             prefetch(&data[b]);
         }

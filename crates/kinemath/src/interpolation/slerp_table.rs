@@ -2,7 +2,7 @@
 //! over caller-provided buffers ([`slerp_table_build`], [`slerp_table_eval`]) and
 //! the one-shot evaluation without a table ([`slerp_keyframes`]).
 
-use super::search::{for_queries_staged, segment_index, Cursor, Keyed, Strided, TimedRecords};
+use super::search::{for_queries_staged, segment_index, Cursor, Keyed, Strided};
 use super::{check_keyframes, quat_at, relative_rotvec};
 use crate::batch::{self, arr};
 use crate::error::{Error, Result};
@@ -109,7 +109,7 @@ pub fn slerp_table_eval(
             times.len()
         )));
     }
-    let knots = TimedRecords { times, records: table, stride: SLERP_RECORD };
+    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 1)] };
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
@@ -237,7 +237,7 @@ impl SlerpTable {
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    let knots = Keyed { times, payload: [(quats, 4)] };
+    let knots = Keyed { times, payload: [(quats, 4, 2)] };
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
