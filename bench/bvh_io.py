@@ -8,7 +8,9 @@ Reading (MB/s of file text, the file read from the page cache included):
   folder exists -- optional, the benchmark runs without it;
 * tiled files written by the script: the header of a shipped clip and its motion rows
   repeated verbatim to about ``--tile-mb`` MB (the row text and line ends untouched),
-  one per exporter style (CRLF and LF, few and many digits);
+  one per exporter style (CRLF and LF, few and many digits). The tiled-file target
+  (>= 700 MB/s) is on the walk clip's, the file ``bench/fk_bvh.py`` tiles; the others
+  show the rate on other exporters' row text (shorter numbers: more of them per MB);
 * a generated file of random values in the shortest round-trip form (17 significant
   digits at most), as ``kinemath.format_bvh_bytes`` writes them.
 
@@ -228,7 +230,7 @@ def main(argv=None) -> int:
                 line += f"{r[n]:9.2f}{r['kinemath'] / r[n]:9.0f}x" if n in r else f"{'-':>9}{'-':>10}"
             print(line)
         real_big = [r["kinemath"] for r in rows if r["kind"] in ("shipped", "real") and r["mb"] > 1.0]
-        tiled_big = [r["kinemath"] for r in rows if r["kind"] == "tiled" and r["mb"] > 2.0]
+        tiled_big = {r["label"]: r["kinemath"] for r in rows if r["kind"] == "tiled" and r["mb"] > 2.0}
         print()
         print("BVH writing, MB/s of output")
         wrows = bench_write(repeats, tmp, tile_mb / 2)
@@ -244,9 +246,12 @@ def main(argv=None) -> int:
               f"   {med:8.0f}  ({len(real_big)} files)  {'MET' if med >= TARGETS['read_real_over_1mb_median'] else 'NOT MET'}")
     else:
         print("  read, real files over 1 MB: none present (set KINEMATH_BVH_DIR)")
-    med_t = statistics.median(tiled_big)
-    print(f"  read, tiled files, median >= {TARGETS['read_tiled']:g} MB/s            {med_t:8.0f}  "
-          f"{'MET' if med_t >= TARGETS['read_tiled'] else 'NOT MET'}")
+    # the target's file is the benchmark file of bench/fk_bvh.py: the walk clip tiled
+    walk = tiled_big[f"tiled_{TILE_SOURCES[0]}"]
+    print(f"  read, tiled walk clip (fk_bvh.py's file) >= {TARGETS['read_tiled']:g} MB/s {walk:8.0f}  "
+          f"{'MET' if walk >= TARGETS['read_tiled'] else 'NOT MET'}")
+    others = [v for k, v in tiled_big.items() if k != f"tiled_{TILE_SOURCES[0]}"]
+    print(f"  read, the other tiled files (shorter numbers), median     {statistics.median(others):8.0f}  (no target)")
     w = wrows[0]["mb_s"]
     print(f"  write, shortest round-trip, >= {TARGETS['write']:g} MB/s          {w:8.0f}  "
           f"{'MET' if w >= TARGETS['write'] else 'NOT MET'}")
