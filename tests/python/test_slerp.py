@@ -119,6 +119,22 @@ def test_spline_large_vs_scipy():
         assert_rate_close(k(tq, order), s(tq, order), rtol=1e-10)
 
 
+@pytest.mark.parametrize("n", [2, 3, 1000])
+def test_slerp_table_rows_are_cache_lines(n):
+    """Each keyframe record of the table starts on a 64-byte boundary (one cache line
+    per record), whatever the allocator returned, and the table reads back the
+    keyframes given."""
+    rng = np.random.default_rng(n)
+    times = np.cumsum(rng.uniform(0.5, 1.5, n))
+    q = random_quats(n, n)
+    for _ in range(4):  # several allocations, at different offsets
+        table = kinemath._core.SlerpTable(times, q).table
+        assert table.shape == (n, 8) and table.flags.c_contiguous and not table.flags.writeable
+        assert table.ctypes.data % 64 == 0
+        np.testing.assert_array_equal(table[:, 7], times)
+        np.testing.assert_array_equal(table[:, :4], q)
+
+
 def test_slerp_two_keyframes_closed_form():
     # q(t) = sin((1-a) phi)/sin(phi) q0 + sin(a phi)/sin(phi) q1, a = (t - t0)/(t1 - t0)
     q = random_quats(2, 6)
