@@ -227,6 +227,20 @@ def test_blend_kernel_against_scipy_slerp():
         _core.motion_blend(q0, t0, q1, t1, w[:6])
 
 
+def test_blend_kernel_many_blocks_against_scipy():
+    # 3,000 frames x 25 joints: many frame blocks, run in parallel, each reading its
+    # consecutive frames of both poses in place
+    f, j = 3000, 25
+    q0, q1 = random_quats((f, j), seed=7), random_quats((f, j), seed=8)
+    t0, t1 = np.random.default_rng(2).normal(size=(2, f, j, 3))
+    w = np.random.default_rng(3).uniform(-0.5, 1.5, f)
+    q, t = _core.motion_blend(q0, t0, q1, t1, w)
+    r0, r1 = SR.from_quat(q0.reshape(-1, 4)), SR.from_quat(q1.reshape(-1, 4))
+    want = r0 * SR.from_rotvec((r0.inv() * r1).as_rotvec() * np.repeat(w, j)[:, None])
+    assert_same_rotation(q.reshape(-1, 4), want.as_quat(), atol=1e-14)
+    np.testing.assert_allclose(t, t0 + (t1 - t0) * w[:, None, None], rtol=0, atol=1e-14)
+
+
 def test_resample_kernel_frame_grid():
     # 4 frames 0.1 s apart at 25 fps: frames at 0, 0.04, 0.08, ..., 0.28 s (8 frames)
     q = np.ascontiguousarray(np.broadcast_to(axis_angle_quat([0, 0, 1], np.arange(4.0))[:, None], (4, 2, 4)))

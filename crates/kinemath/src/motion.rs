@@ -100,7 +100,8 @@ pub fn interpolate_joint(q0: &Quat, t0: &Vec3, q1: &Quat, t1: &Vec3, w: f64) -> 
 /// Output frame `k` (of `q_out`: `F * J * 4`, `t_out`: `F * J * 3`) interpolates frame
 /// `i` of pose `a` and frame `j` of pose `b` at weight `w`, for `(i, j, w) = at(k)`,
 /// every joint as [`interpolate_joint`]. The frames of a block are gathered into
-/// contiguous buffers and run through [`interpolation::slerp_batch`] and
+/// contiguous buffers (unless they are consecutive frames of both poses already, as
+/// in a blend) and run through [`interpolation::slerp_batch`] and
 /// [`interpolation::lerp_batch`]; blocks ([`batch::for_frame_blocks`]) run in
 /// parallel for large outputs.
 fn interpolate_frames<F>(
@@ -122,16 +123,35 @@ fn interpolate_frames<F>(
         |bf| q_out.chunks_mut(4 * joints * bf).zip(t_out.chunks_mut(3 * joints * bf)),
         |first, (q, t): (&mut [f64], &mut [f64])| {
             let nf = q.len() / (4 * joints);
+            let mut w = Vec::with_capacity(nf * joints);
+            let (i0, j0, _) = at(first);
+            let mut consecutive = true; // output frames k take frames i0 + k, j0 + k (a blend)
+            for k in 0..nf {
+                let (i, j, wk) = at(first + k);
+                consecutive &= i == i0 + k && j == j0 + k;
+                w.resize(w.len() + joints, wk);
+            }
+            // frames `first..first + count` of a pose buffer of `per_frame` numbers a frame
+            fn frames(x: &[f64], per_frame: usize, first: usize, count: usize) -> &[f64] {
+                &x[per_frame * first..per_frame * (first + count)]
+            }
+            let (jq, jt) = (4 * joints, 3 * joints);
+            if consecutive {
+                // the inputs as they are: no gathering
+                let (qa, qb) = (frames(a.0, jq, i0, nf), frames(b.0, jq, j0, nf));
+                let (ta, tb) = (frames(a.1, jt, i0, nf), frames(b.1, jt, j0, nf));
+                interpolation::slerp_batch(qa, qb, &w, q, true).expect("block lengths match");
+                interpolation::lerp_batch(ta, tb, &w, t).expect("block lengths match");
+                return;
+            }
             let (mut qa, mut qb) = (Vec::with_capacity(q.len()), Vec::with_capacity(q.len()));
             let (mut ta, mut tb) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
-            let mut w = Vec::with_capacity(nf * joints);
             for k in first..first + nf {
-                let (i, j, wk) = at(k);
-                qa.extend_from_slice(&a.0[4 * joints * i..4 * joints * (i + 1)]);
-                ta.extend_from_slice(&a.1[3 * joints * i..3 * joints * (i + 1)]);
-                qb.extend_from_slice(&b.0[4 * joints * j..4 * joints * (j + 1)]);
-                tb.extend_from_slice(&b.1[3 * joints * j..3 * joints * (j + 1)]);
-                w.resize(w.len() + joints, wk);
+                let (i, j, _) = at(k);
+                qa.extend_from_slice(frames(a.0, jq, i, 1));
+                ta.extend_from_slice(frames(a.1, jt, i, 1));
+                qb.extend_from_slice(frames(b.0, jq, j, 1));
+                tb.extend_from_slice(frames(b.1, jt, j, 1));
             }
             interpolation::slerp_batch(&qa, &qb, &w, q, true).expect("block lengths match");
             interpolation::lerp_batch(&ta, &tb, &w, t).expect("block lengths match");
