@@ -36,7 +36,6 @@ fn keyframes<'a>(times: &'a Arr<'_>, quat: &'a Arr<'_>) -> PyResult<(usize, &'a 
     Ok((n, slice(times, "times")?, slice(quat, "quat")?))
 }
 
-/// Marks a private array read-only before handing it to Python.
 /// A new `(n, SLERP_RECORD)` float64 array whose rows start on 64-byte boundaries
 /// (a view into an array one cache line longer), so that each 64-byte record is
 /// one cache line: a random query reads one line of the table, not two (measured
@@ -52,6 +51,7 @@ fn aligned_records(py: Python<'_>, n: usize) -> PyResult<Bound<'_, PyArrayDyn<f6
     Ok(view.cast_into::<PyArrayDyn<f64>>()?)
 }
 
+/// Marks a private array read-only before handing it to Python.
 fn freeze(a: &Bound<'_, PyArrayDyn<f64>>) -> PyResult<()> {
     a.getattr("flags")?.setattr("writeable", false)
 }
@@ -128,7 +128,9 @@ fn interpolation_slerp_keyframes<'py>(
 /// query times `(...)` to give quaternions `(..., 4)`. Holds one read-only numpy
 /// array `table (N, 8)` of keyframe records `[qx, qy, qz, qw, rx, ry, rz, t]`:
 /// `quat = table[:, :4]`, `rotvecs = table[:-1, 4:7]` (scipy's `Slerp.rotvecs`),
-/// `times = table[:, 7]`. The input arrays are not referenced afterwards.
+/// `times = table[:, 7]`, its rows on 64-byte boundaries ([`aligned_records`]); and
+/// a compact copy of the times for the search, and the bucket index. The input
+/// arrays are not referenced afterwards.
 #[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
 struct PySlerpTable {
     table: Py<PyArrayDyn<f64>>,
