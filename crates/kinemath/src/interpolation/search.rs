@@ -369,6 +369,11 @@ where
         .collect()
 }
 
+/// The bucket index over the knots `times` ([`Cursor`]'s `bins`): `n` buckets of
+/// equal width `(t_last - t_0) / n`, bucket `b` holding the segment `i` with
+/// `t_i <= edge_b < t_{i+1}` of its left edge. A hint for the search only: a query
+/// starts from its bucket's segment and corrects from there.
+/// Empty for fewer than 2 or more than `u32::MAX` knots.
 pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
     let n = times.count();
     if n < 2 || n > u32::MAX as usize {
