@@ -7,7 +7,7 @@ use crate::{
 };
 use kinemath::euler::{self, EulerSeq};
 use kinemath::rotation;
-use kinemath::{Quat, Vec3};
+use kinemath::{rotvec, Quat, Vec3};
 use numpy::ndarray::IxDyn;
 use numpy::{
     IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
@@ -23,16 +23,6 @@ small_kernel_fn!(
     rotation_from_quat(quat: [4]; scalar_first: Flag) -> [4],
     move |i, o| rotation::from_quat_batch(i, o, scalar_first.0)
 );
-
-// `rotation_to_quat`, `rotation_to_matrix`, `rotation_to_rotvec`, `rotation_to_mrp` and
-// `rotation_magnitude` are the general paths of the conversions of [`RotationBase`]
-// (its methods call them; they are not registered in the module).
-small_kernel_fn!(
-    rotation_to_quat(quat: [4]; canonical: Flag, scalar_first: Flag) -> [4],
-    move |i, o| rotation::to_quat_batch(i, o, canonical.0, scalar_first.0)
-);
-
-small_kernel_fn!(rotation_to_matrix(quat: [4]) -> [3, 3], rotation::to_matrix_batch);
 
 small_kernel_fn!(
     rotation_from_matrix(matrix: [3, 3]; assume_valid: Flag) -> [4],
@@ -50,14 +40,7 @@ fn rotation_from_rotvec<'py>(py: Python<'py>, rotvec: &Bound<'py, PyAny>, scale:
     unary(py, &rotvec.extract()?, "rot_vec", &[3], &[4], kernel)
 }
 
-small_kernel_fn!(
-    rotation_to_rotvec(quat: [4]; scale: f64) -> [3],
-    move |i, o| rotation::to_rotvec_batch(i, o, scale)
-);
-
 small_kernel_fn!(rotation_from_mrp(mrp: [3]) -> [4], rotation::from_mrp_batch);
-
-small_kernel_fn!(rotation_to_mrp(quat: [4]) -> [3], rotation::to_mrp_batch);
 
 /// A 0-d angle array stands for one angle when the sequence has one axis.
 fn angles_view<'py>(py: Python<'py>, angles: Arr<'py>, k: usize) -> PyResult<Arr<'py>> {
@@ -193,18 +176,6 @@ small_kernel_fn!(
     rotation_apply(quat: [4], vectors: [3]; inverse: Flag) -> [3],
     move |a, b, o| rotation::apply_batch(a, b, o, inverse.0)
 );
-
-/// Rotation angles: `(...)` for quaternions `(..., 4)`, and for one quaternion `(4,)` a
-/// `numpy.float64` (the scalar `Rotation.magnitude` returns, without a 0-d array).
-fn rotation_magnitude<'py>(
-    py: Python<'py>,
-    quat: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(q) = small::<4>(quat, &[4]) {
-        return one_number(py, |o| rotation::magnitude_batch(&q, o));
-    }
-    Ok(unary(py, &quat.extract()?, "quat", &[4], &[], rotation::magnitude_batch)?.into_any())
-}
 
 /// The one number a kernel writes for single operands, as a `numpy.float64`.
 fn one_number<'py>(
@@ -364,6 +335,22 @@ impl RotationBase {
     fn single(&self, py: Python<'_>) -> Option<Quat> {
         small::<4>(self.quat.as_ref()?.bind(py), &[4])
     }
+
+    /// A conversion to `N` numbers of shape `tout` per rotation: for a single rotation
+    /// `one` (the element function) into a new `tout` array, else `batch` over the
+    /// quaternions `(..., 4)` into `(..., *tout)`.
+    fn convert<'py, const N: usize>(
+        &self,
+        py: Python<'py>,
+        tout: &[usize],
+        one: impl FnOnce(&Quat) -> [f64; N],
+        batch: impl FnOnce(&[f64], &mut [f64]) -> kinemath::Result<()> + Send,
+    ) -> Out<'py> {
+        if let Some(q) = self.single(py) {
+            return Ok(filled_array(py, tout, &one(&q)));
+        }
+        unary(py, &self.quat(py)?.extract()?, "quat", &[4], tout, batch)
+    }
 }
 
 #[pymethods]
@@ -426,10 +413,13 @@ impl RotationBase {
     #[pyo3(signature = (canonical=Flag(false), *, scalar_first=Flag(false)))]
     #[pyo3(text_signature = "(self, canonical=False, *, scalar_first=False)")]
     fn as_quat<'py>(&self, py: Python<'py>, canonical: Flag, scalar_first: Flag) -> Out<'py> {
-        if let Some(q) = self.single(py) {
-            return Ok(filled_array(py, &[4], &rotation::to_quat(&q, canonical.0, scalar_first.0)));
-        }
-        rotation_to_quat(py, &self.quat(py)?, canonical, scalar_first)
+        let (c, s) = (canonical.0, scalar_first.0);
+        self.convert(
+            py,
+            &[4],
+            |q| rotation::to_quat(q, c, s),
+            move |i, o| rotation::to_quat_batch(i, o, c, s),
+        )
     }
 
     /// The rotation matrices, shape ``(..., 3, 3)`` (acting on column vectors).
@@ -444,7 +434,7 @@ impl RotationBase {
     ///        [ 0.,  0.,  1.]])
     #[pyo3(text_signature = "(self)")]
     fn as_matrix<'py>(&self, py: Python<'py>) -> Out<'py> {
-        rotation_to_matrix(py, &self.quat(py)?)
+        self.convert(py, &[3, 3], rotation::to_matrix, rotation::to_matrix_batch)
     }
 
     /// Rotation vectors (angle in ``[0, pi]`` times the unit axis), shape ``(..., 3)``;
@@ -461,11 +451,12 @@ impl RotationBase {
     #[pyo3(text_signature = "(self, degrees=False)")]
     fn as_rotvec<'py>(&self, py: Python<'py>, degrees: Flag) -> Out<'py> {
         let scale = if degrees.0 { RAD } else { 1.0 };
-        if let Some(q) = self.single(py) {
-            let r = kinemath::rotvec::from_quat(&q);
-            return Ok(filled_array(py, &[3], &[r[0] * scale, r[1] * scale, r[2] * scale]));
-        }
-        rotation_to_rotvec(py, &self.quat(py)?, scale)
+        self.convert(
+            py,
+            &[3],
+            |q| rotvec::from_quat(q).map(|x| x * scale),
+            move |i, o| rotation::to_rotvec_batch(i, o, scale),
+        )
     }
 
     /// Modified Rodrigues parameters ``n tan(angle / 4)`` with ``|p| <= 1``, shape
@@ -479,7 +470,7 @@ impl RotationBase {
     /// array([1., 0., 0.])
     #[pyo3(text_signature = "(self)")]
     fn as_mrp<'py>(&self, py: Python<'py>) -> Out<'py> {
-        rotation_to_mrp(py, &self.quat(py)?)
+        self.convert(py, &[3], rotvec::quat_to_mrp, rotation::to_mrp_batch)
     }
 
     /// Euler angles in a 3-axis sequence, shape ``(..., 3)``.
@@ -541,6 +532,10 @@ impl RotationBase {
     /// np.float64(3.0)
     #[pyo3(text_signature = "(self)")]
     fn magnitude<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rotation_magnitude(py, &self.quat(py)?)
+        if let Some(q) = self.single(py) {
+            return f64_scalar(py, rotation::magnitude(&q)); // a numpy.float64, as scipy's
+        }
+        let quat: Arr = self.quat(py)?.extract()?;
+        Ok(unary(py, &quat, "quat", &[4], &[], rotation::magnitude_batch)?.into_any())
     }
 }

@@ -388,17 +388,18 @@ pub fn to_quat_batch(
     }
 }
 
-/// Quaternions to row-major rotation matrices (9 numbers each).
+/// The rotation matrix of the unit quaternion `q` ([`quaternion::to_matrix`]),
+/// row-major: the layout of `Rotation.as_matrix`.
+#[must_use]
+#[inline(always)]
+pub fn to_matrix(q: &Quat) -> [f64; 9] {
+    let m = quaternion::to_matrix(q);
+    [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
+}
+
+/// [`to_matrix`] of every quaternion (9 numbers each, row-major).
 pub fn to_matrix_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
-    map::<4, 9, _>(
-        input,
-        out,
-        #[inline(always)]
-        |q| {
-            let m = quaternion::to_matrix(q);
-            [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]]
-        },
-    )
+    inline_map!(map::<4, 9>(input, out, to_matrix))
 }
 
 #[inline(always)]
