@@ -1,5 +1,6 @@
 //! Bindings of the rotation kernels used by `kinemath.Rotation`: `rotation_op` runs
-//! `kinemath::rotation::op_batch` (or `rotation::op`).
+//! `kinemath::rotation::op_batch` (or `rotation::op`), and [`RotationBase`], the
+//! compiled base class of `Rotation`, holds its state and its conversions.
 
 use crate::{
     broadcast_call, f64_scalar, filled_array, group_means, leading, new_array, number, read_small,
