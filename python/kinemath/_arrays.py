@@ -16,9 +16,10 @@ import numpy as np
 from kinemath import _core
 
 _REAL_KINDS = frozenset("fiub")
-# numpy's native float64 descriptor, a singleton: `x.dtype is _FLOAT64` is the fast
-# test (another byte order or metadata takes the general path)
+# numpy's native float64 and int64 descriptors, singletons: `x.dtype is _FLOAT64` is
+# the fast test (another byte order or metadata takes the general path)
 _FLOAT64 = np.dtype(np.float64)
+INT64 = np.dtype(np.int64)
 
 
 def as_float_array(x, name: str) -> np.ndarray:

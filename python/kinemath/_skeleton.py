@@ -16,19 +16,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinemath import _core
-from kinemath._arrays import as_float_array
+from kinemath._arrays import INT64, as_float_array
 from kinemath._rotation import Rotation, _raw
 
 __all__ = ["Skeleton", "forward_kinematics", "local_from_global"]
 
 
-_INT64 = np.dtype(np.int64)
-
-
 def _parents_array(parents) -> np.ndarray:
     """``parents`` as a contiguous int64 array, for the kernels that check its order
     themselves (``skeleton::check_parents`` in the core)."""
-    if type(parents) is np.ndarray and parents.dtype is _INT64 and parents.ndim == 1 and parents.flags.c_contiguous:
+    if type(parents) is np.ndarray and parents.dtype is INT64 and parents.ndim == 1 and parents.flags.c_contiguous:
         return parents
     p = np.asarray(parents)
     if p.ndim != 1 or (p.size and p.dtype.kind not in "iu"):
