@@ -76,9 +76,11 @@ impl Knots for Strided<'_> {
 }
 
 /// Plain keyframe times with per-keyframe payload arrays `(data, width, rows)`:
-/// a query in segment `i` reads `rows` rows of `width` numbers from row `i` (for
-/// prefetching). The search reads the compact times only, so a random query misses
-/// the cache on the rows it uses, not on other rows' times.
+/// rows of `width` numbers, of which `rows` from row `i` are prefetched for a query
+/// whose search starts at segment `i` (what it reads there, and from the next
+/// segment when that is where it ends up). The search reads the compact times
+/// only, so a random query misses the cache on the rows it uses, not on other rows'
+/// times.
 pub(super) struct Keyed<'a, const P: usize> {
     pub(super) times: &'a [f64],
     pub(super) payload: [(&'a [f64], usize, usize); P],
@@ -371,25 +373,41 @@ where
 
 /// The bucket index over the knots `times` ([`Cursor`]'s `bins`): `n` buckets of
 /// equal width `(t_last - t_0) / n`, bucket `b` holding the segment `i` with
-/// `t_i <= edge_b < t_{i+1}` of its left edge. A hint for the search only: a query
-/// starts from its bucket's segment and corrects from there.
+/// `t_i <= edge_b < t_{i+1}` of its left edge `edge_b` (where a knot is within
+/// rounding of an edge, possibly the segment before). A hint for the search only: a
+/// query starts from its bucket's segment and corrects from there.
 /// Empty for fewer than 2 or more than `u32::MAX` knots.
+///
+/// Built without a merge's unpredictable branches: each knot `i` writes `i` into the
+/// first bucket whose left edge is past it (the bucket after its own; a later knot
+/// in the same bucket overwrites it), then a running maximum carries each segment
+/// into the buckets after it that no knot wrote.
 pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
     let n = times.count();
     if n < 2 || n > u32::MAX as usize {
         return Vec::new();
     }
-    let (t0, span) = (times.at(0), times.at(n - 1) - times.at(0));
-    let edge = |b: usize| t0 + span * (b as f64 / n as f64);
-    // Each chunk of buckets finds its first segment by bisection, then merges.
+    let (t0, scale) = (times.at(0), n as f64 / (times.at(n - 1) - times.at(0)));
+    // The bucket after the one that holds t (nondecreasing in t; saturating cast).
+    let after = |t: f64| ((t - t0) * scale) as usize + 1;
+    // Each chunk of buckets takes the knots that write into it, found by bisection.
     let fill = |first: usize, out: &mut [u32]| {
-        let mut seg = (partition_from(times, 0, |x| x <= edge(first)).max(1) - 1).min(n - 2);
-        for (k, o) in out.iter_mut().enumerate() {
-            let e = edge(first + k);
-            while seg < n - 2 && times.at(seg + 1) <= e {
-                seg += 1;
+        let end = first + out.len();
+        let mut i = partition_from(times, 0, |x| after(x) < first);
+        // The last knot that writes before the chunk: the segment of its first bucket
+        // unless a knot writes there.
+        let mut seg = i.saturating_sub(1);
+        while i < n {
+            let b = after(times.at(i));
+            if b >= end {
+                break;
             }
-            *o = seg as u32;
+            out[b - first] = i as u32;
+            i += 1;
+        }
+        for o in out.iter_mut() {
+            seg = seg.max(*o as usize);
+            *o = seg.min(n - 2) as u32;
         }
     };
     let mut bins = vec![0u32; n];
@@ -419,5 +437,71 @@ mod tests {
                 assert_eq!(partition_from(&s, g, |x| x < t), a.partition_point(|&x| x < t));
             }
         }
+    }
+
+    /// The segment of each bucket's left edge by `partition_point` (the exact
+    /// merge the index stands for).
+    fn edge_segments(times: &[f64]) -> Vec<usize> {
+        let n = times.len();
+        let (t0, span) = (times[0], times[n - 1] - times[0]);
+        (0..n)
+            .map(|b| {
+                let e = t0 + span * (b as f64 / n as f64);
+                (times.partition_point(|&x| x <= e).max(1) - 1).min(n - 2)
+            })
+            .collect()
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn segment_index_is_the_edge_segment_within_one(
+            gaps in proptest::collection::vec(1e-3f64..3.0, 1..3 * batch::CHUNK),
+            t0 in -1e3f64..1e3,
+            clusters in proptest::collection::vec(0usize..3 * batch::CHUNK, 0..4),
+        ) {
+            // Uneven gaps, with some clusters of 200 near-equal knots.
+            let mut gaps = gaps;
+            for c in clusters {
+                for g in gaps.iter_mut().skip(c).take(200) {
+                    *g *= 1e-6;
+                }
+            }
+            let times: Vec<f64> = std::iter::once(t0)
+                .chain(gaps.iter().scan(t0, |t, g| {
+                    *t += g;
+                    Some(*t)
+                }))
+                .collect();
+            let bins = segment_index(times.as_slice());
+            let exact = edge_segments(&times);
+            proptest::prop_assert_eq!(bins.len(), times.len());
+            for (b, (&h, &e)) in bins.iter().zip(&exact).enumerate() {
+                proptest::prop_assert!((h as usize).abs_diff(e) <= 1, "bucket {}: {} vs {}", b, h, e);
+            }
+            let off = bins.iter().zip(&exact).filter(|&(&h, &e)| h as usize != e).count();
+            proptest::prop_assert!(off <= 2 + times.len() / 100, "{} of {} buckets off", off, times.len());
+        }
+    }
+
+    #[test]
+    fn segment_index_of_even_and_edge_knots() {
+        // Knots on the bucket edges (integers), and knots halfway between them.
+        for n in [2, 3, 10, 3 * batch::CHUNK + 7] {
+            for shift in [0.0, 0.5] {
+                let times: Vec<f64> = (0..n)
+                    .map(|i| if i == 0 || i == n - 1 { i as f64 } else { i as f64 + shift })
+                    .collect();
+                let bins = segment_index(times.as_slice());
+                let exact = edge_segments(&times);
+                for (b, (&h, &e)) in bins.iter().zip(&exact).enumerate() {
+                    assert!(
+                        (h as usize).abs_diff(e) <= 1,
+                        "n {n} shift {shift} bucket {b}: {h} vs {e}"
+                    );
+                }
+                assert_eq!((bins[0], bins[n - 1] as usize), (0, (n - 2).min(exact[n - 1])));
+            }
+        }
+        assert!(segment_index([1.0].as_slice()).is_empty());
     }
 }

@@ -109,7 +109,9 @@ pub fn slerp_table_eval(
             times.len()
         )));
     }
-    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 1)] };
+    // A query reads one record; its bucket's segment or the next one is about as
+    // likely, so both are prefetched.
+    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 2)] };
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
