@@ -125,18 +125,17 @@ fn bvh_write<'py>(
         });
     }
     let frames = count(&values, "values", "F", &[c])?;
-    let mut b = Bvh {
-        joints,
-        frame_time,
-        frames,
-        motion: slice(&values, "values")?.to_vec(),
-        name_encoding,
-    };
+    let mut b =
+        Bvh { joints, frame_time, frames, motion: slice(&values, "values")?, name_encoding };
     b.name_encoding = b.written_name_encoding();
     b.validate().map_err(to_py_err)?;
     let opts = WriteOptions { decimals };
-    let bytes = py.detach(|| bvh::write_bytes(&b, &opts));
-    Ok(PyBytes::new(py, &bytes))
+    let parts = py.detach(|| bvh::write_bytes_parts(&b, &opts));
+    // The parts go straight into the bytes object (no joined copy in between).
+    PyBytes::new_with(py, parts.len(), |out| {
+        py.detach(|| parts.copy_to(out));
+        Ok(())
+    })
 }
 
 /// The channels of each joint from their labels, and their total count.

@@ -181,8 +181,11 @@ pub struct Joint {
 /// A BVH file: hierarchy and motion. [`parse`] returns values that pass
 /// [`Bvh::validate`], and for those `parse(write(&bvh, &WriteOptions::default()))`
 /// gives back an identical `Bvh`.
+///
+/// The motion is any storage that reads as a slice: [`parse`] returns a
+/// `Vec<f64>`; a `Bvh<&[f64]>` writes a caller's values without copying them.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Bvh {
+pub struct Bvh<M = Vec<f64>> {
     /// All joints, end sites included, in file order (a depth-first pre-order of the
     /// forest, roots in file order), so every parent comes before its children.
     pub joints: Vec<Joint>,
@@ -193,7 +196,7 @@ pub struct Bvh {
     /// `frames * num_channels()` values, row-major: one row per frame, the columns are
     /// the channels of all joints in joint order, each joint's in channel order.
     /// Positions in file units, angles in degrees.
-    pub motion: Vec<f64>,
+    pub motion: M,
     /// How the names are stored in the file: UTF-8, or Latin-1 when the file's names
     /// are not valid UTF-8. [`write_bytes`] encodes the names this way.
     pub name_encoding: NameEncoding,
@@ -233,7 +236,7 @@ pub struct WriteOptions {
 /// pathologically deep chains.
 const MAX_INDENT: usize = 64;
 
-impl Bvh {
+impl<M: AsRef<[f64]>> Bvh<M> {
     /// The total number of channels (the width of a motion row).
     #[must_use]
     pub fn num_channels(&self) -> usize {
@@ -281,9 +284,9 @@ impl Bvh {
     pub fn local_pose(&self) -> (Vec<Quat>, Vec<Vec3>) {
         let nch = self.num_channels();
         assert!(
-            self.frames.checked_mul(nch) == Some(self.motion.len()),
+            self.frames.checked_mul(nch) == Some(self.motion.as_ref().len()),
             "Bvh::local_pose: motion has {} values, expected frames ({}) * channels ({nch})",
-            self.motion.len(),
+            self.motion.as_ref().len(),
             self.frames
         );
         let total = self
@@ -294,7 +297,7 @@ impl Bvh {
         let mut translations = vec![[0.0; 3]; total];
         decode_pose(
             &self.joints,
-            &self.motion,
+            self.motion.as_ref(),
             rotations.as_flattened_mut(),
             translations.as_flattened_mut(),
         )
@@ -361,14 +364,18 @@ impl Bvh {
             return bad(format!("end site {i} has children"));
         }
         let nch = self.num_channels();
-        if self.frames.checked_mul(nch) != Some(self.motion.len()) {
+        let motion = self.motion.as_ref();
+        if self.frames.checked_mul(nch) != Some(motion.len()) {
             return bad(format!(
                 "motion has {} values, expected frames ({}) * channels ({nch})",
-                self.motion.len(),
+                motion.len(),
                 self.frames
             ));
         }
-        if let Some(k) = self.motion.iter().position(|v| !v.is_finite()) {
+        // A vectorised test first; the position only when something is not finite.
+        let finite = |c: &[f64]| c.iter().fold(true, |all, v| all & v.is_finite());
+        if !motion.chunks(256).all(finite) {
+            let k = motion.iter().position(|v| !v.is_finite()).unwrap_or_default();
             return bad(format!("non-finite motion value at index {k}"));
         }
         if !(self.frame_time.is_finite() && self.frame_time >= 0.0) {
@@ -925,7 +932,7 @@ fn looks_generated(name: &str, parent: &str) -> bool {
 /// the mismatches until none is left; should that take more than a few rounds
 /// (contrived duplicate names), every end site is written with its name, which is
 /// always read back exactly.
-fn plain_end_sites(bvh: &Bvh, order: &[usize], as_end_site: &[bool]) -> Vec<bool> {
+fn plain_end_sites<M>(bvh: &Bvh<M>, order: &[usize], as_end_site: &[bool]) -> Vec<bool> {
     const ROUNDS: usize = 8;
     let joints = &bvh.joints;
     let parent_name = |j: usize| joints[j].parent.map_or("", |p| joints[p].name.as_str());
@@ -1605,7 +1612,19 @@ fn checked_rows(
 /// `format!("{v:.d$}")` writes them. Large motions are written in pieces of rows in
 /// parallel; the text does not depend on it.
 #[must_use]
-pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
+pub fn write<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> String {
+    let (mut out, pieces) = write_parts(bvh, opts);
+    out.reserve(pieces.iter().map(String::len).sum());
+    for piece in pieces {
+        out.push_str(&piece);
+    }
+    out
+}
+
+/// The text of [`write()`] in parts: the hierarchy and the motion header (with the
+/// frame rows too when they are few), then the frame rows in pieces written in
+/// parallel. Concatenated in order they are the text.
+fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, Vec<String>) {
     let nj = bvh.joints.len();
     let parent_of = |j: usize| bvh.joints[j].parent.filter(|&p| p < j);
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); nj];
@@ -1635,7 +1654,9 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     let written: Vec<usize> = order.iter().map(|&(j, _)| j).collect();
     let plain = plain_end_sites(bvh, &written, &as_end_site);
 
-    let mut out = String::with_capacity(64 * nj + 12 * bvh.motion.len() + 64);
+    let motion = bvh.motion.as_ref();
+    let in_head = if motion.len() < 2 * WRITE_PIECE_VALUES { motion.len() } else { 0 };
+    let mut out = String::with_capacity(64 * nj + 12 * in_head + 64);
     out.push_str("HIERARCHY\n");
     let indent = |out: &mut String, depth: usize| {
         out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)))
@@ -1693,30 +1714,26 @@ pub fn write(bvh: &Bvh, opts: &WriteOptions) -> String {
     out.push('\n');
 
     let nch = bvh.num_channels();
-    if let Some(full_rows) = bvh.motion.len().checked_div(nch) {
+    let mut pieces = Vec::new();
+    if let Some(full_rows) = motion.len().checked_div(nch) {
         let offsets = bvh.channel_offsets();
         let columns: Vec<usize> = written
             .iter()
             .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
             .collect();
-        let rows = &bvh.motion[..bvh.frames.min(full_rows) * nch];
+        let rows = &motion[..bvh.frames.min(full_rows) * nch];
         if rows.len() < 2 * WRITE_PIECE_VALUES {
             push_rows(&mut out, rows, nch, &columns, opts.decimals);
         } else {
-            // Pieces of whole rows written in parallel, then joined in order.
             let per = WRITE_PIECE_VALUES.div_ceil(nch) * nch;
-            let pieces = crate::batch::in_parallel(rows.chunks(per), |piece| {
+            pieces = crate::batch::in_parallel(rows.chunks(per), |piece| {
                 let mut s = String::with_capacity(12 * piece.len());
                 push_rows(&mut s, piece, nch, &columns, opts.decimals);
                 s
             });
-            out.reserve(pieces.iter().map(String::len).sum());
-            for piece in pieces {
-                out.push_str(&piece);
-            }
         }
     }
-    out
+    (out, pieces)
 }
 
 /// Frame rows with at least twice this many values are written in parallel pieces of
@@ -1748,11 +1765,65 @@ fn push_rows(
 /// is ASCII. `parse(&write_bytes(&bvh, &WriteOptions::default()))` is identical to
 /// `bvh`, names and [`Bvh::name_encoding`] included, whenever [`Bvh::validate`] passes.
 #[must_use]
-pub fn write_bytes(bvh: &Bvh, opts: &WriteOptions) -> Vec<u8> {
-    let text = write(bvh, opts);
-    match bvh.written_name_encoding() {
-        NameEncoding::Latin1 if !text.is_ascii() => latin1_bytes(&text),
-        _ => text.into_bytes(),
+pub fn write_bytes<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> Vec<u8> {
+    let parts = write_bytes_parts(bvh, opts);
+    let mut out = vec![0; parts.len()];
+    parts.copy_to(&mut out);
+    out
+}
+
+/// The bytes of [`write_bytes`] in parts, to be copied where they go without being
+/// joined first ([`BvhBytes::copy_to`]).
+#[must_use]
+pub fn write_bytes_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> BvhBytes {
+    let (head, rows) = write_parts(bvh, opts);
+    // Only the names can be outside ASCII, and they are in the head.
+    let head = match bvh.written_name_encoding() {
+        NameEncoding::Latin1 if !head.is_ascii() => latin1_bytes(&head),
+        _ => head.into_bytes(),
+    };
+    BvhBytes {
+        parts: std::iter::once(head).chain(rows.into_iter().map(String::into_bytes)).collect(),
+    }
+}
+
+/// The bytes of a BVH file in consecutive parts ([`write_bytes_parts`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BvhBytes {
+    parts: Vec<Vec<u8>>,
+}
+
+impl BvhBytes {
+    /// The number of bytes.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.parts.iter().map(Vec::len).sum()
+    }
+
+    /// Whether there are no bytes (never: a file has a header).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Copies the bytes into `out`, the parts in parallel when there are several.
+    ///
+    /// # Panics
+    /// If `out.len() != self.len()`.
+    pub fn copy_to(&self, out: &mut [u8]) {
+        assert_eq!(out.len(), self.len(), "BvhBytes::copy_to: wrong output length");
+        let mut rest = out;
+        let mut pairs = Vec::with_capacity(self.parts.len());
+        for p in &self.parts {
+            let (dst, tail) = rest.split_at_mut(p.len());
+            pairs.push((dst, p.as_slice()));
+            rest = tail;
+        }
+        if let [(dst, src)] = pairs.as_mut_slice() {
+            dst.copy_from_slice(src);
+        } else {
+            crate::batch::in_parallel(pairs.into_iter(), |(dst, src)| dst.copy_from_slice(src));
+        }
     }
 }
 

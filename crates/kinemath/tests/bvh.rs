@@ -885,6 +885,43 @@ fn latin1_names_are_read_and_written_byte_for_byte() {
 }
 
 #[test]
+fn large_motions_are_written_in_parts_from_borrowed_values() {
+    // Latin-1 names and enough frames for the rows to be written in several pieces.
+    let mut b = bvh::parse(&small_named(b"Ch\xE9st")).unwrap();
+    let nch = b.num_channels();
+    let frames = 3 * (1 << 16) / nch + 17;
+    let mut rng = XorShift(7);
+    b.motion = (0..frames * nch).map(|_| rng.uniform(-180.0, 180.0)).collect();
+    b.motion[5] = 0.25; // short and exact numbers among the full-precision ones
+    b.motion[6] = -0.0;
+    b.frames = frames;
+    let opts = WriteOptions::default();
+    let text = bvh::write(&b, &opts);
+    assert_eq!(
+        text.lines().count(),
+        text.lines().position(|l| l.starts_with("Frame Time")).unwrap() + 1 + frames
+    );
+    let owned = bvh::write_bytes(&b, &opts);
+    assert_eq!(owned, latin1(&text));
+    // The same file from a borrowed copy of the values, and from its parts.
+    let values = b.motion.clone();
+    let borrowed = Bvh {
+        joints: b.joints.clone(),
+        frame_time: b.frame_time,
+        frames,
+        motion: values.as_slice(),
+        name_encoding: b.name_encoding,
+    };
+    borrowed.validate().unwrap();
+    let parts = bvh::write_bytes_parts(&borrowed, &opts);
+    let mut joined = vec![0; parts.len()];
+    parts.copy_to(&mut joined);
+    assert_eq!(joined, owned);
+    assert_eq!(bvh::write_bytes(&borrowed, &opts), owned);
+    assert_identical(&bvh::parse(&joined).unwrap(), &b);
+}
+
+#[test]
 fn latin1_encoding_is_only_kept_where_the_reader_detects_it() {
     let mut b = bvh::parse(&small_named(b"Ch\xE9st")).unwrap();
     assert_eq!(b.written_name_encoding(), NameEncoding::Latin1);
