@@ -1159,6 +1159,29 @@ def test_latin1_names_round_trip_byte_for_byte(tmp_path):
     assert m.skeleton.copy().name_encoding == "latin-1"
 
 
+def test_long_motions_are_written_as_their_rows_repeated(tmp_path):
+    """A clip long enough to be written in parallel pieces (over 2**17 values) gives
+    the rows of the same clip written alone, repeated; Latin-1 names too."""
+    for m in (kinemath.read_bvh(kinemath.sample_bvh("bvh_anim_parser_sword_attack.bvh")),
+              kinemath.parse_bvh(_latin1_base(b"Caf\xe9 Br\xfcst"))):
+        k = -(-(3 << 16) // m.values.size) + 1
+        long = kinemath.Motion.concatenate([m] * k)
+        assert long.values.size > 3 << 16
+        short_bytes, long_bytes = kinemath.bvh.format_bvh_bytes(m), kinemath.bvh.format_bvh_bytes(long)
+        head, _, rows = short_bytes.partition(b"Frame Time:")
+        long_head, _, long_rows = long_bytes.partition(b"Frame Time:")
+        assert long_head == head.replace(f"Frames: {len(m)}".encode(), f"Frames: {len(long)}".encode())
+        time_line, _, rows = rows.partition(b"\n")
+        assert long_rows == time_line + b"\n" + rows * k
+        back = kinemath.parse_bvh(long_bytes)
+        assert back.skeleton.name_encoding == m.skeleton.name_encoding
+        np.testing.assert_array_equal(back.values.view(np.uint64), long.values.view(np.uint64))
+        out = tmp_path / "long.bvh"
+        long.write_bvh(out)
+        assert out.read_bytes() == long_bytes
+        assert long.to_bvh().encode("latin-1" if m.skeleton.name_encoding == "latin-1" else "utf-8") == long_bytes
+
+
 def test_utf8_file_with_latin1_looking_text_stays_utf8():
     m = kinemath.parse_bvh(_latin1_base("Café".encode()))
     assert m.skeleton.name_encoding == "utf-8" and m.skeleton.names[1] == "Café"
