@@ -221,25 +221,24 @@ pub fn forward_kinematics(
     }
     check_output(positions, 3 * j * f)?;
     check_output(rotations, 4 * j * f)?;
+    let offsets = offsets.as_chunks::<3>().0;
     let frame = |k: usize, pos: &mut [f64], rot: &mut [f64]| {
-        let lr = &local_rotations[4 * j * k..4 * j * (k + 1)];
-        let lt = local_translations.map_or(offsets, |t| &t[3 * j * k..3 * j * (k + 1)]);
-        for i in 0..j {
-            let r: Quat = [lr[4 * i], lr[4 * i + 1], lr[4 * i + 2], lr[4 * i + 3]];
-            let t = [lt[3 * i], lt[3 * i + 1], lt[3 * i + 2]];
-            let p = parents[i];
+        // Whole records: one bounds check per joint and record, not per number.
+        let lr = local_rotations[4 * j * k..4 * j * (k + 1)].as_chunks::<4>().0;
+        let lt = local_translations
+            .map_or(offsets, |t| t[3 * j * k..3 * j * (k + 1)].as_chunks::<3>().0);
+        let (rot, pos) = (rot.as_chunks_mut::<4>().0, pos.as_chunks_mut::<3>().0);
+        for (i, ((r, t), &p)) in lr.iter().zip(lt).zip(parents).enumerate() {
             if p < 0 {
-                rot[4 * i..4 * i + 4].copy_from_slice(&r);
-                pos[3 * i..3 * i + 3].copy_from_slice(&t);
+                rot[i] = *r;
+                pos[i] = *t;
             } else {
                 let p = p as usize;
-                let gp: Quat = [rot[4 * p], rot[4 * p + 1], rot[4 * p + 2], rot[4 * p + 3]];
-                let g = quaternion::mul(&gp, &r);
-                let d = quaternion::rotate(&gp, &t);
-                rot[4 * i..4 * i + 4].copy_from_slice(&g);
-                for c in 0..3 {
-                    pos[3 * i + c] = pos[3 * p + c] + d[c];
-                }
+                let gp = rot[p];
+                let d = quaternion::rotate(&gp, t);
+                let pp = pos[p];
+                rot[i] = quaternion::mul(&gp, r);
+                pos[i] = [pp[0] + d[0], pp[1] + d[1], pp[2] + d[2]];
             }
         }
     };
