@@ -625,27 +625,26 @@ pub fn decode_translations(
     let Some((nj, nch, _)) = decode_frames(joints, motion, translations, 3)? else {
         return Ok(());
     };
-    // Per joint: the column of the position channel of each axis.
+    // The offsets as a frame's template, and the (template index, column) of every
+    // position channel, which replace their components in each frame.
+    let template: Vec<f64> = joints.iter().flat_map(|j| j.offset).collect();
+    let mut positions: Vec<(usize, usize)> = Vec::new();
     let mut column = 0;
-    let positions: Vec<[Option<usize>; 3]> = joints
-        .iter()
-        .map(|j| {
-            let mut p = [None; 3];
-            for c in &j.channels {
-                if !c.is_rotation() {
-                    p[c.axis()] = Some(column);
-                }
-                column += 1;
+    for (j, joint) in joints.iter().enumerate() {
+        for c in &joint.channels {
+            if !c.is_rotation() {
+                positions.push((3 * j + c.axis(), column));
             }
-            p
-        })
-        .collect();
+            column += 1;
+        }
+    }
     per_block(translations, 3 * nj, nj, |f0, out| {
         for (f, frame) in out.chunks_exact_mut(3 * nj).enumerate() {
-            let row = &motion[(f0 + f) * nch..(f0 + f + 1) * nch];
-            for ((joint, p), t) in joints.iter().zip(&positions).zip(frame.chunks_exact_mut(3)) {
-                for (axis, t) in t.iter_mut().enumerate() {
-                    *t = p[axis].map_or(joint.offset[axis], |col| row[col]);
+            frame.copy_from_slice(&template);
+            if !positions.is_empty() {
+                let row = &motion[(f0 + f) * nch..(f0 + f + 1) * nch];
+                for &(k, col) in &positions {
+                    frame[k] = row[col];
                 }
             }
         }
