@@ -1765,10 +1765,7 @@ fn push_rows(
 /// `bvh`, names and [`Bvh::name_encoding`] included, whenever [`Bvh::validate`] passes.
 #[must_use]
 pub fn write_bytes<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> Vec<u8> {
-    let parts = write_bytes_parts(bvh, opts);
-    let mut out = vec![0; parts.len()];
-    parts.copy_to(&mut out);
-    out
+    write_bytes_parts(bvh, opts).into_vec()
 }
 
 /// The bytes of [`write_bytes`] in parts, to be copied where they go without being
@@ -1803,6 +1800,17 @@ impl BvhBytes {
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// The bytes in one buffer (the one part itself, when there is one).
+    #[must_use]
+    pub fn into_vec(mut self) -> Vec<u8> {
+        if self.parts.len() == 1 {
+            return self.parts.pop().unwrap_or_default();
+        }
+        let mut out = vec![0; self.len()];
+        self.copy_to(&mut out);
+        out
     }
 
     /// Copies the bytes into `out`, the parts in parallel when there are several.
