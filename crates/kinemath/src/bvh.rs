@@ -1653,8 +1653,11 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
     let written: Vec<usize> = order.iter().map(|&(j, _)| j).collect();
     let plain = plain_end_sites(bvh, &written, &as_end_site);
 
+    // The frame rows present (whole rows, at most `frames`); few are written in the head.
+    let nch = bvh.num_channels();
     let motion = bvh.motion.as_ref();
-    let in_head = if motion.len() < 2 * WRITE_PIECE_VALUES { motion.len() } else { 0 };
+    let rows = motion.len().checked_div(nch).map(|full| &motion[..bvh.frames.min(full) * nch]);
+    let in_head = rows.map_or(0, |r| if r.len() < 2 * WRITE_PIECE_VALUES { r.len() } else { 0 });
     let mut out = String::with_capacity(64 * nj + 12 * in_head + 64);
     out.push_str("HIERARCHY\n");
     let indent = |out: &mut String, depth: usize| {
@@ -1712,15 +1715,13 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
     push_number(&mut out, bvh.frame_time, None);
     out.push('\n');
 
-    let nch = bvh.num_channels();
     let mut pieces = Vec::new();
-    if let Some(full_rows) = motion.len().checked_div(nch) {
+    if let Some(rows) = rows {
         let offsets = bvh.channel_offsets();
         let columns: Vec<usize> = written
             .iter()
             .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
             .collect();
-        let rows = &motion[..bvh.frames.min(full_rows) * nch];
         if rows.len() < 2 * WRITE_PIECE_VALUES {
             push_rows(&mut out, rows, nch, &columns, opts.decimals);
         } else {

@@ -48,7 +48,9 @@ impl Knots for [f64] {
     }
 }
 
-/// Field `offset` of consecutive records of `stride` numbers.
+/// Field `offset` of consecutive records of `stride` numbers: the keyframe times
+/// inside a table's records, for building its [`segment_index`] (the query loops
+/// search compact times, [`Keyed`]).
 pub(super) struct Strided<'a> {
     pub(super) data: &'a [f64],
     pub(super) stride: usize,
@@ -66,12 +68,7 @@ impl Knots for Strided<'_> {
     }
     #[inline(always)]
     fn prefetch(&self, i: usize) {
-        // Records i and i + 1 (a record may also straddle two lines).
-        let a = i * self.stride;
-        let b = ((i + 2) * self.stride).min(self.data.len()) - 1;
-        prefetch(&self.data[a]);
-        prefetch(&self.data[(a + b) / 2]);
-        prefetch(&self.data[b]);
+        prefetch(&self.data[i * self.stride + self.offset]);
     }
 }
 
