@@ -167,7 +167,9 @@ pub(super) fn partition_from<K: Knots + ?Sized>(
 /// descends, every query starts from the uniform-spacing guess instead (`O(1)` for
 /// evenly spaced keyframes, `O(log n)` at worst), which does not depend on the
 /// previous query, so the memory accesses of successive random queries overlap.
-#[derive(Clone, Copy)]
+/// [`scan`] works out each unsorted query's bucket and start segment once, in the
+/// stages that prefetch for it ([`Plan`]), and the search steps from the start
+/// segment to the next without a branch.
 pub(super) struct Cursor<'a> {
     seg: usize,
     last: f64,
@@ -177,7 +179,26 @@ pub(super) struct Cursor<'a> {
     max_seg: usize,
     bins: &'a [u32],
     bin_scale: f64,
+    /// What [`scan`] worked out ahead for the queries it prefetches for, by their
+    /// position in the piece modulo [`PLANS`].
+    plans: [Plan; PLANS],
+    /// The start segment of the query about to be searched, if [`scan`] planned it.
+    planned: Option<usize>,
 }
+
+/// The work [`scan`] does ahead for an unsorted query at position `k`: its bucket
+/// (when it prefetches the bucket), then its start segment (when it prefetches the
+/// keyframe data there).
+#[derive(Clone, Copy)]
+struct Plan {
+    k: usize,
+    bucket: usize,
+    start: Option<usize>,
+}
+
+/// Queries whose [`Plan`]s a cursor keeps: a power of two above the distance of the
+/// first prefetch.
+const PLANS: usize = 32;
 
 impl<'a> Cursor<'a> {
     /// A cursor over `times`; `bins` is a [`segment_index`] of them, or empty to
@@ -194,16 +215,45 @@ impl<'a> Cursor<'a> {
             max_seg: n - 2,
             bins,
             bin_scale: bins.len() as f64 / span,
+            plans: [Plan { k: usize::MAX, bucket: 0, start: None }; PLANS],
+            planned: None,
         }
     }
 
-    /// Prefetches the bucket of `t` (a hint only; nothing without an index).
+    /// The bucket of `t` (with an index).
     #[inline(always)]
-    fn prefetch_bucket(&self, t: f64) {
+    fn bucket(&self, t: f64) -> usize {
+        (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1)
+    }
+
+    /// Prefetches the bucket of the query `t` at position `k` (a hint only; nothing
+    /// without an index), and keeps the bucket for [`Cursor::prefetch_query`].
+    #[inline(always)]
+    fn prefetch_bucket(&mut self, k: usize, t: f64) {
         if !self.bins.is_empty() {
-            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
-            prefetch(&self.bins[b]);
+            let bucket = self.bucket(t);
+            prefetch(&self.bins[bucket]);
+            self.plans[k % PLANS] = Plan { k, bucket, start: None };
         }
+    }
+
+    /// Prefetches the keyframe data at the start segment of the query `t` at
+    /// position `k` (its bucket cached and kept by [`Cursor::prefetch_bucket`]), and
+    /// keeps the start segment for the query's search.
+    #[inline(always)]
+    fn prefetch_query<K: Knots + ?Sized>(&mut self, times: &K, k: usize, t: f64) {
+        let plan = self.plans[k % PLANS];
+        let g = if plan.k == k { self.bins[plan.bucket] as usize } else { self.guess(t) };
+        times.prefetch(g);
+        self.plans[k % PLANS] = Plan { k, bucket: 0, start: Some(g) };
+    }
+
+    /// Hands the start segment [`scan`] planned for the query at position `k`, if
+    /// any, to its search.
+    #[inline(always)]
+    fn take_plan(&mut self, k: usize) {
+        let plan = &self.plans[k % PLANS];
+        self.planned = if plan.k == k { plan.start } else { None };
     }
 
     /// The start segment for `t`: from the bucket index when there is one (at most
@@ -214,8 +264,7 @@ impl<'a> Cursor<'a> {
         if self.bins.is_empty() {
             (((t - self.t0) * self.scale) as usize).min(self.max_seg)
         } else {
-            let b = (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1);
-            self.bins[b] as usize
+            self.bins[self.bucket(t)] as usize
         }
     }
 
@@ -223,10 +272,11 @@ impl<'a> Cursor<'a> {
     fn start(&mut self, t: f64) -> usize {
         self.ascending &= t >= self.last;
         self.last = t;
+        let planned = self.planned.take();
         if self.ascending {
             self.seg
         } else {
-            self.guess(t)
+            planned.unwrap_or_else(|| self.guess(t))
         }
     }
 
@@ -235,6 +285,9 @@ impl<'a> Cursor<'a> {
     #[inline(always)]
     pub(super) fn left<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
         let g = self.start(t);
+        // One step forward without a branch: the start segment and the next one are
+        // about as likely, which no branch predictor can guess for random queries.
+        let g = (g + usize::from(t > times.at(g + 1))).min(self.max_seg);
         let i = if times.at(g) < t && t <= times.at(g + 1) {
             g
         } else if t <= self.t0 {
@@ -290,11 +343,12 @@ fn scan<K: Knots + ?Sized>(
             // two stages: the bucket of a query far ahead, then (its bucket now
             // cached) the keyframe data of a nearer one
             if let Some(&y) = ts.get(k + 2 * PREFETCH_AHEAD) {
-                cur.prefetch_bucket(y);
+                cur.prefetch_bucket(k + 2 * PREFETCH_AHEAD, y);
             }
             if let Some(&y) = ts.get(k + PREFETCH_AHEAD) {
-                times.prefetch(cur.guess(y));
+                cur.prefetch_query(times, k + PREFETCH_AHEAD, y);
             }
+            cur.take_plan(k);
         }
         f(k, ts[k], cur)?;
     }
@@ -477,6 +531,50 @@ mod tests {
             }
             let off = bins.iter().zip(&exact).filter(|&(&h, &e)| h as usize != e).count();
             proptest::prop_assert!(off <= 2 + times.len() / 100, "{} of {} buckets off", off, times.len());
+        }
+    }
+
+    proptest::proptest! {
+        /// The searches of [`scan`] (with what it plans ahead for unsorted queries)
+        /// against `partition_point`, for queries that ascend, then jump about, over
+        /// uneven knots with and without the bucket index.
+        #[test]
+        fn scanned_searches_are_scipys_segments(
+            gaps in proptest::collection::vec(1e-3f64..3.0, 2..600),
+            ascending in 0usize..300,
+            picks in proptest::collection::vec(0.0f64..1.0, 1..300),
+            cluster in 0usize..600,
+        ) {
+            let mut gaps = gaps;
+            for g in gaps.iter_mut().skip(cluster).take(50) {
+                *g *= 1e-6;
+            }
+            let times: Vec<f64> = std::iter::once(0.0)
+                .chain(gaps.iter().scan(0.0, |t, g| {
+                    *t += g;
+                    Some(*t)
+                }))
+                .collect();
+            let (t0, t1) = (times[0], times[times.len() - 1]);
+            // ascending queries, then arbitrary ones and the knots themselves
+            let mut ts: Vec<f64> =
+                (0..ascending).map(|k| t0 + (t1 - t0) * k as f64 / ascending as f64).collect();
+            ts.extend(picks.iter().map(|p| t0 + (t1 - t0) * p));
+            ts.extend(picks.iter().map(|p| times[(p * (times.len() - 1) as f64) as usize]));
+            let bins = segment_index(times.as_slice());
+            for index in [&bins[..], &[]] {
+                let mut cur = Cursor::new(times.as_slice(), index);
+                let mut got = Vec::new();
+                scan(times.as_slice(), &ts, 0..ts.len(), &mut cur, |_, t, cur| {
+                    got.push(cur.left(times.as_slice(), t));
+                    Ok(())
+                })
+                .unwrap();
+                for (&t, &i) in ts.iter().zip(&got) {
+                    let want = times.partition_point(|&x| x < t).max(1) - 1;
+                    proptest::prop_assert_eq!(i, want, "t {}", t);
+                }
+            }
         }
     }
 
