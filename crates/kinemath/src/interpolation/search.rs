@@ -162,14 +162,16 @@ pub(super) fn partition_from<K: Knots + ?Sized>(
 
 /// Search state carried from one query to the next within a chunk of queries:
 /// the last segment and whether the queries have been ascending so far. Ascending
-/// queries start from the last segment and gallop forward (a merge: `O(1)`
-/// amortised for dense queries, `O(log gap)` for sparse ones); once a query
-/// descends, every query starts from the uniform-spacing guess instead (`O(1)` for
-/// evenly spaced keyframes, `O(log n)` at worst), which does not depend on the
-/// previous query, so the memory accesses of successive random queries overlap.
-/// [`scan`] works out each unsorted query's bucket and start segment once, in the
-/// stages that prefetch for it ([`Plan`]), and the search steps from the start
-/// segment to the next without a branch.
+/// queries start from the last segment, or from their bucket's segment in the
+/// index when that is further on, and gallop forward (a merge: `O(1)` amortised for
+/// dense queries, `O(1)` with an index and `O(log gap)` without for sparse ones).
+/// Once a query descends, every query starts from its bucket's segment (without an
+/// index, from the uniform-spacing guess: `O(1)` for evenly spaced keyframes,
+/// `O(log n)` at worst), which does not depend on the previous query, so the memory
+/// accesses of successive random queries overlap. [`scan`] works out each unsorted
+/// query's bucket and start segment once, in the stages that prefetch for it
+/// ([`Plan`]). From the start segment, the search steps to the next one without a
+/// branch: the two are about as likely, which no branch predictor can guess.
 pub(super) struct Cursor<'a> {
     seg: usize,
     last: f64,
@@ -274,7 +276,11 @@ impl<'a> Cursor<'a> {
         self.last = t;
         let planned = self.planned.take();
         if self.ascending {
-            self.seg
+            if self.bins.is_empty() {
+                self.seg
+            } else {
+                self.seg.max(self.bins[self.bucket(t)] as usize)
+            }
         } else {
             planned.unwrap_or_else(|| self.guess(t))
         }
@@ -285,8 +291,7 @@ impl<'a> Cursor<'a> {
     #[inline(always)]
     pub(super) fn left<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
         let g = self.start(t);
-        // One step forward without a branch: the start segment and the next one are
-        // about as likely, which no branch predictor can guess for random queries.
+        // One step forward without a branch (see the type's notes).
         let g = (g + usize::from(t > times.at(g + 1))).min(self.max_seg);
         let i = if times.at(g) < t && t <= times.at(g + 1) {
             g
