@@ -331,10 +331,10 @@ const PREFETCH_AHEAD: usize = 8;
 const STAGE_BLOCK: usize = 256;
 
 /// `f(k, ts[k], cursor)` for `k` in `range`, in order. For non-ascending queries the
-/// keyframe data of the query [`PREFETCH_AHEAD`] places ahead (at its
-/// uniform-spacing guess) is prefetched: random queries are otherwise bound by one
-/// memory latency each, as a query's work is too long for the CPU to overlap the
-/// next one's misses by itself.
+/// keyframe data of the query [`PREFETCH_AHEAD`] places ahead (at its start
+/// segment) is prefetched, and the bucket of the one twice as far: random queries
+/// are otherwise bound by one memory latency each, as a query's work is too long
+/// for the CPU to overlap the next one's misses by itself.
 #[inline(always)]
 fn scan<K: Knots + ?Sized>(
     times: &K,
@@ -495,6 +495,16 @@ mod tests {
         }
     }
 
+    /// Knots from `t0` on, `gaps` apart.
+    fn knots(t0: f64, gaps: &[f64]) -> Vec<f64> {
+        std::iter::once(t0)
+            .chain(gaps.iter().scan(t0, |t, g| {
+                *t += g;
+                Some(*t)
+            }))
+            .collect()
+    }
+
     /// The segment of each bucket's left edge by `partition_point` (the exact
     /// merge the index stands for).
     fn edge_segments(times: &[f64]) -> Vec<usize> {
@@ -522,12 +532,7 @@ mod tests {
                     *g *= 1e-6;
                 }
             }
-            let times: Vec<f64> = std::iter::once(t0)
-                .chain(gaps.iter().scan(t0, |t, g| {
-                    *t += g;
-                    Some(*t)
-                }))
-                .collect();
+            let times = knots(t0, &gaps);
             let bins = segment_index(times.as_slice());
             let exact = edge_segments(&times);
             proptest::prop_assert_eq!(bins.len(), times.len());
@@ -554,12 +559,7 @@ mod tests {
             for g in gaps.iter_mut().skip(cluster).take(50) {
                 *g *= 1e-6;
             }
-            let times: Vec<f64> = std::iter::once(0.0)
-                .chain(gaps.iter().scan(0.0, |t, g| {
-                    *t += g;
-                    Some(*t)
-                }))
-                .collect();
+            let times = knots(0.0, &gaps);
             let (t0, t1) = (times[0], times[times.len() - 1]);
             // ascending queries, then arbitrary ones and the knots themselves
             let mut ts: Vec<f64> =
