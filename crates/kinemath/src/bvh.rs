@@ -517,13 +517,12 @@ pub fn decode_pose(
     crate::skeleton::check_output(translations, frames * nj * 3)?;
     decode_translations(joints, motion, translations)?;
     let groups = order_groups(joints.iter().map(|j| &j.channels[..]));
-    let scale = std::f64::consts::PI / 180.0;
     per_block(rotations, 4 * nj, nj, |f0, out| {
         let nf = out.len() / (4 * nj);
+        let rows = &motion[f0 * nch..(f0 + nf) * nch];
         let (mut angles, mut quats) = (Vec::new(), Vec::new());
         for g in &groups {
-            let n = g.axes.len();
-            if n == 0 {
+            if g.axes.is_empty() {
                 for f in 0..nf {
                     for &j in &g.joints {
                         out[4 * (f * nj + j)..4 * (f * nj + j) + 4]
@@ -532,32 +531,7 @@ pub fn decode_pose(
                 }
                 continue;
             }
-            angles.clear();
-            for f in f0..f0 + nf {
-                let row = &motion[f * nch..(f + 1) * nch];
-                angles.extend(g.columns.iter().map(|&c| row[c]));
-            }
-            quats.resize(angles.len() / n * 4, 0.0);
-            if n <= 3 {
-                let mut axes = [0; 3];
-                axes[..n].copy_from_slice(&g.axes);
-                let seq = crate::euler::EulerSeq { axes, len: n, intrinsic: true };
-                crate::rotation::from_euler_batch(&seq, &angles, &mut quats, scale)
-                    .expect("lengths match");
-            } else {
-                // More than three rotation channels (a repeated axis, which `validate`
-                // rejects): the product of the elementary rotations.
-                for (a, q) in angles.chunks_exact(n).zip(quats.chunks_exact_mut(4)) {
-                    let mut p = quaternion::IDENTITY;
-                    for (&axis, &x) in g.axes.iter().zip(a) {
-                        let (s, c) = crate::fastmath::sin_cos(0.5 * x * scale);
-                        let mut e = [0.0, 0.0, 0.0, c];
-                        e[axis] = s;
-                        p = quaternion::mul(&p, &e);
-                    }
-                    q.copy_from_slice(&p);
-                }
-            }
+            group_rotations(g, rows, nch, &mut angles, &mut quats);
             let mut src = quats.chunks_exact(4);
             for f in 0..nf {
                 for &j in &g.joints {
@@ -570,12 +544,55 @@ pub fn decode_pose(
     Ok(())
 }
 
-/// Forward kinematics straight from channel values (`F * C`): [`decode_pose`] and
-/// then [`crate::skeleton::forward_kinematics`] with `parents` (`J`), one block of
-/// frames at a time, so the decoded local pose of a block stays in the cache instead
-/// of going through memory. The same numbers as the two calls, bit for bit: global
-/// positions (`F * J * 3`) and rotations (`F * J * 4`). Blocks run in parallel for
-/// large inputs ([`batch::for_frame_blocks`]).
+/// The local rotations of the joints of group `g` (which has rotation channels) in
+/// the frame rows `rows` (`nch` values each): `quats` is set to 4 numbers per frame
+/// and joint of the group, frame-major, the group's joints in order; `angles` is
+/// scratch. Up to three channels are the intrinsic Euler sequence of their axes,
+/// decoded by the vectorised kernel of [`crate::rotation::from_euler_batch`]; more
+/// (a repeated axis, which [`Bvh::validate`] rejects) the product of the elementary
+/// rotations.
+fn group_rotations(
+    g: &OrderGroup,
+    rows: &[f64],
+    nch: usize,
+    angles: &mut Vec<f64>,
+    quats: &mut Vec<f64>,
+) {
+    let scale = std::f64::consts::PI / 180.0;
+    let n = g.axes.len();
+    angles.clear();
+    for row in rows.chunks_exact(nch) {
+        angles.extend(g.columns.iter().map(|&c| row[c]));
+    }
+    quats.clear();
+    quats.resize(angles.len() / n * 4, 0.0);
+    if n <= 3 {
+        let mut axes = [0; 3];
+        axes[..n].copy_from_slice(&g.axes);
+        let seq = crate::euler::EulerSeq { axes, len: n, intrinsic: true };
+        crate::rotation::from_euler_batch(&seq, angles, quats, scale).expect("lengths match");
+    } else {
+        for (a, q) in angles.chunks_exact(n).zip(quats.chunks_exact_mut(4)) {
+            let mut p = quaternion::IDENTITY;
+            for (&axis, &x) in g.axes.iter().zip(a) {
+                let (s, c) = crate::fastmath::sin_cos(0.5 * x * scale);
+                let mut e = [0.0, 0.0, 0.0, c];
+                e[axis] = s;
+                p = quaternion::mul(&p, &e);
+            }
+            q.copy_from_slice(&p);
+        }
+    }
+}
+
+/// Forward kinematics straight from channel values (`F * C`): the global positions
+/// (`F * J * 3`) and rotations (`F * J * 4`) of [`decode_pose`] followed by
+/// [`crate::skeleton::forward_kinematics`] with `parents` (`J`), bit for bit, one
+/// block of frames at a time: the block's local rotations are decoded group by group
+/// (the joints of one rotation order together, as [`decode_pose`] does) into buffers
+/// that stay in the cache, and the forward-kinematics loop reads them there and forms
+/// each local translation (the offset with the position channels put in) as it goes.
+/// Blocks run in parallel for large inputs ([`batch::for_frame_blocks`]).
 ///
 /// # Errors
 /// Those of [`decode_pose`] and of the parents' check ([`crate::skeleton::check_parents`]);
@@ -593,7 +610,16 @@ pub fn forward_kinematics(
         return Ok(());
     };
     crate::skeleton::check_output(positions, frames * nj * 3)?;
-    let offsets: Vec<f64> = joints.iter().flat_map(|j| j.offset).collect();
+    let groups = order_groups(joints.iter().map(|j| &j.channels[..]));
+    // Per joint: where its rotation is in a block's group buffers (group, index in the
+    // group, group size), or `None` for the identity; and its position channels.
+    let mut source = vec![None; nj];
+    for (g, group) in groups.iter().enumerate().filter(|(_, g)| !g.axes.is_empty()) {
+        for (k, &j) in group.joints.iter().enumerate() {
+            source[j] = Some((g, k, group.joints.len()));
+        }
+    }
+    let position_channels = position_channels(joints);
     batch::for_frame_blocks(
         nj,
         frames * nj,
@@ -601,10 +627,36 @@ pub fn forward_kinematics(
         |first, (p, r): (&mut [f64], &mut [f64])| {
             let nf = r.len() / (4 * nj);
             let rows = &motion[first * nch..(first + nf) * nch];
-            let (mut q, mut t) = (vec![0.0; 4 * nj * nf], vec![0.0; 3 * nj * nf]);
-            decode_pose(joints, rows, &mut q, &mut t).expect("block lengths match");
-            crate::skeleton::forward_kinematics(parents, &offsets, &q, Some(&t), p, r)
-                .expect("parents and block lengths checked");
+            let mut angles = Vec::new();
+            let mut quats = vec![Vec::new(); groups.len()];
+            for (g, q) in groups.iter().zip(&mut quats).filter(|(g, _)| !g.axes.is_empty()) {
+                group_rotations(g, rows, nch, &mut angles, q);
+            }
+            let frames = p.chunks_exact_mut(3 * nj).zip(r.chunks_exact_mut(4 * nj));
+            for (f, (pos, rot)) in frames.enumerate() {
+                let row = &rows[f * nch..(f + 1) * nch];
+                let (pos, rot) = (pos.as_chunks_mut::<3>().0, rot.as_chunks_mut::<4>().0);
+                for i in 0..nj {
+                    let q = match source[i] {
+                        Some((g, k, n)) => {
+                            let at = 4 * (f * n + k);
+                            let q = &quats[g][at..at + 4];
+                            [q[0], q[1], q[2], q[3]]
+                        }
+                        None => quaternion::IDENTITY,
+                    };
+                    let mut t = joints[i].offset;
+                    for &(axis, column) in &position_channels[i] {
+                        t[axis] = row[column];
+                    }
+                    (rot[i], pos[i]) = match parents[i] {
+                        p if p < 0 => (q, t),
+                        p => {
+                            crate::skeleton::chain_step(&rot[p as usize], &pos[p as usize], &q, &t)
+                        }
+                    };
+                }
+            }
         },
     );
     Ok(())
@@ -628,16 +680,9 @@ pub fn decode_translations(
     // The offsets as a frame's template, and the (template index, column) of every
     // position channel, which replace their components in each frame.
     let template: Vec<f64> = joints.iter().flat_map(|j| j.offset).collect();
-    let mut positions: Vec<(usize, usize)> = Vec::new();
-    let mut column = 0;
-    for (j, joint) in joints.iter().enumerate() {
-        for c in &joint.channels {
-            if !c.is_rotation() {
-                positions.push((3 * j + c.axis(), column));
-            }
-            column += 1;
-        }
-    }
+    let positions: Vec<(usize, usize)> = (position_channels(joints).iter().enumerate())
+        .flat_map(|(j, p)| p.iter().map(move |&(axis, column)| (3 * j + axis, column)))
+        .collect();
     per_block(translations, 3 * nj, nj, |f0, out| {
         for (f, frame) in out.chunks_exact_mut(3 * nj).enumerate() {
             frame.copy_from_slice(&template);
@@ -650,6 +695,24 @@ pub fn decode_translations(
         }
     });
     Ok(())
+}
+
+/// Per joint, `(component, column)` of each of its position channels (the column in
+/// a row of channel values).
+fn position_channels(joints: &[Joint]) -> Vec<Vec<(usize, usize)>> {
+    let mut column = 0;
+    let mut per_joint = Vec::with_capacity(joints.len());
+    for joint in joints {
+        let mut positions = Vec::new();
+        for c in &joint.channels {
+            if !c.is_rotation() {
+                positions.push((c.axis(), column));
+            }
+            column += 1;
+        }
+        per_joint.push(positions);
+    }
+    per_joint
 }
 
 /// The inverse of [`Bvh::local_pose`]: channel values (`F * C`, row-major, joints in
@@ -2149,16 +2212,29 @@ mod tests {
         // A root with 6 channels, a ZXY joint, a joint with 2 rotation channels, an
         // end site; frames on both sides of the parallel threshold.
         let head = "HIERARCHY\nROOT a\n{\nOFFSET 1 2 3\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT b\n{\nOFFSET 0 1.5 0\nCHANNELS 3 Zrotation Xrotation Yrotation\nJOINT c\n{\nOFFSET 0.5 0 -0.25\nCHANNELS 2 Yrotation Xrotation\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\n}\n}\nMOTION\n";
-        for frames in [1, 7, batch::PAR_THRESHOLD / 4 + 3] {
+        // Another layout: a root with rotations only, two joints of one order with another
+        // between them (a, c), a joint with one rotation and a position channel, one with
+        // positions only.
+        let other = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Yrotation Xrotation Zrotation\nJOINT b\n{\nOFFSET 0 1 0\nCHANNELS 2 Zposition Xrotation\nJOINT c\n{\nOFFSET 1 0 0\nCHANNELS 3 Yrotation Xrotation Zrotation\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\n}\nJOINT d\n{\nOFFSET 0 0 2\nCHANNELS 2 Yposition Xposition\n}\n}\nMOTION\n";
+        let cases = [(head, 11, 1), (head, 11, 7), (head, 11, batch::PAR_THRESHOLD / 4 + 3)];
+        let cases =
+            cases.into_iter().chain([(other, 10, 9), (other, 10, batch::PAR_THRESHOLD / 4)]);
+        for (head, nch, frames) in cases {
             let mut text = format!("{head}Frames: {frames}\nFrame Time: 0.1\n");
             for f in 0..frames {
-                let row: Vec<String> = (0..11)
-                    .map(|c| format!("{}", ((f * 11 + c) * 7919 % 3600) as f64 / 10.0 - 180.0))
+                let row: Vec<String> = (0..nch)
+                    .map(|c| match (f * nch + c) % 97 {
+                        5 => "-3e7".to_string(), // beyond the fast sine's range
+                        _ => format!("{}", ((f * nch + c) * 7919 % 3600) as f64 / 10.0 - 180.0),
+                    })
                     .collect();
                 text += &row.join(" ");
                 text += "\n";
             }
-            let b = parse(text.as_bytes()).unwrap();
+            let mut b = parse(text.as_bytes()).unwrap();
+            for v in b.motion.iter_mut().skip(40).step_by(97) {
+                *v = f64::NAN;
+            }
             let j = b.joints.len();
             let parents: Vec<i64> =
                 b.joints.iter().map(|x| x.parent.map_or(-1, |p| p as i64)).collect();

@@ -15,7 +15,7 @@
 
 use crate::error::{Error, Result};
 use crate::quaternion;
-use crate::Quat;
+use crate::{Quat, Vec3};
 
 /// Checks that `parents` is in topological order with roots marked `-1`: the one
 /// check of a parent list (the Python layer calls it through the bindings too).
@@ -234,16 +234,28 @@ pub fn forward_kinematics(
                 pos[i] = *t;
             } else {
                 let p = p as usize;
-                let gp = rot[p];
-                let d = quaternion::rotate(&gp, t);
-                let pp = pos[p];
-                rot[i] = quaternion::mul(&gp, r);
-                pos[i] = [pp[0] + d[0], pp[1] + d[1], pp[2] + d[2]];
+                (rot[i], pos[i]) = chain_step(&rot[p], &pos[p], r, t);
             }
         }
     };
     crate::batch::per_frame(j, rotations, positions, |k, rot, pos| frame(k, pos, rot));
     Ok(())
+}
+
+/// One link of [`forward_kinematics`]: the global rotation `G = G_p R` and position
+/// `p = p_p + G_p t` of a joint whose parent is at `(G_p, p_p)` = `(parent_rotation,
+/// parent_position)`, from its local rotation `R` and translation `t`. Every forward
+/// kinematics kernel goes through it, so they agree bit for bit.
+#[inline(always)]
+pub(crate) fn chain_step(
+    parent_rotation: &Quat,
+    parent_position: &Vec3,
+    rotation: &Quat,
+    translation: &Vec3,
+) -> (Quat, Vec3) {
+    let d = quaternion::rotate(parent_rotation, translation);
+    let p = parent_position;
+    (quaternion::mul(parent_rotation, rotation), [p[0] + d[0], p[1] + d[1], p[2] + d[2]])
 }
 
 /// The inverse of [`forward_kinematics`]: local rotations `R_j = G_parent* G_j` and
