@@ -1676,17 +1676,17 @@ fn checked_rows(
 #[must_use]
 pub fn write<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> String {
     let (mut out, pieces) = write_parts(bvh, opts);
-    out.reserve(pieces.iter().map(String::len).sum());
+    out.reserve(pieces.iter().map(Vec::len).sum());
     for piece in pieces {
-        out.push_str(&piece);
+        out.push_str(std::str::from_utf8(&piece).expect("the rows are ASCII"));
     }
     out
 }
 
-/// The text of [`write()`] in parts: the hierarchy and the motion header (with the
-/// frame rows too when they are few), then the frame rows in pieces written in
-/// parallel. Concatenated in order they are the text.
-fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, Vec<String>) {
+/// The text of [`write()`] in parts: the hierarchy and the motion header, then the
+/// frame rows (ASCII) in pieces, written in parallel when there are several.
+/// Concatenated in order they are the text.
+fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, Vec<Vec<u8>>) {
     let nj = bvh.joints.len();
     let parent_of = |j: usize| bvh.joints[j].parent.filter(|&p| p < j);
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); nj];
@@ -1716,12 +1716,11 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
     let written: Vec<usize> = order.iter().map(|&(j, _)| j).collect();
     let plain = plain_end_sites(bvh, &written, &as_end_site);
 
-    // The frame rows present (whole rows, at most `frames`); few are written in the head.
+    // The frame rows present (whole rows, at most `frames`).
     let nch = bvh.num_channels();
     let motion = bvh.motion.as_ref();
     let rows = motion.len().checked_div(nch).map(|full| &motion[..bvh.frames.min(full) * nch]);
-    let in_head = rows.map_or(0, |r| if r.len() < 2 * WRITE_PIECE_VALUES { r.len() } else { 0 });
-    let mut out = String::with_capacity(64 * nj + 12 * in_head + 64);
+    let mut out = String::with_capacity(64 * nj + 64);
     out.push_str("HIERARCHY\n");
     let indent = |out: &mut String, depth: usize| {
         out.extend(std::iter::repeat_n('\t', depth.min(MAX_INDENT)))
@@ -1756,7 +1755,7 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
         out.push_str("OFFSET");
         for &v in &joint.offset {
             out.push(' ');
-            push_number(&mut out, v, opts.decimals);
+            out.push_str(&number(v, opts.decimals));
         }
         out.push('\n');
         if !joint.channels.is_empty() {
@@ -1775,7 +1774,7 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
     out.push_str("MOTION\n");
     let _ = writeln!(out, "Frames: {}", bvh.frames);
     out.push_str("Frame Time: ");
-    push_number(&mut out, bvh.frame_time, None);
+    out.push_str(&number(bvh.frame_time, None));
     out.push('\n');
 
     let mut pieces = Vec::new();
@@ -1785,16 +1784,17 @@ fn write_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> (String, V
             .iter()
             .flat_map(|&j| offsets[j]..offsets[j] + bvh.joints[j].channels.len())
             .collect();
-        if rows.len() < 2 * WRITE_PIECE_VALUES {
-            push_rows(&mut out, rows, nch, &columns, opts.decimals);
+        let write_piece = |piece: &[f64]| {
+            let mut s = Vec::with_capacity(12 * piece.len());
+            push_rows(&mut s, piece, nch, &columns, opts.decimals);
+            s
+        };
+        pieces = if rows.len() < 2 * WRITE_PIECE_VALUES {
+            vec![write_piece(rows)]
         } else {
             let per = WRITE_PIECE_VALUES.div_ceil(nch) * nch;
-            pieces = crate::batch::in_parallel(rows.chunks(per), |piece| {
-                let mut s = String::with_capacity(12 * piece.len());
-                push_rows(&mut s, piece, nch, &columns, opts.decimals);
-                s
-            });
-        }
+            crate::batch::in_parallel(rows.chunks(per), write_piece)
+        };
     }
     (out, pieces)
 }
@@ -1806,7 +1806,7 @@ const WRITE_PIECE_VALUES: usize = 1 << 16;
 /// Appends the frame rows `rows` (`nch` values each), each row's values in the order
 /// `columns`, one line per row.
 fn push_rows(
-    out: &mut String,
+    out: &mut Vec<u8>,
     rows: &[f64],
     nch: usize,
     columns: &[usize],
@@ -1815,11 +1815,11 @@ fn push_rows(
     for row in rows.chunks_exact(nch) {
         for (k, &c) in columns.iter().enumerate() {
             if k > 0 {
-                out.push(' ');
+                out.push(b' ');
             }
             push_number(out, row[c], decimals);
         }
-        out.push('\n');
+        out.push(b'\n');
     }
 }
 
@@ -1842,9 +1842,7 @@ pub fn write_bytes_parts<M: AsRef<[f64]>>(bvh: &Bvh<M>, opts: &WriteOptions) -> 
         NameEncoding::Latin1 if !head.is_ascii() => latin1_bytes(&head),
         _ => head.into_bytes(),
     };
-    BvhBytes {
-        parts: std::iter::once(head).chain(rows.into_iter().map(String::into_bytes)).collect(),
-    }
+    BvhBytes { parts: std::iter::once(head).chain(rows).collect() }
 }
 
 /// The bytes of a BVH file in consecutive parts ([`write_bytes_parts`]).
@@ -1907,10 +1905,11 @@ impl BvhBytes {
 /// `LowerExp` lay them out: the same text, except that where two shortest texts are
 /// equally near `v` the last digit may be the other one (both read back as `v`).
 #[inline]
-fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
+fn push_number(out: &mut Vec<u8>, v: f64, decimals: Option<usize>) {
     if let Some(d) = decimals {
-        // Writing to a `String` cannot fail.
-        let _ = write!(out, "{v:.d$}");
+        if !push_fixed(out, v, d) {
+            out.extend_from_slice(format!("{v:.d$}").as_bytes());
+        }
         return;
     }
     let mut buf = zmij::Buffer::new();
@@ -1920,16 +1919,136 @@ fn push_number(out: &mut String, v: f64, decimals: Option<usize>) {
     let b = s.as_bytes();
     let n = b.len();
     if n > 2 && b[n - 2] == b'.' && b[n - 1] == b'0' {
-        out.push_str(&s[..n - 2]);
+        out.extend_from_slice(&b[..n - 2]);
     } else if let Some(e) = (v.abs() >= 1e16)
         .then(|| b.iter().position(|&c| c == b'e').filter(|&e| b.get(e + 1) == Some(&b'+')))
         .flatten()
     {
-        out.push_str(&s[..=e]);
-        out.push_str(&s[e + 2..]);
+        out.extend_from_slice(&b[..=e]);
+        out.extend_from_slice(&b[e + 2..]);
     } else {
-        out.push_str(s);
+        out.extend_from_slice(b);
     }
+}
+
+/// The text of [`push_number`].
+fn number(v: f64, decimals: Option<usize>) -> String {
+    let mut out = Vec::with_capacity(32);
+    push_number(&mut out, v, decimals);
+    String::from_utf8(out).expect("numbers are ASCII")
+}
+
+/// The powers of ten [`push_fixed`] scales by.
+const POW10: [u64; FIXED_MAX_DECIMALS + 1] =
+    [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000, 1_000_000_000];
+
+/// `"00"` to `"99"`, for writing two digits at a time.
+const DIGIT_PAIRS: [u8; 200] = {
+    let mut t = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        t[2 * i] = b'0' + (i / 10) as u8;
+        t[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    t
+};
+
+/// `(q / 10^d, q % 10^d)` for `d <= FIXED_MAX_DECIMALS`, each divisor a constant (a
+/// multiplication, not a division instruction).
+#[inline(always)]
+fn split_decimals(q: u64, d: usize) -> (u64, u64) {
+    macro_rules! by {
+        ($p:literal) => {
+            (q / $p, q % $p)
+        };
+    }
+    match d {
+        0 => (q, 0),
+        1 => by!(10),
+        2 => by!(100),
+        3 => by!(1_000),
+        4 => by!(10_000),
+        5 => by!(100_000),
+        6 => by!(1_000_000),
+        7 => by!(10_000_000),
+        8 => by!(100_000_000),
+        _ => by!(1_000_000_000),
+    }
+}
+
+/// The most decimals [`push_fixed`] writes itself.
+const FIXED_MAX_DECIMALS: usize = 9;
+
+/// Appends `v` with `d` digits after the point, the text of `format!("{v:.d$}")`:
+/// the exact binary value rounded to `d` decimals, ties to even, with a `-` for
+/// every negative value and for `-0` (also when the digits are all zero), and no
+/// point for `d = 0`. Exact integer arithmetic: `v = m 2^e` times `10^d` is below
+/// `2^93` and shifted right by `-e`, rounded by the bits shifted out. Returns
+/// `false`, appending nothing, where that does not apply: more than
+/// [`FIXED_MAX_DECIMALS`] decimals, NaN, `|v| >= 2^63`, or `|v| 10^d >= 2^64` (the
+/// caller formats those with `format!`).
+#[inline]
+fn push_fixed(out: &mut Vec<u8>, v: f64, d: usize) -> bool {
+    const TWO_63: f64 = 9_223_372_036_854_775_808.0;
+    if d > FIXED_MAX_DECIMALS || v.is_nan() || v.abs() >= TWO_63 {
+        return false;
+    }
+    let bits = v.to_bits();
+    let (biased, fraction) = (((bits >> 52) & 0x7ff) as i32, bits & ((1 << 52) - 1));
+    // v = m 2^e exactly (subnormals have the smallest exponent and no hidden bit)
+    let (m, e) = if biased == 0 { (fraction, -1074) } else { (fraction | 1 << 52, biased - 1075) };
+    let scaled = u128::from(m) * u128::from(POW10[d]);
+    let q: u128 = if e >= 0 {
+        scaled << e // |v| < 2^63: e <= 10
+    } else if e > -128 {
+        let shift = e.unsigned_abs();
+        let (q, rest) = (scaled >> shift, scaled & ((1u128 << shift) - 1));
+        let half = 1u128 << (shift - 1);
+        q + u128::from(rest > half || (rest == half && q & 1 == 1))
+    } else {
+        0 // below 2^93 2^-128: less than half a unit of the last decimal
+    };
+    let Ok(q) = u64::try_from(q) else {
+        return false;
+    };
+    if bits >> 63 == 1 {
+        out.push(b'-');
+    }
+    // The integer part and the `d` decimals, each written two digits at a time from
+    // the last (at most 20 and 9 digits, and the point).
+    let (mut int, mut frac) = split_decimals(q, d);
+    let mut buf = [0u8; 32];
+    let mut at = buf.len();
+    let pair = |buf: &mut [u8; 32], at: &mut usize, x: u64| {
+        let x = 2 * x as usize;
+        *at -= 2;
+        buf[*at..*at + 2].copy_from_slice(&DIGIT_PAIRS[x..x + 2]);
+    };
+    for _ in 0..d / 2 {
+        pair(&mut buf, &mut at, frac % 100);
+        frac /= 100;
+    }
+    if d % 2 == 1 {
+        at -= 1;
+        buf[at] = b'0' + frac as u8;
+    }
+    if d > 0 {
+        at -= 1;
+        buf[at] = b'.';
+    }
+    while int >= 100 {
+        pair(&mut buf, &mut at, int % 100);
+        int /= 100;
+    }
+    if int >= 10 {
+        pair(&mut buf, &mut at, int);
+    } else {
+        at -= 1;
+        buf[at] = b'0' + int as u8;
+    }
+    out.extend_from_slice(&buf[at..]);
+    true
 }
 
 #[cfg(test)]
@@ -1968,8 +2087,7 @@ mod tests {
             1.7976931348623157e308,
             123456.789,
         ] {
-            let mut s = String::new();
-            push_number(&mut s, v, None);
+            let s = number(v, None);
             let back = parse_f64(s.as_bytes()).unwrap();
             assert_eq!(back.to_bits(), v.to_bits(), "{v} -> {s}");
             assert!(s.len() < 30, "{s}");
@@ -1977,16 +2095,63 @@ mod tests {
         }
         for (v, text) in [(1e16, "1e16"), (-1.5e300, "-1.5e300"), (2.5e-7, "2.5e-7"), (12.0, "12")]
         {
-            let mut s = String::new();
-            push_number(&mut s, v, None);
+            let s = number(v, None);
             assert_eq!(s, text);
         }
-        let mut s = String::new();
-        push_number(&mut s, -0.0, None);
-        assert_eq!(s, "-0");
-        s.clear();
-        push_number(&mut s, 2.0, Some(3));
-        assert_eq!(s, "2.000");
+        assert_eq!(number(-0.0, None), "-0");
+        assert_eq!(number(2.0, Some(3)), "2.000");
+    }
+
+    /// `push_number` with decimals against `format!` (the reference it documents).
+    fn check_fixed(v: f64, d: usize) -> std::result::Result<(), TestCaseError> {
+        let s = number(v, Some(d));
+        prop_assert_eq!(
+            &s,
+            &format!("{v:.d$}"),
+            "{:e} ({:#x}) with {} decimals",
+            v,
+            v.to_bits(),
+            d
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn fixed_decimals_are_formats_hard_cases() {
+        let ties = [0.5, 1.5, 2.5, -2.5, 0.125, 0.375, -0.0625, 1.0 / 1024.0, 2.0f64.powi(-20)];
+        let mut values = vec![0.0, -0.0, 1e-300, -1e-300, 5e-324, -5e-324, 1.0, -1.0, 0.1, 0.7];
+        values.extend(ties);
+        values.extend([123.456, -9.999_999_95, 0.999_999_999_5, 99.995, 1e15, -4.5e18]);
+        values.extend([2.0f64.powi(63) - 1024.0, 9.3e18, 1e300, f64::NAN, f64::INFINITY]);
+        values.extend([f64::NEG_INFINITY, f64::MAX, f64::MIN_POSITIVE, -f64::MIN_POSITIVE]);
+        for &v in &values {
+            for d in 0..=12 {
+                for w in
+                    [v, f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits().max(1) - 1)]
+                {
+                    check_fixed(w, d).unwrap();
+                }
+            }
+        }
+        // the doubles nearest to halfway between neighbouring decimals
+        for d in 0..=9 {
+            for k in -2000i64..2000 {
+                let v = (k as f64 + 0.5) / 10f64.powi(d as i32);
+                for w in [v, f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits() - 1)] {
+                    check_fixed(w, d).unwrap();
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn fixed_decimals_are_formats(bits in any::<u64>(), d in 0usize..12, scale in -40i32..25) {
+            // any double, and doubles of the magnitudes motion files hold
+            check_fixed(f64::from_bits(bits), d)?;
+            let v = f64::from_bits(bits >> 12 | 0x3ff0_0000_0000_0000) * 2f64.powi(scale);
+            check_fixed(if bits & 1 == 1 { -v } else { v }, d)?;
+        }
     }
 
     #[test]
@@ -2151,8 +2316,7 @@ mod tests {
         #[test]
         fn push_number_is_shortest_and_round_trips(bits in any::<u64>()) {
             let v = f64::from_bits(bits);
-            let mut s = String::new();
-            push_number(&mut s, v, None);
+            let s = number(v, None);
             prop_assert!(check_written(&s, v).is_ok(), "{:?}", check_written(&s, v));
         }
 
@@ -2162,8 +2326,7 @@ mod tests {
             e in prop::sample::select(vec![-7i32, -6, -5, -4, 0, 14, 15, 16, 17, 300, -300, -320]),
         ) {
             for v in [m * 10f64.powi(e), -m * 10f64.powi(e), 10f64.powi(e), 10f64.powi(e).next_down()] {
-                let mut s = String::new();
-                push_number(&mut s, v, None);
+                let s = number(v, None);
                 prop_assert!(check_written(&s, v).is_ok(), "{:?}", check_written(&s, v));
             }
         }
