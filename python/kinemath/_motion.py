@@ -400,6 +400,13 @@ class Motion:
         if len(other) != len(self):
             raise ValueError(f"blend needs the same number of frames, got {len(self)} and {len(other)}")
         w = np.ascontiguousarray(np.broadcast_to(as_float_array(weight, "weight"), (len(self),)))
+        sk = self.skeleton
+        if other.skeleton.channels == sk.channels and all(len(sk.rotation_order(i)) in (0, 3) for i in range(len(sk))):
+            # the encoder's own layout: decoded, blended and encoded block by block in
+            # the core (the numbers of the three steps below, bit for bit)
+            channels = [list(c) for c in sk.channels]
+            values = _core.motion_blend_channels(channels, sk.offsets, self.values, other.values, w)
+            return Motion._wrap(sk.copy(), values, self.frame_time)
         q0, t0 = self._decode()
         q1, t1 = other._decode()
         return self._with_local(*_core.motion_blend(q0, t0, q1, t1, w))

@@ -335,6 +335,26 @@ def test_blend_matches_scipy_slerp(two_clips, weight):
     np.testing.assert_allclose(out.fk()[0], ref_pos, rtol=0, atol=1e-9)
 
 
+def test_blend_of_another_channel_layout_matches_scipy_slerp(two_clips):
+    # the other clip's channels in another order (each clip decoded with its own layout)
+    a, b = two_clips
+    b = b.reorder("ZXY")
+    assert b.skeleton.channels != a.skeleton.channels
+    out = a.blend(b, 0.3)
+    assert out.skeleton.channels == a.skeleton.channels
+    q, t = _reference_blend(a, b, 0.3)
+    assert_same_rotation(out.local_rotations, q, atol=1e-9)
+    np.testing.assert_allclose(out.local_translations, t, rtol=0, atol=1e-9)
+
+
+def test_blend_leaves_its_inputs(two_clips):
+    a, b = two_clips
+    va, vb = a.values.copy(), b.values.copy()
+    a.blend(b, np.linspace(0, 1, len(a)))
+    np.testing.assert_array_equal(a.values, va)
+    np.testing.assert_array_equal(b.values, vb)
+
+
 def test_blend_rejects_mismatch(two_clips, dme):
     a, b = two_clips
     with pytest.raises(ValueError):

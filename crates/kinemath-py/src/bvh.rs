@@ -158,7 +158,7 @@ fn parse_channels(channels: &[Vec<String>]) -> PyResult<(Vec<Vec<Channel>>, usiz
 
 /// The joints (channels and offsets only) and the frame count of the arguments of
 /// `bvh_local_pose` / `bvh_local_translations`, checked.
-fn pose_joints(
+pub(crate) fn pose_joints(
     channels: &[Vec<String>],
     offsets: &Arr<'_>,
     values: &Arr<'_>,
@@ -230,7 +230,7 @@ fn bvh_local_translations<'py>(
 
 /// A new array of `shape` filled by `kernel` (the GIL released for at least
 /// `elements` joint-frames, see `run`).
-fn filled<'py, F>(
+pub(crate) fn filled<'py, F>(
     py: Python<'py>,
     elements: usize,
     shape: &[usize],

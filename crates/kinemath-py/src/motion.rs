@@ -1,11 +1,12 @@
 //! Bindings of `kinemath::motion`: the clip-level kernels behind `Motion`'s editing
 //! methods (swing-twist split, blend, resample, mirror, scale, retarget).
 
+use crate::bvh::{filled, pose_joints};
 use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{leading, py_shape, slice, to_py_err};
 use kinemath::motion::{self, RestPose, RetargetMode, RetargetOptions, RootScale};
 use kinemath::Error;
-use numpy::{PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{PyArrayDyn, PyReadonlyArray1, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
@@ -81,6 +82,42 @@ fn motion_blend<'py>(
     }
     let (a, b) = ((slice(&q0, "q0")?, slice(&t0, "t0")?), (slice(&q1, "q1")?, slice(&t1, "t1")?));
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| motion::blend(a, b, w, q, t))
+}
+
+/// Channel values `(F, C)` of the per-frame blend (slerp / lerp at `weights (F,)`) of
+/// two clips' channel values `(F, C)` of one skeleton whose joints have none or three
+/// rotation channels, decoded, blended and encoded block by block (see
+/// `motion::blend_channels`).
+#[pyfunction]
+fn motion_blend_channels<'py>(
+    py: Python<'py>,
+    channels: Vec<Vec<String>>,
+    offsets: Arr<'py>,
+    values0: Arr<'py>,
+    values1: Arr<'py>,
+    weights: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (joints, f) = pose_joints(&channels, &offsets, &values0)?;
+    if values1.shape() != values0.shape() {
+        return Err(to_py_err(Error::Shape {
+            what: "values1",
+            expected: py_shape(values0.shape()),
+            got: py_shape(values1.shape()),
+        }));
+    }
+    let w = weights
+        .as_slice()
+        .map_err(|_| pyo3::exceptions::PyTypeError::new_err("`weights` must be C-contiguous"))?;
+    if w.len() != f {
+        return Err(to_py_err(Error::Shape {
+            what: "weights",
+            expected: format!("({f},)"),
+            got: format!("({},)", w.len()),
+        }));
+    }
+    let (v0, v1) = (slice(&values0, "values0")?, slice(&values1, "values1")?);
+    let c = v0.len().checked_div(f).unwrap_or(0);
+    filled(py, f * joints.len(), &[f, c], |v| motion::blend_channels(&joints, (v0, v1), w, v))
 }
 
 /// A pose `(F, J, 4)`, `(F, J, 3)` of frames `frame_time` apart resampled at `fps`
@@ -195,7 +232,7 @@ fn motion_identity_joints(rotations: Arr<'_>) -> PyResult<Vec<bool>> {
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     register!(
         m:
-        motion_identity_joints, motion_swing_twist, motion_blend, motion_resample,
+        motion_identity_joints, motion_swing_twist, motion_blend, motion_blend_channels, motion_resample,
         motion_mirror, motion_scale, motion_retarget
     )
 }

@@ -202,6 +202,64 @@ pub fn blend(
     Ok(())
 }
 
+/// [`blend`] of two clips of one skeleton given by their channel values (`F * C`
+/// each, the channels of `joints` in order; see [`crate::bvh::decode_pose`]), back
+/// to channel values `out` (`F * C`): per block of frames the two local poses are
+/// decoded, blended and encoded again ([`crate::bvh::encode_pose`]) while the block
+/// is in the cache, which gives the same numbers, bit for bit, as the three steps
+/// over whole clips. Every joint must have none or three rotation channels (the
+/// layout the encoder writes, so the skeleton is unchanged); weights are per frame.
+///
+/// # Errors
+/// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
+/// [`Error::InvalidSequence`] for three whose consecutive axes repeat,
+/// [`Error::Length`] / [`Error::Shape`] for values that are not `weights.len()`
+/// whole rows, [`Error::OutputLength`] for `out`.
+pub fn blend_channels(
+    joints: &[crate::bvh::Joint],
+    (v0, v1): (&[f64], &[f64]),
+    weights: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    let channels: Vec<Vec<crate::bvh::Channel>> =
+        joints.iter().map(|j| j.channels.clone()).collect();
+    // the encoder's checks of the rotation channels, on no frames
+    crate::bvh::encode_pose(&channels, &[], &[], &mut [])?;
+    let (nj, nch) = (joints.len(), channels.iter().map(Vec::len).sum::<usize>());
+    let frames = weights.len();
+    for (what, v) in [("v0", v0), ("v1", v1)] {
+        check_shape(what, v.len(), &[frames, nch])?;
+    }
+    check_output(out, frames * nch)?;
+    if nj == 0 || nch == 0 {
+        return Ok(());
+    }
+    batch::for_frame_blocks(
+        nj,
+        frames * nj,
+        |bf| out.chunks_mut(bf * nch),
+        |first, out: &mut [f64]| {
+            let nf = out.len() / nch;
+            let pose = |v: &[f64]| {
+                let (mut q, mut t) = (vec![0.0; 4 * nj * nf], vec![0.0; 3 * nj * nf]);
+                let rows = &v[first * nch..(first + nf) * nch];
+                crate::bvh::decode_pose(joints, rows, &mut q, &mut t).expect("block lengths");
+                (q, t)
+            };
+            let (a, b) = (pose(v0), pose(v1));
+            let (mut q, mut t) = (vec![0.0; 4 * nj * nf], vec![0.0; 3 * nj * nf]);
+            let w: Vec<f64> = weights[first..first + nf]
+                .iter()
+                .flat_map(|&w| std::iter::repeat_n(w, nj))
+                .collect();
+            interpolation::slerp_batch(&a.0, &b.0, &w, &mut q, true).expect("block lengths");
+            interpolation::lerp_batch(&a.1, &b.1, &w, &mut t).expect("block lengths");
+            crate::bvh::encode_pose(&channels, &q, &t, out).expect("channels checked");
+        },
+    );
+    Ok(())
+}
+
 /// The number of frames [`resample`] writes: the new frames cover `[0, duration]`,
 /// `duration = (frames - 1) frame_time`, at spacing `1 / fps`, so there are
 /// `floor(duration fps + 1e-9) + 1` of them (the `1e-9` keeps a last frame that
@@ -735,6 +793,64 @@ mod tests {
         assert!(close(&qo[4..8], &mid, 1e-15));
         assert_eq!(&to[3..6], &[1.0, 2.0, 3.0]);
         assert_eq!(&to[6..], &t1);
+    }
+
+    /// Joints of a BVH head (`HIERARCHY ... MOTION`).
+    fn bvh_joints(head: &str) -> Vec<crate::bvh::Joint> {
+        crate::bvh::parse(format!("{head}Frames: 0\nFrame Time: 0.1\n").as_bytes()).unwrap().joints
+    }
+
+    #[test]
+    fn blend_channels_is_decode_blend_encode() {
+        // 6 channels at the root, two rotation orders, a joint with positions only and
+        // an end site; frames on both sides of the parallel threshold
+        let joints = bvh_joints("HIERARCHY\nROOT a\n{\nOFFSET 1 2 3\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\nJOINT b\n{\nOFFSET 0 1 0\nCHANNELS 3 Yrotation Xrotation Zrotation\nJOINT c\n{\nOFFSET 0 0 1\nCHANNELS 2 Zposition Xposition\nEnd Site\n{\nOFFSET 0 0 1\n}\n}\n}\n}\nMOTION\n");
+        let (nj, nch) = (joints.len(), 11);
+        let channels: Vec<Vec<crate::bvh::Channel>> =
+            joints.iter().map(|j| j.channels.clone()).collect();
+        for frames in [1, 9, PAR_THRESHOLD / 3] {
+            let value = |k: usize| ((k * 7919) % 3600) as f64 / 10.0 - 180.0;
+            let v0: Vec<f64> = (0..frames * nch).map(value).collect();
+            let mut v1: Vec<f64> = (0..frames * nch).map(|k| value(k + 17)).collect();
+            v1[5] = f64::NAN;
+            let w: Vec<f64> = (0..frames).map(|f| (f % 5) as f64 / 4.0).collect();
+            let pose = |v: &[f64]| {
+                let (mut q, mut t) = (vec![0.0; 4 * nj * frames], vec![0.0; 3 * nj * frames]);
+                crate::bvh::decode_pose(&joints, v, &mut q, &mut t).unwrap();
+                (q, t)
+            };
+            let ((q0, t0), (q1, t1)) = (pose(&v0), pose(&v1));
+            let (mut q, mut t) = (vec![0.0; 4 * nj * frames], vec![0.0; 3 * nj * frames]);
+            blend((&q0, &t0), (&q1, &t1), &w, &mut q, &mut t).unwrap();
+            let mut want = vec![0.0; frames * nch];
+            crate::bvh::encode_pose(&channels, &q, &t, &mut want).unwrap();
+            let mut got = vec![f64::NAN; frames * nch];
+            blend_channels(&joints, (&v0, &v1), &w, &mut got).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "{frames} frames");
+        }
+        // by hand: halfway between 10 and 50 degrees about z is 30 degrees, and
+        // between positions 0 and 2 is 1
+        let one = bvh_joints("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 4 Xposition Zrotation Yrotation Xrotation\n}\nMOTION\n");
+        let mut got = [0.0; 4];
+        blend_channels(&one, (&[0.0, 10.0, 0.0, 0.0], &[2.0, 50.0, 0.0, 0.0]), &[0.5], &mut got)
+            .unwrap();
+        assert!((got[0] - 1.0).abs() < 1e-15 && (got[1] - 30.0).abs() < 1e-12, "{got:?}");
+        assert!(got[2].abs() < 1e-12 && got[3].abs() < 1e-12, "{got:?}");
+        // the encoder's layouts only, and whole rows
+        let two = bvh_joints(
+            "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 2 Zrotation Yrotation\n}\nMOTION\n",
+        );
+        let r = blend_channels(&two, (&[0.0, 0.0], &[0.0, 0.0]), &[0.5], &mut [0.0; 2]);
+        assert!(matches!(r, Err(Error::InvalidArgument(_))), "{r:?}");
+        let mut zzy = bvh_joints("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n}\nMOTION\n");
+        zzy[0].channels[1] = crate::bvh::Channel::from_label("Zrotation").unwrap(); // Z Z Y
+        let r = blend_channels(&zzy, (&[0.0; 3], &[0.0; 3]), &[0.5], &mut [0.0; 3]);
+        assert!(matches!(r, Err(Error::InvalidSequence(_))), "{r:?}");
+        let r = blend_channels(&one, (&[0.0; 4], &[0.0; 3]), &[0.5], &mut [0.0; 4]);
+        assert!(matches!(r, Err(Error::Shape { what: "v1", .. })), "{r:?}");
+        let r = blend_channels(&one, (&[0.0; 4], &[0.0; 4]), &[0.5], &mut [0.0; 3]);
+        assert!(matches!(r, Err(Error::OutputLength { .. })), "{r:?}");
     }
 
     #[test]
