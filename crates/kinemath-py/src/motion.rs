@@ -70,6 +70,13 @@ fn motion_blend<'py>(
         }));
     }
     same_frames(&t1, "t1", f, j)?;
+    let w = frame_weights(&weights, f)?;
+    let (a, b) = ((slice(&q0, "q0")?, slice(&t0, "t0")?), (slice(&q1, "q1")?, slice(&t1, "t1")?));
+    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| motion::blend(a, b, w, q, t))
+}
+
+/// The blend weights `(F,)` of `f` frames, C-contiguous.
+fn frame_weights<'a>(weights: &'a PyReadonlyArray1<'_, f64>, f: usize) -> PyResult<&'a [f64]> {
     let w = weights
         .as_slice()
         .map_err(|_| pyo3::exceptions::PyTypeError::new_err("`weights` must be C-contiguous"))?;
@@ -80,8 +87,7 @@ fn motion_blend<'py>(
             got: format!("({},)", w.len()),
         }));
     }
-    let (a, b) = ((slice(&q0, "q0")?, slice(&t0, "t0")?), (slice(&q1, "q1")?, slice(&t1, "t1")?));
-    pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| motion::blend(a, b, w, q, t))
+    Ok(w)
 }
 
 /// Channel values `(F, C)` of the per-frame blend (slerp / lerp at `weights (F,)`) of
@@ -105,16 +111,7 @@ fn motion_blend_channels<'py>(
             got: py_shape(values1.shape()),
         }));
     }
-    let w = weights
-        .as_slice()
-        .map_err(|_| pyo3::exceptions::PyTypeError::new_err("`weights` must be C-contiguous"))?;
-    if w.len() != f {
-        return Err(to_py_err(Error::Shape {
-            what: "weights",
-            expected: format!("({f},)"),
-            got: format!("({},)", w.len()),
-        }));
-    }
+    let w = frame_weights(&weights, f)?;
     let (v0, v1) = (slice(&values0, "values0")?, slice(&values1, "values1")?);
     let c = v0.len().checked_div(f).unwrap_or(0);
     filled(py, f * joints.len(), &[f, c], |v| motion::blend_channels(&joints, (v0, v1), w, v))

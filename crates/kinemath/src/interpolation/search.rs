@@ -461,9 +461,13 @@ pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
             out[b - first] = i as u32;
             i += 1;
         }
+        // Branch-free (a max compiled to a branch mispredicts on most written buckets):
+        // the running maximum by masks, and `min(seg, n - 2)` as `seg - (seg == n - 1)`
+        // (knot indices are below n).
         for o in out.iter_mut() {
-            seg = seg.max(*o as usize);
-            *o = seg.min(n - 2) as u32;
+            let x = *o as usize;
+            seg ^= (seg ^ x) & usize::from(x > seg).wrapping_neg();
+            *o = (seg - usize::from(seg == n - 1)) as u32;
         }
     };
     let mut bins = vec![0u32; n];
