@@ -587,12 +587,13 @@ fn group_rotations(
 
 /// Forward kinematics straight from channel values (`F * C`): the global positions
 /// (`F * J * 3`) and rotations (`F * J * 4`) of [`decode_pose`] followed by
-/// [`crate::skeleton::forward_kinematics`] with `parents` (`J`), bit for bit, one
-/// block of frames at a time: the block's local rotations are decoded group by group
-/// (the joints of one rotation order together, as [`decode_pose`] does) into buffers
-/// that stay in the cache, and the forward-kinematics loop reads them there and forms
-/// each local translation (the offset with the position channels put in) as it goes.
-/// Blocks run in parallel for large inputs ([`batch::for_frame_blocks`]).
+/// [`crate::skeleton::forward_kinematics`] with `parents` (`J`), bit for bit (a NaN
+/// may differ in sign), one block of frames at a time: the block's local rotations
+/// are decoded group by group (the joints of one rotation order together, as
+/// [`decode_pose`] does) into buffers that stay in the cache, and the
+/// forward-kinematics loop reads them there and forms each local translation (the
+/// offset with the position channels put in) as it goes. Blocks run in parallel for
+/// large inputs ([`batch::for_frame_blocks`]).
 ///
 /// # Errors
 /// Those of [`decode_pose`] and of the parents' check ([`crate::skeleton::check_parents`]);
@@ -2409,7 +2410,12 @@ mod tests {
                 .unwrap();
             let (mut p2, mut r2) = (vec![f64::NAN; 3 * j * frames], vec![f64::NAN; 4 * j * frames]);
             forward_kinematics(&b.joints, &parents, &b.motion, &mut p2, &mut r2).unwrap();
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            // bit for bit, NaN as NaN (the sign of a NaN depends on operand order)
+            let bits = |v: &[f64]| {
+                v.iter()
+                    .map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() })
+                    .collect::<Vec<_>>()
+            };
             assert_eq!(bits(&p1), bits(&p2), "{frames} frames");
             assert_eq!(bits(&r1), bits(&r2), "{frames} frames");
         }

@@ -206,9 +206,10 @@ pub fn blend(
 /// each, the channels of `joints` in order; see [`crate::bvh::decode_pose`]), back
 /// to channel values `out` (`F * C`): per block of frames the two local poses are
 /// decoded, blended and encoded again ([`crate::bvh::encode_pose`]) while the block
-/// is in the cache, which gives the same numbers, bit for bit, as the three steps
-/// over whole clips. Every joint must have none or three rotation channels (the
-/// layout the encoder writes, so the skeleton is unchanged); weights are per frame.
+/// is in the cache, which gives the same numbers, bit for bit (a NaN may differ in
+/// sign), as the three steps over whole clips. Every joint must have none or three
+/// rotation channels (the layout the encoder writes, so the skeleton is unchanged);
+/// weights are per frame.
 ///
 /// # Errors
 /// [`Error::InvalidArgument`] for a joint with one or two rotation channels,
@@ -826,7 +827,12 @@ mod tests {
             crate::bvh::encode_pose(&channels, &q, &t, &mut want).unwrap();
             let mut got = vec![f64::NAN; frames * nch];
             blend_channels(&joints, (&v0, &v1), &w, &mut got).unwrap();
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            // bit for bit, NaN as NaN (the sign of a NaN depends on operand order)
+            let bits = |v: &[f64]| {
+                v.iter()
+                    .map(|x| if x.is_nan() { u64::MAX } else { x.to_bits() })
+                    .collect::<Vec<_>>()
+            };
             assert_eq!(bits(&got), bits(&want), "{frames} frames");
         }
         // by hand: halfway between 10 and 50 degrees about z is 30 degrees, and
