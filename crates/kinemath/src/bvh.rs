@@ -620,7 +620,7 @@ pub fn forward_kinematics(
             source[j] = Some((g, k, group.joints.len()));
         }
     }
-    let position_channels = position_channels(joints);
+    let position_channels = position_channels(joints.iter().map(|j| &j.channels[..]));
     batch::for_frame_blocks(
         nj,
         frames * nj,
@@ -681,7 +681,8 @@ pub fn decode_translations(
     // The offsets as a frame's template, and the (template index, column) of every
     // position channel, which replace their components in each frame.
     let template: Vec<f64> = joints.iter().flat_map(|j| j.offset).collect();
-    let positions: Vec<(usize, usize)> = (position_channels(joints).iter().enumerate())
+    let per_joint = position_channels(joints.iter().map(|j| &j.channels[..]));
+    let positions: Vec<(usize, usize)> = (per_joint.iter().enumerate())
         .flat_map(|(j, p)| p.iter().map(move |&(axis, column)| (3 * j + axis, column)))
         .collect();
     per_block(translations, 3 * nj, nj, |f0, out| {
@@ -698,14 +699,16 @@ pub fn decode_translations(
     Ok(())
 }
 
-/// Per joint, `(component, column)` of each of its position channels (the column in
-/// a row of channel values).
-fn position_channels(joints: &[Joint]) -> Vec<Vec<(usize, usize)>> {
+/// Per joint (given by its channels), `(component, column)` of each of its position
+/// channels (the column in a row of channel values).
+fn position_channels<'a>(
+    channels: impl Iterator<Item = &'a [Channel]>,
+) -> Vec<Vec<(usize, usize)>> {
     let mut column = 0;
-    let mut per_joint = Vec::with_capacity(joints.len());
-    for joint in joints {
+    let mut per_joint = Vec::new();
+    for ch in channels {
         let mut positions = Vec::new();
-        for c in &joint.channels {
+        for c in ch {
             if !c.is_rotation() {
                 positions.push((c.axis(), column));
             }
@@ -759,21 +762,7 @@ pub fn encode_pose(
             }
         });
     }
-    // (axis, column) of each position channel of each joint
-    let mut column = 0;
-    let positions: Vec<Vec<(usize, usize)>> = channels
-        .iter()
-        .map(|ch| {
-            let mut p = Vec::new();
-            for c in ch {
-                if !c.is_rotation() {
-                    p.push((c.axis(), column));
-                }
-                column += 1;
-            }
-            p
-        })
-        .collect();
+    let positions = position_channels(channels.iter().map(Vec::as_slice));
     if nj == 0 {
         return Ok(());
     }
