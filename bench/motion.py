@@ -12,8 +12,9 @@
    7 end sites, the bundled clip closest to 30 joints; 598 frames) concatenated to
    20,216 frames (606k joint-frames at 30 joints). Each editing call is reported as a
    multiple of ``Motion.fk()`` on the same clip; the target is at most 3x.
-   ``to_bvh`` includes the number formatting of the writer; ``encode`` is the channel
-   encoding alone (``Motion.from_local`` of the clip's own local pose).
+   ``to_bvh`` is the writer: the clip's channel values formatted as BVH text (shortest
+   round-trip numbers) and returned as ``str``; ``encode`` is the channel encoding alone
+   (``Motion.from_local`` of the clip's own local pose).
 
 3. FK against pinocchio (``pin``), the rigid-body kinematics library: a model built
    from the walk skeleton with a free-flyer root and a spherical joint per other joint
@@ -150,7 +151,7 @@ def bench_edit(frames: int, repeats: int) -> None:
         "encode (from_local)": lambda: Motion.from_local(sk, lr, lt, m.frame_time),
         "local_rotations": lambda: m.local_rotations,
         "local_translations": lambda: m.local_translations,
-        "to_bvh() (encode + writer)": m.to_bvh,
+        "to_bvh() (writer, str)": m.to_bvh,
     }
     t = timeit_group(calls, repeats)
     n_non_end = sum(not e for e in sk.end_site)
@@ -163,7 +164,7 @@ def bench_edit(frames: int, repeats: int) -> None:
         if name == "Motion.fk()":
             row(name, v)
         else:
-            target = None if name.startswith("to_bvh") or name.startswith("local_") else EDIT_TARGET
+            target = None if name.startswith("local_") else EDIT_TARGET
             row(name, v, fk, target, "Motion.fk()")
 
 

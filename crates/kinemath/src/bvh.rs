@@ -1890,7 +1890,9 @@ impl BvhBytes {
 /// (for `None`) as the shortest text that parses back to the same bits: for
 /// `1e-5 <= |v| < 1e16` and zero in plain decimal form (`format!("{v}")`: `-0`, `12`,
 /// `0.00001`, `1234.5678`), else in exponent form (`format!("{v:e}")`: `1e-7`,
-/// `-2.5e-300`, `1.5e16`); `NaN`, `inf`, `-inf` for the non-finite. The digits come
+/// `-2.5e-300`, `1.5e16`); `NaN`, `inf`, `-inf` for the non-finite. Numbers with at
+/// most 8 decimals below `1e7` (most values exporters write) take the exact fast path
+/// [`push_short_decimal`]; the others' digits come
 /// from the `zmij` shortest round-trip formatter, laid out as Rust's `Display` /
 /// `LowerExp` lay them out: the same text, except that where two shortest texts are
 /// equally near `v` the last digit may be the other one (both read back as `v`).
@@ -1900,6 +1902,9 @@ fn push_number(out: &mut Vec<u8>, v: f64, decimals: Option<usize>) {
         if !push_fixed(out, v, d) {
             out.extend_from_slice(format!("{v:.d$}").as_bytes());
         }
+        return;
+    }
+    if push_short_decimal(out, v) {
         return;
     }
     let mut buf = zmij::Buffer::new();
@@ -1919,6 +1924,65 @@ fn push_number(out: &mut Vec<u8>, v: f64, decimals: Option<usize>) {
     } else {
         out.extend_from_slice(b);
     }
+}
+
+/// The shortest text of `v` (as [`push_number`] writes it for `None`) when
+/// `1e-5 <= |v| < 1e7` and some decimal with at most 8 digits after the point reads back
+/// as `v` (numbers written by exporters with few decimals, such as `83.5315`); returns
+/// `false`, appending nothing, otherwise.
+///
+/// Why it is the shortest text: `k = round(|v| 1e8)` is found from the product (its
+/// error is below 0.25 for `|v| < 1e7`), and `k / 1e8 == |v|` (a correctly rounded
+/// division, i.e. exactly what reading the text `k 1e-8` gives) checks that it reads
+/// back. Below `1e7` one unit of the last place of `v` is under `2e-9`, so no other
+/// multiple of `1e-8` reads back as `v`, and any shorter text would be such a
+/// multiple: the shortest text is `k 1e-8` without its trailing zeros. The digits are
+/// formed eight at a time in one register (no division instruction, no table, no
+/// branch on the digit count) and stored as whole words.
+#[inline(always)]
+fn push_short_decimal(out: &mut Vec<u8>, v: f64) -> bool {
+    let a = v.abs();
+    if !(1e-5..1e7).contains(&a) {
+        return false;
+    }
+    // a 1e8 < 1e15: exact in i64, and the conversions are single instructions.
+    let k = (a * 1e8 + 0.5) as i64;
+    if k as f64 / 1e8 != a {
+        return false;
+    }
+    let k = k as u64;
+    let (int, frac) = (ascii_digits8(k / 100_000_000), ascii_digits8(k % 100_000_000));
+    // The last digit is in the highest byte: the decimals are those up to the last
+    // non-zero one; the integer part starts at its first non-zero digit (or its last).
+    let decimals = 8 - ((frac - ASCII_ZEROS).leading_zeros() / 8) as usize;
+    let skip = ((int - ASCII_ZEROS).trailing_zeros() / 8).min(7) as usize;
+    let int_len = 8 - skip;
+    let n = out.len() + usize::from(v.is_sign_negative());
+    out.push(b'-');
+    out.truncate(n);
+    out.extend_from_slice(&(int >> (8 * skip)).to_le_bytes());
+    out.truncate(n + int_len);
+    out.push(b'.');
+    out.extend_from_slice(&frac.to_le_bytes());
+    out.truncate(n + int_len + if decimals > 0 { 1 + decimals } else { 0 });
+    true
+}
+
+/// Eight `b'0'` bytes in a word.
+const ASCII_ZEROS: u64 = 0x3030_3030_3030_3030;
+
+/// The eight decimal digits of `x < 10^8` (with leading zeros) as ASCII bytes in one
+/// word, the first digit in the lowest byte (the order they are stored in). Each
+/// split is a multiply-shift exact in its range: `x / 10^4` into two 32-bit lanes,
+/// `y / 100 = (y 10486) >> 20` for `y < 10^4` into four 16-bit lanes, `y / 10 =
+/// (y 103) >> 10` for `y < 100` into eight bytes.
+#[inline(always)]
+fn ascii_digits8(x: u64) -> u64 {
+    let fours = (x / 10_000) | ((x % 10_000) << 32);
+    let hundreds = ((fours * 10_486) >> 20) & 0x0000_007F_0000_007F;
+    let twos = hundreds | ((fours - hundreds * 100) << 16);
+    let tens = ((twos * 103) >> 10) & 0x000F_000F_000F_000F;
+    (tens | ((twos - tens * 10) << 8)) + ASCII_ZEROS
 }
 
 /// The text of [`push_number`].
@@ -2059,6 +2123,59 @@ mod tests {
         assert_eq!(locate(t, 100), (4, 6));
         assert_eq!(locate(b"\xEF\xBB\xBFab", 4), (1, 2));
         assert_eq!(locate(b"", 0), (1, 1));
+    }
+
+    #[test]
+    fn ascii_digits8_is_zero_padded_decimal() {
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let cases = (0..100_000u64).chain([9_999, 10_000, 99_999_999, 10_000_000, 9_999_999]);
+        for k in cases.chain((0..100_000).map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x % 100_000_000
+        })) {
+            assert_eq!(ascii_digits8(k).to_le_bytes(), *format!("{k:08}").as_bytes(), "{k}");
+        }
+    }
+
+    #[test]
+    fn short_decimals_are_written_as_display_writes_them() {
+        for v in [
+            83.5315,
+            -0.0467603,
+            1e-5,
+            -1e-5,
+            0.1,
+            12.0,
+            -3.0,
+            9_999_999.999_999_99,
+            0.000_012_34,
+            1_234_567.5,
+            0.5,
+            1.0,
+        ] {
+            let mut out = Vec::new();
+            assert!(push_short_decimal(&mut out, v), "{v}");
+            assert_eq!(String::from_utf8(out).unwrap(), format!("{v}"));
+        }
+        // Outside the range, or no text with 8 decimals reads back: nothing written.
+        for v in [
+            0.0,
+            -0.0,
+            1e7,
+            9.99e-6,
+            0.1 + 0.2,
+            1.0 / 3.0,
+            f64::NAN,
+            f64::INFINITY,
+            1e-5f64.next_down(),
+            1e-5f64.next_up(),
+        ] {
+            let mut out = vec![b'x'];
+            assert!(!push_short_decimal(&mut out, v), "{v}");
+            assert_eq!(out, b"x");
+        }
     }
 
     #[test]
@@ -2308,6 +2425,25 @@ mod tests {
             let v = f64::from_bits(bits);
             let s = number(v, None);
             prop_assert!(check_written(&s, v).is_ok(), "{:?}", check_written(&s, v));
+        }
+
+        #[test]
+        fn short_decimals_take_the_shortest_text(
+            k in 0i64..1_000_000_000_000_000, d in 0i32..12, negative in any::<bool>(),
+        ) {
+            // The double nearest k 10^-d: the fast path must give Display's text exactly
+            // (one shortest text is nearest: no tie), and decline only where it says.
+            let v = format!("{}{k}e-{d}", if negative { "-" } else { "" }).parse::<f64>().unwrap();
+            let mut out = Vec::new();
+            let taken = push_short_decimal(&mut out, v);
+            if taken {
+                prop_assert_eq!(String::from_utf8(out).unwrap(), format!("{v}"));
+            } else {
+                let a = v.abs();
+                let eight = format!("{a:.8}").parse::<f64>().unwrap() == a;
+                prop_assert!(!(1e-5..1e7).contains(&a) || !eight, "{v} declined");
+            }
+            prop_assert!(check_written(&number(v, None), v).is_ok());
         }
 
         #[test]
