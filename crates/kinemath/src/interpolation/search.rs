@@ -12,8 +12,13 @@ use crate::error::Result;
 pub(super) trait Knots: Sync {
     fn count(&self) -> usize;
     fn at(&self, i: usize) -> f64;
-    /// Prefetches what a query in segment `i` will read (a hint only).
+    /// Prefetches what a search starting at segment `i` reads, for a query in
+    /// segment `i` or `i + 1` (a hint only).
     fn prefetch(&self, i: usize);
+    /// Prefetches what a query in segment `i` reads (a hint only).
+    fn prefetch_segment(&self, i: usize) {
+        self.prefetch(i);
+    }
 }
 
 /// A hint to the CPU that the cache line of `x` will be read soon. No effect on
@@ -73,11 +78,10 @@ impl Knots for Strided<'_> {
 }
 
 /// Plain keyframe times with per-keyframe payload arrays `(data, width, rows)`:
-/// rows of `width` numbers, of which `rows` from row `i` are prefetched for a query
-/// whose search starts at segment `i` (what it reads there, and from the next
-/// segment when that is where it ends up). The search reads the compact times
-/// only, so a random query misses the cache on the rows it uses, not on other rows'
-/// times.
+/// rows of `width` numbers, of which a query in segment `i` reads `rows` from row
+/// `i` on (a slerp table's record: 1; keyframe quaternions `q_i, q_{i+1}`: 2). The
+/// search reads the compact times only, so a random query misses the cache on the
+/// rows it uses, not on other rows' times.
 pub(super) struct Keyed<'a, const P: usize> {
     pub(super) times: &'a [f64],
     pub(super) payload: [(&'a [f64], usize, usize); P],
@@ -94,10 +98,23 @@ impl<const P: usize> Knots for Keyed<'_, P> {
     }
     #[inline(always)]
     fn prefetch(&self, i: usize) {
+        self.prefetch_rows(i, 1);
+    }
+    #[inline(always)]
+    fn prefetch_segment(&self, i: usize) {
+        self.prefetch_rows(i, 0);
+    }
+}
+
+impl<const P: usize> Keyed<'_, P> {
+    /// Prefetches the times at `i` and the payload rows of segment `i` and of the
+    /// `extra` segments after it.
+    #[inline(always)]
+    fn prefetch_rows(&self, i: usize, extra: usize) {
         prefetch(&self.times[i]);
         for (data, w, rows) in self.payload {
             let a = i * w;
-            let b = ((i + rows) * w).min(data.len()) - 1;
+            let b = ((i + rows + extra) * w).min(data.len()) - 1;
             prefetch(&data[a]);
             prefetch(&data[b]);
         }
@@ -228,6 +245,12 @@ impl<'a> Cursor<'a> {
         (((t - self.t0) * self.bin_scale) as usize).min(self.bins.len() - 1)
     }
 
+    /// The segment of bucket `b`'s left edge (with an index).
+    #[inline(always)]
+    fn bucket_segment(&self, b: usize) -> usize {
+        (self.bins[b] >> INDEX_FRACTION_BITS) as usize
+    }
+
     /// Prefetches the bucket of the query `t` at position `k` (a hint only; nothing
     /// without an index), and keeps the bucket for [`Cursor::prefetch_query`].
     #[inline(always)]
@@ -245,8 +268,29 @@ impl<'a> Cursor<'a> {
     #[inline(always)]
     fn prefetch_query<K: Knots + ?Sized>(&mut self, times: &K, k: usize, t: f64) {
         let plan = self.plans[k % PLANS];
-        let g = if plan.k == k { self.bins[plan.bucket] as usize } else { self.guess(t) };
-        times.prefetch(g);
+        let g = if plan.k == k {
+            // The bucket's entry says where in it the first knot past its left edge
+            // is: a query before that knot is in the edge's segment, one after it
+            // in the next (or, for a bucket with two knots, later); only a query in
+            // the knot's own fraction of the bucket needs both rows prefetched.
+            let entry = self.bins[plan.bucket];
+            let g = (entry >> INDEX_FRACTION_BITS) as usize;
+            let knot = entry & INDEX_FRACTION_MASK;
+            let at =
+                (((t - self.t0) * self.bin_scale - plan.bucket as f64) * INDEX_FRACTIONS) as u32;
+            if at == knot {
+                times.prefetch(g);
+                g
+            } else {
+                let g = (g + usize::from(at > knot)).min(self.max_seg);
+                times.prefetch_segment(g);
+                g
+            }
+        } else {
+            let g = self.guess(t);
+            times.prefetch(g);
+            g
+        };
         self.plans[k % PLANS] = Plan { k, bucket: 0, start: Some(g) };
     }
 
@@ -266,7 +310,7 @@ impl<'a> Cursor<'a> {
         if self.bins.is_empty() {
             (((t - self.t0) * self.scale) as usize).min(self.max_seg)
         } else {
-            self.bins[self.bucket(t)] as usize
+            self.bucket_segment(self.bucket(t))
         }
     }
 
@@ -279,7 +323,7 @@ impl<'a> Cursor<'a> {
             if self.bins.is_empty() {
                 self.seg
             } else {
-                self.seg.max(self.bins[self.bucket(t)] as usize)
+                self.seg.max(self.bucket_segment(self.bucket(t)))
             }
         } else {
             planned.unwrap_or_else(|| self.guess(t))
@@ -436,12 +480,20 @@ where
         .collect()
 }
 
+/// Bits of a [`segment_index`] entry that say where in the bucket its next knot is.
+const INDEX_FRACTION_BITS: u32 = 6;
+const INDEX_FRACTION_MASK: u32 = (1 << INDEX_FRACTION_BITS) - 1;
+const INDEX_FRACTIONS: f64 = (1 << INDEX_FRACTION_BITS) as f64;
+
 /// The bucket index over the knots `times` ([`Cursor`]'s `bins`): `n` buckets of
 /// equal width `(t_last - t_0) / n`, bucket `b` holding the segment `i` with
 /// `t_i <= edge_b < t_{i+1}` of its left edge `edge_b` (where a knot is within
-/// rounding of an edge, possibly the segment before). A hint for the search only: a
-/// query starts from its bucket's segment and corrects from there.
-/// Empty for fewer than 2 or more than `u32::MAX` knots.
+/// rounding of an edge, possibly the segment before) as `i << 6 | f`, `f` the
+/// 64th of the bucket that `t_{i+1}` is in (63 also when it is past the bucket, 0
+/// when before). A hint for the search only: a query starts from its bucket's
+/// segment and corrects from there; the fraction tells a random query's prefetch
+/// which of two segments it will land in ([`Cursor::prefetch_query`]).
+/// Empty for fewer than 2 knots or `2^26` or more.
 ///
 /// Built without a merge's unpredictable branches: each knot `i` writes `i` into the
 /// first bucket whose left edge is past it (the bucket after its own; a later knot
@@ -449,7 +501,7 @@ where
 /// into the buckets after it that no knot wrote.
 pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
     let n = times.count();
-    if n < 2 || n > u32::MAX as usize {
+    if n < 2 || n > (u32::MAX >> INDEX_FRACTION_BITS) as usize {
         return Vec::new();
     }
     let (t0, scale) = (times.at(0), n as f64 / (times.at(n - 1) - times.at(0)));
@@ -472,11 +524,14 @@ pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
         }
         // Branch-free (a max compiled to a branch mispredicts on most written buckets):
         // the running maximum by masks, and `min(seg, n - 2)` as `seg - (seg == n - 1)`
-        // (knot indices are below n).
-        for o in out.iter_mut() {
+        // (knot indices are below n); then where the segment's end is, in 64ths of
+        // the bucket.
+        for (b, o) in (first..).zip(out.iter_mut()) {
             let x = *o as usize;
             seg ^= (seg ^ x) & usize::from(x > seg).wrapping_neg();
-            *o = (seg - usize::from(seg == n - 1)) as u32;
+            let s = seg - usize::from(seg == n - 1);
+            let at = ((times.at(s + 1) - t0) * scale - b as f64) * INDEX_FRACTIONS;
+            *o = ((s as u32) << INDEX_FRACTION_BITS) | at.clamp(0.0, INDEX_FRACTIONS - 1.0) as u32;
         }
     };
     let mut bins = vec![0u32; n];
@@ -549,11 +604,21 @@ mod tests {
             let bins = segment_index(times.as_slice());
             let exact = edge_segments(&times);
             proptest::prop_assert_eq!(bins.len(), times.len());
-            for (b, (&h, &e)) in bins.iter().zip(&exact).enumerate() {
-                proptest::prop_assert!((h as usize).abs_diff(e) <= 1, "bucket {}: {} vs {}", b, h, e);
+            let segs: Vec<usize> = bins.iter().map(|&h| (h >> INDEX_FRACTION_BITS) as usize).collect();
+            for (b, (&h, &e)) in segs.iter().zip(&exact).enumerate() {
+                proptest::prop_assert!(h.abs_diff(e) <= 1, "bucket {}: {} vs {}", b, h, e);
             }
-            let off = bins.iter().zip(&exact).filter(|&(&h, &e)| h as usize != e).count();
+            let off = segs.iter().zip(&exact).filter(|&(&h, &e)| h != e).count();
             proptest::prop_assert!(off <= 2 + times.len() / 100, "{} of {} buckets off", off, times.len());
+            // The fraction: where in the bucket the end of its segment is, in 64ths
+            // (by exact rationals: within one 64th for rounding).
+            let (t0, span, n) = (times[0], times[times.len() - 1] - times[0], times.len() as f64);
+            for (b, &h) in bins.iter().enumerate() {
+                let end = times[(h >> INDEX_FRACTION_BITS) as usize + 1];
+                let want = (((end - t0) / span * n - b as f64) * 64.0).clamp(0.0, 63.0);
+                let got = f64::from(h & INDEX_FRACTION_MASK);
+                proptest::prop_assert!((got - want).abs() <= 1.0, "bucket {}: fraction {} vs {}", b, got, want);
+            }
         }
     }
 
@@ -606,13 +671,21 @@ mod tests {
                     .collect();
                 let bins = segment_index(times.as_slice());
                 let exact = edge_segments(&times);
-                for (b, (&h, &e)) in bins.iter().zip(&exact).enumerate() {
-                    assert!(
-                        (h as usize).abs_diff(e) <= 1,
-                        "n {n} shift {shift} bucket {b}: {h} vs {e}"
-                    );
+                let segs: Vec<usize> =
+                    bins.iter().map(|&h| (h >> INDEX_FRACTION_BITS) as usize).collect();
+                for (b, (&h, &e)) in segs.iter().zip(&exact).enumerate() {
+                    assert!(h.abs_diff(e) <= 1, "n {n} shift {shift} bucket {b}: {h} vs {e}");
                 }
-                assert_eq!((bins[0], bins[n - 1] as usize), (0, (n - 2).min(exact[n - 1])));
+                assert_eq!((segs[0], segs[n - 1]), (0, (n - 2).min(exact[n - 1])));
+                // n = 10, shift 0.5: buckets of 0.9 from 0; bucket 1 ([0.9, 1.8)) is in
+                // segment 0, which ends at 1.5, 42.7 64ths in; bucket 0 ends past it.
+                if (n, shift) == (10, 0.5) {
+                    assert_eq!(
+                        (bins[1] >> INDEX_FRACTION_BITS, bins[1] & INDEX_FRACTION_MASK),
+                        (0, 42)
+                    );
+                    assert_eq!(bins[0], 63);
+                }
             }
         }
         assert!(segment_index([1.0].as_slice()).is_empty());

@@ -80,7 +80,7 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
 /// keyframe): bucket `b` holds the segment that contains `t_0 + b (t_last - t_0) /
 /// n`, so [`slerp_table_eval`] finds any query's segment within a step or two of its
 /// bucket, for random queries and unevenly spaced keyframes alike. Empty (meaning:
-/// guess from uniform spacing) for tables of more than `u32::MAX` keyframes.
+/// guess from uniform spacing) for tables of 2^26 (67 million) keyframes or more.
 #[must_use]
 pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
     let knots = Strided { data: table, stride: SLERP_RECORD, offset: 7 };
@@ -109,9 +109,8 @@ pub fn slerp_table_eval(
             times.len()
         )));
     }
-    // A query reads one record; its bucket's segment or the next one is about as
-    // likely, so both are prefetched.
-    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 2)] };
+    // A query reads one record.
+    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 1)] };
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {

@@ -347,8 +347,8 @@ impl RotationSplineTable {
         let knots = Keyed {
             times,
             payload: [
-                (self.coeffs.as_flattened().as_flattened(), 9, 2),
-                (self.quats.as_flattened(), 4, 2),
+                (self.coeffs.as_flattened().as_flattened(), 9, 1),
+                (self.quats.as_flattened(), 4, 1),
             ],
         };
         let locate = |x: f64, cur: &mut Cursor| {
