@@ -505,12 +505,14 @@ pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
         return Vec::new();
     }
     let (t0, scale) = (times.at(0), n as f64 / (times.at(n - 1) - times.at(0)));
-    // The bucket after the one that holds t (nondecreasing in t; saturating cast).
-    let after = |t: f64| ((t - t0) * scale) as usize + 1;
-    // Each chunk of buckets takes the knots that write into it, found by bisection.
+    // The bucket after the one that holds t (nondecreasing in t; through i64, as a
+    // conversion to u64 takes several instructions on x86_64).
+    let after = |t: f64| ((t - t0) * scale).max(0.0) as i64 as usize + 1;
+    // Each chunk of buckets takes the knots that write into it, found by galloping
+    // from the knot there if the knots were even.
     let fill = |first: usize, out: &mut [u32]| {
         let end = first + out.len();
-        let mut i = partition_from(times, 0, |x| after(x) < first);
+        let mut i = partition_from(times, first, |x| after(x) < first);
         // The last knot that writes before the chunk: the segment of its first bucket
         // unless a knot writes there.
         let mut seg = i.saturating_sub(1);
@@ -526,12 +528,15 @@ pub(super) fn segment_index<K: Knots + ?Sized>(times: &K) -> Vec<u32> {
         // the running maximum by masks, and `min(seg, n - 2)` as `seg - (seg == n - 1)`
         // (knot indices are below n); then where the segment's end is, in 64ths of
         // the bucket.
-        for (b, o) in (first..).zip(out.iter_mut()) {
+        let mut edge = first as f64; // bucket b's left edge, in buckets: b
+        for o in out.iter_mut() {
             let x = *o as usize;
             seg ^= (seg ^ x) & usize::from(x > seg).wrapping_neg();
             let s = seg - usize::from(seg == n - 1);
-            let at = ((times.at(s + 1) - t0) * scale - b as f64) * INDEX_FRACTIONS;
-            *o = ((s as u32) << INDEX_FRACTION_BITS) | at.clamp(0.0, INDEX_FRACTIONS - 1.0) as u32;
+            let at = ((times.at(s + 1) - t0) * scale - edge) * INDEX_FRACTIONS;
+            let at = at.clamp(0.0, INDEX_FRACTIONS - 1.0) as i32 as u32;
+            *o = ((s as u32) << INDEX_FRACTION_BITS) | at;
+            edge += 1.0;
         }
     };
     let mut bins = vec![0u32; n];
