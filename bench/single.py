@@ -37,6 +37,7 @@ import kinemath
 from kinemath import Rotation as KR
 
 TARGET = 10.0  # scipy / kinemath at least this, on every row that is not marked extra
+# (extra: ``concatenate`` joins a list of rotations, not a method of one)
 
 
 def namespace(R) -> dict:
@@ -49,6 +50,8 @@ def namespace(R) -> dict:
         "R": R, "r": r, "r2": R.from_quat(rng.normal(size=4)), "stack": R.from_quat(rng.normal(size=(10, 4))),
         "quat": quat, "matrix": r.as_matrix(), "rotvec": r.as_rotvec(), "mrp": r.as_mrp(),
         "euler": r.as_euler("xyz"), "vector": rng.normal(size=3),
+        "group": R.create_group("O"), "axes": np.eye(3), "va": rng.normal(size=(1, 3)), "vb": rng.normal(size=(1, 3)),
+        "gen": np.random.default_rng(1),
     }
     ns.update(qlist=quat.tolist(), mlist=ns["matrix"].tolist(), elist=ns["euler"].tolist(), vlist=ns["vector"].tolist())
     return ns
@@ -85,8 +88,15 @@ CASES = [
     ("approx_equal", "r.approx_equal(r2)", False),
     ("identity", "R.identity()", False),
     ("stack[3]", "stack[3]", False),
-    ("r ** 0.5", "r ** 0.5", True),
-    ("mean", "r.mean()", True),
+    ("r ** 0.5", "r ** 0.5", False),
+    ("mean", "r.mean()", False),
+    ("reduce(group)", "r.reduce(group)", False),
+    ("from_davenport", "R.from_davenport(axes, 'extrinsic', euler)", False),
+    ("as_davenport", "r.as_davenport(axes, 'extrinsic')", False),
+    ("align_vectors (1 pair)", "R.align_vectors(va, vb)", False),
+    ("random(rng=Generator)", "R.random(rng=gen)", False),
+    ("mean(weights=[2.0])", "r.mean(weights=[2.0])", False),
+    ("concatenate([r, r])", "R.concatenate([r, r])", True),
 ]
 
 

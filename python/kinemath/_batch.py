@@ -116,7 +116,8 @@ def mean_groups(data: np.ndarray, axis, noun: str) -> tuple[np.ndarray, tuple, t
     messages, naming ``noun``).
 
     Returns ``(groups, order, kept)``: ``groups`` of shape ``(G, K, n)`` holds the
-    ``K`` elements of each of the ``G`` means (a new array), ``order`` is the
+    ``K`` elements of each of the ``G`` means (a new array, or a view of ``data`` when
+    one mean takes a 2-D ``data`` whole), ``order`` is the
     permutation of the leading axes that puts the reduced ones last (for weights),
     ``kept`` the leading shape of the result.
 
@@ -125,6 +126,9 @@ def mean_groups(data: np.ndarray, axis, noun: str) -> tuple[np.ndarray, tuple, t
     ((3, 2, 4), (1, 0), (3,))
     """
     nd = data.ndim - 1
+    if axis is None and nd == 1:
+        # one mean over every element (the usual call): no regrouping
+        return np.ascontiguousarray(data).reshape(1, *data.shape), (0,), ()
     all_axes = tuple(range(nd))
     if axis is None:
         axis = all_axes

@@ -311,6 +311,9 @@ class Rotation(_core.RotationBase, Batched):
         >>> Rotation.random(3, rng=0).shape
         (3,)
         """
+        if type(rng) is np.random.Generator and num is None and shape is None and not legacy and random_state is None:
+            # one rotation from a Generator (the common call in a loop), without the checks below
+            return _raw(_core.rotation_from_quat(rng.standard_normal(4), False))  # = normal(size=4)
         size = _batch_shape(num, shape) + (4,)
         if len(legacy) > 1:
             raise TypeError(f"random() takes from 0 to 2 positional arguments but {1 + len(legacy)} were given")
@@ -327,7 +330,7 @@ class Rotation(_core.RotationBase, Batched):
         elif not isinstance(rng, (np.random.Generator, np.random.RandomState)):
             # seeds (ints, sequences of ints, SeedSequence); TypeError for anything else
             rng = np.random.default_rng(rng)
-        return _raw(_core.rotation_from_quat(np.ascontiguousarray(rng.normal(size=size)), False))
+        return _raw(_core.rotation_from_quat(rng.normal(size=size), False))
 
     @staticmethod
     def concatenate(rotations) -> Rotation:
@@ -545,7 +548,17 @@ class Rotation(_core.RotationBase, Batched):
         >>> Rotation.from_euler("z", [[-10], [10]], degrees=True).mean().magnitude().round(12)
         np.float64(0.0)
         """
-        q = np.atleast_2d(self._quat)
+        q = self._quat
+        if q.ndim == 1:
+            if axis is None:
+                # the mean of one rotation (with a positive finite weight) is that
+                # rotation, exactly
+                if weights is None:
+                    return _raw(q.copy())
+                w = as_float_array(weights, "weights")
+                if w.shape in ((), (1,)) and 0.0 < float(w.reshape(())) < np.inf:
+                    return _raw(q.copy())
+            q = q.reshape(1, 4)
         if q.shape[0] == 0:
             raise ValueError(EMPTY_MEAN)
         # an empty group (e.g. shape (2, 0) over all axes) raises in the core
@@ -553,16 +566,19 @@ class Rotation(_core.RotationBase, Batched):
         w = None
         if weights is not None:
             w = as_float_array(weights, "weights")
-            if np.any(w < 0):
+            if (w < 0).any():
                 raise ValueError("`weights` must be non-negative.")
-            try:
-                w = np.broadcast_to(w, q.shape[:-1])
-            except ValueError:
-                raise ValueError(
-                    f"Expected `weights` to be broadcastable to rotation shape, got shape {w.shape} "
-                    f"for {q.shape[:-1]} rotations."
-                ) from None
-            w = np.ascontiguousarray(np.transpose(w, order)).reshape(groups.shape[:2])
+            if w.shape != q.shape[:-1]:
+                try:
+                    w = np.broadcast_to(w, q.shape[:-1])
+                except ValueError:
+                    raise ValueError(
+                        f"Expected `weights` to be broadcastable to rotation shape, got shape {w.shape} "
+                        f"for {q.shape[:-1]} rotations."
+                    ) from None
+            if order != tuple(range(len(order))):
+                w = np.transpose(w, order)
+            w = np.ascontiguousarray(w).reshape(groups.shape[:2])
         return _raw(_core.rotation_mean(groups, w).reshape(kept + (4,)))
 
     def reduce(self, left: Rotation | None = None, right: Rotation | None = None, return_indices: bool = False):

@@ -199,11 +199,12 @@ def test_identity_vs_scipy(kwargs):
         lambda R: R.random(None, 9),
         lambda R: R.random(3, random_state=10),
         lambda R: R.random(3, random_state=np.random.RandomState(11)),
+        lambda R: R.random(rng=np.random.default_rng(13)),
     ],
     ids=[
         "single_seed0", "single_seed12345", "num_seed", "num_generator", "shape_seed", "shape_generator",
         "num1", "num0", "positional_seed", "positional_generator", "positional_none_num", "random_state",
-        "random_state_RandomState",
+        "random_state_RandomState", "single_generator",
     ],
 )
 def test_random_same_as_scipy(call):
@@ -220,6 +221,9 @@ def test_random_consumes_generator_like_scipy():
     g1, g2 = np.random.default_rng(99), np.random.default_rng(99)
     KR.random(7, rng=g1)
     SR.random(7, rng=g2)
+    assert g1.random() == g2.random()
+    KR.random(rng=g1)
+    SR.random(rng=g2)
     assert g1.random() == g2.random()
 
 
@@ -394,6 +398,8 @@ def test_apply_preserves_norm(p, v):
         ((2, 3), np.array([1.0, 2.0, 3.0]), None),
         ((2, 3), np.array([[1.0, 2.0, 3.0], [0.5, 0.1, 4.0]]), 1),
         ((), None, None),
+        ((), np.array([2.5]), None),
+        ((), np.array([0.0]), None),
         ((1,), None, None),
     ],
     ids=lambda x: str(x) if not isinstance(x, np.ndarray) else "w",
@@ -416,6 +422,14 @@ def test_mean_hand_value():
     q = np.tile(random_quats(1, seed=1), (5, 1))
     assert_same_rotation(KR.from_quat(q).mean(), q[0], atol=1e-14)
     assert_same_rotation(KR.from_rotvec([[0, 0, 0.2], [0, 0, 0.6]]).mean(weights=[1, 0]), SR.from_rotvec([0, 0, 0.2]), atol=1e-14)
+    # one rotation, with no weight or a positive one: that rotation, bit for bit
+    one = KR.from_quat(q[0])
+    for w in (None, [3.0]):
+        m = one.mean(weights=w)
+        assert m.single and np.array_equal(m.as_quat(), one.as_quat())
+        assert not np.shares_memory(m._quat, one._quat)
+    with pytest.raises(ValueError, match="non-negative"):
+        one.mean(weights=[-1.0])
 
 
 @pytest.mark.parametrize("left", [None, "O", "T", "D3"])

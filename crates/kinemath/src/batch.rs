@@ -282,12 +282,21 @@ where
 /// while the scheduler may have woken the pool's threads on one CPU together (seen
 /// after a few milliseconds of single-threaded work: the kernels then ran at the speed
 /// of one core). Kernels whose elements are expensive (an IK solve per frame) call
-/// it with their own piece size; the others go through [`for_pieces`].
+/// it with their own piece size; the others go through [`for_pieces`]. A single
+/// piece runs on the calling thread without waking the pool (a mean of one group, a
+/// short file: starting the pool costs microseconds).
 pub(crate) fn in_parallel<P: Send, R: Send>(
     pieces: impl Iterator<Item = P> + Send,
     run: impl Fn(P) -> R + Sync,
 ) -> Vec<R> {
-    let pieces = Mutex::new(pieces.enumerate());
+    let mut pieces = pieces.peekable();
+    let Some(first) = pieces.next() else {
+        return Vec::new();
+    };
+    if pieces.peek().is_none() {
+        return vec![run(first)];
+    }
+    let pieces = Mutex::new(std::iter::once(first).chain(pieces).enumerate());
     let results = Mutex::new(Vec::new());
     let work = || {
         let mut mine = Vec::new();
