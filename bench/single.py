@@ -37,7 +37,6 @@ import kinemath
 from kinemath import Rotation as KR
 
 TARGET = 10.0  # scipy / kinemath at least this, on every row that is not marked extra
-# (extra: ``concatenate`` joins a list of rotations, not a method of one)
 
 
 def namespace(R) -> dict:
@@ -96,7 +95,7 @@ CASES = [
     ("align_vectors (1 pair)", "R.align_vectors(va, vb)", False),
     ("random(rng=Generator)", "R.random(rng=gen)", False),
     ("mean(weights=[2.0])", "r.mean(weights=[2.0])", False),
-    ("concatenate([r, r])", "R.concatenate([r, r])", True),
+    ("concatenate([r, r])", "R.concatenate([r, r])", False),
 ]
 
 

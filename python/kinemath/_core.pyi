@@ -4,6 +4,7 @@ All array arguments are C-contiguous float64 arrays; quaternions are ``[x, y, z,
 Leading shapes of binary functions must be equal, or one operand a single element.
 """
 
+from collections.abc import Sequence
 from typing import Self, TypeAlias, final
 
 from typing_extensions import disjoint_base
@@ -30,7 +31,8 @@ __all__ = [
     "rigid_from_matrix", "rigid_inv", "rigid_mean", "rigid_normalize_dual_quat", "rigid_pow",
     "rigid_rotation", "rigid_sclerp", "rigid_to_dual_quat", "rigid_to_exp_coords",
     "rigid_to_matrix", "rotation_align_vectors", "rotation_angle_between",
-    "rotation_apply", "rotation_check_davenport_axes", "rotation_compose", "rotation_from_davenport",
+    "rotation_apply", "rotation_check_davenport_axes", "rotation_compose", "rotation_concatenate",
+    "rotation_from_davenport",
     "rotation_from_euler", "rotation_from_matrix", "rotation_from_mrp",
     "rotation_from_quat", "rotation_from_rotvec", "rotation_group", "rotation_inv",
     "rotation_mean", "rotation_pow", "rotation_reduce",
@@ -83,6 +85,7 @@ def rotation_align_vectors(
     a: _F64, b: _F64, weights: _F64, return_sensitivity: bool
 ) -> tuple[_F64, float, _F64 | None, bool]: ...
 def rotation_group(symbol: str, order: int, axis: int) -> _F64: ...
+def rotation_concatenate(items: Sequence[object]) -> _F64 | None: ...
 
 # general quaternions (`kinemath.quat`): `quaternion::op_batch`
 def quaternion_mul(p: _F64, q: _F64) -> _F64: ...

@@ -341,6 +341,11 @@ class Rotation(_core.RotationBase, Batched):
         >>> Rotation.concatenate([Rotation.identity(), Rotation.identity(2)]).shape
         (3,)
         """
+        if type(rotations) in (list, tuple):
+            # single rotations and 1-D batches, joined in the core (None: anything else)
+            q = _core.rotation_concatenate(rotations)
+            if q is not None:
+                return _raw(q)
         return Rotation._concatenate(rotations)
 
     @staticmethod

@@ -698,6 +698,18 @@ def test_concatenate_vs_scipy():
     s = SR.concatenate([SR.from_quat(q) for q in nd])
     assert k.shape == s.shape
     assert_quats_equal(k.as_quat(), s.as_quat())
+    # A tuple, empty batches among the pieces; the result is new memory.
+    pieces = (KR.from_quat(qs[0]), KR.random(0, rng=1), KR.from_quat(qs[1]))
+    k = KR.concatenate(pieces)
+    s = SR.concatenate([SR.from_quat(qs[0]), SR.random(0, rng=1), SR.from_quat(qs[1])])
+    assert k.shape == s.shape == (4,)
+    assert_quats_equal(k.as_quat(), s.as_quat())
+    assert not any(np.shares_memory(k._quat, p._quat) for p in pieces)
+    assert KR.concatenate([KR.random(0, rng=1)]).shape == SR.concatenate([SR.random(0, rng=1)]).shape == (0,)
+    with pytest.raises(TypeError, match=r"^input must contain Rotation objects only$"):
+        KR.concatenate([KR.from_quat(qs[0]), 3])
+    with pytest.raises(ValueError):
+        KR.concatenate([])
 
 
 # ---------------------------------------------------------------------------------------

@@ -291,6 +291,42 @@ fn rotation_group<'py>(py: Python<'py>, symbol: &str, order: usize, axis: usize)
     Ok(out)
 }
 
+/// The quaternions of `items`, rotations that are single or 1-D batches, joined along
+/// the first axis into a new `(N, 4)` array; `None` (for the general path, with its
+/// checks and messages) when an item is anything else or there are none.
+#[pyfunction]
+fn rotation_concatenate<'py>(
+    py: Python<'py>,
+    items: Vec<Bound<'py, PyAny>>,
+) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+    let mut quats = Vec::with_capacity(items.len());
+    for item in &items {
+        let Ok(r) = item.cast::<RotationBase>() else {
+            return Ok(None);
+        };
+        match &r.borrow().quat {
+            Some(q) if q.bind(py).ndim() <= 2 => quats.push(q.clone_ref(py)),
+            _ => return Ok(None),
+        }
+    }
+    if quats.is_empty() {
+        return Ok(None);
+    }
+    let n: usize = quats.iter().map(|q| q.bind(py).len()).sum();
+    let out = new_array(py, &[n / 4, 4]);
+    {
+        let mut g = out.readwrite();
+        let mut o = g.as_slice_mut().expect("fresh array is contiguous");
+        for q in &quats {
+            let q = q.bind(py).readonly();
+            let (head, rest) = o.split_at_mut(q.len());
+            head.copy_from_slice(slice(&q, "quat")?);
+            o = rest;
+        }
+    }
+    Ok(Some(out))
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RotationBase>()?;
     m.add("GIMBAL_MESSAGE", GIMBAL_MESSAGE.to_str().expect("ASCII"))?;
@@ -300,7 +336,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         rotation_from_euler, rotation_check_davenport_axes, rotation_from_davenport,
         rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_pow,
         rotation_angle_between, rotation_mean, rotation_reduce, rotation_align_vectors,
-        rotation_group
+        rotation_group, rotation_concatenate
     )
 }
 
