@@ -560,8 +560,8 @@ class Rotation(_core.RotationBase, Batched):
                 # rotation, exactly
                 if weights is None:
                     return _raw(q.copy())
-                w = as_float_array(weights, "weights")
-                if w.shape in ((), (1,)) and 0.0 < float(w.reshape(())) < np.inf:
+                weights = as_float_array(weights, "weights")  # (converted once)
+                if weights.shape in ((), (1,)) and 0.0 < float(weights.reshape(())) < np.inf:
                     return _raw(q.copy())
             q = q.reshape(1, 4)
         if q.shape[0] == 0:

@@ -305,22 +305,21 @@ fn rotation_concatenate<'py>(
             return Ok(None);
         };
         match &r.borrow().quat {
-            Some(q) if q.bind(py).ndim() <= 2 => quats.push(q.clone_ref(py)),
+            Some(q) if q.bind(py).ndim() <= 2 => quats.push(q.bind(py).readonly()),
             _ => return Ok(None),
         }
     }
     if quats.is_empty() {
         return Ok(None);
     }
-    let n: usize = quats.iter().map(|q| q.bind(py).len()).sum();
+    let n: usize = quats.iter().map(|q| q.len()).sum();
     let out = new_array(py, &[n / 4, 4]);
     {
         let mut g = out.readwrite();
         let mut o = g.as_slice_mut().expect("fresh array is contiguous");
         for q in &quats {
-            let q = q.bind(py).readonly();
             let (head, rest) = o.split_at_mut(q.len());
-            head.copy_from_slice(slice(&q, "quat")?);
+            head.copy_from_slice(slice(q, "quat")?);
             o = rest;
         }
     }

@@ -205,7 +205,7 @@ pub fn blend(
 /// [`blend`] of two clips of one skeleton given by their channel values (`F * C`
 /// each, the channels of `joints` in order; see [`crate::bvh::decode_pose`]), back
 /// to channel values `out` (`F * C`): per block of frames the two local poses are
-/// decoded, blended and encoded again ([`crate::bvh::encode_pose`]) while the block
+/// decoded, blended ([`blend`]) and encoded again ([`crate::bvh::encode_pose`]) while the block
 /// is in the cache, which gives the same numbers, bit for bit (a NaN may differ in
 /// sign), as the three steps over whole clips. Every joint must have none or three
 /// rotation channels (the layout the encoder writes, so the skeleton is unchanged);
@@ -249,12 +249,10 @@ pub fn blend_channels(
             };
             let (a, b) = (pose(v0), pose(v1));
             let (mut q, mut t) = (vec![0.0; 4 * nj * nf], vec![0.0; 3 * nj * nf]);
-            let w: Vec<f64> = weights[first..first + nf]
-                .iter()
-                .flat_map(|&w| std::iter::repeat_n(w, nj))
-                .collect();
-            interpolation::slerp_batch(&a.0, &b.0, &w, &mut q, true).expect("block lengths");
-            interpolation::lerp_batch(&a.1, &b.1, &w, &mut t).expect("block lengths");
+            // a block (4096 joint-frames, or one frame) is below the parallel threshold
+            // for skeletons of fewer than 16,384 joints: `blend` runs it on this thread
+            let w = &weights[first..first + nf];
+            blend((&a.0, &a.1), (&b.0, &b.1), w, &mut q, &mut t).expect("block lengths");
             crate::bvh::encode_pose(&channels, &q, &t, out).expect("channels checked");
         },
     );
