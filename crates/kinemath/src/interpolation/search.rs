@@ -271,19 +271,29 @@ impl<'a> Cursor<'a> {
         let g = if plan.k == k {
             // The bucket's entry says where in it the first knot past its left edge
             // is: a query before that knot is in the edge's segment, one after it
-            // in the next (or, for a bucket with two knots, later); only a query in
-            // the knot's own fraction of the bucket needs both rows prefetched.
+            // in the next or later. The next bucket's entry (in the same cache line
+            // but for one bucket in 16) bounds the bucket's last segment, so only a
+            // bucket with two knots, or a query in the knot's own fraction of the
+            // bucket, needs two rows prefetched.
             let entry = self.bins[plan.bucket];
             let g = (entry >> INDEX_FRACTION_BITS) as usize;
             let knot = entry & INDEX_FRACTION_MASK;
             let at =
                 (((t - self.t0) * self.bin_scale - plan.bucket as f64) * INDEX_FRACTIONS) as u32;
-            if at == knot {
-                times.prefetch(g);
+            if at < knot {
+                times.prefetch_segment(g);
                 g
             } else {
-                let g = (g + usize::from(at > knot)).min(self.max_seg);
-                times.prefetch_segment(g);
+                let last = self
+                    .bins
+                    .get(plan.bucket + 1)
+                    .map_or(self.max_seg, |&e| (e >> INDEX_FRACTION_BITS) as usize);
+                let g = if at == knot { g } else { (g + 1).min(self.max_seg) };
+                if last > g {
+                    times.prefetch(g);
+                } else {
+                    times.prefetch_segment(g);
+                }
                 g
             }
         } else {
