@@ -17,6 +17,10 @@ At N = 1,000,000 (``--quick``: 100,000) elements:
   the same rotations (checked before timing).
 * ``nlerp pairwise``     ``interp.nlerp(a, b, t)`` vs numpy by hand (flip ``b`` to
   ``a``'s hemisphere, lerp, normalise) (no target).
+* ``rotvec_lerp pairwise``  ``interp.rotvec_lerp(a, b, t)`` vs scipy's
+  ``Rotation.from_rotvec((1 - t) a.as_rotvec() + t b.as_rotvec())``, and
+  ``rotvec_offset pairwise``  ``interp.rotvec_offset(a, b, t)`` vs scipy's Slerp
+  construction as in ``slerp pairwise`` (no target).
 * ``RT from_components``, ``RT a * b``, ``RT inv``, ``RT apply``: ``RigidTransform``
   vs scipy's (target >= 10x each).
 
@@ -107,6 +111,11 @@ def scipy_pairwise_slerp(d: Inputs):
     return d.sr1 * SR.from_rotvec(d.t[:, None] * (d.sr1.inv() * d.sr2).as_rotvec())
 
 
+def scipy_rotvec_lerp(d: Inputs):
+    t = d.t[:, None]
+    return SR.from_rotvec((1 - t) * d.sr1.as_rotvec() + t * d.sr2.as_rotvec())
+
+
 Fn = Callable[[Inputs], object]
 
 
@@ -143,6 +152,11 @@ def _check_nlerp(d: Inputs):
     _same_rot(interp.nlerp(d.kr1, d.kr2, d.t).as_quat(), numpy_nlerp(d.q1, d.q2, d.t), 1e-14)
 
 
+def _check_rotvec_interp(d: Inputs):
+    _same_rot(interp.rotvec_lerp(d.kr1, d.kr2, d.t).as_quat(), scipy_rotvec_lerp(d).as_quat(), 1e-12)
+    _same_rot(interp.rotvec_offset(d.kr1, d.kr2, d.t).as_quat(), scipy_pairwise_slerp(d).as_quat(), 1e-12)
+
+
 def _check_rigid(d: Inputs):
     m = lambda x: x.as_matrix()  # noqa: E731
     np.testing.assert_allclose(m(KT.from_components(d.trans1, d.kr1)), m(ST.from_components(d.trans1, d.sr1)), atol=1e-12)
@@ -174,6 +188,12 @@ OPS = [
     Op("nlerp pairwise", {"kinemath": lambda d: interp.nlerp(d.kr1, d.kr2, d.t),
                           "numpy": lambda d: numpy_nlerp(d.q1, d.q2, d.t)},
        "numpy", None, check=_check_nlerp),
+    Op("rotvec_lerp pairwise", {"kinemath": lambda d: interp.rotvec_lerp(d.kr1, d.kr2, d.t),
+                                "scipy": scipy_rotvec_lerp},
+       "scipy", None, check=_check_rotvec_interp),
+    Op("rotvec_offset pairwise", {"kinemath": lambda d: interp.rotvec_offset(d.kr1, d.kr2, d.t),
+                                  "scipy": scipy_pairwise_slerp},
+       "scipy", None),
     Op("RT from_components", {"kinemath": lambda d: KT.from_components(d.trans1, d.kr1),
                               "scipy": lambda d: ST.from_components(d.trans1, d.sr1)},
        "scipy", 10.0, check=_check_rigid),

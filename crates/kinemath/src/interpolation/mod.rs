@@ -238,7 +238,16 @@ fn slerp_in<F: Norms>(p: &Quat, q: &Quat, t: f64, shortest: bool) -> Quat {
 #[must_use]
 #[inline]
 pub fn rotvec_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
-    rotvec::to_quat(&lerp(&rotvec::from_quat(p), &rotvec::from_quat(q), t))
+    rotvec_lerp_in::<Full>(p, q, t)
+}
+
+/// [`rotvec_lerp`] in either flavour: [`rotvec_lerp_batch`] runs [`Fast`] and redoes
+/// its NaN results with [`Full`] (which is [`rotvec_lerp`]).
+#[must_use]
+#[inline(always)]
+fn rotvec_lerp_in<F: Flavour>(p: &Quat, q: &Quat, t: f64) -> Quat {
+    let (a, b) = (rotvec::from_quat_in::<F>(p), rotvec::from_quat_in::<F>(q));
+    rotvec::to_quat_in::<F>(&lerp(&a, &b, t))
 }
 
 /// `normalize(p exp(t log(p* q)))` with `log` the rotation vector (angle in
@@ -250,8 +259,16 @@ pub fn rotvec_lerp(p: &Quat, q: &Quat, t: f64) -> Quat {
 #[must_use]
 #[inline(always)]
 pub fn rotvec_offset(p: &Quat, q: &Quat, t: f64) -> Quat {
+    rotvec_offset_in::<Full>(p, q, t)
+}
+
+/// [`rotvec_offset`] in either flavour: [`rotvec_offset_batch`] runs [`Fast`] and
+/// redoes its NaN results with [`Full`] (which is [`rotvec_offset`]).
+#[must_use]
+#[inline(always)]
+fn rotvec_offset_in<F: Flavour>(p: &Quat, q: &Quat, t: f64) -> Quat {
     let rv = relative_rotvec(p, q);
-    quaternion::mul_normalized(p, &rotvec::to_quat(&vector::scale(&rv, t)))
+    quaternion::mul_normalized(p, &rotvec::to_quat_in::<F>(&vector::scale(&rv, t)))
 }
 
 /// Entry-wise `(1 - t) A + t B` of 3x3 matrices: deliberately naive, the result is
@@ -393,14 +410,32 @@ pub fn slerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64], shortest: b
     )
 }
 
-/// [`rotvec_lerp`] with broadcasting.
+/// [`rotvec_lerp`] with broadcasting, vectorised ([`map_pqt_checked`]).
+#[allow(clippy::redundant_closure)] // a closure inlines; a function by name stays a call
 pub fn rotvec_lerp_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<4, 4, 1, 4, _>(p, q, t, out, |x, y, s| rotvec_lerp(x, y, s[0]))
+    map_pqt_checked(
+        p,
+        q,
+        t,
+        out,
+        #[inline(always)]
+        |a, b, s| rotvec_lerp_in::<Fast>(a, b, s),
+        rotvec_lerp,
+    )
 }
 
-/// [`rotvec_offset`] with broadcasting.
+/// [`rotvec_offset`] with broadcasting, vectorised ([`map_pqt_checked`]).
+#[allow(clippy::redundant_closure)] // a closure inlines; a function by name stays a call
 pub fn rotvec_offset_batch(p: &[f64], q: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
-    map3::<4, 4, 1, 4, _>(p, q, t, out, |x, y, s| rotvec_offset(x, y, s[0]))
+    map_pqt_checked(
+        p,
+        q,
+        t,
+        out,
+        #[inline(always)]
+        |a, b, s| rotvec_offset_in::<Fast>(a, b, s),
+        rotvec_offset,
+    )
 }
 
 /// [`matrix_lerp`] over row-major matrices (9 numbers each) with broadcasting.
@@ -649,10 +684,13 @@ pub(crate) mod tests {
         a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
+    type BatchFn = fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>;
+    type ElementFn = fn(&Quat, &Quat, f64) -> Quat;
+
     /// The vectorised kernels (fast flavour, exact fallback) give the per-element
     /// functions' results bit for bit, broadcasting included.
     #[test]
-    fn slerp_and_nlerp_batch_match_element_functions() {
+    fn interpolation_batches_match_element_functions() {
         let (p, q, t) = edge_pairs();
         let n = t.len();
         let mut out = vec![0.0; 4 * n];
@@ -678,6 +716,27 @@ pub(crate) mod tests {
                 let want =
                     nlerp(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i], shortest);
                 assert!(same_bits(&out[4 * i..4 * i + 4], &want), "nlerp {i} {shortest}");
+            }
+        }
+        let element: [(BatchFn, ElementFn, &str); 2] = [
+            (rotvec_lerp_batch, rotvec_lerp, "rotvec_lerp"),
+            (rotvec_offset_batch, rotvec_offset, "rotvec_offset"),
+        ];
+        for (batch_fn, f, name) in element {
+            batch_fn(&p, &q, &t, &mut out).unwrap();
+            for i in 0..n {
+                let want = f(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i]);
+                assert!(
+                    same_bits(&out[4 * i..4 * i + 4], &want),
+                    "{name} {i}: {:?} {:?} {} -> {:?} {want:?}",
+                    &p[4 * i..4 * i + 4],
+                    &q[4 * i..4 * i + 4],
+                    t[i],
+                    &out[4 * i..4 * i + 4]
+                );
+                if !t[i].is_nan() {
+                    assert!(out[4 * i..4 * i + 4].iter().all(|x| x.is_finite()), "{name} {i}");
+                }
             }
         }
         // one p against many q, one t
