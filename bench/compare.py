@@ -79,7 +79,7 @@ NPQ_NOTES = (
     "element-wise (rotate_vectors is all-pairs); magnitude = "
     "rotation_intrinsic_distance(q, 1). npq has Euler angles only as ZYZ "
     "(from_euler_angles / as_euler_angles), so the XYZ / zyx rows have no npq column "
-    "and the extra ZYZ rows compare those."
+    "and the extra ZYZ rows compare those. r ** 0.3 = q ** 0.3 (npq's exp(0.3 log q))."
 )
 TARGETS = (
     "at N = big: >= 10x faster than scipy, or, where scipy is already within 10x of "
@@ -188,6 +188,9 @@ OPS = [
     Op("magnitude", Q, 8,
        lambda d: d.kr.magnitude(), lambda d: d.sr.magnitude(),
        lambda d: qt.rotation_intrinsic_distance(d.q, qt.one)),
+    Op("r ** 0.3", Q, Q,
+       lambda d: d.kr ** 0.3, lambda d: d.sr ** 0.3,
+       lambda d: d.q ** 0.3, extra=True),
     # numpy-quaternion has Euler angles only in its ZYZ convention: compare those too.
     Op("from_euler('ZYZ')", V, Q,
        lambda d: KR.from_euler("ZYZ", d.euler), lambda d: SR.from_euler("ZYZ", d.euler),

@@ -89,8 +89,17 @@ pub fn pow(q: &Quat, n: f64) -> Quat {
     } else if n == -1.0 {
         quaternion::conj(q)
     } else {
-        rotvec::to_quat(&vector::scale(&rotvec::from_quat(q), n))
+        pow_general_in::<Full>(q, n)
     }
+}
+
+/// `q^n` by the rotation vector, `to_quat(n from_quat(q))`: [`pow`] for `n` other
+/// than 0 and +-1, in either [`Flavour`] ([`pow_batch`] runs [`fastmath::Fast`] and
+/// redoes its NaN results with [`Full`]).
+#[must_use]
+#[inline(always)]
+fn pow_general_in<F: Flavour>(q: &Quat, n: f64) -> Quat {
+    rotvec::to_quat_in::<F>(&vector::scale(&rotvec::from_quat_in::<F>(q), n))
 }
 
 /// The weighted chordal L2 mean of unit quaternions given as a flat `[x, y, z, w]`
@@ -586,13 +595,22 @@ pub fn magnitude_batch(input: &[f64], out: &mut [f64]) -> Result<()> {
     )
 }
 
-/// `q^n` for every quaternion.
+/// `q^n` for every quaternion ([`pow`]); vectorised for `n` other than 0 and +-1.
 pub fn pow_batch(input: &[f64], out: &mut [f64], n: f64) -> Result<()> {
-    map::<4, 4, _>(
+    if n == 0.0 || n.abs() == 1.0 {
+        return map::<4, 4, _>(
+            input,
+            out,
+            #[inline(always)]
+            move |q| pow(q, n),
+        );
+    }
+    map_checked::<4, 4, _, _>(
         input,
         out,
         #[inline(always)]
-        move |q| pow(q, n),
+        move |q| pow_general_in::<Fast>(q, n),
+        move |q| pow_general_in::<Full>(q, n),
     )
 }
 
@@ -679,6 +697,34 @@ pub fn reduce_batch(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The vectorised `pow_batch` (fast flavour, exact fallback) gives [`pow`]'s
+    /// results bit for bit: edge rotations (angle 0, tiny, pi, subnormal parts),
+    /// random ones and NaN, for exponents that take every path, including ones that
+    /// push the angle past the fast sine's range.
+    #[test]
+    fn pow_batch_matches_pow() {
+        let mut rng = crate::support::XorShift(0x9e37_79b9);
+        let mut qs: Vec<Quat> = crate::support::edge_unit_quats();
+        for _ in 0..1_000 {
+            let q: Quat = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
+            qs.push(quaternion::normalize(&q).unwrap());
+        }
+        qs.push([f64::NAN, 0.0, 0.0, 1.0]);
+        let flat: Vec<f64> = qs.concat();
+        let mut out = vec![0.0; flat.len()];
+        for n in [0.0, 1.0, -1.0, 0.5, -0.3, 2.0, 7.25, -1e-300, 3e3, -1e5, f64::NAN] {
+            pow_batch(&flat, &mut out, n).unwrap();
+            for (q, o) in qs.iter().zip(out.chunks_exact(4)) {
+                let want = pow(q, n);
+                let same = o
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan());
+                assert!(same, "{q:?} ^ {n}: {o:?} vs {want:?}");
+            }
+        }
+    }
 
     #[test]
     fn align_recovers_known_rotation() {
