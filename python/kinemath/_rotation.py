@@ -311,7 +311,7 @@ class Rotation(_core.RotationBase, Batched):
         >>> Rotation.random(3, rng=0).shape
         (3,)
         """
-        if type(rng) is np.random.Generator and num is None and shape is None and not legacy and random_state is None:
+        if num is None and shape is None and random_state is None and not legacy and type(rng) is _Generator:
             # one rotation from a Generator (the common call in a loop), without the checks below
             return _raw(_core.rotation_from_quat(rng.standard_normal(4), False))  # = normal(size=4)
         size = _batch_shape(num, shape) + (4,)
@@ -632,3 +632,4 @@ class Rotation(_core.RotationBase, Batched):
 # Wraps an owned, normalised, C-contiguous ``(..., 4)`` quaternion array in a new
 # Rotation without copying or checking it.
 _raw = Rotation._wrap
+_Generator = np.random.Generator  # one lookup, for random()'s fast path
