@@ -659,6 +659,11 @@ mod tests {
                 (0..ascending).map(|k| t0 + (t1 - t0) * k as f64 / ascending as f64).collect();
             ts.extend(picks.iter().map(|p| t0 + (t1 - t0) * p));
             ts.extend(picks.iter().map(|p| times[(p * (times.len() - 1) as f64) as usize]));
+            // next to the knots, where the index's 64ths of a bucket meet them
+            for p in &picks {
+                let x = times[(p * (times.len() - 1) as f64) as usize];
+                ts.extend([x.next_up().min(t1), x.next_down().max(t0)]);
+            }
             let bins = segment_index(times.as_slice());
             for index in [&bins[..], &[]] {
                 let mut cur = Cursor::new(times.as_slice(), index);
