@@ -113,7 +113,7 @@ class Slerp:
         return _raw(self._table.table[:-1, :4].copy())  # copy(): a 1-row slice is contiguous
 
     def _table_rotvecs(self) -> np.ndarray:
-        return self._table.table[:-1, 4:7].copy()
+        return self._table.rotvecs()
 
     times = _slerp_attribute("times", "The keyframe times ``(N,)``.")
     timedelta = _slerp_attribute("timedelta", "The segment durations ``(N - 1,)``.")

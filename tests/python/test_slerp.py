@@ -135,6 +135,30 @@ def test_slerp_table_rows_are_cache_lines(n):
         np.testing.assert_array_equal(table[:, :4], q)
 
 
+@pytest.mark.parametrize(
+    "times, rates",
+    [
+        ([0.0, 0.25, 1.0, 2.5], True),
+        ([0.0, 5e-324, 1.0, 2.0], False),  # a subnormal gap: its rate would overflow
+        ([-1e300, 0.0, 1e-300, 1e300], False),  # gaps of 1e300 and 1e-300
+    ],
+)
+def test_slerp_rates_and_plain_tables_match_scipy(times, rates):
+    """A table holds rates (rotation vector per unit time) when every gap allows it,
+    else scipy's rotation vectors; either way ``Slerp`` gives scipy's rotations and
+    ``rotvecs``, at the keyframes, between them and one ulp either side."""
+    times = np.array(times)
+    q = random_quats(len(times), 11)
+    k, s = KS(times, KR.from_quat(q)), SS(times, SR.from_quat(q))
+    assert k._table.has_rates is rates
+    np.testing.assert_allclose(k.rotvecs, s.rotvecs, rtol=0, atol=1e-15)
+    mids = [0.5 * (a + b) for a, b in zip(times[:-1], times[1:]) if 0.5 * (a + b) not in (a, b)]
+    near = [np.nextafter(x, y) for x, y in zip(times[1:-1], times[:-2])]
+    near += [np.nextafter(x, y) for x, y in zip(times[1:-1], times[2:])]
+    query = np.array([*times, *mids, *near])
+    assert_same_rotation(k(query).as_quat(), s(query).as_quat(), atol=5e-15)
+
+
 def test_slerp_two_keyframes_closed_form():
     # q(t) = sin((1-a) phi)/sin(phi) q0 + sin(a phi)/sin(phi) q1, a = (t - t0)/(t1 - t0)
     q = random_quats(2, 6)

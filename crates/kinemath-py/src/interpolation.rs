@@ -126,17 +126,19 @@ fn interpolation_slerp_keyframes<'py>(
 
 /// scipy's `Slerp` as a table: `SlerpTable(times (N,), quat (N, 4))`, called with
 /// query times `(...)` to give quaternions `(..., 4)`. Holds one read-only numpy
-/// array `table (N, 8)` of keyframe records `[qx, qy, qz, qw, rx, ry, rz, t]`:
-/// `quat = table[:, :4]`, `rotvecs = table[:-1, 4:7]` (scipy's `Slerp.rotvecs`),
-/// `times = table[:, 7]`, its rows on 64-byte boundaries ([`aligned_records`]); and
-/// a compact copy of the times for the search, and the bucket index. The input
-/// arrays are not referenced afterwards.
+/// array `table (N, 8)` of keyframe records `[qx, qy, qz, qw, sx, sy, sz, t]`
+/// ([`interp::SLERP_RECORD`]: `s` is the rate of the segment's rotation vector, or
+/// the rotation vector itself where `has_rates` is false): `quat = table[:, :4]`,
+/// `times = table[:, 7]`, its rows on 64-byte boundaries ([`aligned_records`]); a
+/// compact copy of the times for the search, and the bucket index. `rotvecs()`
+/// gives scipy's `Slerp.rotvecs`. The input arrays are not referenced afterwards.
 #[pyclass(frozen, module = "kinemath._core", name = "SlerpTable")]
 struct PySlerpTable {
     table: Py<PyArrayDyn<f64>>,
     /// The keyframe times (`table[:, 7]`), which the search reads.
     times: Vec<f64>,
     bins: Vec<u32>,
+    rates: bool,
 }
 
 #[pymethods]
@@ -145,13 +147,13 @@ impl PySlerpTable {
     fn new(py: Python<'_>, times: Arr<'_>, quat: Arr<'_>) -> PyResult<Self> {
         let (n, ts, qs) = keyframes(&times, &quat)?;
         let table = aligned_records(py, n)?;
-        let bins = {
+        let (bins, rates) = {
             let mut g = table.readwrite();
             let o = g.as_slice_mut().expect("fresh array is contiguous");
             run(py, n, || interp::slerp_table_build(ts, qs, o)).map_err(to_py_err)?
         };
         freeze(&table)?;
-        Ok(PySlerpTable { table: table.unbind(), times: ts.to_vec(), bins })
+        Ok(PySlerpTable { table: table.unbind(), times: ts.to_vec(), bins, rates })
     }
 
     /// Interpolated quaternions `(..., 4)` at query times `(...)` within the
@@ -160,14 +162,36 @@ impl PySlerpTable {
         let tb = self.table.bind(py).readonly();
         let rs = slice(&tb, "table")?;
         unary(py, &times, "times", &[], &[4], |i, o| {
-            interp::slerp_table_eval(rs, &self.times, &self.bins, i, o)
+            interp::slerp_table_eval(rs, &self.times, &self.bins, self.rates, i, o)
         })
     }
 
-    /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, rx, ry, rz, t]` (read-only).
+    /// The keyframe records `(N, 8)`: `[qx, qy, qz, qw, sx, sy, sz, t]` (read-only).
     #[getter]
     fn table<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
         self.table.bind(py).clone()
+    }
+
+    /// Whether the records hold rates `s = r / (t_{i+1} - t_i)` (every keyframe gap
+    /// within `interp::RATE_GAPS`) rather than the rotation vectors `r`.
+    #[getter]
+    fn has_rates(&self) -> bool {
+        self.rates
+    }
+
+    /// scipy's `Slerp.rotvecs` `(N - 1, 3)`: the rotation vector of `q_i* q_{i+1}`
+    /// per segment (a new array).
+    fn rotvecs<'py>(&self, py: Python<'py>) -> PyResult<Out2<'py>> {
+        let tb = self.table.bind(py).readonly();
+        let rs = slice(&tb, "table")?;
+        let n = rs.len() / interp::SLERP_RECORD;
+        let out = new_array(py, &[n - 1, 3]);
+        {
+            let mut g = out.readwrite();
+            let o = g.as_slice_mut().expect("fresh");
+            interp::slerp_table_rotvecs(rs, o).map_err(to_py_err)?;
+        }
+        Ok(out)
     }
 
     fn __len__(&self, py: Python<'_>) -> usize {

@@ -522,10 +522,18 @@ where
             #[inline(always)]
             || {
                 let (xs, ys, zs) = (elems::<A>(a), elems::<B>(b), elems::<C>(c));
+                let o = elems_mut::<O>(o);
+                if xs.len() == o.len() && ys.len() == o.len() && zs.len() == o.len() {
+                    // a plain zip, which vectorises like map2's loops
+                    for (((r, x), y), z) in o.iter_mut().zip(xs).zip(ys).zip(zs) {
+                        *r = f(x, y, z);
+                    }
+                    return;
+                }
                 // Stride 0 for a single element, 1 for one element per output.
                 let (sa, sb, sc) =
                     ((xs.len() != 1) as usize, (ys.len() != 1) as usize, (zs.len() != 1) as usize);
-                for (k, r) in elems_mut::<O>(o).iter_mut().enumerate() {
+                for (k, r) in o.iter_mut().enumerate() {
                     *r = f(&xs[k * sa], &ys[k * sb], &zs[k * sc]);
                 }
             },

@@ -18,8 +18,8 @@ pub mod slerp_table;
 pub mod spline;
 
 pub use slerp_table::{
-    slerp_keyframes, slerp_table_build, slerp_table_eval, slerp_table_index, SlerpTable,
-    SLERP_RECORD,
+    slerp_keyframes, slerp_table_build, slerp_table_eval, slerp_table_index, slerp_table_rotvecs,
+    SlerpTable, RATE_GAPS, SLERP_RECORD,
 };
 pub use spline::{RotationSplineTable, SplineOrder};
 

@@ -19,6 +19,11 @@ pub(super) trait Knots: Sync {
     fn prefetch_segment(&self, i: usize) {
         self.prefetch(i);
     }
+    /// Prefetches what a query that the index settles in segment `i` reads (a hint
+    /// only; see [`Cursor::left`]).
+    fn prefetch_settled(&self, i: usize) {
+        self.prefetch_segment(i);
+    }
 }
 
 /// A hint to the CPU that the cache line of `x` will be read soon. No effect on
@@ -85,6 +90,9 @@ impl Knots for Strided<'_> {
 pub(super) struct Keyed<'a, const P: usize> {
     pub(super) times: &'a [f64],
     pub(super) payload: [(&'a [f64], usize, usize); P],
+    /// Whether a query whose segment the index settles ([`Cursor::left`]) reads
+    /// only its payload rows, not the times: then its prefetch skips the times.
+    pub(super) settled_reads_payload_only: bool,
 }
 
 impl<const P: usize> Knots for Keyed<'_, P> {
@@ -104,6 +112,14 @@ impl<const P: usize> Knots for Keyed<'_, P> {
     fn prefetch_segment(&self, i: usize) {
         self.prefetch_rows(i, 0);
     }
+    #[inline(always)]
+    fn prefetch_settled(&self, i: usize) {
+        if self.settled_reads_payload_only {
+            self.prefetch_payload(i, 0);
+        } else {
+            self.prefetch_rows(i, 0);
+        }
+    }
 }
 
 impl<const P: usize> Keyed<'_, P> {
@@ -112,6 +128,12 @@ impl<const P: usize> Keyed<'_, P> {
     #[inline(always)]
     fn prefetch_rows(&self, i: usize, extra: usize) {
         prefetch(&self.times[i]);
+        self.prefetch_payload(i, extra);
+    }
+
+    /// Prefetches the payload rows of segment `i` and of the `extra` after it.
+    #[inline(always)]
+    fn prefetch_payload(&self, i: usize, extra: usize) {
         for (data, w, rows) in self.payload {
             let a = i * w;
             let b = ((i + rows + extra) * w).min(data.len()) - 1;
@@ -201,18 +223,21 @@ pub(super) struct Cursor<'a> {
     /// What [`scan`] worked out ahead for the queries it prefetches for, by their
     /// position in the piece modulo [`PLANS`].
     plans: [Plan; PLANS],
-    /// The start segment of the query about to be searched, if [`scan`] planned it.
+    /// The start segment of the query about to be searched, if [`scan`] planned it,
+    /// and whether the index settles that this is the query's segment.
     planned: Option<usize>,
+    settled: bool,
 }
 
 /// The work [`scan`] does ahead for an unsorted query at position `k`: its bucket
 /// (when it prefetches the bucket), then its start segment (when it prefetches the
-/// keyframe data there).
+/// keyframe data there) and whether the index settles that this is its segment.
 #[derive(Clone, Copy)]
 struct Plan {
     k: usize,
     bucket: usize,
     start: Option<usize>,
+    settled: bool,
 }
 
 /// Queries whose [`Plan`]s a cursor keeps: a power of two above the distance of the
@@ -234,8 +259,9 @@ impl<'a> Cursor<'a> {
             max_seg: n - 2,
             bins,
             bin_scale: bins.len() as f64 / span,
-            plans: [Plan { k: usize::MAX, bucket: 0, start: None }; PLANS],
+            plans: [Plan { k: usize::MAX, bucket: 0, start: None, settled: false }; PLANS],
             planned: None,
+            settled: false,
         }
     }
 
@@ -258,50 +284,61 @@ impl<'a> Cursor<'a> {
         if !self.bins.is_empty() {
             let bucket = self.bucket(t);
             prefetch(&self.bins[bucket]);
-            self.plans[k % PLANS] = Plan { k, bucket, start: None };
+            self.plans[k % PLANS] = Plan { k, bucket, start: None, settled: false };
         }
     }
 
     /// Prefetches the keyframe data at the start segment of the query `t` at
     /// position `k` (its bucket cached and kept by [`Cursor::prefetch_bucket`]), and
-    /// keeps the start segment for the query's search.
+    /// keeps the start segment for the query's search, with whether the index
+    /// settles it.
+    ///
+    /// The bucket's entry says where in it the first knot past its left edge is,
+    /// and the next bucket's entry (in the same cache line but for one bucket in
+    /// 16) bounds the bucket's last segment. With `x(t) = (t - t_0) n / (t_last -
+    /// t_0)` computed as [`segment_index`] computes it (nondecreasing in `t`, as
+    /// each rounded step is), the query's bucket `b = floor(x(t))`, and `f(t)` the
+    /// 64th of the bucket that `x(t)` is in (each also nondecreasing):
+    /// - a query before the knot's 64th (`f(t) < f(t_{g+1})`) has `t < t_{g+1}`,
+    ///   and `t > t_g` (or `g = 0`) as `floor(x(t_g)) < b`: it is in segment `g`;
+    /// - a query after it (`f(t) > f(t_{g+1})`, within the bucket) has `t >
+    ///   t_{g+1}`; if the next bucket's segment is `g + 1`, then `floor(x(t_{g+2}))
+    ///   > b`, so `t < t_{g+2}`: it is in segment `g + 1`.
+    ///
+    /// Otherwise (the knot's own 64th, or a bucket with two knots) the search starts
+    /// there and reads the times; only then are two rows prefetched.
     #[inline(always)]
     fn prefetch_query<K: Knots + ?Sized>(&mut self, times: &K, k: usize, t: f64) {
         let plan = self.plans[k % PLANS];
-        let g = if plan.k == k {
-            // The bucket's entry says where in it the first knot past its left edge
-            // is: a query before that knot is in the edge's segment, one after it
-            // in the next or later. The next bucket's entry (in the same cache line
-            // but for one bucket in 16) bounds the bucket's last segment, so only a
-            // bucket with two knots, or a query in the knot's own fraction of the
-            // bucket, needs two rows prefetched.
+        let (g, settled) = if plan.k == k {
             let entry = self.bins[plan.bucket];
             let g = (entry >> INDEX_FRACTION_BITS) as usize;
             let knot = entry & INDEX_FRACTION_MASK;
             let at =
                 (((t - self.t0) * self.bin_scale - plan.bucket as f64) * INDEX_FRACTIONS) as u32;
             if at < knot {
-                times.prefetch_segment(g);
-                g
+                times.prefetch_settled(g);
+                (g, true)
             } else {
-                let last = self
-                    .bins
-                    .get(plan.bucket + 1)
-                    .map_or(self.max_seg, |&e| (e >> INDEX_FRACTION_BITS) as usize);
+                let next =
+                    self.bins.get(plan.bucket + 1).map(|&e| (e >> INDEX_FRACTION_BITS) as usize);
                 let g = if at == knot { g } else { (g + 1).min(self.max_seg) };
-                if last > g {
+                let settled = at > knot && at < INDEX_FRACTIONS as u32 && next == Some(g);
+                if settled {
+                    times.prefetch_settled(g);
+                } else if next.unwrap_or(self.max_seg) > g {
                     times.prefetch(g);
                 } else {
                     times.prefetch_segment(g);
                 }
-                g
+                (g, settled)
             }
         } else {
             let g = self.guess(t);
             times.prefetch(g);
-            g
+            (g, false)
         };
-        self.plans[k % PLANS] = Plan { k, bucket: 0, start: Some(g) };
+        self.plans[k % PLANS] = Plan { k, bucket: 0, start: Some(g), settled };
     }
 
     /// Hands the start segment [`scan`] planned for the query at position `k`, if
@@ -309,7 +346,8 @@ impl<'a> Cursor<'a> {
     #[inline(always)]
     fn take_plan(&mut self, k: usize) {
         let plan = &self.plans[k % PLANS];
-        self.planned = if plan.k == k { plan.start } else { None };
+        (self.planned, self.settled) =
+            if plan.k == k { (plan.start, plan.settled) } else { (None, false) };
     }
 
     /// The start segment for `t`: from the bucket index when there is one (at most
@@ -341,10 +379,16 @@ impl<'a> Cursor<'a> {
     }
 
     /// scipy `Slerp`'s segment of `t` in `[t_0, t_last]`: `searchsorted(times, t) - 1`
-    /// (left side), with `t_0` in segment 0.
+    /// (left side), with `t_0` in segment 0. A segment the index settles
+    /// ([`Cursor::prefetch_query`]) is taken without reading the times.
     #[inline(always)]
     pub(super) fn left<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
+        let settled = std::mem::take(&mut self.settled);
         let g = self.start(t);
+        if settled {
+            self.seg = g;
+            return g;
+        }
         // One step forward without a branch (see the type's notes).
         let g = (g + usize::from(t > times.at(g + 1))).min(self.max_seg);
         let i = if times.at(g) < t && t <= times.at(g + 1) {
@@ -363,6 +407,7 @@ impl<'a> Cursor<'a> {
     #[inline(always)]
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(t > t0)` holds for NaN, on purpose
     pub(super) fn right<K: Knots + ?Sized>(&mut self, times: &K, t: f64) -> usize {
+        self.settled = false; // settled segments are left ones
         let g = self.start(t);
         let i = if times.at(g) <= t && t < times.at(g + 1) {
             g

@@ -14,21 +14,45 @@ fn out_of_range(lo: f64, hi: f64, t: f64, index: usize) -> Error {
     Error::OutOfRange { index, t, lo, hi }
 }
 
-/// Numbers per keyframe record of a slerp table: `[qx, qy, qz, qw, rx, ry, rz, t]`,
-/// the keyframe quaternion `q_i`, the rotation vector `r_i` of `q_i* q_{i+1}` (zero
-/// for the last keyframe) and the keyframe time `t_i`. A record is 64 bytes and
-/// holds everything a query in segment `i` reads besides the times, which the
-/// search reads from the compact keyframe times kept beside the table (8 bytes per
-/// keyframe, more of them cached than of the records): a random query misses the
-/// cache on its one record, not on the next record's time too.
+/// Numbers per keyframe record of a slerp table: `[qx, qy, qz, qw, sx, sy, sz, t]`,
+/// the keyframe quaternion `q_i`, the rate `s_i = r_i (1 / (t_{i+1} - t_i))` of the
+/// rotation vector `r_i` of `q_i* q_{i+1}` (zero for the last keyframe) and the
+/// keyframe time `t_i`. A query `t` in segment `i` turns by `s_i (t - t_i)`, which is
+/// scipy's `r_i (t - t_i) / (t_{i+1} - t_i)` to rounding, and reads nothing but its
+/// record once the bucket index has settled its segment ([`slerp_table_eval`]).
+///
+/// A table whose keyframe gaps are not all within [`RATE_GAPS`] (about 1e-289 to
+/// 1e289) holds `r_i` itself in place of `s_i` (the plain form, where a rate could
+/// overflow or lose precision): its queries read the times as well, for scipy's
+/// `alpha = (t - t_i) / (t_{i+1} - t_i)`.
+///
+/// A record is 64 bytes. The search reads the compact keyframe times kept beside the
+/// table (8 bytes per keyframe, more of them cached than of the records).
 pub const SLERP_RECORD: usize = 8;
+
+/// The keyframe gaps for which a table holds rates ([`SLERP_RECORD`]): `2^-960` to
+/// `2^960`, so that `1 / gap` is a normal number and a rate is finite.
+pub const RATE_GAPS: std::ops::RangeInclusive<f64> =
+    f64::from_bits((1023 - 960) << 52)..=f64::from_bits((1023 + 960) << 52);
+
+/// Whether every gap of the keyframe `times` is in [`RATE_GAPS`] (branch-free, so
+/// that the loop vectorises).
+fn gaps_in_rate_range(times: &[f64]) -> bool {
+    let gaps = times.iter().zip(times.get(1..).unwrap_or_default()).map(|(a, b)| b - a);
+    gaps.fold(true, |ok, g| ok & RATE_GAPS.contains(&g))
+}
 
 /// Builds the records of a slerp table over borrowed keyframes (see
 /// [`SLERP_RECORD`]): checks the keyframes as [`SlerpTable::new`], writes `8 n`
-/// numbers into `table` (in parallel) and returns the table's bucket
-/// index ([`slerp_table_index`], computed from `times`). With [`slerp_table_eval`]
-/// this is [`SlerpTable`] over a caller-provided buffer (e.g. a numpy array).
-pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<Vec<u32>> {
+/// numbers into `table` (in parallel) and returns the table's bucket index
+/// ([`slerp_table_index`], computed from `times`) and whether the records hold
+/// rates (else the plain form). With [`slerp_table_eval`] this is [`SlerpTable`]
+/// over a caller-provided buffer (e.g. a numpy array).
+pub fn slerp_table_build(
+    times: &[f64],
+    quats: &[f64],
+    table: &mut [f64],
+) -> Result<(Vec<u32>, bool)> {
     let n = check_keyframes(times, quats)?;
     if table.len() != SLERP_RECORD * n {
         return Err(Error::InvalidArgument(format!(
@@ -37,31 +61,48 @@ pub fn slerp_table_build(times: &[f64], quats: &[f64], table: &mut [f64]) -> Res
             table.len()
         )));
     }
-    fill_table(times, quats, table)?;
-    Ok(segment_index(times))
+    // Rates unless a gap is out of range; then (rarely) again in the plain form.
+    let rates = fill_table(times, quats, table, true)?;
+    if !rates {
+        fill_table(times, quats, table, false)?;
+    }
+    Ok((segment_index(times), rates))
 }
 
 /// The records of checked keyframes, in pieces of [`batch::CHUNK`] records over the
-/// threads: per piece, the relative rotation vectors of its segments by
-/// [`batch::map2`] over the overlapping windows `q_i`, `q_{i+1}`, then the times,
-/// while the piece is in cache.
-fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
+/// threads: per piece, the inverse gaps (`1` for the plain form) in one vectorised
+/// loop, then the quaternions and the relative rotation vectors times the inverse
+/// gaps by [`batch::map3`] over the overlapping windows `q_i`, `q_{i+1}` and those,
+/// then the times, while the piece is in cache. With `rates`, returns whether every
+/// gap is in [`RATE_GAPS`]; if not, nothing is written and the table must be filled
+/// in the plain form.
+fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64], rates: bool) -> Result<bool> {
     let n = times.len();
-    let fill = |start: usize, r: &mut [f64]| -> Result<()> {
+    let fill = |start: usize, r: &mut [f64]| -> Result<bool> {
         let m = r.len() / SLERP_RECORD;
         let segs = m.min(n - 1 - start); // all but the last keyframe start a segment
+        let ts = &times[start..start + segs + 1];
+        if rates && !gaps_in_rate_range(ts) {
+            return Ok(false);
+        }
+        let inv: Vec<f64> = if rates {
+            ts.iter().zip(&ts[1..]).map(|(a, b)| 1.0 / (b - a)).collect()
+        } else {
+            vec![1.0; segs]
+        };
         let (p, q) = (
             &quats[4 * start..4 * (start + segs)],
             &quats[4 * (start + 1)..4 * (start + 1 + segs)],
         );
-        batch::map2::<4, 4, SLERP_RECORD, _>(
+        batch::map3::<4, 4, 1, SLERP_RECORD, _>(
             p,
             q,
+            &inv,
             &mut r[..SLERP_RECORD * segs],
             #[inline(always)]
-            |p, q| {
+            |p, q, k| {
                 let v = relative_rotvec(p, q);
-                [p[0], p[1], p[2], p[3], v[0], v[1], v[2], 0.0]
+                [p[0], p[1], p[2], p[3], v[0] * k[0], v[1] * k[0], v[2] * k[0], 0.0]
             },
         )?;
         if segs < m {
@@ -71,9 +112,11 @@ fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64]) -> Result<()> {
         for (rec, &t) in r.chunks_exact_mut(SLERP_RECORD).zip(&times[start..start + m]) {
             rec[7] = t;
         }
-        Ok(())
+        Ok(true)
     };
-    batch::for_pieces(table, SLERP_RECORD, fill).into_iter().collect()
+    let pieces: Result<Vec<bool>> =
+        batch::for_pieces(table, SLERP_RECORD, fill).into_iter().collect();
+    Ok(pieces?.into_iter().all(|ok| ok))
 }
 
 /// A bucket index over the keyframe times of a slerp table (one bucket per
@@ -88,14 +131,15 @@ pub fn slerp_table_index(table: &[f64]) -> Vec<u32> {
 }
 
 /// Evaluates the slerp table of [`slerp_table_build`] over its keyframe `times`
-/// (the records' times, kept beside them: the search reads these, and a query its
-/// one record), with the bucket index of [`slerp_table_index`] (or an empty one).
-/// Only the lengths are checked here: the records are trusted to be a built table
-/// of these times. See [`SlerpTable::eval`].
+/// (the records' times, kept beside them: the search reads these), with the bucket
+/// index of [`slerp_table_index`] (or an empty one) and the records' form (`rates`,
+/// as the build returned it). Only the lengths are checked here: the records are
+/// trusted to be a built table of these times. See [`SlerpTable::eval`].
 pub fn slerp_table_eval(
     table: &[f64],
     times: &[f64],
     bins: &[u32],
+    rates: bool,
     t: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
@@ -109,8 +153,9 @@ pub fn slerp_table_eval(
             times.len()
         )));
     }
-    // A query reads one record.
-    let knots = Keyed { times, payload: [(table, SLERP_RECORD, 1)] };
+    // A query reads one record (with rates, nothing else once its segment is settled).
+    let knots =
+        Keyed { times, payload: [(table, SLERP_RECORD, 1)], settled_reads_payload_only: rates };
     let (lo, hi) = (times[0], times[times.len() - 1]);
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
@@ -118,19 +163,38 @@ pub fn slerp_table_eval(
         }
         let i = cur.left(&knots, x);
         let rec = arr::<SLERP_RECORD>(&table[SLERP_RECORD * i..SLERP_RECORD * (i + 1)]);
-        let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(staged(arr::<4>(&rec[..4]), &[rec[4], rec[5], rec[6]], alpha))
+        let (q, v) = (arr::<4>(&rec[..4]), [rec[4], rec[5], rec[6]]);
+        Ok(if rates {
+            staged(q, &v, x - rec[7])
+        } else {
+            staged(q, &v, (x - times[i]) / (times[i + 1] - times[i]))
+        })
     };
     for_queries_staged::<STAGED, 4, _, _, _>(&knots, bins, t, out, gather, offset_block)
 }
 
+/// The rotation vectors `r_i` of `q_i* q_{i+1}` of a built table's `n - 1` segments
+/// (3 numbers each in `out`), whatever the records' form: scipy's `Slerp.rotvecs`,
+/// the numbers a plain table holds.
+pub fn slerp_table_rotvecs(table: &[f64], out: &mut [f64]) -> Result<()> {
+    let n = table.len() / SLERP_RECORD;
+    batch::check_out(out, 3 * n.saturating_sub(1))?;
+    let q = |i: usize| *arr::<4>(&table[SLERP_RECORD * i..SLERP_RECORD * i + 4]);
+    for (i, o) in out.chunks_exact_mut(3).enumerate() {
+        o.copy_from_slice(&relative_rotvec(&q(i), &q(i + 1)));
+    }
+    Ok(())
+}
+
 /// Numbers staged per query by the searches of [`slerp_table_eval`] and
-/// [`slerp_keyframes`]: `[q_i, alpha r_i, 0]`.
+/// [`slerp_keyframes`]: `[q_i, a v, 0]`.
 const STAGED: usize = 8;
 
+/// `[q, a v, 0]`: the rotation vector `v` (a rate or `r_i`) times `a` (the time
+/// since `t_i`, or `alpha`).
 #[inline(always)]
-fn staged(q: &Quat, r: &Vec3, alpha: f64) -> [f64; STAGED] {
-    [q[0], q[1], q[2], q[3], alpha * r[0], alpha * r[1], alpha * r[2], 0.0]
+fn staged(q: &Quat, v: &Vec3, a: f64) -> [f64; STAGED] {
+    [q[0], q[1], q[2], q[3], a * v[0], a * v[1], a * v[2], 0.0]
 }
 
 /// `normalize(q exp(v))` for the staged `[q, v, 0]` of a block of queries:
@@ -172,6 +236,7 @@ pub struct SlerpTable {
     records: Vec<[f64; SLERP_RECORD]>,
     times: Vec<f64>,
     bins: Vec<u32>,
+    rates: bool,
 }
 
 impl SlerpTable {
@@ -180,8 +245,8 @@ impl SlerpTable {
     /// are computed in parallel for long sequences.
     pub fn new(times: &[f64], quats: &[f64]) -> Result<Self> {
         let mut records = vec![[0.0; SLERP_RECORD]; times.len()];
-        let bins = slerp_table_build(times, quats, records.as_flattened_mut())?;
-        Ok(SlerpTable { records, times: times.to_vec(), bins })
+        let (bins, rates) = slerp_table_build(times, quats, records.as_flattened_mut())?;
+        Ok(SlerpTable { records, times: times.to_vec(), bins, rates })
     }
 
     /// The number of keyframes.
@@ -211,7 +276,17 @@ impl SlerpTable {
     /// The rotation vector of `q_i* q_{i+1}` (segment `i`; zero for the last keyframe).
     #[must_use]
     pub fn rotvec(&self, i: usize) -> Vec3 {
-        *arr::<3>(&self.records[i][4..7])
+        if i + 1 < self.len() {
+            relative_rotvec(&self.quat(i), &self.quat(i + 1))
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    /// Whether the records hold rates (else the plain form; see [`SLERP_RECORD`]).
+    #[must_use]
+    pub fn has_rates(&self) -> bool {
+        self.rates
     }
 
     /// The records ([`SLERP_RECORD`]).
@@ -223,30 +298,37 @@ impl SlerpTable {
     /// Interpolated rotations at the query times `t` (4 numbers each in `out`). A
     /// query outside `[times[0], times[n-1]]` (or NaN) is an error naming the range
     /// and the first offending index. Queries in any order (see the search notes on
-    /// the cursor): ascending runs are merged against the keyframes, others found by
-    /// a galloping search from their bucket in the segment index. Parallel over
-    /// queries above [`batch::PAR_THRESHOLD`].
+    /// the cursor): ascending runs are merged against the keyframes, others found
+    /// from their bucket in the segment index. Parallel over queries above
+    /// [`batch::PAR_THRESHOLD`].
     pub fn eval(&self, t: &[f64], out: &mut [f64]) -> Result<()> {
-        slerp_table_eval(self.records.as_flattened(), &self.times, &self.bins, t, out)
+        slerp_table_eval(self.records.as_flattened(), &self.times, &self.bins, self.rates, t, out)
     }
 }
 
 /// One-shot [`SlerpTable`] evaluation over borrowed keyframes, without building
-/// the table: each query computes its segment's relative rotation vector itself.
-/// Same results, bit for bit, as `SlerpTable::new(times, quats)?.eval(t, out)`;
-/// cheaper when there are not many more queries than keyframes.
+/// the table: each query computes its segment's relative rotation vector (and
+/// rate) itself. Same results, bit for bit, as `SlerpTable::new(times,
+/// quats)?.eval(t, out)`; cheaper when there are not many more queries than
+/// keyframes.
 pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64]) -> Result<()> {
     check_keyframes(times, quats)?;
+    let rates = gaps_in_rate_range(times);
     let (lo, hi) = (times[0], times[times.len() - 1]);
-    let knots = Keyed { times, payload: [(quats, 4, 2)] };
+    let knots = Keyed { times, payload: [(quats, 4, 2)], settled_reads_payload_only: false };
     let gather = |k: usize, x: f64, cur: &mut Cursor| {
         if !(x >= lo && x <= hi) {
             return Err(out_of_range(lo, hi, x, k));
         }
         let i = cur.left(times, x);
         let (p, q) = (quat_at(quats, i), quat_at(quats, i + 1));
-        let alpha = (x - times[i]) / (times[i + 1] - times[i]);
-        Ok(staged(&p, &relative_rotvec(&p, &q), alpha))
+        let r = relative_rotvec(&p, &q);
+        Ok(if rates {
+            let inv = 1.0 / (times[i + 1] - times[i]);
+            staged(&p, &r.map(|c| c * inv), x - times[i])
+        } else {
+            staged(&p, &r, (x - times[i]) / (times[i + 1] - times[i]))
+        })
     };
     for_queries_staged::<STAGED, 4, _, _, _>(&knots, &[], t, out, gather, offset_block)
 }
@@ -314,22 +396,25 @@ mod tests {
             let i = times.partition_point(|&x| x < t).max(1) - 1;
             let al = (t - times[i]) / (times[i + 1] - times[i]);
             let want = rotvec_offset(&quat_at(&quats, i), &quat_at(&quats, i + 1), al);
-            assert_eq!(&a[4 * k..4 * k + 4], &want);
+            assert!(rotation_angle(arr::<4>(&a[4 * k..4 * k + 4]), &want) < 1e-15, "{t}");
         }
         // Descending queries, and the borrowed-buffer kernels.
         let rev: Vec<f64> = sorted.iter().rev().copied().collect();
         let mut c = vec![0.0; 4 * m];
         let mut rec = vec![0.0; SLERP_RECORD * n];
-        assert_eq!(slerp_table_build(&times, &quats, &mut rec).unwrap(), slerp_table_index(&rec));
+        assert_eq!(
+            slerp_table_build(&times, &quats, &mut rec).unwrap(),
+            (slerp_table_index(&rec), true)
+        );
         assert_eq!(rec.as_slice(), table.records().as_flattened());
         assert_eq!(table.quat(n - 1), quat_at(&quats, n - 1));
         assert_eq!(table.time(n - 1), times[n - 1]);
         assert_eq!(table.rotvec(5), relative_rotvec(&quat_at(&quats, 5), &quat_at(&quats, 6)));
-        slerp_table_eval(&rec, &times, &[], &rev, &mut c).unwrap();
+        slerp_table_eval(&rec, &times, &[], true, &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
-        slerp_table_eval(&rec, &times, &slerp_table_index(&rec), &rev, &mut c).unwrap();
+        slerp_table_eval(&rec, &times, &slerp_table_index(&rec), true, &rev, &mut c).unwrap();
         for k in (0..m).step_by(97) {
             assert_eq!(&c[4 * k..4 * k + 4], &a[4 * (m - 1 - k)..4 * (m - k)]);
         }
@@ -345,5 +430,81 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    /// Uneven knots (clusters, bursts of several knots per bucket): queries in random
+    /// order, whose segments the index settles or the search finds, give the
+    /// searched one-shot results bit for bit, and scipy's segments.
+    #[test]
+    fn slerp_table_settled_segments_over_uneven_knots() {
+        let mut rng = crate::support::XorShift(0x51e7_7ab1);
+        let n = 5_000;
+        let mut times = vec![0.0];
+        for k in 1..n {
+            let gap = if k % 97 < 9 { 1e-7 * rng.unit() + 1e-12 } else { 3.0 * rng.unit() + 1e-9 };
+            times.push(times[k - 1] + gap);
+        }
+        let quats: Vec<f64> = (0..n)
+            .flat_map(|_| {
+                quaternion::normalize(&std::array::from_fn(|_| rng.uniform(-1.0, 1.0))).unwrap()
+            })
+            .collect();
+        let table = SlerpTable::new(&times, &quats).unwrap();
+        assert!(table.has_rates());
+        let (t0, t1) = (times[0], times[n - 1]);
+        let mut ts: Vec<f64> = (0..20_000).map(|_| t0 + (t1 - t0) * rng.unit()).collect();
+        for i in (0..n).step_by(7) {
+            ts.extend([times[i], times[i].next_up().min(t1), times[i].next_down().max(t0)]);
+        }
+        let (mut a, mut b) = (vec![0.0; 4 * ts.len()], vec![0.0; 4 * ts.len()]);
+        table.eval(&ts, &mut a).unwrap();
+        slerp_keyframes(&times, &quats, &ts, &mut b).unwrap();
+        assert_eq!(a, b);
+        for (k, &t) in ts.iter().enumerate().step_by(13) {
+            let i = times.partition_point(|&x| x < t).max(1) - 1;
+            let al = (t - times[i]) / (times[i + 1] - times[i]);
+            let want = slerp(&quat_at(&quats, i), &quat_at(&quats, i + 1), al, true);
+            assert!(rotation_angle(arr::<4>(&a[4 * k..4 * k + 4]), &want) < 1e-14, "{t}");
+        }
+    }
+
+    /// Gaps outside [`RATE_GAPS`] (subnormal, or about 1e300): the table holds the
+    /// plain rotation vectors and evaluates scipy's formula, as the one-shot path.
+    #[test]
+    fn slerp_table_plain_form_for_extreme_gaps() {
+        let (_, quats) = keyframes(4);
+        for times in [[0.0, 5e-324, 1.0, 2.0], [-1e300, 0.0, 1e-300, 1e300]] {
+            let table = SlerpTable::new(&times, &quats).unwrap();
+            assert!(!table.has_rates());
+            let r0 = relative_rotvec(&quat_at(&quats, 0), &quat_at(&quats, 1));
+            assert_eq!(table.records()[0][4..7], r0);
+            assert_eq!(table.records()[3][7], times[3]);
+            let ts =
+                [times[0], times[1], 0.5 * (times[1] + times[2]), times[2], times[3], times[1]];
+            let (mut a, mut b) = (vec![0.0; 24], vec![0.0; 24]);
+            table.eval(&ts, &mut a).unwrap();
+            slerp_keyframes(&times, &quats, &ts, &mut b).unwrap();
+            assert_eq!(a, b);
+            for (k, &t) in ts.iter().enumerate() {
+                let i = times.partition_point(|&x| x < t).max(1) - 1;
+                let al = (t - times[i]) / (times[i + 1] - times[i]);
+                let want = rotvec_offset(&quat_at(&quats, i), &quat_at(&quats, i + 1), al);
+                assert_eq!(&a[4 * k..4 * k + 4], &want, "{t}");
+            }
+        }
+        // In range: rates; the record's rate is the rotation vector over the gap.
+        let times = [0.0, 0.25, 1.0, 2.0];
+        let table = SlerpTable::new(&times, &quats).unwrap();
+        assert!(table.has_rates());
+        let r = relative_rotvec(&quat_at(&quats, 1), &quat_at(&quats, 2));
+        assert_eq!(table.records()[1][4..7], r.map(|c| c * (1.0 / 0.75)));
+        assert_eq!(
+            table.records()[3],
+            [quats[12], quats[13], quats[14], quats[15], 0.0, 0.0, 0.0, 2.0]
+        );
+        assert_eq!(table.rotvec(1), r);
+        let mut rv = vec![0.0; 9];
+        slerp_table_rotvecs(table.records().as_flattened(), &mut rv).unwrap();
+        assert_eq!(rv[3..6], r);
     }
 }

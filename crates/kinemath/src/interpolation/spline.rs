@@ -350,6 +350,7 @@ impl RotationSplineTable {
                 (self.coeffs.as_flattened().as_flattened(), 9, 1),
                 (self.quats.as_flattened(), 4, 1),
             ],
+            settled_reads_payload_only: false,
         };
         let locate = |x: f64, cur: &mut Cursor| {
             let i = cur.right(times, x);
