@@ -173,7 +173,7 @@ impl PySlerpTable {
     }
 
     /// Whether the records hold rates `s = r / (t_{i+1} - t_i)` (every keyframe gap
-    /// within `interp::RATE_GAPS`) rather than the rotation vectors `r`.
+    /// between 2^-960 and 2^960) rather than the rotation vectors `r`.
     #[getter]
     fn has_rates(&self) -> bool {
         self.rates

@@ -74,8 +74,8 @@ pub fn slerp_table_build(
 /// loop, then the quaternions and the relative rotation vectors times the inverse
 /// gaps by [`batch::map3`] over the overlapping windows `q_i`, `q_{i+1}` and those,
 /// then the times, while the piece is in cache. With `rates`, returns whether every
-/// gap is in [`RATE_GAPS`]; if not, nothing is written and the table must be filled
-/// in the plain form.
+/// gap is in [`RATE_GAPS`]: a piece with a gap out of range writes nothing, and the
+/// table must then be filled in the plain form.
 fn fill_table(times: &[f64], quats: &[f64], table: &mut [f64], rates: bool) -> Result<bool> {
     let n = times.len();
     let fill = |start: usize, r: &mut [f64]| -> Result<bool> {
@@ -178,12 +178,17 @@ pub fn slerp_table_eval(
 /// the numbers a plain table holds.
 pub fn slerp_table_rotvecs(table: &[f64], out: &mut [f64]) -> Result<()> {
     let n = table.len() / SLERP_RECORD;
-    batch::check_out(out, 3 * n.saturating_sub(1))?;
-    let q = |i: usize| *arr::<4>(&table[SLERP_RECORD * i..SLERP_RECORD * i + 4]);
-    for (i, o) in out.chunks_exact_mut(3).enumerate() {
-        o.copy_from_slice(&relative_rotvec(&q(i), &q(i + 1)));
+    if n < 2 {
+        return batch::check_out(out, 0);
     }
-    Ok(())
+    // consecutive records side by side, in parallel for long tables
+    batch::map2::<SLERP_RECORD, SLERP_RECORD, 3, _>(
+        &table[..SLERP_RECORD * (n - 1)],
+        &table[SLERP_RECORD..SLERP_RECORD * n],
+        out,
+        #[inline(always)]
+        |a, b| relative_rotvec(arr::<4>(&a[..4]), arr::<4>(&b[..4])),
+    )
 }
 
 /// Numbers staged per query by the searches of [`slerp_table_eval`] and
