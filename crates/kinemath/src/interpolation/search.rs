@@ -242,7 +242,7 @@ struct Plan {
 
 /// Queries whose [`Plan`]s a cursor keeps: a power of two above the distance of the
 /// first prefetch.
-const PLANS: usize = 32;
+const PLANS: usize = 64;
 
 impl<'a> Cursor<'a> {
     /// A cursor over `times`; `bins` is a [`segment_index`] of them, or empty to
@@ -427,8 +427,10 @@ impl<'a> Cursor<'a> {
 /// queries ascend (measured 3-9% faster for 1M sorted queries over 1M keyframes).
 const ASCENDING_AHEAD: usize = 32;
 
-/// Queries ahead whose data [`scan`] prefetches once queries stop ascending.
-const PREFETCH_AHEAD: usize = 8;
+/// Queries ahead whose data [`scan`] prefetches once queries stop ascending (16
+/// rather than 8 since a settled query reads one record and nothing else: 6% faster
+/// for 1M random queries over 1M uneven keyframes, the same at 24).
+const PREFETCH_AHEAD: usize = 16;
 
 /// Queries per block of [`for_queries_staged`] (their staged numbers stay in L1).
 const STAGE_BLOCK: usize = 256;
