@@ -502,7 +502,7 @@ class Rotation(_core.RotationBase, Batched):
         >>> (Rotation.from_rotvec([0, 0, 1.0]) ** 0.5).as_rotvec()
         array([0. , 0. , 0.5])
         """
-        return _raw(_core.rotation_pow(self._quat, exponent(n, modulus)))
+        return self._pow(Rotation, exponent(n, modulus))
 
     def inv(self) -> Rotation:
         """The inverse rotations: ``r * r.inv()`` is the identity.

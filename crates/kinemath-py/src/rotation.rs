@@ -188,8 +188,6 @@ fn one_number<'py>(
     f64_scalar(py, o[0])
 }
 
-small_kernel_fn!(rotation_pow(quat: [4]; n: f64) -> [4], move |i, o| rotation::pow_batch(i, o, n));
-
 /// The angles between rotations `p`, `q` `(..., 4)` (broadcast as [`broadcast_call`]
 /// pairs them), and for two single quaternions `(4,)` a `numpy.float64`.
 #[pyfunction]
@@ -333,7 +331,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m:
         rotation_from_quat, rotation_from_matrix, rotation_from_rotvec, rotation_from_mrp,
         rotation_from_euler, rotation_check_davenport_axes, rotation_from_davenport,
-        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply, rotation_pow,
+        rotation_to_davenport, rotation_compose, rotation_inv, rotation_apply,
         rotation_angle_between, rotation_mean, rotation_reduce, rotation_align_vectors,
         rotation_group, rotation_concatenate
     )
@@ -573,5 +571,20 @@ impl RotationBase {
         }
         let quat: Arr = self.quat(py)?.extract()?;
         Ok(unary(py, &quat, "quat", &[4], &[], rotation::magnitude_batch)?.into_any())
+    }
+
+    /// `self ** n` for a float exponent `n` (checked by the caller) as a new `cls`
+    /// (scipy returns a `Rotation` for a subclass too): `q^n` per rotation
+    /// ([`rotation::pow`]).
+    fn _pow<'py>(&self, cls: &Bound<'py, PyType>, n: f64) -> PyResult<Bound<'py, PyAny>> {
+        let py = cls.py();
+        let quat = match self.single(py) {
+            Some(q) => filled_array(py, &[4], &rotation::pow(&q, n)),
+            None => {
+                let quat: Arr = self.quat(py)?.extract()?;
+                unary(py, &quat, "quat", &[4], &[4], move |i, o| rotation::pow_batch(i, o, n))?
+            }
+        };
+        Self::_wrap(cls, quat)
     }
 }
