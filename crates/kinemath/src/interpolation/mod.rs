@@ -684,9 +684,6 @@ pub(crate) mod tests {
         a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
-    type BatchFn = fn(&[f64], &[f64], &[f64], &mut [f64]) -> Result<()>;
-    type ElementFn = fn(&Quat, &Quat, f64) -> Quat;
-
     /// The vectorised kernels (fast flavour, exact fallback) give the per-element
     /// functions' results bit for bit, broadcasting included.
     #[test]
@@ -694,51 +691,31 @@ pub(crate) mod tests {
         let (p, q, t) = edge_pairs();
         let n = t.len();
         let mut out = vec![0.0; 4 * n];
+        // `out` against the element function `f` at every pair; finite unless t is NaN
+        let check = |name: &str,
+                     out: &[f64],
+                     f: &dyn Fn(&Quat, &Quat, f64) -> Quat,
+                     finite: bool| {
+            for i in 0..n {
+                let (a, b, o) =
+                    (&p[4 * i..4 * i + 4], &q[4 * i..4 * i + 4], &out[4 * i..4 * i + 4]);
+                let want = f(arr(a), arr(b), t[i]);
+                assert!(same_bits(o, &want), "{name} {i}: {a:?} {b:?} {} -> {o:?} {want:?}", t[i]);
+                if finite && !t[i].is_nan() {
+                    assert!(o.iter().all(|x| x.is_finite()), "{name} {i}");
+                }
+            }
+        };
         for shortest in [true, false] {
             slerp_batch(&p, &q, &t, &mut out, shortest).unwrap();
-            for i in 0..n {
-                let want =
-                    slerp(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i], shortest);
-                assert!(
-                    same_bits(&out[4 * i..4 * i + 4], &want),
-                    "slerp {i} {shortest}: {:?} {:?} {} -> {:?} {want:?}",
-                    &p[4 * i..4 * i + 4],
-                    &q[4 * i..4 * i + 4],
-                    t[i],
-                    &out[4 * i..4 * i + 4]
-                );
-                if !t[i].is_nan() {
-                    assert!(out[4 * i..4 * i + 4].iter().all(|x| x.is_finite()), "slerp {i}");
-                }
-            }
+            check("slerp", &out, &|a, b, s| slerp(a, b, s, shortest), true);
             nlerp_batch(&p, &q, &t, &mut out, shortest).unwrap();
-            for i in 0..n {
-                let want =
-                    nlerp(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i], shortest);
-                assert!(same_bits(&out[4 * i..4 * i + 4], &want), "nlerp {i} {shortest}");
-            }
+            check("nlerp", &out, &|a, b, s| nlerp(a, b, s, shortest), false);
         }
-        let element: [(BatchFn, ElementFn, &str); 2] = [
-            (rotvec_lerp_batch, rotvec_lerp, "rotvec_lerp"),
-            (rotvec_offset_batch, rotvec_offset, "rotvec_offset"),
-        ];
-        for (batch_fn, f, name) in element {
-            batch_fn(&p, &q, &t, &mut out).unwrap();
-            for i in 0..n {
-                let want = f(arr(&p[4 * i..4 * i + 4]), arr(&q[4 * i..4 * i + 4]), t[i]);
-                assert!(
-                    same_bits(&out[4 * i..4 * i + 4], &want),
-                    "{name} {i}: {:?} {:?} {} -> {:?} {want:?}",
-                    &p[4 * i..4 * i + 4],
-                    &q[4 * i..4 * i + 4],
-                    t[i],
-                    &out[4 * i..4 * i + 4]
-                );
-                if !t[i].is_nan() {
-                    assert!(out[4 * i..4 * i + 4].iter().all(|x| x.is_finite()), "{name} {i}");
-                }
-            }
-        }
+        rotvec_lerp_batch(&p, &q, &t, &mut out).unwrap();
+        check("rotvec_lerp", &out, &rotvec_lerp, true);
+        rotvec_offset_batch(&p, &q, &t, &mut out).unwrap();
+        check("rotvec_offset", &out, &rotvec_offset, true);
         // one p against many q, one t
         slerp_batch(&p[..4], &q, &t[2..3], &mut out, true).unwrap();
         for i in (0..n).step_by(7) {
