@@ -595,6 +595,7 @@ where
 mod tests {
     use super::*;
     use crate::euler::{self, EulerSeq};
+    use crate::support::same_bits;
     use crate::{quaternion, rotation, rotvec};
 
     #[test]
@@ -689,10 +690,6 @@ mod tests {
             }
         }
         v
-    }
-
-    fn same_bits(a: &[f64], b: &[f64]) -> bool {
-        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
     /// Every instruction-set path gives the same bits, including the fallback of

@@ -717,11 +717,7 @@ mod tests {
             pow_batch(&flat, &mut out, n).unwrap();
             for (q, o) in qs.iter().zip(out.chunks_exact(4)) {
                 let want = pow(q, n);
-                let same = o
-                    .iter()
-                    .zip(&want)
-                    .all(|(a, b)| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan());
-                assert!(same, "{q:?} ^ {n}: {o:?} vs {want:?}");
+                assert!(crate::support::same_bits(o, &want), "{q:?} ^ {n}: {o:?} vs {want:?}");
             }
         }
     }

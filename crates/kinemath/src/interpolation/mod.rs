@@ -522,7 +522,7 @@ pub(crate) fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
 pub(crate) mod tests {
     use super::*;
     use crate::matrix;
-    use crate::support::{close, rotation_angle};
+    use crate::support::{close, rotation_angle, same_bits};
     use proptest::prelude::*;
     use std::f64::consts::{FRAC_1_SQRT_2, FRAC_PI_2, PI};
 
@@ -678,10 +678,6 @@ pub(crate) mod tests {
             t.push(if k % 3 == 0 { ts[k % ts.len()] } else { rng.unit() });
         }
         (p, q, t)
-    }
-
-    fn same_bits(a: &[f64], b: &[f64]) -> bool {
-        a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
     }
 
     /// The vectorised kernels (fast flavour, exact fallback) give the per-element

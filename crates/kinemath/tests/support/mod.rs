@@ -1,4 +1,4 @@
-//! What the core's tests share: one random generator, one comparison of numbers, one
+//! What the core's tests share: one random generator, comparisons of numbers (close, and bit for bit), one
 //! comparison of rotations. Compiled into the unit tests (`crate::support`, through
 //! a `#[path]` module in lib.rs) and into each integration test (`mod support;`), so
 //! it uses nothing of the crate: the comparisons are independent references.
@@ -33,6 +33,13 @@ impl XorShift {
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
     }
+}
+
+/// The same numbers bit for bit (any NaN matching any NaN): for kernels that must
+/// give their element functions' results exactly. Lengths must match.
+pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
 }
 
 /// `|a_i - b_i| <= tol (1 + |b_i|)` for every `i`: absolute near zero, relative
