@@ -577,14 +577,12 @@ impl RotationBase {
     /// (scipy returns a `Rotation` for a subclass too): `q^n` per rotation
     /// ([`rotation::pow`]).
     fn _pow<'py>(&self, cls: &Bound<'py, PyType>, n: f64) -> PyResult<Bound<'py, PyAny>> {
-        let py = cls.py();
-        let quat = match self.single(py) {
-            Some(q) => filled_array(py, &[4], &rotation::pow(&q, n)),
-            None => {
-                let quat: Arr = self.quat(py)?.extract()?;
-                unary(py, &quat, "quat", &[4], &[4], move |i, o| rotation::pow_batch(i, o, n))?
-            }
-        };
+        let quat = self.convert::<4>(
+            cls.py(),
+            &[4],
+            |q| rotation::pow(q, n),
+            move |i, o| rotation::pow_batch(i, o, n),
+        )?;
         Self::_wrap(cls, quat)
     }
 }
