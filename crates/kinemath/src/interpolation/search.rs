@@ -24,6 +24,19 @@ pub(super) trait Knots: Sync {
     fn prefetch_settled(&self, i: usize) {
         self.prefetch_segment(i);
     }
+    /// Prefetches for a query starting at segment `i`: [`Knots::prefetch_settled`]
+    /// if `settled`, else [`Knots::prefetch`] if `two` (the query may be in
+    /// segment `i + 1`), else [`Knots::prefetch_segment`].
+    #[inline(always)]
+    fn prefetch_start(&self, i: usize, settled: bool, two: bool) {
+        if settled {
+            self.prefetch_settled(i);
+        } else if two {
+            self.prefetch(i);
+        } else {
+            self.prefetch_segment(i);
+        }
+    }
 }
 
 /// A hint to the CPU that the cache line of `x` will be read soon. No effect on
@@ -119,6 +132,23 @@ impl<const P: usize> Knots for Keyed<'_, P> {
         } else {
             self.prefetch_rows(i, 0);
         }
+    }
+    /// As the default, without branches (whether a random query's segment is
+    /// settled is hard to predict): the same lines, and for a settled query that
+    /// reads no times, its first payload line again in place of the times.
+    #[inline(always)]
+    fn prefetch_start(&self, i: usize, settled: bool, two: bool) {
+        let extra = usize::from(two & !settled);
+        let mut first = &self.times[i];
+        for (data, w, rows) in self.payload {
+            let a = i * w;
+            let b = ((i + rows + extra) * w).min(data.len()) - 1;
+            prefetch(&data[a]);
+            prefetch(&data[b]);
+            first = &data[a];
+        }
+        let skip_times = settled & self.settled_reads_payload_only;
+        prefetch(if skip_times { first } else { &self.times[i] });
     }
 }
 
@@ -312,27 +342,21 @@ impl<'a> Cursor<'a> {
         let plan = self.plans[k % PLANS];
         let (g, settled) = if plan.k == k {
             let entry = self.bins[plan.bucket];
-            let g = (entry >> INDEX_FRACTION_BITS) as usize;
+            let next = self
+                .bins
+                .get(plan.bucket + 1)
+                .map_or(self.max_seg, |&e| (e >> INDEX_FRACTION_BITS) as usize);
             let knot = entry & INDEX_FRACTION_MASK;
             let at =
                 (((t - self.t0) * self.bin_scale - plan.bucket as f64) * INDEX_FRACTIONS) as u32;
-            if at < knot {
-                times.prefetch_settled(g);
-                (g, true)
-            } else {
-                let next =
-                    self.bins.get(plan.bucket + 1).map(|&e| (e >> INDEX_FRACTION_BITS) as usize);
-                let g = if at == knot { g } else { (g + 1).min(self.max_seg) };
-                let settled = at > knot && at < INDEX_FRACTIONS as u32 && next == Some(g);
-                if settled {
-                    times.prefetch_settled(g);
-                } else if next.unwrap_or(self.max_seg) > g {
-                    times.prefetch(g);
-                } else {
-                    times.prefetch_segment(g);
-                }
-                (g, settled)
-            }
+            // Without branches: before or after the knot is a coin toss.
+            let (before, after) = (at < knot, at > knot);
+            let g =
+                ((entry >> INDEX_FRACTION_BITS) as usize + usize::from(after)).min(self.max_seg);
+            let last = plan.bucket + 1 == self.bins.len();
+            let settled = before | (after & (at < INDEX_FRACTIONS as u32) & (next == g) & !last);
+            times.prefetch_start(g, settled, next > g);
+            (g, settled)
         } else {
             let g = self.guess(t);
             times.prefetch(g);
