@@ -314,6 +314,9 @@ impl<'a> Cursor<'a> {
         if !self.bins.is_empty() {
             let bucket = self.bucket(t);
             prefetch(&self.bins[bucket]);
+            // and the next entry, which settles the query too: in the next line for
+            // one bucket in 16
+            prefetch(&self.bins[(bucket + 1).min(self.bins.len() - 1)]);
             self.plans[k % PLANS] = Plan { k, bucket, start: None, settled: false };
         }
     }
