@@ -203,7 +203,7 @@ fn staged(q: &Quat, v: &Vec3, a: f64) -> [f64; STAGED] {
 }
 
 /// `normalize(q exp(v))` for the staged `[q, v, 0]` of a block of queries:
-/// [`batch::map_checked`] of [`rotvec::to_quat_in`] (vectorised, redone with
+/// [`batch::map_checked_up_to`] AVX2 of [`rotvec::to_quat_in`] (vectorised, redone with
 /// [`Full`] for the rare NaN) and [`quaternion::mul_normalized`].
 fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
     #[inline(always)]
@@ -216,7 +216,7 @@ fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
     // Closures, not the functions by name: a function passed by name stays an
     // out-of-line call in the vectorised loop (evaluation measured 3x slower).
     #[allow(clippy::redundant_closure)]
-    batch::map_checked::<STAGED, 4, _, _>(
+    batch::map_checked_up_to::<{ batch::UP_TO_AVX2 }, STAGED, 4, _, _>(
         staged,
         out,
         #[inline(always)]
