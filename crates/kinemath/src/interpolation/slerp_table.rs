@@ -203,8 +203,9 @@ fn staged(q: &Quat, v: &Vec3, a: f64) -> [f64; STAGED] {
 }
 
 /// `normalize(q exp(v))` for the staged `[q, v, 0]` of a block of queries:
-/// [`batch::map_checked_up_to`] AVX2 of [`rotvec::to_quat_in`] (vectorised, redone with
-/// [`Full`] for the rare NaN) and [`quaternion::mul_normalized`].
+/// [`batch::map_checked_up_to`] (AVX2, see there) of [`rotvec::to_quat_in`]
+/// (vectorised, redone with [`Full`] for the rare NaN) and
+/// [`quaternion::mul_normalized`].
 fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
     #[inline(always)]
     fn offset<F: Flavour>(s: &[f64; STAGED]) -> Quat {
