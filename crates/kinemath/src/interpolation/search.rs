@@ -138,17 +138,10 @@ impl<const P: usize> Knots for Keyed<'_, P> {
     /// reads no times, its first payload line again in place of the times.
     #[inline(always)]
     fn prefetch_start(&self, i: usize, settled: bool, two: bool) {
-        let extra = usize::from(two & !settled);
-        let mut first = &self.times[i];
-        for (data, w, rows) in self.payload {
-            let a = i * w;
-            let b = ((i + rows + extra) * w).min(data.len()) - 1;
-            prefetch(&data[a]);
-            prefetch(&data[b]);
-            first = &data[a];
-        }
-        let skip_times = settled & self.settled_reads_payload_only;
-        prefetch(if skip_times { first } else { &self.times[i] });
+        self.prefetch_payload(i, usize::from(two & !settled));
+        let time = &self.times[i];
+        let row = self.payload.first().map_or(time, |&(data, w, _)| &data[i * w]);
+        prefetch(if settled & self.settled_reads_payload_only { row } else { time });
     }
 }
 
