@@ -19,19 +19,13 @@ pub(super) trait Knots: Sync {
     fn prefetch_segment(&self, i: usize) {
         self.prefetch(i);
     }
-    /// Prefetches what a query that the index settles in segment `i` reads (a hint
-    /// only; see [`Cursor::left`]).
-    fn prefetch_settled(&self, i: usize) {
-        self.prefetch_segment(i);
-    }
-    /// Prefetches for a query starting at segment `i`: [`Knots::prefetch_settled`]
-    /// if `settled`, else [`Knots::prefetch`] if `two` (the query may be in
-    /// segment `i + 1`), else [`Knots::prefetch_segment`].
+    /// Prefetches for a query starting at segment `i` (a hint only): what a query in
+    /// segment `i` reads if the index `settled` that segment ([`Cursor::left`]) or
+    /// the query cannot be further on, else ([`Knots::prefetch`]) what a query in
+    /// segment `i` or `i + 1` reads when `two`.
     #[inline(always)]
     fn prefetch_start(&self, i: usize, settled: bool, two: bool) {
-        if settled {
-            self.prefetch_settled(i);
-        } else if two {
+        if two && !settled {
             self.prefetch(i);
         } else {
             self.prefetch_segment(i);
@@ -125,17 +119,9 @@ impl<const P: usize> Knots for Keyed<'_, P> {
     fn prefetch_segment(&self, i: usize) {
         self.prefetch_rows(i, 0);
     }
-    #[inline(always)]
-    fn prefetch_settled(&self, i: usize) {
-        if self.settled_reads_payload_only {
-            self.prefetch_payload(i, 0);
-        } else {
-            self.prefetch_rows(i, 0);
-        }
-    }
     /// As the default, without branches (whether a random query's segment is
-    /// settled is hard to predict): the same lines, and for a settled query that
-    /// reads no times, its first payload line again in place of the times.
+    /// settled is hard to predict): the same lines, except that a settled query that
+    /// reads no times prefetches its first payload line again in their place.
     #[inline(always)]
     fn prefetch_start(&self, i: usize, settled: bool, two: bool) {
         self.prefetch_payload(i, usize::from(two & !settled));
