@@ -156,7 +156,7 @@ fn angles_from_abcd(
     let half_sum = fastmath::atan2(b, a);
     let half_diff = fastmath::atan2(d, c);
     // a, b, c, d are bounded by 2 in magnitude, so plain square roots cannot overflow.
-    let mid = 2.0 * fastmath::atan2((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
+    let mid = 2.0 * fastmath::atan2_first_quadrant((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
     let case1 = mid.abs() <= GIMBAL_EPS;
     let case2 = (mid - PI).abs() <= GIMBAL_EPS;
     let locked = case1 | case2;

@@ -102,7 +102,21 @@ const ATAN_P: [f64; 13] = [
 #[must_use]
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
+    atan2_of_abs(y.abs(), x.abs(), x.is_sign_negative()).copysign(y)
+}
+
+/// [`atan2`] in the first quadrant: `atan2(y, x)` for `y >= 0` and `x >= 0` (`x =
+/// -0` taken as `+0`), bit for bit, and NaN if either is NaN. The angle of a
+/// rotation from `(|v|, w)` or `(|v|, |w|)`, without [`atan2`]'s signs.
+#[must_use]
+#[inline(always)]
+pub fn atan2_first_quadrant(y: f64, x: f64) -> f64 {
+    atan2_of_abs(y, x, false)
+}
+
+/// `|atan2(y, x)|` from `ay = |y|`, `ax = |x|` and the sign of `x` ([`atan2`]).
+#[inline(always)]
+fn atan2_of_abs(ay: f64, ax: f64, neg_x: bool) -> f64 {
     let swap = ay > ax;
     let (mn, mx) = (select(swap, ax, ay), select(swap, ay, ax));
     // Scaled by a power of two: halved above 1 so that mn + mx cannot overflow, raised
@@ -120,11 +134,10 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let u = select(reduce, mn - mx, mn) / select(reduce, mn + mx, mx);
     let u = select(zero | both_inf, 0.0, u);
     let s = u * u;
-    // atan2 = copysign(k pi/4 + sigma * atan(u), y) with, by octant,
+    // |atan2| = k pi/4 + sigma * atan(u) with, by octant,
     //   x >= 0, !swap: k = 0 (+1), sigma = +1      x >= 0, swap: k = 2 (-1), sigma = -1
     //   x < 0,   swap: k = 2 (+1), sigma = +1      x < 0, !swap: k = 4 (-1), sigma = -1
     // where (+-1) is added when reduced (the pi/4 of the reduction).
-    let neg_x = x.is_sign_negative();
     let flip = neg_x != swap;
     let k =
         select(swap, 2.0, select(neg_x, 4.0, 0.0)) + select(reduce, select(flip, -1.0, 1.0), 0.0);
@@ -133,8 +146,7 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     // Fast2Sum: |c_hi| >= |v| whenever c_hi != 0 (|v| <= 9/16), exact when c_hi == 0.
     let hi = c_hi + v;
     let lo = (v - (hi - c_hi)) + k * PI4_LO;
-    let r = hi + (lo + v * s * poly13(s, &ATAN_P));
-    r.copysign(y)
+    hi + (lo + v * s * poly13(s, &ATAN_P))
 }
 
 // ---------------------------------------------------------------------- sin_cos
@@ -537,6 +549,22 @@ mod tests {
         // tiny ratios are exact: atan(t) = t
         assert_eq!(atan2(1e-300, 1.0), 1e-300);
         assert_eq!(atan2(-3e-310, 1.0), -3e-310);
+    }
+
+    #[test]
+    fn atan2_first_quadrant_is_atan2_there() {
+        let inf = f64::INFINITY;
+        let specials = [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, -0.0), (0.0, -0.0), (inf, 1.0)];
+        let specials = specials.into_iter().chain([(1.0, inf), (inf, inf), (5e-324, 1.0)]);
+        for (y, x) in atan2_points().into_iter().map(|(y, x)| (y.abs(), x.abs())).chain(specials) {
+            let got = atan2_first_quadrant(y, x);
+            // x = -0 is taken as +0
+            assert_eq!(got.to_bits(), atan2(y, x.abs()).to_bits(), "({y:e}, {x:e})");
+            assert!(ulps(got, y.atan2(x.abs())) <= 2, "({y:e}, {x:e}) vs libm");
+        }
+        for (y, x) in [(f64::NAN, 1.0), (1.0, f64::NAN), (0.0, f64::NAN), (inf, f64::NAN)] {
+            assert!(atan2_first_quadrant(y, x).is_nan(), "({y}, {x})");
+        }
     }
 
     fn sin_cos_points() -> Vec<f64> {

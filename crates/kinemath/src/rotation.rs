@@ -74,7 +74,7 @@ pub fn magnitude(q: &Quat) -> f64 {
 #[must_use]
 #[inline(always)]
 pub fn magnitude_in<F: Flavour>(q: &Quat) -> f64 {
-    2.0 * fastmath::atan2(F::norm3(&[q[0], q[1], q[2]]), q[3].abs())
+    2.0 * fastmath::atan2_first_quadrant(F::norm3(&[q[0], q[1], q[2]]), q[3].abs())
 }
 
 /// The rotation `q^n`: `n` times the (shortest) rotation vector of `q`. Exactly the

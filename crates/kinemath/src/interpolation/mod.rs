@@ -507,14 +507,15 @@ fn conj_mul(p: &Quat, q: &Quat) -> Quat {
 /// `(p.inv() * q).as_rotvec()`, which normalises) to a few ulp, without the
 /// normalisation, the `sin` and the `hypot`s. `|v|` by `sqrt` of squares is exact for
 /// unit-scale quaternions; if it underflows to 0 the limit `2 v / w` is used. The
-/// `atan2` is [`fastmath::atan2`] (within 2 ulp, 1 ulp of libm's); branch-free, so
-/// the table builds vectorise.
+/// `atan2` is [`fastmath::atan2_first_quadrant`] (as `w >= 0`: [`fastmath::atan2`]
+/// without its signs, within 2 ulp, 1 ulp of libm's); branch-free, so the table
+/// builds vectorise.
 #[must_use]
 #[inline(always)]
 pub(crate) fn relative_rotvec(p: &Quat, q: &Quat) -> Vec3 {
     let r = quaternion::canonical(&conj_mul(p, q));
     let vn = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let s = select(vn == 0.0, 2.0 / r[3], 2.0 * fastmath::atan2(vn, r[3]) / vn);
+    let s = select(vn == 0.0, 2.0 / r[3], 2.0 * fastmath::atan2_first_quadrant(vn, r[3]) / vn);
     [r[0] * s, r[1] * s, r[2] * s]
 }
 
