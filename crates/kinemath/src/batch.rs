@@ -141,9 +141,9 @@ fn detect_simd() -> Simd {
 /// floating-point operations.
 ///
 /// The maps use AVX-512 only for the compute-bound kernels ([`map_checked`],
-/// [`quat_to_euler`]): for the memory-bound ones it gains little, and for some shapes
-/// (9 outputs, permuted copies) the compiler turns the 8-lane loops into slow
-/// scatters and gathers (as_matrix took twice as long).
+/// [`map2_checked`], [`quat_to_euler`]): for the memory-bound ones it gains little,
+/// and for some shapes (9 outputs, permuted copies, rows of 8) the compiler turns the
+/// 8-lane loops into slow scatters and gathers (as_matrix took twice as long).
 #[inline(always)]
 fn simd<const MAX: u8, R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
@@ -379,44 +379,77 @@ where
     F: Fn(&[f64; I]) -> [f64; O] + Sync,
     G: Fn(&[f64; I]) -> [f64; O] + Sync,
 {
-    map_checked_up_to::<UP_TO_AVX512, I, O, F, G>(input, out, fast, exact)
+    split::<I, O>(input, out, |inp, o| {
+        checked_loop::<O, _, _, _, _>(elems::<I>(inp).iter(), o, &fast, &exact);
+        0
+    })
+    .map(|_| ())
 }
 
-/// [`map_checked`] with the loop compiled up to `MAX` ([`simd`]): [`UP_TO_AVX2`]
-/// for rows of 8 numbers, which the 8-lane loop loads by gathers (the slerp query
-/// stage measured 6% faster on AVX2).
-pub(crate) fn map_checked_up_to<const MAX: u8, const I: usize, const O: usize, F, G>(
-    input: &[f64],
+/// [`map_checked`] over two operands of `n` elements each (no broadcasting):
+/// `out[i] = fast(a[i], b[i])`, redone with `exact` where that has NaN. For
+/// operands that would be one row of more than 4 numbers, which the 8-lane loop
+/// would load by gathers (the slerp query stage: `[q, v]` as rows of 4 and 3 took
+/// 20% less time than as rows of 8 on AVX2).
+pub fn map2_checked<const A: usize, const B: usize, const O: usize, F, G>(
+    a: &[f64],
+    b: &[f64],
     out: &mut [f64],
     fast: F,
     exact: G,
 ) -> Result<()>
 where
-    F: Fn(&[f64; I]) -> [f64; O] + Sync,
-    G: Fn(&[f64; I]) -> [f64; O] + Sync,
+    F: Fn(&[f64; A], &[f64; B]) -> [f64; O] + Sync,
+    G: Fn(&[f64; A], &[f64; B]) -> [f64; O] + Sync,
 {
-    split::<I, O>(input, out, |inp, o| {
-        let bad = simd::<MAX, _>(
+    let (n, nb) =
+        (check_len("first operand", a.len(), A)?, check_len("second operand", b.len(), B)?);
+    if nb != n {
+        return Err(Error::Broadcast { counts: vec![n, nb] });
+    }
+    check_out(out, n * O)?;
+    for_pieces(out, O, |start, o| {
+        let m = o.len() / O;
+        let (a, b) = (&a[start * A..(start + m) * A], &b[start * B..(start + m) * B]);
+        checked_loop::<O, _, _, _, _>(
+            elems::<A>(a).iter().zip(elems::<B>(b)),
+            o,
             #[inline(always)]
-            || {
-                let mut bad = 0;
-                for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
-                    *b = fast(a);
-                    bad += has_nan(b) as usize;
-                }
-                bad
-            },
+            |(x, y)| fast(x, y),
+            |(x, y)| exact(x, y),
         );
-        if bad > 0 {
-            for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
-                if has_nan(b) {
-                    *b = exact(a);
-                }
+    });
+    Ok(())
+}
+
+/// The loop of the checked maps over a piece: `fast` for each of the `elements`
+/// (compiled up to AVX-512, see [`simd`]), then `exact` again for those whose
+/// output has a NaN.
+#[inline(always)]
+fn checked_loop<const O: usize, X, E, F, G>(elements: E, out: &mut [f64], fast: F, exact: G)
+where
+    E: Iterator<Item = X> + Clone,
+    F: Fn(X) -> [f64; O],
+    G: Fn(X) -> [f64; O],
+{
+    let bad = simd::<UP_TO_AVX512, _>(
+        #[inline(always)]
+        || {
+            let mut bad = 0;
+            for (x, r) in elements.clone().zip(elems_mut::<O>(out)) {
+                *r = fast(x);
+                bad += has_nan(r) as usize;
+            }
+            bad
+        },
+    );
+    if bad > 0 {
+        for (x, r) in elements.zip(elems_mut::<O>(out)) {
+            if has_nan(r) {
+                *r = exact(x);
             }
         }
-        0
-    })
-    .map(|_| ())
+    }
 }
 
 /// Like [`map`] for a fallible `f`; returns the error of the lowest failing index.
@@ -725,6 +758,13 @@ mod tests {
             res.push(out[..3 * n].to_vec());
             crate::rotation::from_rotvec_batch(&r, &mut out, 1.0).unwrap();
             res.push(out.clone());
+            // Slerp's table build (map3) and query stage (map2_checked), random queries
+            let times: Vec<f64> = (0..n).map(|i| 0.75 * i as f64).collect();
+            let table = crate::interpolation::SlerpTable::new(&times, &q).unwrap();
+            let ts: Vec<f64> =
+                (0..n).map(|k| (times[(k * 7919) % n] - 0.3 * (k % 2) as f64).max(0.0)).collect();
+            table.eval(&ts, &mut out).unwrap();
+            res.push(out.clone());
             for s in seqs {
                 let seq = EulerSeq::parse(s).unwrap();
                 if seq.len == 3 {
@@ -752,6 +792,24 @@ mod tests {
                 assert!(same_bits(a, b), "{level:?} differs from the baseline in result {k}");
             }
         }
+    }
+
+    #[test]
+    fn map2_checked_redoes_nan_and_checks_counts() {
+        let a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let b = [10.0, f64::NAN, 30.0];
+        let fast = |x: &[f64; 2], y: &[f64; 1]| [if y[0] > 20.0 { f64::NAN } else { x[0] + y[0] }];
+        let exact = |x: &[f64; 2], y: &[f64; 1]| [100.0 * x[1] + y[0]];
+        let mut out = [0.0; 3];
+        map2_checked::<2, 1, 1, _, _>(&a, &b, &mut out, fast, exact).unwrap();
+        // fast where it has no NaN; a NaN input stays NaN; a NaN of fast redone
+        assert_eq!(out[0], 11.0);
+        assert!(out[1].is_nan());
+        assert_eq!(out[2], 630.0);
+        let r = map2_checked::<2, 1, 1, _, _>(&a, &b[..2], &mut out[..2], fast, exact);
+        assert!(matches!(r, Err(Error::Broadcast { .. })), "{r:?}");
+        let r = map2_checked::<2, 1, 1, _, _>(&a, &b, &mut out[..2], fast, exact);
+        assert!(matches!(r, Err(Error::OutputLength { expected: 3, got: 2 })), "{r:?}");
     }
 
     /// The vectorized kernels give exactly the per-element functions' results.

@@ -504,12 +504,13 @@ where
 }
 
 /// [`for_queries`] in two stages per block of [`STAGE_BLOCK`] queries: the search,
-/// `gather(index, t, cursor)`, stages `S` numbers per query (what the second stage
-/// needs of the query's segment), then `compute(staged, out)` turns the block's
-/// staged numbers into its `O` outputs per query. The search is sequential (each
-/// query starts from the last one's segment) and bound by memory; `compute` is a
-/// vectorised map over the staged numbers (e.g. [`batch::map_checked`]).
-pub(super) fn for_queries_staged<const S: usize, const O: usize, K: Knots + ?Sized, F, G>(
+/// `gather(index, t, cursor)`, stages two rows per query, of `A` and of `B` numbers
+/// (what the second stage needs of the query's segment), then `compute(a, b, out)`
+/// turns the block's staged rows (`a`: its rows of `A`, `b`: of `B`) into its `O`
+/// outputs per query. The search is sequential (each query starts from the last
+/// one's segment) and bound by memory; `compute` is a vectorised map over the
+/// staged rows (e.g. [`batch::map2_checked`]).
+pub(super) fn for_queries_staged<const A: usize, const B: usize, const O: usize, K, F, G>(
     times: &K,
     bins: &[u32],
     t: &[f64],
@@ -518,23 +519,27 @@ pub(super) fn for_queries_staged<const S: usize, const O: usize, K: Knots + ?Siz
     compute: G,
 ) -> Result<()>
 where
-    F: Fn(usize, f64, &mut Cursor) -> Result<[f64; S]> + Sync,
-    G: Fn(&[f64], &mut [f64]) -> Result<()> + Sync,
+    K: Knots + ?Sized,
+    F: Fn(usize, f64, &mut Cursor) -> Result<([f64; A], [f64; B])> + Sync,
+    G: Fn(&[f64], &[f64], &mut [f64]) -> Result<()> + Sync,
 {
     batch::check_out(out, O * t.len())?;
     let run = |start: usize, ts: &[f64], o: &mut [f64]| -> Result<()> {
         let mut cur = Cursor::new(times, bins);
-        let mut staged = vec![0.0; S * STAGE_BLOCK.min(ts.len())];
+        let block = STAGE_BLOCK.min(ts.len());
+        let (mut sa, mut sb) = (vec![0.0; A * block], vec![0.0; B * block]);
         for (b, ob) in o.chunks_mut(O * STAGE_BLOCK).enumerate() {
             let first = b * STAGE_BLOCK;
             let m = ob.len() / O;
-            let st = &mut staged[..S * m];
+            let (sa, sb) = (&mut sa[..A * m], &mut sb[..B * m]);
             scan(times, ts, first..first + m, &mut cur, |k, x, cur| {
                 let j = k - first;
-                st[S * j..S * j + S].copy_from_slice(&gather(start + k, x, cur)?);
+                let (ra, rb) = gather(start + k, x, cur)?;
+                sa[A * j..A * j + A].copy_from_slice(&ra);
+                sb[B * j..B * j + B].copy_from_slice(&rb);
                 Ok(())
             })?;
-            compute(st, ob)?;
+            compute(sa, sb, ob)?;
         }
         Ok(())
     };

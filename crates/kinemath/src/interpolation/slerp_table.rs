@@ -170,7 +170,7 @@ pub fn slerp_table_eval(
             staged(q, &v, (x - times[i]) / (times[i + 1] - times[i]))
         })
     };
-    for_queries_staged::<STAGED, 4, _, _, _>(&knots, bins, t, out, gather, offset_block)
+    for_queries_staged::<4, 3, 4, _, _, _>(&knots, bins, t, out, gather, offset_block)
 }
 
 /// The rotation vectors `r_i` of `q_i* q_{i+1}` of a built table's `n - 1` segments
@@ -191,38 +191,32 @@ pub fn slerp_table_rotvecs(table: &[f64], out: &mut [f64]) -> Result<()> {
     )
 }
 
-/// Numbers staged per query by the searches of [`slerp_table_eval`] and
-/// [`slerp_keyframes`]: `[q_i, a v, 0]`.
-const STAGED: usize = 8;
-
-/// `[q, a v, 0]`: the rotation vector `v` (a rate or `r_i`) times `a` (the time
-/// since `t_i`, or `alpha`).
+/// The rows staged per query by the searches of [`slerp_table_eval`] and
+/// [`slerp_keyframes`]: `q_i` and `a v`, the rotation vector `v` (a rate or `r_i`)
+/// times `a` (the time since `t_i`, or `alpha`).
 #[inline(always)]
-fn staged(q: &Quat, v: &Vec3, a: f64) -> [f64; STAGED] {
-    [q[0], q[1], q[2], q[3], a * v[0], a * v[1], a * v[2], 0.0]
+fn staged(q: &Quat, v: &Vec3, a: f64) -> (Quat, Vec3) {
+    (*q, v.map(|c| a * c))
 }
 
-/// `normalize(q exp(v))` for the staged `[q, v, 0]` of a block of queries:
-/// [`batch::map_checked_up_to`] (AVX2, see there) of [`rotvec::to_quat_in`]
-/// (vectorised, redone with [`Full`] for the rare NaN) and
-/// [`quaternion::mul_normalized`].
-fn offset_block(staged: &[f64], out: &mut [f64]) -> Result<()> {
+/// `normalize(q exp(v))` for the staged rows `q` and `v` of a block of queries:
+/// [`batch::map2_checked`] of [`rotvec::to_quat_in`] (vectorised, redone with
+/// [`Full`] for the rare NaN) and [`quaternion::mul_normalized`].
+fn offset_block(q: &[f64], v: &[f64], out: &mut [f64]) -> Result<()> {
     #[inline(always)]
-    fn offset<F: Flavour>(s: &[f64; STAGED]) -> Quat {
-        quaternion::mul_normalized(
-            &[s[0], s[1], s[2], s[3]],
-            &rotvec::to_quat_in::<F>(&[s[4], s[5], s[6]]),
-        )
+    fn offset<F: Flavour>(q: &Quat, v: &Vec3) -> Quat {
+        quaternion::mul_normalized(q, &rotvec::to_quat_in::<F>(v))
     }
     // Closures, not the functions by name: a function passed by name stays an
     // out-of-line call in the vectorised loop (evaluation measured 3x slower).
     #[allow(clippy::redundant_closure)]
-    batch::map_checked_up_to::<{ batch::UP_TO_AVX2 }, STAGED, 4, _, _>(
-        staged,
+    batch::map2_checked::<4, 3, 4, _, _>(
+        q,
+        v,
         out,
         #[inline(always)]
-        |s| offset::<Fast>(s),
-        |s| offset::<Full>(s),
+        |q, v| offset::<Fast>(q, v),
+        |q, v| offset::<Full>(q, v),
     )
 }
 
@@ -336,7 +330,7 @@ pub fn slerp_keyframes(times: &[f64], quats: &[f64], t: &[f64], out: &mut [f64])
             staged(&p, &r, (x - times[i]) / (times[i + 1] - times[i]))
         })
     };
-    for_queries_staged::<STAGED, 4, _, _, _>(&knots, &[], t, out, gather, offset_block)
+    for_queries_staged::<4, 3, 4, _, _, _>(&knots, &[], t, out, gather, offset_block)
 }
 
 #[cfg(test)]
