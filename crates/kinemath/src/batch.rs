@@ -452,6 +452,61 @@ where
     }
 }
 
+/// Leave to use non-temporal stores in [`write_rows`]. Dropping it fences them
+/// (`sfence`), which orders them before every later store, such as the one that
+/// tells another thread that a piece is done: one fence per piece, as a fence
+/// waits for the stores before it to reach memory.
+pub(crate) struct StreamingStores(());
+
+impl StreamingStores {
+    pub(crate) fn new() -> Self {
+        StreamingStores(())
+    }
+}
+
+impl Drop for StreamingStores {
+    fn drop(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `sfence` only orders stores; SSE2 is part of the x86_64 baseline.
+        unsafe {
+            core::arch::x86_64::_mm_sfence()
+        };
+    }
+}
+
+/// Fills `out` with `rows`, `W` numbers each (as many as both have). With
+/// `streaming` (on x86_64, `W` even and `out` 16-byte aligned) by non-temporal
+/// stores, which write whole lines to memory without first reading them into the
+/// cache, nor keeping them there: for a large output that is not read again soon.
+/// Results are the same either way, once `streaming` is dropped.
+pub(crate) fn write_rows<const W: usize>(
+    out: &mut [f64],
+    streaming: Option<&StreamingStores>,
+    rows: impl Iterator<Item = [f64; W]>,
+) {
+    let aligned = (out.as_ptr() as usize).is_multiple_of(16);
+    let slots = out.chunks_exact_mut(W);
+    #[cfg(target_arch = "x86_64")]
+    if streaming.is_some() && W.is_multiple_of(2) && aligned {
+        use core::arch::x86_64::{_mm_loadu_pd, _mm_stream_pd};
+        for (o, x) in slots.zip(rows) {
+            for j in (0..W).step_by(2) {
+                // SAFETY: numbers `j` and `j + 1 < W` of the row `o` of `out` and of
+                // `x`; `o`'s are 16-byte aligned, as `_mm_stream_pd` requires (`out`'s
+                // start is, and `W` and `j` are even); `x`'s are loaded unaligned.
+                // SSE2 is part of the x86_64 baseline.
+                unsafe { _mm_stream_pd(o.as_mut_ptr().add(j), _mm_loadu_pd(x.as_ptr().add(j))) };
+            }
+        }
+        return;
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (streaming, aligned);
+    for (o, x) in slots.zip(rows) {
+        o.copy_from_slice(&x);
+    }
+}
+
 /// Like [`map`] for a fallible `f`; returns the error of the lowest failing index.
 pub fn try_map<const I: usize, const O: usize, F>(
     input: &[f64],
@@ -791,6 +846,24 @@ mod tests {
             for (k, (a, b)) in base.iter().zip(res).enumerate() {
                 assert!(same_bits(a, b), "{level:?} differs from the baseline in result {k}");
             }
+        }
+    }
+
+    #[test]
+    fn write_rows_streaming_or_not_writes_the_rows() {
+        #[repr(align(64))]
+        struct Lines([f64; 8 * 5 + 8]);
+        let row = |k: usize| std::array::from_fn(|j| (8 * k + j) as f64 - 0.5);
+        let want: Vec<f64> = (0..5).flat_map(row).collect();
+        let mut buf = Lines([f64::NAN; 48]);
+        // aligned (streaming stores), then misaligned by one number (plain stores)
+        for (first, streaming) in [(0, true), (1, true), (0, false)] {
+            buf.0.fill(f64::NAN);
+            let fence = streaming.then(StreamingStores::new);
+            write_rows::<8>(&mut buf.0[first..first + 40], fence.as_ref(), (0..5).map(row));
+            drop(fence);
+            assert_eq!(&buf.0[first..first + 40], want.as_slice(), "{first} {streaming}");
+            assert!(buf.0[..first].iter().chain(&buf.0[first + 40..]).all(|x| x.is_nan()));
         }
     }
 
