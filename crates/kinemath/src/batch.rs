@@ -380,7 +380,24 @@ where
     G: Fn(&[f64; I]) -> [f64; O] + Sync,
 {
     split::<I, O>(input, out, |inp, o| {
-        checked_loop::<O, _, _, _, _>(elems::<I>(inp).iter(), o, &fast, &exact);
+        let bad = simd::<UP_TO_AVX512, _>(
+            #[inline(always)]
+            || {
+                let mut bad = 0;
+                for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
+                    *b = fast(a);
+                    bad += has_nan(b) as usize;
+                }
+                bad
+            },
+        );
+        if bad > 0 {
+            for (a, b) in elems::<I>(inp).iter().zip(elems_mut::<O>(o)) {
+                if has_nan(b) {
+                    *b = exact(a);
+                }
+            }
+        }
         0
     })
     .map(|_| ())
@@ -410,46 +427,30 @@ where
     check_out(out, n * O)?;
     for_pieces(out, O, |start, o| {
         let m = o.len() / O;
-        let (a, b) = (&a[start * A..(start + m) * A], &b[start * B..(start + m) * B]);
-        checked_loop::<O, _, _, _, _>(
-            elems::<A>(a).iter().zip(elems::<B>(b)),
-            o,
-            #[inline(always)]
-            |(x, y)| fast(x, y),
-            |(x, y)| exact(x, y),
+        let (a, b) = (
+            elems::<A>(&a[start * A..(start + m) * A]),
+            elems::<B>(&b[start * B..(start + m) * B]),
         );
-    });
-    Ok(())
-}
-
-/// The loop of the checked maps over a piece: `fast` for each of the `elements`
-/// (compiled up to AVX-512, see [`simd`]), then `exact` again for those whose
-/// output has a NaN.
-#[inline(always)]
-fn checked_loop<const O: usize, X, E, F, G>(elements: E, out: &mut [f64], fast: F, exact: G)
-where
-    E: Iterator<Item = X> + Clone,
-    F: Fn(X) -> [f64; O],
-    G: Fn(X) -> [f64; O],
-{
-    let bad = simd::<UP_TO_AVX512, _>(
-        #[inline(always)]
-        || {
-            let mut bad = 0;
-            for (x, r) in elements.clone().zip(elems_mut::<O>(out)) {
-                *r = fast(x);
-                bad += has_nan(r) as usize;
-            }
-            bad
-        },
-    );
-    if bad > 0 {
-        for (x, r) in elements.zip(elems_mut::<O>(out)) {
-            if has_nan(r) {
-                *r = exact(x);
+        let bad = simd::<UP_TO_AVX512, _>(
+            #[inline(always)]
+            || {
+                let mut bad = 0;
+                for ((x, y), r) in a.iter().zip(b).zip(elems_mut::<O>(o)) {
+                    *r = fast(x, y);
+                    bad += has_nan(r) as usize;
+                }
+                bad
+            },
+        );
+        if bad > 0 {
+            for ((x, y), r) in a.iter().zip(b).zip(elems_mut::<O>(o)) {
+                if has_nan(r) {
+                    *r = exact(x, y);
+                }
             }
         }
-    }
+    });
+    Ok(())
 }
 
 /// Leave to use non-temporal stores in [`write_rows`]. Dropping it fences them
