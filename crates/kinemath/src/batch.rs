@@ -453,10 +453,11 @@ where
     Ok(())
 }
 
-/// Leave to use non-temporal stores in [`write_rows`]. Dropping it fences them
-/// (`sfence`), which orders them before every later store, such as the one that
-/// tells another thread that a piece is done: one fence per piece, as a fence
-/// waits for the stores before it to reach memory.
+/// Permission for [`write_rows`] to use non-temporal stores, held over a piece of
+/// work. Dropping it fences them (`sfence`), which orders them before every later
+/// store, such as the one that tells another thread that the piece is done. One
+/// fence per piece rather than per call: a fence waits for the stores before it to
+/// reach memory.
 pub(crate) struct StreamingStores(());
 
 impl StreamingStores {
@@ -814,7 +815,7 @@ mod tests {
             res.push(out[..3 * n].to_vec());
             crate::rotation::from_rotvec_batch(&r, &mut out, 1.0).unwrap();
             res.push(out.clone());
-            // Slerp's table build (map3) and query stage (map2_checked), random queries
+            // Slerp's table build and query stage (map2_checked), random queries
             let times: Vec<f64> = (0..n).map(|i| 0.75 * i as f64).collect();
             let table = crate::interpolation::SlerpTable::new(&times, &q).unwrap();
             let ts: Vec<f64> =
