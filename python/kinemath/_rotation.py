@@ -312,8 +312,9 @@ class Rotation(_core.RotationBase, Batched):
         (3,)
         """
         if num is None and shape is None and random_state is None and not legacy and type(rng) is _Generator:
-            # one rotation from a Generator (the common call in a loop), without the checks below
-            return _raw(_core.rotation_from_quat(rng.standard_normal(4), False))  # = normal(size=4)
+            # one rotation from a Generator (the common call in a loop), without the checks below:
+            # rng.standard_normal(4) (= normal(size=4)) normalised, in one compiled call
+            return _random_one(rng)
         size = _batch_shape(num, shape) + (4,)
         if len(legacy) > 1:
             raise TypeError(f"random() takes from 0 to 2 positional arguments but {1 + len(legacy)} were given")
@@ -632,4 +633,5 @@ class Rotation(_core.RotationBase, Batched):
 # Wraps an owned, normalised, C-contiguous ``(..., 4)`` quaternion array in a new
 # Rotation without copying or checking it.
 _raw = Rotation._wrap
+_random_one = Rotation._random_one
 _Generator = np.random.Generator  # one lookup, for random()'s fast path

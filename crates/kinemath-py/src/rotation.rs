@@ -422,6 +422,23 @@ impl RotationBase {
         Ok(obj)
     }
 
+    /// One random rotation drawn from the numpy Generator `rng`: its
+    /// `standard_normal(4)` (the numbers of scipy's `rng.normal(size=4)`), normalised
+    /// as `from_quat`. The fast path of `Rotation.random(rng=...)`, in one call.
+    #[classmethod]
+    fn _random_one<'py>(
+        cls: &Bound<'py, PyType>,
+        rng: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = cls.py();
+        let draw = rng.call_method1(pyo3::intern!(py, "standard_normal"), (4,))?;
+        let q = small::<4>(&draw, &[4])
+            .ok_or_else(|| PyTypeError::new_err("standard_normal(4) gave no 4 floats"))?;
+        let mut o = [0.0; 4];
+        rotation::from_quat_batch(&q, &mut o, false).map_err(to_py_err)?;
+        Self::_wrap(cls, filled_array(py, &[4], &o))
+    }
+
     /// The unit quaternions `[x, y, z, w]`, `(4,)` or `(..., 4)`.
     #[getter(_quat)]
     fn get_quat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
