@@ -93,10 +93,12 @@ def test_slerp_at_keyframes_and_ends(n, seed):
 
 
 @pytest.mark.parametrize("n,m,order", [(20000, 50000, "random"), (20000, 30000, "descending"), (100, 60000, "random"),
-                                       (30000, 10, "random"), (5, 40000, "ascending"), (40000, 40000, "ascending")])
+                                       (30000, 10, "random"), (5, 40000, "ascending"), (40000, 40000, "ascending"),
+                                       (300000, 100000, "random")])
 def test_slerp_large_vs_scipy(n, m, order):
     # above the parallel threshold, uneven (heavy-tailed) spacing, times offset by 1e6,
-    # queries in random, ascending and descending order
+    # queries in random, ascending and descending order; 300,000 keyframes make a table
+    # of more than 16 MiB, which the build writes with streaming stores
     rng = np.random.default_rng(n + m)
     times = np.cumsum(rng.exponential(1.0, n) ** 3 + 0.01) + 1e6
     q = random_quats(n, 50)
@@ -108,6 +110,9 @@ def test_slerp_large_vs_scipy(n, m, order):
         tq = np.sort(tq)[::-1]
     k, s = both(KS, SS, times, q)
     assert_same_rotation(k(tq), s(tq), atol=2e-15)
+    if n >= 300000:
+        np.testing.assert_allclose(k.rotvecs, s.rotvecs, rtol=0, atol=1e-13)
+        np.testing.assert_array_equal(k.times, s.times)
 
 
 def test_spline_large_vs_scipy():
