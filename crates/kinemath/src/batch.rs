@@ -407,7 +407,9 @@ where
 /// `out[i] = fast(a[i], b[i])`, redone with `exact` where that has NaN. For
 /// operands that would be one row of more than 4 numbers, which the 8-lane loop
 /// would load by gathers (the slerp query stage: `[q, v]` as rows of 4 and 3 took
-/// 20% less time than as rows of 8 on AVX2).
+/// 20% less time than as rows of 8 on AVX2). Its loop is written out as
+/// [`map_checked`]'s is: one generic loop for both kept some of `map_checked`'s
+/// kernels from vectorising (`from_rotvec`, `as_rotvec`: 5x slower).
 pub fn map2_checked<const A: usize, const B: usize, const O: usize, F, G>(
     a: &[f64],
     b: &[f64],
