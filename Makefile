@@ -88,8 +88,10 @@ lint: lint-fmt lint-clippy lint-stubs golden-check
 lint-fmt:
 	cargo fmt --all --check
 
-lint-clippy:
-	cargo clippy --workspace --all-targets -- -D warnings
+# With the virtual env's Python, build.rs finds numpy's distributions library, so the
+# code that calls it (cfg(npyrandom)) is linted too.
+lint-clippy: $(DEPS)
+	KINEMATH_PYTHON=$(abspath $(PY)) cargo clippy --workspace --all-targets -- -D warnings
 
 # The stubs are checked against the extension as built, so this needs the extension.
 lint-stubs: $(EXT)

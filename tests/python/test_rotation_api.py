@@ -227,6 +227,56 @@ def test_random_consumes_generator_like_scipy():
     assert g1.random() == g2.random()
 
 
+BIT_GENERATORS = [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox, np.random.SFC64]
+
+
+@pytest.mark.parametrize("bit_generator", BIT_GENERATORS, ids=lambda b: b.__name__)
+def test_single_random_takes_numpys_standard_normal_draws(bit_generator):
+    """One rotation at a time, 5000 times: each is exactly numpy's standard_normal(4) of a
+    twin generator, normalised (the ziggurat's rejection branches are hit ~1% of draws),
+    and the two generators end in the same state; the first 200 also against scipy."""
+    g, twin, g_scipy = (np.random.Generator(bit_generator(2026)) for _ in range(3))
+    for i in range(5000):
+        got = KR.random(rng=g).as_quat()
+        np.testing.assert_array_equal(got, KR.from_quat(twin.standard_normal(4)).as_quat())
+        if i < 200:
+            np.testing.assert_allclose(got, SR.random(rng=g_scipy).as_quat(), rtol=0, atol=1e-15)
+    assert g.random() == twin.random()
+
+
+def test_single_random_from_a_generator_subclass_uses_its_method():
+    """A Generator subclass may override standard_normal: its draws are taken then."""
+
+    class Fixed(np.random.Generator):
+        def standard_normal(self, size=None, dtype=np.float64, out=None):
+            return np.array([0.0, 0.0, 3.0, 4.0])
+
+        def normal(self, loc=0.0, scale=1.0, size=None):
+            return np.array([0.0, 0.0, 3.0, 4.0])
+
+    for draw in (KR._random_one, lambda rng: KR.random(rng=rng)):
+        np.testing.assert_allclose(draw(Fixed(np.random.PCG64(0))).as_quat(), [0, 0, 0.6, 0.8], rtol=0, atol=2.3e-16)
+
+
+def test_single_random_shares_the_generator_with_other_threads():
+    """numpy draws large blocks without the GIL, under the bit generator's lock. One
+    rotation at a time from the main thread while another thread draws blocks from the
+    same Generator: if every draw is whole (taken under the lock), the draws are the
+    first n of the stream in some order, so the generator ends where a twin does after
+    n draws."""
+    import threading
+
+    g, twin = np.random.default_rng(7), np.random.default_rng(7)
+    blocks, block, singles = 40, 100_000, 3000
+    worker = threading.Thread(target=lambda: [g.standard_normal(block) for _ in range(blocks)])
+    worker.start()
+    for _ in range(singles):
+        KR.random(rng=g)
+    worker.join()
+    twin.standard_normal(blocks * block + 4 * singles)
+    assert g.random() == twin.random()
+
+
 def test_random_is_uniform_enough():
     """Haar measure: w has density (2/pi) sqrt(1 - w^2) on [-1, 1], so E[|w|] = 4 / (3 pi)
     and E[w^2] = 1/4 (hand values; tolerances are ~5 standard errors)."""

@@ -110,6 +110,7 @@ mod ik;
 mod interpolation;
 mod motion;
 mod quaternion;
+mod random;
 mod rigid;
 mod rotation;
 mod rotvec;

@@ -431,10 +431,7 @@ impl RotationBase {
         rng: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let py = cls.py();
-        let draw = rng.call_method1(pyo3::intern!(py, "standard_normal"), (4,))?;
-        let q = small::<4>(&draw, &[4]).ok_or_else(|| {
-            PyTypeError::new_err("rng.standard_normal(4) did not return 4 float64 numbers")
-        })?;
+        let q = crate::random::standard_normal::<4>(rng)?;
         let mut o = [0.0; 4];
         rotation::from_quat_batch(&q, &mut o, false).map_err(to_py_err)?;
         Self::_wrap(cls, filled_array(py, &[4], &o))
