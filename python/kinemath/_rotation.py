@@ -561,7 +561,12 @@ class Rotation(_core.RotationBase, Batched):
                 # rotation, exactly
                 if weights is None:
                     return _raw(q.copy())
-                weights = as_float_array(weights, "weights")  # (converted once)
+                # a Python number, alone or as the one item of a list or tuple, is read
+                # as is (not through an array); anything else is converted once
+                w = weights[0] if type(weights) in (list, tuple) and len(weights) == 1 else weights
+                if type(w) in (float, int) and 0.0 < w < np.inf:
+                    return _raw(q.copy())
+                weights = as_float_array(weights, "weights")
                 if weights.shape in ((), (1,)) and 0.0 < float(weights.reshape(())) < np.inf:
                     return _raw(q.copy())
             q = q.reshape(1, 4)

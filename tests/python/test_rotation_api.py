@@ -450,6 +450,10 @@ def test_apply_preserves_norm(p, v):
         ((), None, None),
         ((), np.array([2.5]), None),
         ((), np.array([0.0]), None),
+        ((), [2.5], None),
+        ((), (3,), None),
+        ((), [0.0], None),
+        ((), [True], None),
         ((1,), None, None),
     ],
     ids=lambda x: str(x) if not isinstance(x, np.ndarray) else "w",
@@ -474,7 +478,7 @@ def test_mean_hand_value():
     assert_same_rotation(KR.from_rotvec([[0, 0, 0.2], [0, 0, 0.6]]).mean(weights=[1, 0]), SR.from_rotvec([0, 0, 0.2]), atol=1e-14)
     # one rotation, with no weight or a positive one: that rotation, bit for bit
     one = KR.from_quat(q[0])
-    for w in (None, [3.0]):
+    for w in (None, [3.0], (2,), [np.float64(0.5)], np.array([4.0])):
         m = one.mean(weights=w)
         assert m.single and np.array_equal(m.as_quat(), one.as_quat())
         assert not np.shares_memory(m._quat, one._quat)
