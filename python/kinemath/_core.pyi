@@ -5,7 +5,7 @@ Leading shapes of binary functions must be equal, or one operand a single elemen
 """
 
 from collections.abc import Sequence
-from typing import Self, TypeAlias, TypeVar, final
+from typing import Any, Self, TypeAlias, TypeVar, final
 
 from typing_extensions import disjoint_base
 
@@ -39,6 +39,7 @@ __all__ = [
     "rotation_mean", "rotation_reduce",
     "rotation_to_davenport", "rotvec_rodrigues",
     "skeleton_chain", "skeleton_check_parents", "skeleton_forward_kinematics",
+    "skeleton_forward_kinematics_pose",
     "skeleton_local_from_global", "skeleton_path", "skeleton_rest_positions",
     "skeleton_subtree", "vector_rotation_between",
     "vector_skew", "vector_vee",
@@ -174,6 +175,10 @@ def rigid_mean(tf: _F64, weights: _F64 | None = None) -> _F64: ...
 def skeleton_forward_kinematics(
     parents: NDArray[np.int64], offsets: _F64, local_rotations: _F64, local_translations: _F64 | None = None
 ) -> tuple[_F64, _F64]: ...
+# one pose, when the arguments are already what the kernel reads; None otherwise
+def skeleton_forward_kinematics_pose(
+    parents: object, offsets: object, local_rotations: object, local_translations: object | None = None
+) -> tuple[_F64, Any] | None: ...
 def skeleton_local_from_global(parents: NDArray[np.int64], positions: _F64, rotations: _F64) -> tuple[_F64, _F64]: ...
 def skeleton_rest_positions(parents: NDArray[np.int64], offsets: _F64) -> _F64: ...
 def skeleton_check_parents(parents: NDArray[np.int64]) -> None: ...

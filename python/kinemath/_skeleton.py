@@ -73,6 +73,11 @@ def forward_kinematics(parents, offsets, local_rotations: Rotation, local_transl
     (array([[0., 0., 0.],
            [0., 1., 0.]]), (2,))
     """
+    # one pose given as the kernel reads it (int64 parents, float64 (J, 3) arrays): no
+    # conversion or check here, one compiled call
+    pose = _core.skeleton_forward_kinematics_pose(parents, offsets, local_rotations, local_translations)
+    if pose is not None:
+        return pose
     par = _parents_array(parents)
     off = as_float_array(offsets, "offsets")
     q = _rotation_arg(local_rotations, "local_rotations")._quat

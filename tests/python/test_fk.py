@@ -287,6 +287,48 @@ def test_forward_kinematics_empty_shapes():
     assert pos.shape == (3, 0, 3) and rot.shape == (3, 0)
 
 
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("with_translations", [False, True])
+def test_forward_kinematics_one_pose(seed, with_translations):
+    """One pose (rotations (J,)), given as the kernel reads it (int64 parents, float64
+    C-contiguous arrays: the one-call path) or as lists and strided arrays (converted
+    first): the same numbers, against scipy's chain, inputs untouched."""
+    rng = np.random.default_rng(50 + seed)
+    j = int(rng.integers(1, 60))
+    parents = random_parents(j, rng)
+    offsets = rng.normal(size=(j, 3)) * 10
+    q = random_quats(j, seed=200 + seed)
+    trans = rng.normal(size=(j, 3)) * 5 if with_translations else None
+    r = kinemath.Rotation.from_quat(q)
+    copies = [parents.copy(), offsets.copy(), r.as_quat(), None if trans is None else trans.copy()]
+    pos, rot = kinemath.forward_kinematics(parents, offsets, r, trans)
+    assert type(pos) is np.ndarray and pos.shape == (j, 3) and type(rot) is kinemath.Rotation and rot.shape == (j,)
+    ref_pos, ref_q = scipy_fk_loop(parents, offsets, q[None], None if trans is None else trans[None])
+    np.testing.assert_allclose(pos, ref_pos[0], rtol=0, atol=1e-9)
+    assert_same_rotation(rot, ref_q[0], atol=1e-12)
+    converted = kinemath.forward_kinematics(
+        parents.tolist(), np.repeat(offsets, 2, axis=0)[::2], r, None if trans is None else trans.tolist())
+    np.testing.assert_array_equal(pos, converted[0])
+    np.testing.assert_array_equal(rot.as_quat(), converted[1].as_quat())
+    for a, b in zip([parents, offsets, r.as_quat(), trans], copies):
+        np.testing.assert_array_equal(a, b)
+    assert not np.shares_memory(rot.as_quat(), q) and not np.shares_memory(pos, offsets)
+
+
+@pytest.mark.parametrize(
+    "parents, words",
+    [([-1, 2, 0], ["parents[1]", "2"]), ([-1, 1, 0], ["parents[1]", "1"]), ([-2, 0, 1], ["parents[0]", "-2"])],
+)
+def test_forward_kinematics_one_pose_bad_parents(parents, words):
+    """Out-of-order parents in an int64 array, with a single pose: the same ValueError
+    as from a list."""
+    for given in (np.array(parents, dtype=np.int64), parents):
+        with pytest.raises(ValueError) as e:
+            kinemath.forward_kinematics(given, _Z33, kinemath.Rotation.identity(3))
+        for w in words:
+            assert w in str(e.value), str(e.value)
+
+
 def test_forward_kinematics_inputs_not_modified():
     rng = np.random.default_rng(5)
     parents = random_parents(10, rng)

@@ -269,22 +269,34 @@ pub(crate) fn number(x: &Bound<'_, PyAny>) -> Option<f64> {
     None
 }
 
+/// The data of `x`, in place, when it is a C-contiguous numpy array of `T` whose shape
+/// passes `shape`; None for anything else.
+///
+/// # Safety
+/// The caller reads the slice with the GIL held and runs no Python code while it
+/// does, so that nothing can write the array meanwhile. This stands in for the borrow
+/// registry of `readonly`, whose cost matters for one element or one pose.
+pub(crate) unsafe fn array_data<'a, T: numpy::Element>(
+    x: &'a Bound<'_, PyAny>,
+    shape: impl FnOnce(&[usize]) -> bool,
+) -> Option<&'a [T]> {
+    let a = x.cast::<PyArrayDyn<T>>().ok()?;
+    if !shape(a.shape()) || !a.is_c_contiguous() {
+        return None;
+    }
+    // SAFETY: the caller's.
+    unsafe { a.as_slice() }.ok()
+}
+
 /// Fills `out` from `x` when it is exactly one small element of `shape` (at most 2
 /// dimensions): a C-contiguous float64 array of that shape, or a (nested) list or
 /// tuple of numbers ([`number`]) of that shape, read as `numpy.asarray` would. Returns
 /// false, with `out` unspecified, for anything else.
 pub(crate) fn read_small(x: &Bound<'_, PyAny>, shape: &[usize], out: &mut [f64]) -> bool {
     if <PyArrayDyn<f64> as pyo3::type_object::PyTypeInfo>::is_type_of(x) {
-        // SAFETY: `x` is a float64 array (checked above).
-        let a = unsafe { x.cast_unchecked::<PyArrayDyn<f64>>() };
-        if a.shape() != shape || !a.is_c_contiguous() {
-            return false;
-        }
-        // SAFETY: the data are copied out at once, with the GIL held: no Python code
-        // runs meanwhile, so nothing can write them (the borrow registry would check
-        // the same, at a cost that matters for one element).
-        return match unsafe { a.as_slice() } {
-            Ok(s) if s.len() == out.len() => {
+        // SAFETY: the data are copied out at once, with the GIL held.
+        return match unsafe { array_data::<f64>(x, |s| s == shape) } {
+            Some(s) if s.len() == out.len() => {
                 out.copy_from_slice(s);
                 true
             }

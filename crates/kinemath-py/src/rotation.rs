@@ -358,6 +358,14 @@ const RAD: f64 = 180.0 / std::f64::consts::PI;
 const GIMBAL_MESSAGE: &std::ffi::CStr = c"Gimbal lock detected. Setting third angle to zero since it is not possible to uniquely determine all angles.";
 
 impl RotationBase {
+    /// The quaternion array, or None before it is set.
+    pub(crate) fn quat_array<'a, 'py>(
+        &'a self,
+        py: Python<'py>,
+    ) -> Option<&'a Bound<'py, PyArrayDyn<f64>>> {
+        self.quat.as_ref().map(|q| q.bind(py))
+    }
+
     fn quat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         match &self.quat {
             Some(q) => Ok(q.bind(py).clone().into_any()),
@@ -399,7 +407,7 @@ impl RotationBase {
     /// A new `cls` holding `quat` as it is: an owned, normalised, C-contiguous
     /// float64 array `(..., 4)` (not copied or checked).
     #[classmethod]
-    fn _wrap<'py>(
+    pub(crate) fn _wrap<'py>(
         cls: &Bound<'py, PyType>,
         quat: Bound<'py, PyArrayDyn<f64>>,
     ) -> PyResult<Bound<'py, PyAny>> {

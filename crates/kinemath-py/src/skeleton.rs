@@ -1,7 +1,8 @@
 //! Bindings of `kinemath::skeleton`: forward kinematics, its inverse, rest poses, the
 //! parent-order check and the joint walks (path, chain, subtree).
 
-use crate::{leading, new_array, py_shape, run, slice, to_py_err};
+use crate::rotation::RotationBase;
+use crate::{array_data, leading, new_array, py_shape, run, slice, to_py_err};
 use kinemath::Error;
 use numpy::{
     PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
@@ -9,6 +10,8 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 /// Two new arrays, as the pose kernels return them.
@@ -116,6 +119,65 @@ fn skeleton_forward_kinematics<'py>(
     pair(py, f * j, shapes, |p, r| kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r))
 }
 
+/// Joints up to which [`skeleton_forward_kinematics_pose`] takes one pose: far fewer
+/// than would release the GIL (its inputs are read in place, with the GIL held).
+const POSE_MAX_JOINTS: usize = 1024;
+
+/// Positions and a `Rotation`, as `forward_kinematics` returns them.
+type PositionsAndRotation<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyAny>);
+
+/// The one-pose path of `forward_kinematics`: `(positions (J, 3), Rotation (J,))` when
+/// every argument already is what the kernel reads (`parents` a C-contiguous int64
+/// array `(J,)`, `offsets` and `local_translations`, if given, C-contiguous float64
+/// arrays `(J, 3)`, `local_rotations` a `Rotation` of shape `(J,)`), else None, and
+/// the Python layer converts, checks and calls [`skeleton_forward_kinematics`]. Both
+/// run the same kernel. The inputs are read in place, with the GIL held throughout.
+#[pyfunction]
+#[pyo3(signature = (parents, offsets, local_rotations, local_translations=None))]
+fn skeleton_forward_kinematics_pose<'py>(
+    py: Python<'py>,
+    parents: &Bound<'py, PyAny>,
+    offsets: &Bound<'py, PyAny>,
+    local_rotations: &Bound<'py, PyAny>,
+    local_translations: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Option<PositionsAndRotation<'py>>> {
+    let Ok(rotations) = local_rotations.cast::<RotationBase>() else {
+        return Ok(None);
+    };
+    let rotations = rotations.borrow();
+    let Some(quat) = rotations.quat_array(py) else {
+        return Ok(None);
+    };
+    // SAFETY (each `array_data`): read with the GIL held, and no Python code runs
+    // until the kernel has returned.
+    let Some(par) = (unsafe { array_data::<i64>(parents, |s| s.len() == 1) }) else {
+        return Ok(None);
+    };
+    let j = par.len();
+    let by = |w: usize| move |s: &[usize]| s == [j, w];
+    let (Some(off), Some(lr)) =
+        (unsafe { (array_data::<f64>(offsets, by(3)), array_data::<f64>(quat, by(4))) })
+    else {
+        return Ok(None);
+    };
+    let lt = match local_translations {
+        None => None,
+        Some(t) => match unsafe { array_data::<f64>(t, by(3)) } {
+            None => return Ok(None),
+            t => t,
+        },
+    };
+    if j > POSE_MAX_JOINTS {
+        return Ok(None);
+    }
+    let (pos, rot) = pair(py, j, (&[j, 3], &[j, 4]), |p, r| {
+        kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
+    })?;
+    static ROTATION: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+    let class = ROTATION.import(py, "kinemath._rotation", "Rotation")?;
+    Ok(Some((pos, RotationBase::_wrap(class, rot)?)))
+}
+
 /// `(local_rotations (F, J, 4), local_translations (F, J, 3))` from global positions
 /// and rotations (the order forward kinematics returns them).
 #[pyfunction]
@@ -200,7 +262,7 @@ fn skeleton_subtree<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     register!(
         m:
-        skeleton_forward_kinematics, skeleton_local_from_global,
+        skeleton_forward_kinematics, skeleton_forward_kinematics_pose, skeleton_local_from_global,
         skeleton_rest_positions, skeleton_check_parents,
         skeleton_path, skeleton_chain, skeleton_subtree
     )
