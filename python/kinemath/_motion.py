@@ -102,7 +102,7 @@ class Motion:
         values, decoded in the core on every call (nothing is cached, so edits of
         ``values`` are always seen; see CONVENTIONS.md, "Motion clips")."""
         sk = self.skeleton
-        return _core.bvh_local_pose([list(c) for c in sk.channels], sk.offsets, self.values)
+        return _core.bvh_local_pose(sk.channels, sk.offsets, self.values)
 
     @property
     def local_rotations(self) -> Rotation:
@@ -114,7 +114,7 @@ class Motion:
         """Each joint's translation from its parent, shape (F, J, 3): the position
         channels where the joint has them, else its offset (no rotation is decoded)."""
         sk = self.skeleton
-        return _core.bvh_local_translations([list(c) for c in sk.channels], sk.offsets, self.values)
+        return _core.bvh_local_translations(sk.channels, sk.offsets, self.values)
 
     def write_bvh(self, path, *, decimals: int | None = None) -> None:
         """Write this motion as a BVH file; read -> write -> read is exact by default."""
@@ -167,7 +167,7 @@ class Motion:
             single = v.ndim == 1
             v = np.ascontiguousarray(np.atleast_2d(v))
         # decoding and forward kinematics in one core call, block by block
-        p, r = _core.bvh_forward_kinematics([list(c) for c in sk.channels], sk.offsets, sk.parents, v)
+        p, r = _core.bvh_forward_kinematics(sk.channels, sk.offsets, sk.parents, v)
         return (p[0], _raw(r[0])) if single else (p, _raw(r))
 
     # -------------------------------------------------- inverse kinematics
@@ -341,7 +341,7 @@ class Motion:
             if (not orders[i] and not identity[i]) or 0 < len(orders[i]) < 3:
                 pos = tuple(c for c in sk.channels[i] if c.endswith("position"))
                 sk.channels[i] = pos + tuple(a + "rotation" for a in default_order)
-        values = _core.bvh_encode_pose([list(c) for c in sk.channels], q, t)
+        values = _core.bvh_encode_pose(sk.channels, q, t)
         return cls._wrap(sk, values, _frame_time(frame_time))
 
     @classmethod
@@ -404,8 +404,7 @@ class Motion:
         if other.skeleton.channels == sk.channels and all(len(sk.rotation_order(i)) in (0, 3) for i in range(len(sk))):
             # the encoder's own layout: decoded, blended and encoded block by block in
             # the core (the numbers of the three steps below, bit for bit)
-            channels = [list(c) for c in sk.channels]
-            values = _core.motion_blend_channels(channels, sk.offsets, self.values, other.values, w)
+            values = _core.motion_blend_channels(sk.channels, sk.offsets, self.values, other.values, w)
             return Motion._wrap(sk.copy(), values, self.frame_time)
         q0, t0 = self._decode()
         q1, t1 = other._decode()

@@ -147,7 +147,7 @@ def format_bvh_bytes(motion: Motion, *, decimals: int | None = None) -> bytes:
     writes that many decimals."""
     sk = motion.skeleton
     return _core.bvh_write(
-        sk.names, sk.parents.tolist(), sk.offsets, [list(c) for c in sk.channels], sk.end_site.tolist(),
+        sk.names, sk.parents.tolist(), sk.offsets, sk.channels, sk.end_site.tolist(),
         motion.frame_time, motion.values, decimals, sk.name_encoding,
     )
 

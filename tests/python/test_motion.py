@@ -173,6 +173,35 @@ def test_motion_constructor_validates():
     np.testing.assert_array_equal(m2.values, m.values)
 
 
+def test_channel_labels_read_in_any_case_and_bad_ones_named():
+    """Channel labels are read case-insensitively (as in files); an unknown label is a
+    ValueError naming it, a label that is not a str a TypeError, in every call that
+    decodes the channels."""
+    m = load("fairmotion_sinusoidal.bvh")
+    sk = m.skeleton
+
+    def with_channels(channels):
+        s = kinemath.Skeleton(sk.names, sk.parents, sk.offsets, channels, sk.end_site)
+        return Motion(s, m.values, m.frame_time)
+
+    shouted = with_channels([tuple(c.upper() for c in ch) for ch in sk.channels])
+    np.testing.assert_array_equal(shouted.fk()[0], m.fk()[0])
+    np.testing.assert_array_equal(shouted.fk(3)[0], m.fk(3)[0])
+    np.testing.assert_array_equal(shouted.local_translations, m.local_translations)
+    j = next(i for i, ch in enumerate(sk.channels) if ch)
+    for bad, exc, words in [("Xrot", ValueError, ["unknown BVH channel", "Xrot"]),
+                            (7, TypeError, ["channel label", "str", "int"])]:
+        channels = list(sk.channels)
+        channels[j] = (bad,) + tuple(channels[j][1:])
+        bad_motion = with_channels(channels)
+        for call in (bad_motion.fk, lambda: bad_motion.fk(0), lambda: bad_motion.local_translations,
+                     lambda: bad_motion.local_rotations, bad_motion.to_bvh):
+            with pytest.raises(exc) as e:
+                call()
+            for w in words:
+                assert w in str(e.value), str(e.value)
+
+
 # ---------------------------------------------------------------------------------------
 # Slicing and concatenation
 # ---------------------------------------------------------------------------------------

@@ -4,9 +4,9 @@ use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{count, new_array, run, slice, to_py_err, Flag};
 use kinemath::bvh::{self, Bvh, Channel, Joint, NameEncoding, ReadOptions, WriteOptions};
 use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBytes, PyString};
 
 type Arr<'py> = PyReadonlyArrayDyn<'py, f64>;
 
@@ -85,7 +85,7 @@ fn bvh_write<'py>(
     names: Vec<String>,
     parents: Vec<i64>,
     offsets: PyReadonlyArrayDyn<'_, f64>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     end_site: Vec<bool>,
     frame_time: f64,
     values: PyReadonlyArrayDyn<'_, f64>,
@@ -102,16 +102,16 @@ fn bvh_write<'py>(
         }
     };
     let j = names.len();
-    if parents.len() != j || channels.len() != j || end_site.len() != j {
+    if parents.len() != j || channels.per_joint.len() != j || end_site.len() != j {
         return Err(PyValueError::new_err(
             "names, parents, channels and end_site must have one entry per joint",
         ));
     }
     joints_by_3(&offsets, "offsets", j)?;
     let off = slice(&offsets, "offsets")?;
-    let (chans, c) = parse_channels(&channels)?;
+    let c = channels.total;
     let mut joints = Vec::with_capacity(j);
-    for (k, chans) in chans.into_iter().enumerate() {
+    for (k, chans) in channels.per_joint.into_iter().enumerate() {
         let parent = match parents[k] {
             p if p < 0 => None,
             p => Some(p as usize),
@@ -138,37 +138,60 @@ fn bvh_write<'py>(
     })
 }
 
-/// The channels of each joint from their labels, and their total count.
-fn parse_channels(channels: &[Vec<String>]) -> PyResult<(Vec<Vec<Channel>>, usize)> {
-    let parsed: Vec<Vec<Channel>> = channels
-        .iter()
-        .map(|labels| {
-            labels
-                .iter()
-                .map(|l| {
-                    Channel::from_label(l)
-                        .ok_or_else(|| PyValueError::new_err(format!("unknown BVH channel {l:?}")))
-                })
-                .collect()
-        })
-        .collect::<PyResult<_>>()?;
-    let total = parsed.iter().map(Vec::len).sum();
-    Ok((parsed, total))
+/// The channels of each joint, read from their labels: for each joint a sequence of
+/// strings such as `"Xrotation"` (any letter case; a `Skeleton`'s `channels` as they
+/// are), borrowed, not copied. `total` counts them all.
+pub(crate) struct ChannelLabels {
+    per_joint: Vec<Vec<Channel>>,
+    total: usize,
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for ChannelLabels {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let items = |x: &Bound<'py, PyAny>| {
+            if x.is_instance_of::<PyString>() {
+                return Err(PyTypeError::new_err(
+                    "`channels` must hold a sequence of labels per joint, got a str",
+                ));
+            }
+            x.try_iter()
+        };
+        let (mut per_joint, mut total) = (Vec::new(), 0);
+        for joint in items(&obj)? {
+            let mut channels = Vec::new();
+            for label in items(&joint?)? {
+                let label = label?;
+                let Ok(label) = label.cast::<PyString>() else {
+                    return Err(PyTypeError::new_err(format!(
+                        "a channel label must be a str, got {}",
+                        label.get_type().name()?
+                    )));
+                };
+                let label = label.to_str()?;
+                channels.push(Channel::from_label(label).ok_or_else(|| {
+                    PyValueError::new_err(format!("unknown BVH channel {label:?}"))
+                })?);
+            }
+            total += channels.len();
+            per_joint.push(channels);
+        }
+        Ok(ChannelLabels { per_joint, total })
+    }
 }
 
 /// The joints (channels and offsets only) and the frame count of the arguments of
 /// `bvh_local_pose` / `bvh_local_translations`, checked.
 pub(crate) fn pose_joints(
-    channels: &[Vec<String>],
+    channels: ChannelLabels,
     offsets: &Arr<'_>,
     values: &Arr<'_>,
 ) -> PyResult<(Vec<Joint>, usize)> {
-    joints_by_3(offsets, "offsets", channels.len())?;
-    let (chans, c) = parse_channels(channels)?;
-    let f = count(values, "values", "F", &[c])?;
+    joints_by_3(offsets, "offsets", channels.per_joint.len())?;
+    let f = count(values, "values", "F", &[channels.total])?;
     let off = slice(offsets, "offsets")?;
-    let joints = chans
-        .into_iter()
+    let joints = (channels.per_joint.into_iter())
         .enumerate()
         .map(|(k, ch)| Joint {
             name: String::new(),
@@ -186,11 +209,11 @@ pub(crate) fn pose_joints(
 #[pyfunction]
 fn bvh_local_pose<'py>(
     py: Python<'py>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     offsets: Arr<'py>,
     values: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
-    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let (joints, f) = pose_joints(channels, &offsets, &values)?;
     let j = joints.len();
     let v = slice(&values, "values")?;
     pair(py, f * j, (&[f, j, 4], &[f, j, 3]), |q, t| bvh::decode_pose(&joints, v, q, t))
@@ -202,12 +225,12 @@ fn bvh_local_pose<'py>(
 #[pyfunction]
 fn bvh_forward_kinematics<'py>(
     py: Python<'py>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     offsets: Arr<'py>,
     parents: PyReadonlyArray1<'py, i64>,
     values: Arr<'py>,
 ) -> PyResult<Pair<'py>> {
-    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let (joints, f) = pose_joints(channels, &offsets, &values)?;
     let (par, j) = (parents_slice(&parents)?, joints.len());
     let v = slice(&values, "values")?;
     pair(py, f * j, (&[f, j, 3], &[f, j, 4]), |p, r| bvh::forward_kinematics(&joints, par, v, p, r))
@@ -218,11 +241,11 @@ fn bvh_forward_kinematics<'py>(
 #[pyfunction]
 fn bvh_local_translations<'py>(
     py: Python<'py>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     offsets: Arr<'py>,
     values: Arr<'py>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let (joints, f) = pose_joints(&channels, &offsets, &values)?;
+    let (joints, f) = pose_joints(channels, &offsets, &values)?;
     let j = joints.len();
     let v = slice(&values, "values")?;
     filled(py, f * j, &[f, j, 3], |t| bvh::decode_translations(&joints, v, t))
@@ -253,12 +276,11 @@ where
 #[pyfunction]
 fn bvh_encode_pose<'py>(
     py: Python<'py>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     rotations: Arr<'py>,
     translations: Arr<'py>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let j = channels.len();
-    let (chans, c) = parse_channels(&channels)?;
+    let (j, c) = (channels.per_joint.len(), channels.total);
     let f = frames_joints(&rotations, "rotations", 4, j)?;
     if frames_joints(&translations, "translations", 3, j)? != f {
         return Err(PyValueError::new_err(
@@ -266,7 +288,7 @@ fn bvh_encode_pose<'py>(
         ));
     }
     let (q, t) = (slice(&rotations, "rotations")?, slice(&translations, "translations")?);
-    filled(py, f * j, &[f, c], |v| bvh::encode_pose(&chans, q, t, v))
+    filled(py, f * j, &[f, c], |v| bvh::encode_pose(&channels.per_joint, q, t, v))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

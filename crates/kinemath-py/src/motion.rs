@@ -1,7 +1,7 @@
 //! Bindings of `kinemath::motion`: the clip-level kernels behind `Motion`'s editing
 //! methods (swing-twist split, blend, resample, mirror, scale, retarget).
 
-use crate::bvh::{filled, pose_joints};
+use crate::bvh::{filled, pose_joints, ChannelLabels};
 use crate::skeleton::{frames_joints, joints_by_3, pair, parents_slice, Pair};
 use crate::{leading, py_shape, slice, to_py_err};
 use kinemath::motion::{self, RestPose, RetargetMode, RetargetOptions, RootScale};
@@ -97,13 +97,13 @@ fn frame_weights<'a>(weights: &'a PyReadonlyArray1<'_, f64>, f: usize) -> PyResu
 #[pyfunction]
 fn motion_blend_channels<'py>(
     py: Python<'py>,
-    channels: Vec<Vec<String>>,
+    channels: ChannelLabels,
     offsets: Arr<'py>,
     values0: Arr<'py>,
     values1: Arr<'py>,
     weights: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let (joints, f) = pose_joints(&channels, &offsets, &values0)?;
+    let (joints, f) = pose_joints(channels, &offsets, &values0)?;
     if values1.shape() != values0.shape() {
         return Err(to_py_err(Error::Shape {
             what: "values1",

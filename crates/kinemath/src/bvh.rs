@@ -156,7 +156,24 @@ impl Channel {
 }
 
 fn channel_from_bytes(label: &[u8]) -> Option<Channel> {
-    Channel::ALL.into_iter().find(|c| c.label().as_bytes().eq_ignore_ascii_case(label))
+    // The axis letter, then the kind: two comparisons, not six.
+    let (axis, kind) = label.split_first()?;
+    let rotation = if kind.eq_ignore_ascii_case(b"rotation") {
+        true
+    } else if kind.eq_ignore_ascii_case(b"position") {
+        false
+    } else {
+        return None;
+    };
+    Some(match (axis.to_ascii_lowercase(), rotation) {
+        (b'x', false) => Channel::Xposition,
+        (b'y', false) => Channel::Yposition,
+        (b'z', false) => Channel::Zposition,
+        (b'x', true) => Channel::Xrotation,
+        (b'y', true) => Channel::Yrotation,
+        (b'z', true) => Channel::Zrotation,
+        _ => return None,
+    })
 }
 
 /// One joint of the hierarchy (or one `End Site`).
@@ -422,12 +439,14 @@ struct OrderGroup {
 /// of first appearance (joints without rotation channels form the group with no axes).
 fn order_groups<'a>(channels: impl Iterator<Item = &'a [Channel]>) -> Vec<OrderGroup> {
     let mut groups: Vec<OrderGroup> = Vec::new();
-    let mut column = 0;
+    let (mut column, mut axes) = (0, Vec::new());
     for (j, ch) in channels.enumerate() {
-        let axes: Vec<usize> = ch.iter().filter(|c| c.is_rotation()).map(|c| c.axis()).collect();
+        axes.clear();
+        axes.extend(ch.iter().filter(|c| c.is_rotation()).map(|c| c.axis()));
         let g = match groups.iter().position(|g| g.axes == axes) {
             Some(g) => g,
             None => {
+                let axes = axes.clone();
                 groups.push(OrderGroup { axes, joints: Vec::new(), columns: Vec::new() });
                 groups.len() - 1
             }
@@ -2668,8 +2687,21 @@ mod tests {
             assert_eq!(Channel::from_label(c.label()), Some(c));
             assert_eq!(Channel::from_label(&c.label().to_uppercase()), Some(c));
         }
-        assert_eq!(Channel::from_label("Wrotation"), None);
-        assert_eq!(Channel::from_label("Xrot"), None);
+        assert_eq!(Channel::from_label("zPoSiTiOn"), Some(Channel::Zposition));
+        assert_eq!(Channel::from_label("yROTATION"), Some(Channel::Yrotation));
+        for bad in [
+            "Wrotation",
+            "Xrot",
+            "",
+            "X",
+            "rotation",
+            "Xrotationx",
+            "XXrotation",
+            "Xpositio",
+            "1position",
+        ] {
+            assert_eq!(Channel::from_label(bad), None, "{bad:?}");
+        }
     }
 
     #[test]
