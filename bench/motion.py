@@ -19,7 +19,8 @@
 3. FK against pinocchio (``pin``), the rigid-body kinematics library: a model built
    from the walk skeleton with a free-flyer root and a spherical joint per other joint
    (placement = the joint's offset), ``pinocchio.forwardKinematics`` per frame. Per
-   frame: one call against kinemath's FK of a single pose; per clip: a loop over the
+   frame: one call against kinemath's FK of a single pose (from its local rotations and
+   translations, and ``Motion.fk(i)`` from the frame's channel values); per clip: a loop over the
    10,000 frames against one ``Motion.fk()`` / ``forward_kinematics`` call. Positions
    are checked to agree before timing.
 
@@ -222,6 +223,7 @@ def bench_pin(frames: int, repeats: int) -> None:
         {
             "pin_frame": lambda: pin.forwardKinematics(model, data, q0),
             "km_frame": lambda: forward_kinematics(sk.parents, sk.offsets, lr0, lt0),
+            "motion_fk_frame": lambda: m.fk(0),
             "pin_clip": pin_clip,
             "km_fk": lambda: forward_kinematics(sk.parents, sk.offsets, lr, lt),
             "motion_fk": m.fk,
@@ -231,6 +233,7 @@ def bench_pin(frames: int, repeats: int) -> None:
     print(f"  pinocchio {pin.__version__}: free flyer + {len(sk) - len(roots)} spherical joints, nq = {model.nq}")
     row("per frame: pin.forwardKinematics", t["pin_frame"])
     row("per frame: forward_kinematics (J,)", t["km_frame"], t["pin_frame"], None, "pinocchio")
+    row("per frame: Motion.fk(i) (with decoding)", t["motion_fk_frame"], t["pin_frame"], None, "pinocchio")
     row(f"per clip: pin loop of {len(m)} frames", t["pin_clip"])
     row("per clip: forward_kinematics", t["km_fk"], t["pin_clip"], None, "pinocchio")
     row("per clip: Motion.fk() (with decoding)", t["motion_fk"], t["pin_clip"], None, "pinocchio")
