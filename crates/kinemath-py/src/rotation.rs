@@ -375,7 +375,14 @@ impl RotationBase {
 
     /// The quaternion of a single rotation, or None for a batch.
     fn single(&self, py: Python<'_>) -> Option<Quat> {
-        small::<4>(self.quat.as_ref()?.bind(py), &[4])
+        // The field is a float64 array (typed when set): only its shape is looked at.
+        let a = self.quat.as_ref()?.bind(py);
+        if a.shape() != [4] || !a.is_c_contiguous() {
+            return None;
+        }
+        // SAFETY: copied out at once, with the GIL held (see `array_data`).
+        let q = unsafe { a.as_slice() }.ok()?;
+        Some([q[0], q[1], q[2], q[3]])
     }
 
     /// A conversion to `N` numbers of shape `tout` per rotation: for a single rotation
