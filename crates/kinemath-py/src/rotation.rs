@@ -302,8 +302,8 @@ fn rotation_concatenate<'py>(
         let Ok(r) = item.cast::<RotationBase>() else {
             return Ok(None);
         };
-        match &r.borrow().quat {
-            Some(q) if q.bind(py).ndim() <= 2 => quats.push(q.bind(py).readonly()),
+        match r.borrow().quat_array(py) {
+            Some(q) if q.ndim() <= 2 && q.is_c_contiguous() => quats.push(q.clone()),
             _ => return Ok(None),
         }
     }
@@ -312,14 +312,14 @@ fn rotation_concatenate<'py>(
     }
     let n: usize = quats.iter().map(|q| q.len()).sum();
     let out = new_array(py, &[n / 4, 4]);
-    {
-        let mut g = out.readwrite();
-        let mut o = g.as_slice_mut().expect("fresh array is contiguous");
-        for q in &quats {
-            let (head, rest) = o.split_at_mut(q.len());
-            head.copy_from_slice(slice(q, "quat")?);
-            o = rest;
-        }
+    // SAFETY: `out` is new and not yet seen by Python code; the quaternions are read
+    // and copied with the GIL held, no Python code running in between (as in
+    // `array_data`).
+    let mut o = unsafe { out.as_slice_mut() }.expect("a new array is contiguous");
+    for q in &quats {
+        let (head, rest) = o.split_at_mut(q.len());
+        head.copy_from_slice(unsafe { q.as_slice() }.expect("checked contiguous"));
+        o = rest;
     }
     Ok(Some(out))
 }
