@@ -233,7 +233,8 @@ BIT_GENERATORS = [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.ra
 @pytest.mark.parametrize("bit_generator", BIT_GENERATORS, ids=lambda b: b.__name__)
 def test_single_random_takes_numpys_standard_normal_draws(bit_generator):
     """One rotation at a time, 5000 times: each is exactly numpy's standard_normal(4) of a
-    twin generator, normalised (the ziggurat's rejection branches are hit ~1% of draws),
+    twin generator, normalised (numpy's ziggurat takes its slower branches in under 1%
+    of draws: here still a hundred times or more),
     and the two generators end in the same state; the first 200 also against scipy."""
     g, twin, g_scipy = (np.random.Generator(bit_generator(2026)) for _ in range(3))
     for i in range(5000):

@@ -51,8 +51,9 @@ mod direct {
         fn random_standard_normal_fill(bitgen: *mut BitGen, cnt: isize, out: *mut f64);
     }
 
-    /// Draws checked against `standard_normal`, in blocks of 4, enough to pass through
-    /// the ziggurat's rejection branches many times (about 1.2% of draws).
+    /// Draws checked against `standard_normal`, in blocks of 4: enough for numpy's
+    /// ziggurat to take its slower branches (the wedges and the tail, which under 1% of
+    /// draws reach) dozens of times.
     const CHECK_DRAWS: usize = 4096;
 
     /// Whether `rng` takes the direct path: it is a `Generator` and the linked library

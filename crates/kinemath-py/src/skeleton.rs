@@ -154,6 +154,9 @@ fn skeleton_forward_kinematics_pose<'py>(
         return Ok(None);
     };
     let j = par.len();
+    if j > POSE_MAX_JOINTS {
+        return Ok(None);
+    }
     let by = |w: usize| move |s: &[usize]| s == [j, w];
     let (Some(off), Some(lr)) =
         (unsafe { (array_data::<f64>(offsets, by(3)), array_data::<f64>(quat, by(4))) })
@@ -167,9 +170,6 @@ fn skeleton_forward_kinematics_pose<'py>(
             t => t,
         },
     };
-    if j > POSE_MAX_JOINTS {
-        return Ok(None);
-    }
     let (pos, rot) = pair(py, j, (&[j, 3], &[j, 4]), |p, r| {
         kinemath::skeleton::forward_kinematics(par, off, lr, lt, p, r)
     })?;
